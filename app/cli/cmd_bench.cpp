@@ -1,0 +1,93 @@
+// mrta bench sim: single-thread simulator speed (median over repeats).
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+#include "cli/commands.h"
+#include "mrta/sim/batch.h"
+#include "mrta/sim/evaluate.h"
+#include "mrta/sim/generators.h"
+
+namespace mrta::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+std::vector<std::shared_ptr<const sim::Problem>> AuthorsProblems(int count, int tasks, int robots) {
+  sim::GeneratorSpec spec;
+  spec.generator = "authors";
+  spec.tasks = tasks;
+  spec.count = count;
+  spec.fleet.robots = robots;
+  std::vector<std::shared_ptr<const sim::Problem>> out;
+  for (sim::Scenario& s : sim::Generate(spec)) {
+    out.push_back(std::make_shared<const sim::Problem>(std::move(s), sim::RuleSet::kPaper));
+  }
+  return out;
+}
+
+void BenchSim(int repeats) {
+  std::printf("mrta bench sim: single thread, median of %d repeats, authors' 200-task scenarios\n",
+              repeats);
+
+  // (1) One whole 200-task / 20-UAV mission under EDF (10 scenarios per repeat).
+  const auto problems = AuthorsProblems(10, 200, 20);
+  std::unique_ptr<sim::Policy> edf = sim::MakeClassicalPolicy("edf");
+  std::vector<double> perMissionMs;
+  double decisions = 0;
+  for (int rep = 0; rep < repeats; ++rep) {
+    const auto t0 = Clock::now();
+    for (size_t i = 0; i < problems.size(); ++i) {
+      sim::Mission m(problems[i]);
+      sim::Rng rng(i);
+      decisions += sim::FlyMission(m, *edf, rng).decisions;
+    }
+    perMissionMs.push_back(1e3 * Seconds(t0, Clock::now()) / problems.size());
+  }
+  const double edfMs = sim::Median(perMissionMs);
+  std::printf("  EDF mission, 200 tasks / 20 UAVs : %8.4f ms per mission (%.0f decisions)   goal <= 1 ms  %s\n",
+              edfMs, decisions / (repeats * problems.size()), edfMs <= 1.0 ? "ok" : "MISSED");
+
+  // (2) Batched stepping of 100 missions with random feasible actions.
+  sim::MissionBatch batch(AuthorsProblems(100, 200, 20));
+  std::vector<int> actions(batch.Size(), 0);
+  sim::Rng rng(42);
+  std::vector<double> rates;
+  for (int rep = 0; rep < repeats; ++rep) {
+    batch.Reset();
+    long steps = 0;
+    const auto t0 = Clock::now();
+    while (!batch.AllDone()) {
+      for (int b = 0; b < batch.Size(); ++b) {
+        const sim::Mission& m = batch[b];
+        if (m.Done()) continue;
+        const sim::NodeSpan f = m.FeasibleNodes();
+        actions[b] = f[rng.Below(f.size())];
+        ++steps;
+      }
+      batch.Step(actions.data());
+    }
+    rates.push_back(steps / Seconds(t0, Clock::now()));
+  }
+  const double rate = sim::Median(rates);
+  std::printf("  batched stepping, 100 missions   : %8.2f M decisions/s (random feasible)  goal >= 5 M/s  %s\n",
+              rate / 1e6, rate >= 5e6 ? "ok" : "MISSED");
+}
+
+}  // namespace
+
+void RegisterBench(CLI::App& app) {
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks (speed goals; never run as tests)");
+  bench->require_subcommand(1);
+  auto repeats = std::make_shared<int>(21);
+  CLI::App* sim = bench->add_subcommand("sim", "Simulator: EDF mission time and batched stepping rate");
+  sim->add_option("--repeats", *repeats, "repeats (the median is reported)")->check(CLI::Range(1, 100000))->capture_default_str();
+  sim->callback([repeats]() { BenchSim(*repeats); });
+}
+
+}  // namespace mrta::cli

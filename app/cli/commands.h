@@ -1,0 +1,17 @@
+// The `mrta` subcommands. Each Register* adds one subcommand to the app; the callback
+// throws std::exception on error, which main() turns into a one-line message and exit 1.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace mrta::cli {
+
+void RegisterGen(CLI::App& app);
+void RegisterEval(CLI::App& app);
+void RegisterReplay(CLI::App& app);
+void RegisterBench(CLI::App& app);
+
+/// Exit code a subcommand asks for (e.g. replay found rule violations); 0 by default.
+int& ExitCode();
+
+}  // namespace mrta::cli

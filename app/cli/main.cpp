@@ -1,0 +1,28 @@
+// mrta: generate scenarios, evaluate and replay policies, benchmark the simulator.
+#include <cstdio>
+#include <exception>
+
+#include "cli/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"mrta: multi-robot task allocation (CAM paper) simulator and tools"};
+  app.require_subcommand(1);
+  mrta::cli::RegisterGen(app);
+  mrta::cli::RegisterEval(app);
+  mrta::cli::RegisterReplay(app);
+  mrta::cli::RegisterBench(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "mrta: error: %s (see --help)\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mrta: error: %s\n", e.what());
+    return 1;
+  }
+  return mrta::cli::ExitCode();
+}

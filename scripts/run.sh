@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# README command 1: set up, build, run the main job.
+# Until the studio exists the main job evaluates every classical policy on a generated
+# default set (paper distribution, 100 scenarios, 200 tasks) flown by 20 and by 10 UAVs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+bash scripts/build.sh
+mkdir -p build/data
+data=build/data/paper-200.jsonl
+./build/bin/mrta gen --generator paper --tasks 200 --robots 20 --count 100 --seed 1 -o "$data"
+policies=(--policy random --policy feas-rnd --policy edf --policy nearest --policy slack)
+./build/bin/mrta eval "${policies[@]}" --data "$data"
+./build/bin/mrta eval "${policies[@]}" --data "$data" --robots 10

@@ -1,0 +1,188 @@
+// The MRTA simulator: the rules of spec/mrta-rules.md in one place.
+//
+// A Problem is the immutable, precomputed form of a Scenario under a rule set; a Mission
+// is the state of one mission flown on it (a copyable value). The mission advances one
+// decision event at a time: Robot() is the robot that decides now, Mask() says which
+// nodes it may choose, Step(node) applies the choice and moves on to the next event.
+// Steps allocate nothing: every buffer is sized at Reset().
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mrta/sim/scenario.h"
+
+namespace mrta::sim {
+
+/// Scenario plus rule set plus precomputed geometry. Immutable; share it between
+/// missions and threads through std::shared_ptr<const Problem>.
+class Problem {
+ public:
+  Problem(Scenario scenario, RuleSet rules);
+
+  const Scenario& scenario() const { return m_scenario; }
+  RuleSet rules() const { return m_rules; }
+  int NumTasks() const { return m_scenario.NumTasks(); }
+  int NumNodes() const { return NumTasks() + 1; }
+  int NumRobots() const { return m_scenario.fleet.robots; }
+
+  /// Node coordinates in km (node 0 = depot).
+  double X(int node) const { return m_x[node]; }
+  double Y(int node) const { return m_y[node]; }
+  /// Deadline of task node k >= 1, in hours.
+  double DeadlineH(int node) const { return m_deadline[node]; }
+  /// Euclidean distance between two nodes in km.
+  double Dist(int a, int b) const;
+  /// Distance from node k to the depot, precomputed.
+  double HomeKm(int node) const { return m_home[node]; }
+  /// False for a task whose round trip from the depot exceeds the range: it can
+  /// never be served and counts as missed from the start (rules: feasible actions).
+  bool Servable(int node) const { return m_servable[node] != 0; }
+  /// A range (km) from which a robot at `node` can reach any task and still fly home:
+  /// an upper bound on d(node, k) + d(k, depot) over all tasks, with a rounding margin.
+  double ReachAllKm(int node) const { return m_reachAllKm[node]; }
+
+ private:
+  Scenario m_scenario;
+  RuleSet m_rules;
+  std::vector<double> m_x, m_y, m_deadline, m_home, m_reachAllKm;
+  double m_maxHome = 0.0;
+  std::vector<uint8_t> m_servable;
+};
+
+/// State of one task. A visited task's outcome is known at the decision (rules:
+/// transition); the timeline shows the change only at arrival.
+enum class TaskState : uint8_t { kUnvisited, kAssigned, kCompleted, kMissed };
+
+/// State of one robot at the current decision event.
+struct RobotState {
+  int node = 0;            ///< node it is flying to or standing at
+  double arrivalH = 0.0;   ///< arrival time at `node`
+  double rangeKm = 0.0;    ///< range left after reaching `node` (full again after a depot arrival)
+  int load = 0;            ///< kits left after reaching `node`
+  double distanceKm = 0.0; ///< distance flown so far (incl. the final leg home once done, paper rules)
+  int tours = 0;           ///< tours started (departures from the depot to a task)
+  int delivered = 0;       ///< kits delivered
+};
+
+/// A read-only view of node indices, valid until the mission's next Step() or Reset().
+struct NodeSpan {
+  const int* first = nullptr;
+  size_t count = 0;
+  const int* begin() const { return first; }
+  const int* end() const { return first + count; }
+  size_t size() const { return count; }
+  bool empty() const { return count == 0; }
+  int operator[](size_t i) const { return first[i]; }
+};
+
+/// One decision of a mission, in order.
+struct Decision {
+  int robot = 0;
+  int node = 0;            ///< 0 = depot, 1..N = task
+  double timeH = 0.0;      ///< mission time of the decision (the robot's departure)
+  double arrivalH = 0.0;   ///< arrival at `node`
+};
+
+/// Outcome of a finished mission.
+struct Outcome {
+  int tasks = 0;
+  int completed = 0;
+  double distanceKm = 0.0;  ///< total of all robots, as the rule set counts it
+  double cost = 0.0;        ///< J of spec/mrta-rules.md
+  int decisions = 0;
+  double endH = 0.0;        ///< time of the final decision event
+};
+
+/// J from the outcome counts, following `rules`: r when a task is missed,
+/// -exp(-d_r^2) (paper) or -exp(-d_r) (authors-code) when all are completed.
+double MissionCost(RuleSet rules, int tasks, int completed, double distanceKm);
+
+/// One mission being flown. Copyable value; holds a shared pointer to its Problem.
+class Mission {
+ public:
+  explicit Mission(std::shared_ptr<const Problem> problem);
+
+  /// Back to t = 0: every robot at the depot, full range and payload.
+  void Reset();
+
+  const Problem& problem() const { return *m_problem; }
+  const std::shared_ptr<const Problem>& problemPtr() const { return m_problem; }
+
+  /// True once the end condition held at a decision event.
+  bool Done() const { return m_done; }
+  /// The robot deciding now (undefined when Done()).
+  int Robot() const { return m_robot; }
+  /// Mission time of the current decision event, hours.
+  double NowH() const { return m_nowH; }
+
+  /// Feasibility of every node 0..N for Robot(); 1 = feasible. All zero when Done().
+  const uint8_t* Mask() const { return m_mask.data(); }
+  bool IsFeasible(int node) const {
+    return node >= 0 && node < problem().NumNodes() && m_mask[node] != 0;
+  }
+  /// Why `node` is infeasible for Robot() now, citing the rule ("" if it is feasible).
+  std::string WhyInfeasible(int node) const;
+  /// The feasible nodes in ascending order (depot first when feasible).
+  NodeSpan FeasibleNodes() const {
+    return NodeSpan{m_feasible.data() + m_feasibleFirst, m_feasibleEnd - m_feasibleFirst};
+  }
+
+  /// Applies Robot()'s choice and advances to the next decision event (or the end).
+  /// Throws std::logic_error if the mission is done or the node is infeasible.
+  void Step(int node);
+
+  const RobotState& robot(int r) const { return m_robots[r]; }
+  int NumRobots() const { return static_cast<int>(m_robots.size()); }
+  /// State of task `node` at NowH(): kAssigned while its robot is on the way.
+  TaskState taskState(int node) const {
+    const TaskState s = m_taskState[node];
+    return (m_taskRobot[node] >= 0 && m_taskTimeH[node] > m_nowH) ? TaskState::kAssigned : s;
+  }
+  /// Final state of task `node` as far as known now: the outcome of a visit is known at
+  /// the decision, so this is kCompleted/kMissed as soon as the task is chosen.
+  TaskState TaskOutcome(int node) const { return m_taskState[node]; }
+  /// Robot that visited task `node`, or -1.
+  int TaskRobot(int node) const { return m_taskRobot[node]; }
+  /// Arrival time at a visited task, or the deadline of a task that expired unvisited.
+  double TaskTimeH(int node) const { return m_taskTimeH[node]; }
+
+  int Completed() const { return m_completed; }
+  double DistanceKm() const { return m_distanceKm; }
+  const std::vector<Decision>& Decisions() const { return m_decisions; }
+  /// The outcome; meaningful once Done().
+  Outcome Result() const;
+
+ private:
+  void Advance();
+  void PruneExpired();
+  void RemoveActive(int node);
+  void Finish();
+
+  std::shared_ptr<const Problem> m_problem;
+  std::vector<RobotState> m_robots;
+  std::vector<double> m_arrivalH;  // m_robots[r].arrivalH, packed for the next-robot scan
+  std::vector<int> m_homebound;    // robots flying to the depot, not yet refilled
+  std::vector<TaskState> m_taskState;
+  std::vector<int> m_taskRobot;
+  std::vector<double> m_taskTimeH;
+  // Tasks still active (paper) / unvisited (authors-code), ascending, with their
+  // coordinates and distance home packed alongside for the feasibility loop.
+  std::vector<int> m_active;
+  std::vector<double> m_activeX, m_activeY, m_activeHome;
+  std::vector<double> m_scratch;  // per active task: km needed to reach it and fly home
+  double m_nextExpiryH = 0.0;     // earliest deadline among active tasks (paper)
+  std::vector<uint8_t> m_mask;
+  std::vector<int> m_feasible;     // N + 1 slots; the feasible nodes are [first, end)
+  size_t m_feasibleFirst = 0, m_feasibleEnd = 0;
+  std::vector<Decision> m_decisions;
+  int m_robot = 0;
+  double m_nowH = 0.0;
+  bool m_done = false;
+  int m_completed = 0;
+  double m_distanceKm = 0.0;
+};
+
+}  // namespace mrta::sim

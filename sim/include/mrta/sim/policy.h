@@ -1,0 +1,43 @@
+// Policies: anything that picks the next node for the robot deciding now.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mrta/sim/mission.h"
+#include "mrta/sim/rng.h"
+
+namespace mrta::sim {
+
+/// Decides one robot at a time. A policy sees the whole Mission state (time, every
+/// robot's node, arrival, range and payload, every task's state) and Mask().
+/// Instances are used by one thread at a time; Clone() gives one per thread.
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  /// Display name, e.g. "edf" or "cam:assets/policies/cam.bin".
+  virtual std::string Name() const = 0;
+  /// Called once when a mission starts (at t = 0), before the first Choose().
+  /// Network policies encode the scenario here.
+  virtual void Begin(const Mission& mission) { (void)mission; }
+  /// Returns a feasible node for mission.Robot(). `rng` is the mission's own stream.
+  virtual int Choose(const Mission& mission, Rng& rng) = 0;
+  /// An independent copy with the same configuration.
+  virtual std::unique_ptr<Policy> Clone() const = 0;
+};
+
+/// Names accepted by MakeClassicalPolicy, in table order.
+std::vector<std::string> ClassicalPolicyNames();
+
+/// One-line description of a classical policy (for --help and the UI).
+std::string DescribeClassicalPolicy(const std::string& name);
+
+/// "random", "feas-rnd", "edf", "nearest", "slack"; nullptr for an unknown name.
+std::unique_ptr<Policy> MakeClassicalPolicy(const std::string& name);
+
+/// Helper for rules that choose among tasks the robot reaches before their deadline:
+/// true if task `node` is feasible and the deciding robot would arrive before t_k.
+bool ReachableInTime(const Mission& mission, int node);
+
+}  // namespace mrta::sim

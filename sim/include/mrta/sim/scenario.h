@@ -1,0 +1,69 @@
+// Scenario: the static description of one MRTA mission (area, depot, fleet, tasks).
+// Units: kilometres, hours, km/h, kits. Plain values, no I/O (see mrta/io/scenario_io.h).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace mrta::sim {
+
+/// One victim to serve: location in km and deadline in hours from mission start.
+struct Task {
+  double x = 0.0;
+  double y = 0.0;
+  double deadlineH = 0.0;
+};
+
+/// The homogeneous UAV fleet. Every robot starts at the depot at t = 0.
+struct Fleet {
+  int robots = 20;          ///< number of UAVs, >= 1
+  double rangeKm = 4.0;     ///< ferry range per tour (refilled at the depot)
+  int capacity = 10;        ///< survival kits per tour (refilled at the depot)
+  double speedKmh = 10.0;   ///< cruise speed
+};
+
+/// A whole scenario. Node numbering everywhere: 0 = depot, 1..N = tasks in this order.
+struct Scenario {
+  std::string name;              ///< optional label ("" when absent)
+  double widthKm = 1.0;          ///< area is [0, widthKm] x [0, heightKm]
+  double heightKm = 1.0;
+  double depotX = 0.5;
+  double depotY = 0.5;
+  Fleet fleet;
+  std::vector<Task> tasks;
+
+  int NumTasks() const { return static_cast<int>(tasks.size()); }
+};
+
+/// Which rule set of spec/mrta-rules.md the simulator applies.
+enum class RuleSet {
+  kPaper,        ///< the paper's text (default)
+  kAuthorsCode,  ///< the authors' public code: expired tasks stay feasible, no final legs, exp(-d)
+};
+
+/// "paper" / "authors-code".
+const char* RuleSetName(RuleSet rules);
+/// Parses "paper" / "authors-code"; returns false on anything else.
+bool ParseRuleSet(const std::string& text, RuleSet* out);
+
+/// Largest fleet a scenario may have (a sanity bound: memory grows with the fleet).
+constexpr int kMaxRobots = 100000;
+
+/// One problem found by Validate(). `field` is a JSON-style path such as "tasks[3].deadline".
+struct ScenarioIssue {
+  enum class Severity { kError, kWarning };
+  Severity severity = Severity::kError;
+  std::string field;
+  std::string message;
+};
+
+/// Checks the semantic constraints of a scenario (finite numbers, positive fleet
+/// parameters, at most kMaxRobots robots, at least one task, positive deadlines, everything inside the area) and
+/// warns about tasks whose round trip from the depot exceeds the range (they can never
+/// be served and count as missed from the start). Errors first, then warnings.
+std::vector<ScenarioIssue> Validate(const Scenario& scenario);
+
+/// True if `issues` holds at least one error.
+bool HasErrors(const std::vector<ScenarioIssue>& issues);
+
+}  // namespace mrta::sim

@@ -1,0 +1,42 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# mrta_add_test(NAME SOURCES... [LABELS l...] [LIBS lib...]): one GoogleTest binary,
+# every test case registered with CTest under the given labels.
+function(mrta_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LABELS;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main ${T_LIBS})
+  # test_rules replaces operator new/delete with malloc/free to count allocations.
+  target_compile_options(${name} PRIVATE -Wno-mismatched-new-delete)
+  target_compile_definitions(${name} PRIVATE
+    MRTA_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    MRTA_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+mrta_add_test(test_rules SOURCES sim/test_rules.cpp LABELS unit LIBS mrta::sim)
+mrta_add_test(test_policies SOURCES sim/test_policies.cpp LABELS unit LIBS mrta::sim mrta::io)
+mrta_add_test(test_generators SOURCES sim/test_generators.cpp LABELS unit LIBS mrta::sim mrta::io)
+mrta_add_test(test_timeline SOURCES sim/test_timeline.cpp LABELS unit LIBS mrta::sim)
+mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp LABELS unit LIBS mrta::sim mrta::io)
+
+# The command line, end to end.
+add_test(NAME cli_end_to_end
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+          ${PROJECT_SOURCE_DIR}/../shared)
+set_tests_properties(cli_end_to_end PROPERTIES LABELS "cli" SKIP_RETURN_CODE 77)
+
+# WebAssembly: the Emscripten build's smoke program must print exactly what the native one does.
+if(MRTA_WASM_DIR)
+  add_test(NAME web_sim_smoke
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/test_wasm_smoke.sh
+            ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_sim_smoke ${MRTA_WASM_DIR}/bin/mrta_sim_smoke.js)
+  set_tests_properties(web_sim_smoke PROPERTIES LABELS "web")
+endif()
+
+# The independent Python implementation of the rules (used by cli_end_to_end) checks
+# itself on hand-computed traces first.
+add_test(NAME check_traces_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_check_traces.sh)
+set_tests_properties(check_traces_selftest PROPERTIES LABELS "unit")

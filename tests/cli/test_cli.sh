@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# End-to-end test of the mrta command line: gen, eval (every policy, both rule sets,
+# --robots, --trace), replay (exact, and a tampered trace), errors on bad input.
+# Cross-checks every trace with the independent Python implementation of the rules.
+# Usage: test_cli.sh path/to/mrta [path/to/shared]
+set -uo pipefail
+mrta=$1
+shared=${2:-}
+here=$(cd "$(dirname "$0")" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fails=0
+passes=0
+ok() { passes=$((passes + 1)); }
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+expect_ok() { local what=$1; shift; if "$@" >"$work/out" 2>"$work/err"; then ok; else fail "$what: exit $? $(cat "$work/err")"; fi; }
+# expect_error WHAT PATTERN CMD...: exit != 0 and stderr matches PATTERN on one line
+expect_error() {
+  local what=$1 pattern=$2; shift 2
+  if "$@" >"$work/out" 2>"$work/err"; then fail "$what: exit 0"; return; fi
+  if grep -q -- "$pattern" "$work/err" && [ "$(grep -c . "$work/err")" -le 3 ]; then ok; else fail "$what: stderr was: $(cat "$work/err")"; fi
+}
+policies=(random feas-rnd edf nearest slack)
+pargs=(); for p in "${policies[@]}"; do pargs+=(--policy "$p"); done
+
+# --help on every subcommand
+for sub in gen eval replay bench "bench sim"; do expect_ok "help $sub" $mrta $sub --help; done
+
+# gen: every generator, determinism
+for g in paper authors flood; do
+  expect_ok "gen $g" $mrta gen --generator $g --tasks 60 --robots 6 --count 5 --seed 3 -o "$work/$g.jsonl"
+  [ "$(wc -l < "$work/$g.jsonl")" -eq 5 ] && ok || fail "gen $g: expected 5 lines"
+done
+$mrta gen -g paper -n 60 -r 6 -c 5 -s 3 -o "$work/again.jsonl" 2>/dev/null
+cmp -s "$work/paper.jsonl" "$work/again.jsonl" && ok || fail "gen is not deterministic"
+expect_ok "gen one json" $mrta gen -g flood -n 30 -c 1 -o "$work/one.json"
+
+# eval + replay, both rule sets, with and without --robots; Python cross-check
+for rules in paper authors-code; do
+  for g in paper flood; do
+    expect_ok "eval $g $rules" $mrta eval "${pargs[@]}" --data "$work/$g.jsonl" --rules $rules --robots 4 --trace "$work/t-$g-$rules.jsonl"
+    [ "$(grep -c '^| ' "$work/out")" -eq 6 ] && ok || fail "eval $g $rules: expected a header and 5 rows: $(cat "$work/out")"
+    expect_ok "replay $g $rules" $mrta replay --data "$work/$g.jsonl" --trace "$work/t-$g-$rules.jsonl"
+    grep -q "25 exact, 0 with errors" "$work/out" && ok || fail "replay $g $rules: $(cat "$work/out")"
+    expect_ok "python check $g $rules" python3 "$here/../tools/check_traces.py" --data "$work/$g.jsonl" --trace "$work/t-$g-$rules.jsonl"
+  done
+done
+
+# a tampered trace is caught: swap the first two decisions' nodes, change a cost
+python3 - "$work/t-paper-paper.jsonl" "$work/bad.jsonl" <<'PY'
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+rows[0]["decisions"][0], rows[0]["decisions"][1] = rows[0]["decisions"][1], rows[0]["decisions"][0]
+rows[1]["cost"] += 0.25
+rows[2]["decisions"].pop()
+open(sys.argv[2], "w").write("".join(json.dumps(r) + "\n" for r in rows))
+PY
+$mrta replay --data "$work/paper.jsonl" --trace "$work/bad.jsonl" >"$work/out" 2>&1
+rc=$?
+[ $rc -ne 0 ] && ok || fail "tampered trace: exit 0"
+grep -q "scenario 1, random): outcome differs: cost" "$work/out" && ok || fail "tampered cost not reported: $(cat "$work/out")"
+grep -q "3 with errors" "$work/out" && ok || fail "tampered trace: $(cat "$work/out")"
+
+# bad input: one-line errors, exit != 0
+printf '{"area":[1,1],"depot":[0.5,0.5],"fleet":{"robots":2,"range":4,"capacity":10,"speed":0},"tasks":[{"x":0.1,"y":0.1,"deadline":0.5}]}\n' > "$work/bad.jsonl"
+expect_error "bad speed" "bad.jsonl:1: fleet.speed: must be > 0" $mrta eval -p edf --data "$work/bad.jsonl"
+expect_error "unknown policy" "unknown policy 'nope'" $mrta eval -p nope --data "$work/paper.jsonl"
+expect_error "bad rules" "paper or authors-code" $mrta eval -p edf --data "$work/paper.jsonl" --rules other
+expect_error "missing file" "" $mrta eval -p edf --data "$work/none.jsonl"
+expect_error "bad generator" "" $mrta gen -g nope -o "$work/x.jsonl"
+expect_error "one json, many scenarios" "holds one scenario" $mrta gen -c 2 -o "$work/two.json"
+expect_error "no subcommand" "" $mrta
+
+# The authors' 200-task set (when ../shared is present): EDF at about 99.99 %, 97/100.
+if [ -n "$shared" ] && [ -f "$shared/data/authors/tasks200.jsonl" ]; then
+  expect_ok "eval authors 200" $mrta eval -p edf --data "$shared/data/authors/tasks200.jsonl" --trace "$work/a200.jsonl"
+  grep -q "| edf  .*99.98.*97/100" "$work/out" && ok || fail "EDF on tasks200: $(cat "$work/out")"
+  expect_ok "replay authors 200" $mrta replay --data "$shared/data/authors/tasks200.jsonl" --trace "$work/a200.jsonl"
+  expect_ok "python check authors 200" python3 "$here/../tools/check_traces.py" --data "$shared/data/authors/tasks200.jsonl" --trace "$work/a200.jsonl"
+else
+  echo "skipped: ../shared/data/authors/tasks200.jsonl not present"
+fi
+
+echo "$passes passed, $fails failed"
+[ $fails -eq 0 ]

@@ -1,0 +1,132 @@
+// Generators: the authors' test sets bit for bit, determinism, and the flood distribution.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "../test_support.h"
+#include "mrta/io/scenario_io.h"
+#include "mrta/sim/generators.h"
+
+namespace mrta::sim {
+namespace {
+
+GeneratorSpec Spec(const std::string& generator, int tasks, int count, uint64_t seed = 1234) {
+  GeneratorSpec s;
+  s.generator = generator;
+  s.tasks = tasks;
+  s.count = count;
+  s.seed = seed;
+  return s;
+}
+
+class AuthorsSets : public ::testing::TestWithParam<int> {};
+
+TEST_P(AuthorsSets, RecreatedBitForBit) {
+  const int n = GetParam();
+  MRTA_REQUIRE_SHARED(path, "data/authors/tasks" + std::to_string(n) + ".jsonl");
+  const std::vector<Scenario> generated = Generate(Spec("authors", n, 100));
+  const std::string text = io::ReadFile(path);
+  const io::ScenarioFile file = io::LoadScenarios(path);
+  ASSERT_EQ(file.scenarios.size(), generated.size());
+  size_t start = 0;
+  for (size_t s = 0; s < generated.size(); ++s) {
+    const Scenario& a = generated[s];
+    const Scenario& b = file.scenarios[s];
+    ASSERT_EQ(a.name, b.name);
+    ASSERT_EQ(a.depotX, b.depotX) << "scenario " << s;
+    ASSERT_EQ(a.depotY, b.depotY) << "scenario " << s;
+    ASSERT_EQ(a.tasks.size(), b.tasks.size());
+    for (size_t k = 0; k < a.tasks.size(); ++k) {
+      ASSERT_EQ(a.tasks[k].x, b.tasks[k].x) << "scenario " << s << " task " << k;
+      ASSERT_EQ(a.tasks[k].y, b.tasks[k].y) << "scenario " << s << " task " << k;
+      ASSERT_EQ(a.tasks[k].deadlineH, b.tasks[k].deadlineH) << "scenario " << s << " task " << k;
+    }
+    // And the text: our writer reproduces each line byte for byte.
+    const size_t end = text.find('\n', start);
+    ASSERT_EQ(io::ScenarioToJson(a), text.substr(start, end - start)) << "line " << s + 1;
+    start = end + 1;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Generators, AuthorsSets, ::testing::Values(50, 100, 200, 500));
+
+TEST(Generators, AuthorsDefaultsMatchTheTestSets) {
+  const std::vector<Scenario> g = Generate(Spec("authors", 50, 2));
+  EXPECT_EQ(g[0].name, "authors-50-000");
+  EXPECT_EQ(g[0].fleet.robots, 20);
+  EXPECT_EQ(g[0].fleet.rangeKm, 4.0);
+  EXPECT_EQ(g[0].fleet.capacity, 10);
+  EXPECT_EQ(g[0].fleet.speedKmh, 10.0);
+  // numpy: np.random.seed(1234); np.random.rand() == 0.1915194503788923
+  EXPECT_EQ(g[0].depotX, 0.1915194503788923);
+}
+
+TEST(Generators, PaperIsDeterministicPerScenario) {
+  const auto a = Generate(Spec("paper", 30, 5, 7));
+  const auto b = Generate(Spec("paper", 30, 2, 7));
+  const auto c = Generate(Spec("paper", 30, 2, 8));
+  EXPECT_EQ(io::ScenarioToJson(a[1]), io::ScenarioToJson(b[1]));
+  EXPECT_NE(io::ScenarioToJson(a[1]), io::ScenarioToJson(c[1]));
+  for (const Scenario& s : a) {
+    EXPECT_FALSE(HasErrors(Validate(s)));
+    for (const Task& t : s.tasks) {
+      EXPECT_GE(t.deadlineH, 0.1);
+      EXPECT_LT(t.deadlineH, 1.0);
+    }
+  }
+}
+
+TEST(Generators, ScaleToTheAreaAndFleet) {
+  GeneratorSpec spec = Spec("paper", 50, 3);
+  spec.widthKm = 2.0;
+  spec.heightKm = 0.5;
+  spec.fleet.robots = 7;
+  bool wide = false;
+  for (const Scenario& s : Generate(spec)) {
+    EXPECT_EQ(s.fleet.robots, 7);
+    EXPECT_FALSE(HasErrors(Validate(s)));
+    for (const Task& t : s.tasks) wide |= t.x > 1.0;
+  }
+  EXPECT_TRUE(wide);
+}
+
+double MeanNearestNeighbourKm(const Scenario& s) {
+  double sum = 0;
+  for (size_t i = 0; i < s.tasks.size(); ++i) {
+    double best = 1e9;
+    for (size_t j = 0; j < s.tasks.size(); ++j) {
+      if (i == j) continue;
+      best = std::min(best, std::hypot(s.tasks[i].x - s.tasks[j].x, s.tasks[i].y - s.tasks[j].y));
+    }
+    sum += best;
+  }
+  return sum / s.tasks.size();
+}
+
+TEST(Generators, FloodIsClusteredValidAndServable) {
+  const auto flood = Generate(Spec("flood", 200, 10, 3));
+  const auto paper = Generate(Spec("paper", 200, 10, 3));
+  double floodNn = 0, paperNn = 0;
+  for (size_t i = 0; i < flood.size(); ++i) {
+    const std::vector<ScenarioIssue> issues = Validate(flood[i]);
+    EXPECT_TRUE(issues.empty()) << flood[i].name << ": " << issues[0].field << " " << issues[0].message;
+    for (const Task& t : flood[i].tasks) {
+      EXPECT_GE(t.deadlineH, 0.1);
+      EXPECT_LT(t.deadlineH, 1.0);
+    }
+    floodNn += MeanNearestNeighbourKm(flood[i]);
+    paperNn += MeanNearestNeighbourKm(paper[i]);
+  }
+  // Victims live in neighbourhoods: much closer to each other than uniform points.
+  EXPECT_LT(floodNn, 0.7 * paperNn);
+  EXPECT_EQ(io::ScenarioToJson(flood[4]), io::ScenarioToJson(Generate(Spec("flood", 200, 5, 3))[4]));
+}
+
+TEST(Generators, RejectBadSpecs) {
+  EXPECT_THROW(Generate(Spec("nope", 10, 1)), std::invalid_argument);
+  EXPECT_THROW(Generate(Spec("paper", 0, 1)), std::invalid_argument);
+  EXPECT_THROW(Generate(Spec("paper", 10, 0)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace mrta::sim
