@@ -17,7 +17,8 @@ void MissionBatch::Reset() {
 }
 
 void MissionBatch::Step(const int* actions) {
-  for (size_t b = 0; b < m_missions.size(); ++b) {
+  const size_t size = m_missions.size();
+  for (size_t b = 0; b < size; ++b) {
     Mission& m = m_missions[b];
     if (m.Done()) continue;
     m.Step(actions[b]);

@@ -18,12 +18,13 @@ namespace {
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__EMSCRIPTEN__)
 __attribute__((target_clones("avx512f", "avx2", "default")))
 #endif
-void NeedKm(const double* __restrict ax, const double* __restrict ay,
-            const double* __restrict ah, double cx, double cy, size_t count,
+void NeedKm(const int* __restrict nodes, const double* __restrict x, const double* __restrict y,
+            const double* __restrict home, double cx, double cy, size_t count,
             double* __restrict need) {
   for (size_t i = 0; i < count; ++i) {
-    const double dx = ax[i] - cx, dy = ay[i] - cy;
-    need[i] = std::sqrt(dx * dx + dy * dy) + ah[i];
+    const int k = nodes[i];
+    const double dx = x[k] - cx, dy = y[k] - cy;
+    need[i] = std::sqrt(dx * dx + dy * dy) + home[k];
   }
 }
 
@@ -54,6 +55,11 @@ Problem::Problem(Scenario scenario, RuleSet rules)
     // can never be served. Same expression as the feasibility check from the depot.
     m_servable[k] = m_scenario.fleet.rangeKm >= m_home[k] + m_home[k];
   }
+  for (int k = 1; k <= n; ++k) {
+    if (m_servable[k]) m_byDeadline.push_back(k);
+  }
+  std::stable_sort(m_byDeadline.begin(), m_byDeadline.end(),
+                   [&](int a, int b) { return m_deadline[a] < m_deadline[b]; });
   // Bound on d(node, k) + d(k, depot) over all tasks k, for the simulator's shortcut:
   // the farthest task from each node plus the farthest task from the depot (triangle
   // bound d(node, depot) + max home instead of the O(N^2) scan for very large N). A
@@ -102,29 +108,24 @@ void Mission::Reset() {
   m_taskState.assign(n + 1, TaskState::kUnvisited);
   m_taskRobot.assign(n + 1, -1);
   m_taskTimeH.assign(n + 1, 0.0);
-  m_active.clear();
-  m_activeX.clear();
-  m_activeY.clear();
-  m_activeHome.clear();
-  m_active.reserve(n);
-  m_activeX.reserve(n);
-  m_activeY.reserve(n);
-  m_activeHome.reserve(n);
-  m_scratch.assign(n, 0.0);
-  m_nextExpiryH = -std::numeric_limits<double>::infinity();  // prune at the first event
+  // The active list starts with the depot (node 0) as a sentinel, so that a span of it
+  // is the feasible list when every active task is feasible and the depot is too.
+  m_active.assign(1, 0);
+  m_active.reserve(n + 1);
+  m_scratch.assign(n + 1, 0.0);
+  m_expiryCursor = 0;
   for (int k = 1; k <= n; ++k) {
     if (p.Servable(k)) {
       m_active.push_back(k);
-      m_activeX.push_back(p.X(k));
-      m_activeY.push_back(p.Y(k));
-      m_activeHome.push_back(p.HomeKm(k));
     } else {
       // Feasible actions: never servable, counts as missed from the start.
       m_taskState[k] = TaskState::kMissed;
     }
   }
   m_mask.assign(n + 1, 0);
+  m_maskTasks = MaskTasks::kNone;
   m_feasible.assign(n + 1, 0);
+  m_feasibleInActive = false;
   m_feasibleFirst = m_feasibleEnd = 0;
   // Each depot decision but the robots' first is followed by a task decision (no idling
   // at the depot), so a mission has at most 2N + R decisions: no growth while stepping.
@@ -145,9 +146,13 @@ void Mission::Advance() {
   // Decision events: the robot with the earliest arrival decides; ties go to the lowest index.
   const double* arrival = m_arrivalH.data();
   const int robots = static_cast<int>(m_arrivalH.size());
+  // Branch-free scan (the comparisons are unpredictable): strict < keeps the lowest index.
   int next = 0;
+  double earliest = arrival[0];
   for (int r = 1; r < robots; ++r) {
-    if (arrival[r] < arrival[next]) next = r;
+    const bool earlier = arrival[r] < earliest;
+    earliest = earlier ? arrival[r] : earliest;
+    next = earlier ? r : next;
   }
   m_robot = next;
   m_nowH = arrival[next];
@@ -171,95 +176,86 @@ void Mission::Advance() {
   // here, missed at their deadline (checked only once `now` reaches the earliest
   // active deadline). The list stays in ascending node order.
   const bool paper = p.rules() == RuleSet::kPaper;
-  if (paper && !(m_nextExpiryH > m_nowH)) PruneExpired();
+  if (paper) PruneExpired();
 
   const RobotState& rs = m_robots[next];
   const int cur = rs.node;
+  // Invariant: mask[k] == 0 for every task not in the active list (cleared when it
+  // leaves), so only the active tasks and the depot are written here.
   uint8_t* __restrict mask = m_mask.data();
-  int* __restrict list = m_feasible.data();  // N + 1 slots: [0] the depot, then tasks
-  for (size_t i = m_feasibleFirst; i < m_feasibleEnd; ++i) mask[list[i]] = 0;
-  const size_t count = m_active.size();
+  const int* __restrict active = m_active.data();  // [0] is the depot sentinel
+  const size_t count = m_active.size() - 1;
 
   // End of the mission: the first decision event at which no task is active
   // (authors-code: every task visited, i.e. no unvisited task left).
   if (count == 0) {
+    mask[0] = 0;
+    m_feasibleInActive = false;
     m_feasibleFirst = m_feasibleEnd = 0;
     Finish();
     return;
   }
 
   size_t n = 0;
-  if (rs.load >= 1) {
-    // range >= d(cur, k) + d(k, depot). Shortcut: with range for the farthest task from
-    // here every active task is feasible, as for most decisions early in a tour.
-    // Otherwise one vectorised pass over the packed coordinates, then a branch-free append.
-    const double range = rs.rangeKm;
-    const int* __restrict active = m_active.data();
-    int* __restrict out = list + 1;
-    if (range >= p.ReachAllKm(cur)) {
-      for (size_t i = 0; i < count; ++i) {
-        out[i] = active[i];
-        mask[active[i]] = 1;
-      }
-      n = count;
-    } else {
-      double* __restrict need = m_scratch.data();
-      NeedKm(m_activeX.data(), m_activeY.data(), m_activeHome.data(), p.X(cur), p.Y(cur), count, need);
-      for (size_t i = 0; i < count; ++i) {
-        const int k = active[i];
-        const uint8_t ok = range >= need[i];
-        out[n] = k;
-        mask[k] = ok;
-        n += ok;
-      }
+  const double range = rs.rangeKm;
+  // m_maskTasks remembers when the task part of the mask is uniform, so that a run of
+  // such decisions rewrites nothing.
+  if (rs.load < 1) {
+    if (m_maskTasks != MaskTasks::kNone) {
+      for (size_t i = 1; i <= count; ++i) mask[active[i]] = 0;
+      m_maskTasks = MaskTasks::kNone;
     }
+    m_feasibleInActive = false;
+  } else if (range >= p.ReachAllKm(cur)) {
+    // range >= d(cur, k) + d(k, depot) holds for every task: with range for the farthest
+    // task from here, as for most decisions early in a tour. The active list is the list.
+    if (m_maskTasks != MaskTasks::kAll) {
+      for (size_t i = 1; i <= count; ++i) mask[active[i]] = 1;
+      m_maskTasks = MaskTasks::kAll;
+    }
+    n = count;
+    m_feasibleInActive = true;
+  } else {
+    m_maskTasks = MaskTasks::kMixed;
+    // One vectorised pass over the packed coordinates, then a branch-free append.
+    double* __restrict need = m_scratch.data();
+    NeedKm(active + 1, p.Xs(), p.Ys(), p.HomesKm(), p.X(cur), p.Y(cur), count, need);
+    int* __restrict out = m_feasible.data() + 1;  // [0] is always the depot
+    for (size_t i = 0; i < count; ++i) {
+      const int k = active[i + 1];
+      const uint8_t ok = range >= need[i];
+      out[n] = k;
+      mask[k] = ok;
+      n += ok;
+    }
+    m_feasibleInActive = false;
   }
 
   // The depot is feasible unless the robot is at the depot and some task is feasible.
-  list[0] = 0;
   m_feasibleEnd = n + 1;
-  if (cur == 0 && n > 0) {
-    m_feasibleFirst = 1;
-  } else {
-    m_feasibleFirst = 0;
-    mask[0] = 1;
-  }
+  const bool depot = !(cur == 0 && n > 0);
+  m_feasibleFirst = depot ? 0 : 1;
+  mask[0] = depot;
 }
 
 void Mission::PruneExpired() {
+  // Walks the tasks in deadline order up to now; those still active expire (missed).
   const Problem& p = *m_problem;
-  size_t kept = 0;
-  double nextExpiry = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < m_active.size(); ++i) {
-    const int k = m_active[i];
-    const double deadline = p.DeadlineH(k);
-    if (!(deadline > m_nowH)) {
-      m_taskState[k] = TaskState::kMissed;
-      m_taskTimeH[k] = deadline;
-      continue;
-    }
-    nextExpiry = std::min(nextExpiry, deadline);
-    m_active[kept] = k;
-    m_activeX[kept] = m_activeX[i];
-    m_activeY[kept] = m_activeY[i];
-    m_activeHome[kept] = m_activeHome[i];
-    ++kept;
+  const std::vector<int>& order = p.ByDeadline();
+  while (m_expiryCursor < order.size() && !(p.DeadlineH(order[m_expiryCursor]) > m_nowH)) {
+    const int k = order[m_expiryCursor++];
+    if (m_taskRobot[k] >= 0) continue;  // visited before its deadline
+    m_taskState[k] = TaskState::kMissed;
+    m_taskTimeH[k] = p.DeadlineH(k);
+    RemoveActive(k);
   }
-  m_active.resize(kept);
-  m_activeX.resize(kept);
-  m_activeY.resize(kept);
-  m_activeHome.resize(kept);
-  m_nextExpiryH = nextExpiry;
 }
 
 void Mission::RemoveActive(int node) {
-  auto it = std::lower_bound(m_active.begin(), m_active.end(), node);
+  auto it = std::lower_bound(m_active.begin() + 1, m_active.end(), node);
   if (it == m_active.end() || *it != node) return;
-  const std::ptrdiff_t i = it - m_active.begin();
   m_active.erase(it);
-  m_activeX.erase(m_activeX.begin() + i);
-  m_activeY.erase(m_activeY.begin() + i);
-  m_activeHome.erase(m_activeHome.begin() + i);
+  m_mask[node] = 0;
 }
 
 void Mission::Finish() {
@@ -307,7 +303,11 @@ void Mission::Step(int node) {
     // The chosen node is assigned at once: no other robot can choose it.
     RemoveActive(node);
   }
-  m_decisions.push_back(Decision{m_robot, node, m_nowH, arrival});
+  Decision& d = m_decisions.emplace_back();  // fields written in place (no temporary)
+  d.robot = m_robot;
+  d.node = node;
+  d.timeH = m_nowH;
+  d.arrivalH = arrival;
   rs.node = node;
   rs.arrivalH = arrival;
   m_arrivalH[m_robot] = arrival;

@@ -43,6 +43,12 @@ class Problem {
   /// A range (km) from which a robot at `node` can reach any task and still fly home:
   /// an upper bound on d(node, k) + d(k, depot) over all tasks, with a rounding margin.
   double ReachAllKm(int node) const { return m_reachAllKm[node]; }
+  /// Packed node arrays (index = node): x, y in km, distance to the depot in km.
+  const double* Xs() const { return m_x.data(); }
+  const double* Ys() const { return m_y.data(); }
+  const double* HomesKm() const { return m_home.data(); }
+  /// The servable tasks in order of deadline (ties by node index).
+  const std::vector<int>& ByDeadline() const { return m_byDeadline; }
 
  private:
   Scenario m_scenario;
@@ -50,6 +56,7 @@ class Problem {
   std::vector<double> m_x, m_y, m_deadline, m_home, m_reachAllKm;
   double m_maxHome = 0.0;
   std::vector<uint8_t> m_servable;
+  std::vector<int> m_byDeadline;
 };
 
 /// State of one task. A visited task's outcome is known at the decision (rules:
@@ -127,7 +134,8 @@ class Mission {
   std::string WhyInfeasible(int node) const;
   /// The feasible nodes in ascending order (depot first when feasible).
   NodeSpan FeasibleNodes() const {
-    return NodeSpan{m_feasible.data() + m_feasibleFirst, m_feasibleEnd - m_feasibleFirst};
+    const int* base = m_feasibleInActive ? m_active.data() : m_feasible.data();
+    return NodeSpan{base + m_feasibleFirst, m_feasibleEnd - m_feasibleFirst};
   }
 
   /// Applies Robot()'s choice and advances to the next decision event (or the end).
@@ -168,14 +176,16 @@ class Mission {
   std::vector<TaskState> m_taskState;
   std::vector<int> m_taskRobot;
   std::vector<double> m_taskTimeH;
-  // Tasks still active (paper) / unvisited (authors-code), ascending, with their
-  // coordinates and distance home packed alongside for the feasibility loop.
+  // The depot, then the tasks still active (paper) / unvisited (authors-code) in ascending
+  // order, with coordinates and distance home packed alongside for the feasibility loop.
   std::vector<int> m_active;
-  std::vector<double> m_activeX, m_activeY, m_activeHome;
   std::vector<double> m_scratch;  // per active task: km needed to reach it and fly home
-  double m_nextExpiryH = 0.0;     // earliest deadline among active tasks (paper)
-  std::vector<uint8_t> m_mask;
-  std::vector<int> m_feasible;     // N + 1 slots; the feasible nodes are [first, end)
+  size_t m_expiryCursor = 0;       // tasks of ByDeadline() before it have expired or been visited
+  std::vector<uint8_t> m_mask;     // 0 for every task not active (cleared when it leaves)
+  enum class MaskTasks : uint8_t { kNone, kAll, kMixed };
+  MaskTasks m_maskTasks = MaskTasks::kNone;  // the active tasks' mask entries: all 0, all 1, mixed
+  std::vector<int> m_feasible;     // N + 1 slots: the depot, then the feasible tasks
+  bool m_feasibleInActive = false; // the feasible nodes are m_active[first, end), else m_feasible's
   size_t m_feasibleFirst = 0, m_feasibleEnd = 0;
   std::vector<Decision> m_decisions;
   int m_robot = 0;
