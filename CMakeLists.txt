@@ -12,14 +12,12 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(MRTA_BUILD_CLI "Build the mrta command line" ON)
 option(MRTA_BUILD_TESTS "Build the GoogleTest suites" ON)
-option(MRTA_BUILD_BENCH "Build the benchmark command" ON)
 set(MRTA_WASM_DIR "" CACHE PATH "Build directory of the Emscripten build (enables the web smoke tests)")
 
 if(EMSCRIPTEN)
   # The web build is the inference-only core: no CLI, no GoogleTest, no LibTorch.
   set(MRTA_BUILD_CLI OFF)
   set(MRTA_BUILD_TESTS OFF)
-  set(MRTA_BUILD_BENCH OFF)
 endif()
 
 # Identical arithmetic natively and in WebAssembly: no fused multiply-add contraction.
