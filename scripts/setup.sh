@@ -6,6 +6,8 @@ set -euo pipefail
 packages=(
   # build
   build-essential cmake ninja-build pkg-config
+  # test scripts (the independent rules checker, trace tampering)
+  python3
   # sim/ and the mrta command line
   nlohmann-json3-dev libcli11-dev
   # tests and benchmarks
