@@ -1,6 +1,7 @@
 # mrta_sim: the simulator, generators, classical policies. Standard library only.
 add_library(mrta_sim
   src/scenario.cpp
+  src/files.cpp
   src/rng.cpp
   src/mission.cpp
   src/batch.cpp

@@ -6,6 +6,7 @@
 #include "cli/common.h"
 #include "cli/progress.h"
 #include "mrta/io/scenario_io.h"
+#include "mrta/sim/files.h"
 #include "mrta/io/trace_io.h"
 #include "mrta/sim/evaluate.h"
 
@@ -41,7 +42,7 @@ void RegisterEval(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("eval", "Evaluate policies on a dataset");
   cmd->add_option("--policy,-p", opt->policies, "policy (repeatable): " + PolicyHelp())->required();
   cmd->add_option("--data,-d", opt->data, "scenario file (.jsonl or .json)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--robots,-r", opt->robots, "override every scenario's fleet size")->check(CLI::Range(1, 100000));
+  cmd->add_option("--robots,-r", opt->robots, "override every scenario's fleet size")->check(CLI::Range(1, sim::kMaxRobots));
   cmd->add_option("--rules", opt->rules, "paper | authors-code")->capture_default_str();
   cmd->add_option("--trace", opt->trace, "write the decisions of every mission (JSON Lines)");
   cmd->add_option("--seed", opt->seed, "seed of the stochastic policies")->capture_default_str();
@@ -57,7 +58,8 @@ void RegisterEval(CLI::App& app) {
     for (const auto& policy : policies) {
       ProgressBar bar(policy->Name(), static_cast<int>(d.problems.size()));
       const std::vector<sim::MissionRecord> records = sim::EvaluatePolicy(
-          d.problems, *policy, opt->seed, opt->threads, [&](int done, int) { bar.Update(done); });
+          d.problems, *policy, opt->seed, opt->threads, !opt->trace.empty(),
+          [&](int done, int) { bar.Update(done); });
       bar.Finish();
       const sim::Summary s = sim::Summarize(records);
       std::printf("| %-10s | %10.5f | %11.5f | %12.3f | %4d/%-4d | %11.3f | %9.1f | %10.3f |\n",
@@ -80,7 +82,7 @@ void RegisterEval(CLI::App& app) {
       }
     }
     if (!opt->trace.empty()) {
-      io::WriteFileAtomic(opt->trace, traces);
+      sim::WriteFileAtomic(opt->trace, traces);
       std::fprintf(stderr, "mrta eval: wrote traces to %s\n", opt->trace.c_str());
     }
   });

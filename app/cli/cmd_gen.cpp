@@ -15,8 +15,8 @@ void RegisterGen(CLI::App& app) {
   cmd->add_option("--generator,-g", spec->generator, "paper | authors | flood")
       ->check(CLI::IsMember({"paper", "authors", "flood"}))
       ->capture_default_str();
-  cmd->add_option("--tasks,-n", spec->tasks, "tasks per scenario")->check(CLI::Range(1, 1000000))->capture_default_str();
-  cmd->add_option("--robots,-r", spec->fleet.robots, "UAVs")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--tasks,-n", spec->tasks, "tasks per scenario")->check(CLI::Range(1, sim::kMaxTasks))->capture_default_str();
+  cmd->add_option("--robots,-r", spec->fleet.robots, "UAVs")->check(CLI::Range(1, sim::kMaxRobots))->capture_default_str();
   cmd->add_option("--count,-c", spec->count, "scenarios")->check(CLI::Range(1, 10000000))->capture_default_str();
   cmd->add_option("--seed,-s", spec->seed, "seed (authors: numpy's legacy seed, 1234 = the test sets)")->capture_default_str();
   cmd->add_option("--range", spec->fleet.rangeKm, "ferry range per tour, km")->check(CLI::PositiveNumber)->capture_default_str();
@@ -26,6 +26,13 @@ void RegisterGen(CLI::App& app) {
   cmd->add_option("--height", spec->heightKm, "area height, km")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("-o,--out", *out, "output file (.jsonl for a dataset, .json for one scenario)")->required();
   cmd->callback([spec, out]() {
+    constexpr double kMaxTotalTasks = 5e7;  // about 1.2 GB of scenarios in memory
+    if (static_cast<double>(spec->tasks) * spec->count > kMaxTotalTasks) {
+      throw std::invalid_argument("--tasks x --count is at most 5e7 per file; write several files");
+    }
+    if (spec->generator == "authors" && spec->seed > 0xFFFFFFFFull) {
+      throw std::invalid_argument("--seed for the authors generator is numpy's 32-bit seed (< 2^32)");
+    }
     const std::vector<sim::Scenario> scenarios = sim::Generate(*spec);
     io::SaveScenarios(*out, scenarios);
     std::fprintf(stderr, "mrta gen: wrote %zu %s scenarios (%d tasks, %d UAVs) to %s\n",

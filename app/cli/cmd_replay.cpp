@@ -18,7 +18,7 @@ struct ReplayOptions {
   std::string trace;
   int robots = 0;
   std::string rules;
-  double tolerance = 1e-9;
+  double tolerance = 0.0;
 };
 
 /// Replays one trace line; returns the problems found ("" = exact replay).
@@ -72,7 +72,8 @@ void RegisterReplay(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("replay", "Re-simulate decision traces and check them against the rules");
   cmd->add_option("--data,-d", opt->data, "the scenario file the traces were flown on")->required()->check(CLI::ExistingFile);
   cmd->add_option("--trace,-t", opt->trace, "trace file written by mrta eval --trace")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--robots,-r", opt->robots, "fleet size (default: the trace's \"robots\", else the file's)");
+  cmd->add_option("--robots,-r", opt->robots, "fleet size (default: the trace's \"robots\", else the file's)")
+      ->check(CLI::Range(1, sim::kMaxRobots));
   cmd->add_option("--rules", opt->rules, "rule set (default: the trace's \"rules\", else paper)");
   cmd->add_option("--tolerance", opt->tolerance, "allowed difference in distance (relative) and cost")->capture_default_str();
   cmd->callback([opt]() {
@@ -91,13 +92,24 @@ void RegisterReplay(CLI::App& app) {
         ++bad;
         continue;
       }
-      const sim::RuleSet rules =
-          ParseRules(!opt->rules.empty() ? opt->rules : !t.rules.empty() ? t.rules : "paper");
+      const std::string ruleText = !opt->rules.empty() ? opt->rules : !t.rules.empty() ? t.rules : "paper";
+      sim::RuleSet rules;
+      if (!sim::ParseRuleSet(ruleText, &rules)) {
+        std::printf("%s: rules '%s' is not paper or authors-code\n", where.c_str(), ruleText.c_str());
+        ++bad;
+        continue;
+      }
       sim::Scenario s = file.scenarios[t.scenario];
       if (opt->robots > 0) {
         s.fleet.robots = opt->robots;
       } else if (t.robots > 0) {
         s.fleet.robots = t.robots;
+      }
+      if (!t.name.empty() && t.name != s.name) {
+        std::printf("%s: the trace names scenario '%s', the data's scenario %d is '%s'\n", where.c_str(),
+                    t.name.c_str(), t.scenario, s.name.c_str());
+        ++bad;
+        continue;
       }
       auto& problem = cache[{t.scenario, s.fleet.robots, static_cast<int>(rules)}];
       if (!problem) problem = std::make_shared<const sim::Problem>(std::move(s), rules);

@@ -11,14 +11,14 @@ namespace mrta::sim {
 
 Outcome FlyMission(Mission& mission, Policy& policy, Rng& rng) {
   mission.Reset();
-  policy.Begin(mission);
+  policy.Begin(mission, rng);
   while (!mission.Done()) mission.Step(policy.Choose(mission, rng));
   return mission.Result();
 }
 
 std::vector<MissionRecord> EvaluatePolicy(
     const std::vector<std::shared_ptr<const Problem>>& problems, const Policy& policy,
-    uint64_t seed, int threads, const std::function<void(int, int)>& progress) {
+    uint64_t seed, int threads, bool keepDecisions, const std::function<void(int, int)>& progress) {
   const int total = static_cast<int>(problems.size());
   std::vector<MissionRecord> records(total);
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -37,7 +37,7 @@ std::vector<MissionRecord> EvaluatePolicy(
         records[i].outcome = FlyMission(mission, *mine, rng);
         const auto t1 = std::chrono::steady_clock::now();
         records[i].wallMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
-        records[i].decisions = mission.Decisions();
+        if (keepDecisions) records[i].decisions = mission.Decisions();
       } catch (...) {
         std::lock_guard<std::mutex> lock(failureMutex);
         if (!failure) failure = std::current_exception();

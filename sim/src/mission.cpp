@@ -32,6 +32,11 @@ void NeedKm(const int* __restrict nodes, const double* __restrict x, const doubl
 
 Problem::Problem(Scenario scenario, RuleSet rules)
     : m_scenario(std::move(scenario)), m_rules(rules) {
+  for (const ScenarioIssue& issue : Validate(m_scenario)) {
+    if (issue.severity == ScenarioIssue::Severity::kError) {
+      throw std::invalid_argument("invalid scenario: " + issue.field + ": " + issue.message);
+    }
+  }
   const int n = m_scenario.NumTasks();
   m_x.resize(n + 1);
   m_y.resize(n + 1);
@@ -53,7 +58,7 @@ Problem::Problem(Scenario scenario, RuleSet rules)
     if (k > 0) m_maxHome = std::max(m_maxHome, m_home[k]);
     // Feasible actions: a task whose round trip from the depot exceeds the full range
     // can never be served. Same expression as the feasibility check from the depot.
-    m_servable[k] = m_scenario.fleet.rangeKm >= m_home[k] + m_home[k];
+    m_servable[k] = ServableFromDepot(m_scenario.fleet.rangeKm, m_home[k]);
   }
   for (int k = 1; k <= n; ++k) {
     if (m_servable[k]) m_byDeadline.push_back(k);
@@ -61,19 +66,19 @@ Problem::Problem(Scenario scenario, RuleSet rules)
   std::stable_sort(m_byDeadline.begin(), m_byDeadline.end(),
                    [&](int a, int b) { return m_deadline[a] < m_deadline[b]; });
   // Bound on d(node, k) + d(k, depot) over all tasks k, for the simulator's shortcut:
-  // the farthest task from each node plus the farthest task from the depot (triangle
-  // bound d(node, depot) + max home instead of the O(N^2) scan for very large N). A
-  // margin covers rounding, so range >= bound implies every exact check passes.
+  // the farthest corner of the tasks' bounding box from the node (no task is farther)
+  // plus the farthest task from the depot. O(N); a margin covers rounding, so
+  // range >= bound implies every exact check passes.
+  double minX = m_x[0], maxX = m_x[0], minY = m_y[0], maxY = m_y[0];
+  for (int k = 1; k <= n; ++k) {
+    minX = std::min(minX, m_x[k]), maxX = std::max(maxX, m_x[k]);
+    minY = std::min(minY, m_y[k]), maxY = std::max(maxY, m_y[k]);
+  }
   m_reachAllKm.resize(n + 1);
-  constexpr int kExactScanMaxTasks = 4096;
   for (int a = 0; a <= n; ++a) {
-    double far = 0.0;
-    if (n <= kExactScanMaxTasks) {
-      for (int k = 1; k <= n; ++k) far = std::max(far, Dist(a, k));
-    } else {
-      far = m_home[a] + m_maxHome;
-    }
-    const double bound = far + m_maxHome;
+    const double dx = std::max(m_x[a] - minX, maxX - m_x[a]);
+    const double dy = std::max(m_y[a] - minY, maxY - m_y[a]);
+    const double bound = std::sqrt(dx * dx + dy * dy) + m_maxHome;
     m_reachAllKm[a] = bound + 1e-9 * std::max(1.0, bound);
   }
 }

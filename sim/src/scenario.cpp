@@ -75,6 +75,9 @@ std::vector<ScenarioIssue> Validate(const Scenario& s) {
   finitePositive("fleet.speed", s.fleet.speedKmh);
 
   if (s.tasks.empty()) error("tasks", "a scenario needs at least one task");
+  if (s.tasks.size() > static_cast<size_t>(kMaxTasks)) {
+    error("tasks", "at most " + std::to_string(kMaxTasks) + " tasks, got " + std::to_string(s.tasks.size()));
+  }
   for (size_t i = 0; i < s.tasks.size(); ++i) {
     const Task& t = s.tasks[i];
     const std::string at = "tasks[" + std::to_string(i) + "]";
@@ -85,10 +88,9 @@ std::vector<ScenarioIssue> Validate(const Scenario& s) {
       error(at + ".deadline", "must be > 0 hours, got " + Num(t.deadlineH));
     }
     if (posOk && depotOk && rangeOk) {
-      // Same expression as Problem::Servable.
       const double dx = t.x - s.depotX, dy = t.y - s.depotY;
       const double home = std::sqrt(dx * dx + dy * dy);
-      if (!(s.fleet.rangeKm >= home + home)) {
+      if (!ServableFromDepot(s.fleet.rangeKm, home)) {
         warnings.push_back({ScenarioIssue::Severity::kWarning, at,
                             "round trip from the depot (" + Num(2 * home) +
                                 " km) exceeds the range (" + Num(s.fleet.rangeKm) +

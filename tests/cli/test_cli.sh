@@ -66,10 +66,11 @@ printf '{"area":[1,1],"depot":[0.5,0.5],"fleet":{"robots":2,"range":4,"capacity"
 expect_error "bad speed" "bad.jsonl:1: fleet.speed: must be > 0" $mrta eval -p edf --data "$work/bad.jsonl"
 expect_error "unknown policy" "unknown policy 'nope'" $mrta eval -p nope --data "$work/paper.jsonl"
 expect_error "bad rules" "paper or authors-code" $mrta eval -p edf --data "$work/paper.jsonl" --rules other
-expect_error "missing file" "" $mrta eval -p edf --data "$work/none.jsonl"
-expect_error "bad generator" "" $mrta gen -g nope -o "$work/x.jsonl"
+expect_error "missing file" "none.jsonl" $mrta eval -p edf --data "$work/none.jsonl"
+expect_error "bad generator" "generator" $mrta gen -g nope -o "$work/x.jsonl"
 expect_error "one json, many scenarios" "holds one scenario" $mrta gen -c 2 -o "$work/two.json"
-expect_error "no subcommand" "" $mrta
+expect_error "no subcommand" "subcommand" $mrta
+expect_error "huge fleet in a trace" "robots: must be in 1..100000" $mrta replay --data "$work/paper.jsonl" --trace <(printf '{"scenario":0,"robots":2000000000,"decisions":[],"completed":0,"distance":0,"cost":1}\n')
 
 # The authors' 200-task set (when ../shared is present): EDF at about 99.99 %, 97/100.
 if [ -n "$shared" ] && [ -f "$shared/data/authors/tasks200.jsonl" ]; then

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "mrta/io/scenario_io.h"
+#include "mrta/sim/files.h"
 #include "mrta/io/trace_io.h"
 #include "mrta/sim/generators.h"
 
@@ -136,7 +137,7 @@ TEST(ScenarioIo, SaveAndLoadRoundTripAtomically) {
   EXPECT_EQ(ScenarioToJson(LoadScenarios(one).scenarios[0]), ScenarioToJson(scenarios[1]));
   EXPECT_THROW(SaveScenarios(one, scenarios), std::invalid_argument);
   EXPECT_EQ(ScenarioToJson(LoadScenarios(one).scenarios[0]), ScenarioToJson(scenarios[1]));  // untouched
-  EXPECT_THROW(WriteFileAtomic("/nonexistent-dir/x.json", "{}"), std::runtime_error);
+  EXPECT_THROW(sim::WriteFileAtomic("/nonexistent-dir/x.json", "{}"), std::runtime_error);
 }
 
 TEST(TraceIo, RoundTripAndErrors) {

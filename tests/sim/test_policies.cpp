@@ -61,6 +61,10 @@ TEST(Policies, ResultsDoNotDependOnTheThreadCount) {
     bool anyDiffers = false;
     for (size_t i = 0; i < problems.size(); ++i) {
       ASSERT_EQ(one[i].decisions.size(), two[i].decisions.size());
+      for (size_t k = 0; k < one[i].decisions.size(); ++k) {
+        ASSERT_EQ(one[i].decisions[k].robot, two[i].decisions[k].robot);
+        ASSERT_EQ(one[i].decisions[k].node, two[i].decisions[k].node);
+      }
       EXPECT_EQ(one[i].outcome.distanceKm, two[i].outcome.distanceKm);
       EXPECT_EQ(two[i].outcome.distanceKm, again[i].outcome.distanceKm);
       anyDiffers |= one[i].outcome.distanceKm != other[i].outcome.distanceKm;

@@ -101,7 +101,7 @@ TEST(Rules, RangeCheckIncludesTheFlightHome) {
 }
 
 TEST(Rules, RangeCheckFromTheDepot) {
-  // Round trip 2 * 1.25 = 2.5 > 2: T3 is never servable.
+  // T2 at (0.75, 1): round trip 2 * 1.25 = 2.5 > 2, never servable.
   Mission m = Fly(Make(1, 2.0, 10, {{0, 0.5, 10}, {0.75, 1.0, 10}}));
   EXPECT_FALSE(m.IsFeasible(2));
   EXPECT_EQ(m.TaskOutcome(2), TaskState::kMissed);
@@ -245,6 +245,27 @@ TEST(AuthorsCodeRules, NoFinalLegsAndExpOfDr) {
   EXPECT_DOUBLE_EQ(m.Result().cost, -std::exp(-7.0 / (std::sqrt(2.0) * 3)));
 }
 
+TEST(Rules, CoLocatedTasksAndZeroLengthLegs) {
+  // Two tasks at the same place, one at the depot's location: zero-length legs are legal
+  // and every task is still served once.
+  for (RuleSet rules : {RuleSet::kPaper, RuleSet::kAuthorsCode}) {
+    Mission m = Fly(Make(2, 100, 10, {{0, 0, 10}, {1, 1, 10}, {1, 1, 10}}), rules);
+    int steps = 0;
+    while (!m.Done() && steps++ < 20) {
+      const NodeSpan f = m.FeasibleNodes();
+      m.Step(f[f.size() > 1 ? 1 : 0]);  // the first task when the depot is listed too
+    }
+    ASSERT_TRUE(m.Done());
+    EXPECT_EQ(m.Completed(), 3);
+  }
+}
+
+TEST(Mission, ProblemRejectsInvalidScenarios) {
+  EXPECT_THROW(Problem(Make(0, 100, 10, {{0, 1, 10}}), RuleSet::kPaper), std::invalid_argument);
+  EXPECT_THROW(Problem(Make(1, 100, 0, {{0, 1, 10}}), RuleSet::kPaper), std::invalid_argument);
+  EXPECT_THROW(Problem(Make(1, 100, 10, {}), RuleSet::kPaper), std::invalid_argument);
+}
+
 TEST(Mission, InfeasibleStepThrowsAndChangesNothing) {
   Mission m = Fly(Make(1, 100, 10, {{0, 1, 10}, {0, 2, 10}}));
   EXPECT_THROW(m.Step(7), std::logic_error);
@@ -337,8 +358,13 @@ TEST(Mission, MaskAgreesWithTheRulesOnRandomMissions) {
           anyTask |= feasible;
         }
         ASSERT_EQ(m.IsFeasible(0), !(rs.node == 0 && anyTask));
+        // The feasible list is exactly {k : mask[k]}, ascending.
         const NodeSpan f = m.FeasibleNodes();
-        for (size_t i = 1; i < f.size(); ++i) ASSERT_LT(f[i - 1], f[i]);
+        std::vector<int> expected;
+        for (int k = 0; k <= p.NumTasks(); ++k) {
+          if (m.Mask()[k]) expected.push_back(k);
+        }
+        ASSERT_EQ(std::vector<int>(f.begin(), f.end()), expected);
         m.Step(f[rng.Below(f.size())]);
       }
     }

@@ -1,13 +1,10 @@
 #include "mrta/io/scenario_io.h"
 
-#include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include "json_fields.h"
+#include "mrta/sim/files.h"
 #include "json_write.h"
 
 namespace mrta::io {
@@ -90,12 +87,11 @@ bool IsJsonLines(const std::string& path) {
 }
 
 std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open for reading");
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  if (in.bad()) throw InputError(path + ": read error");
-  return buf.str();
+  try {
+    return sim::ReadWholeFile(path);
+  } catch (const std::runtime_error& e) {
+    throw InputError(e.what());
+  }
 }
 
 ScenarioFile LoadScenarios(const std::string& path) {
@@ -154,23 +150,7 @@ void SaveScenarios(const std::string& path, const std::vector<Scenario>& scenari
     }
     content = ScenarioToJson(scenarios[0]) + "\n";
   }
-  WriteFileAtomic(path, content);
-}
-
-void WriteFileAtomic(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error(path + ": cannot write (" + tmp + ")");
-  const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() &&
-                  std::fflush(f) == 0 && ::fsync(fileno(f)) == 0;
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot rename " + tmp + " into place");
-  }
+  sim::WriteFileAtomic(path, content);
 }
 
 }  // namespace mrta::io

@@ -3,13 +3,14 @@
 #include <nlohmann/json.hpp>
 
 #include "json_fields.h"
+#include "mrta/sim/scenario.h"
 
 namespace mrta::io {
 
 std::string TraceToJson(const TraceRecord& t) {
   nlohmann::ordered_json j;
   j["scenario"] = t.scenario;
-  j["name"] = t.name;
+  j["name"] = t.name.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(t.name);
   j["policy"] = t.policy;
   j["rules"] = t.rules;
   if (t.robots > 0) j["robots"] = t.robots;
@@ -34,7 +35,12 @@ std::vector<TraceRecord> LoadTrace(const std::string& path) {
     if (j.contains("name") && !j["name"].is_null()) t.name = r.String(j["name"], "name");
     if (j.contains("policy")) t.policy = r.String(j["policy"], "policy");
     if (j.contains("rules")) t.rules = r.String(j["rules"], "rules");
-    if (j.contains("robots")) t.robots = r.Int(j["robots"], "robots");
+    if (j.contains("robots")) {
+      t.robots = r.Int(j["robots"], "robots");
+      if (t.robots < 1 || t.robots > sim::kMaxRobots) {
+        r.Fail("robots", "must be in 1.." + std::to_string(sim::kMaxRobots) + ", got " + std::to_string(t.robots));
+      }
+    }
     const nlohmann::json& d = r.Require(j, "decisions", "decisions");
     if (!d.is_array()) r.Fail("decisions", "must be an array of [robot, node] pairs");
     t.decisions.reserve(d.size());

@@ -23,10 +23,12 @@ struct MissionRecord {
 
 /// Runs `policy` on every problem, in parallel over `threads` (0 = hardware) with one
 /// Clone() per thread. Scenario i uses Rng::ForStream(seed, i), so the result does not
-/// depend on the thread count. `progress(done, total)` is called from worker threads.
+/// depend on the thread count. Decisions are kept only if `keepDecisions`.
+/// `progress(done, total)` is called from worker threads.
 std::vector<MissionRecord> EvaluatePolicy(
     const std::vector<std::shared_ptr<const Problem>>& problems, const Policy& policy,
-    uint64_t seed, int threads, const std::function<void(int, int)>& progress = {});
+    uint64_t seed, int threads, bool keepDecisions = true,
+    const std::function<void(int, int)>& progress = {});
 
 /// Summary of a set of outcomes, as in `mrta eval`'s table.
 struct Summary {

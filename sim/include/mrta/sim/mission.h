@@ -20,6 +20,7 @@ namespace mrta::sim {
 /// missions and threads through std::shared_ptr<const Problem>.
 class Problem {
  public:
+  /// Throws std::invalid_argument if Validate(scenario) reports an error.
   Problem(Scenario scenario, RuleSet rules);
 
   const Scenario& scenario() const { return m_scenario; }
@@ -108,6 +109,7 @@ struct Outcome {
 double MissionCost(RuleSet rules, int tasks, int completed, double distanceKm);
 
 /// One mission being flown. Copyable value; holds a shared pointer to its Problem.
+/// (A copy's buffers have no spare capacity: its first steps may allocate.)
 class Mission {
  public:
   explicit Mission(std::shared_ptr<const Problem> problem);
@@ -154,7 +156,8 @@ class Mission {
   TaskState TaskOutcome(int node) const { return m_taskState[node]; }
   /// Robot that visited task `node`, or -1.
   int TaskRobot(int node) const { return m_taskRobot[node]; }
-  /// Arrival time at a visited task, or the deadline of a task that expired unvisited.
+  /// Arrival time at a visited task, the deadline of a task that expired unvisited, 0
+  /// for a task no tour can reach (missed from the start).
   double TaskTimeH(int node) const { return m_taskTimeH[node]; }
 
   int Completed() const { return m_completed; }

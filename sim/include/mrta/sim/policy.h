@@ -18,9 +18,12 @@ class Policy {
   virtual ~Policy() = default;
   /// Display name, e.g. "edf" or "cam:assets/policies/cam.bin".
   virtual std::string Name() const = 0;
-  /// Called once when a mission starts (at t = 0), before the first Choose().
-  /// Network policies encode the scenario here.
-  virtual void Begin(const Mission& mission) { (void)mission; }
+  /// Called once when a mission starts (at t = 0), before the first Choose(), with the
+  /// mission's own random stream. Network policies encode the scenario here.
+  virtual void Begin(const Mission& mission, Rng& rng) {
+    (void)mission;
+    (void)rng;
+  }
   /// Returns a feasible node for mission.Robot(). `rng` is the mission's own stream.
   virtual int Choose(const Mission& mission, Rng& rng) = 0;
   /// An independent copy with the same configuration.

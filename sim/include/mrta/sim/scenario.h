@@ -48,6 +48,8 @@ bool ParseRuleSet(const std::string& text, RuleSet* out);
 
 /// Largest fleet a scenario may have (a sanity bound: memory grows with the fleet).
 constexpr int kMaxRobots = 100000;
+/// Largest number of tasks (a sanity bound: a step costs O(N), a mission O(N^2)).
+constexpr int kMaxTasks = 100000;
 
 /// One problem found by Validate(). `field` is a JSON-style path such as "tasks[3].deadline".
 struct ScenarioIssue {
@@ -62,6 +64,10 @@ struct ScenarioIssue {
 /// warns about tasks whose round trip from the depot exceeds the range (they can never
 /// be served and count as missed from the start). Errors first, then warnings.
 std::vector<ScenarioIssue> Validate(const Scenario& scenario);
+
+/// Rules, feasible actions: can a robot with full range fly from the depot to the task
+/// at `homeKm` from it and back? The one expression used by Validate and the simulator.
+inline bool ServableFromDepot(double rangeKm, double homeKm) { return rangeKm >= homeKm + homeKm; }
 
 /// True if `issues` holds at least one error.
 bool HasErrors(const std::vector<ScenarioIssue>& issues);

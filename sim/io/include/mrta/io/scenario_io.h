@@ -45,8 +45,4 @@ bool IsJsonLines(const std::string& path);
 /// Reads a whole file; throws InputError("PATH: cannot open ...") on failure.
 std::string ReadFile(const std::string& path);
 
-/// Writes `content` to `path` atomically: a temporary file beside it, flushed and
-/// synced, then renamed over `path`. Throws std::runtime_error on failure.
-void WriteFileAtomic(const std::string& path, const std::string& content);
-
 }  // namespace mrta::io
