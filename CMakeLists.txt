@@ -12,12 +12,15 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(MRTA_BUILD_CLI "Build the mrta command line" ON)
 option(MRTA_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(MRTA_WITH_TORCH "Build the LibTorch half (training, mrta init)" ON)
+option(MRTA_NATIVE_ARCH "Compile the inference core for this machine's CPU (AVX2/FMA)" ON)
 set(MRTA_WASM_DIR "" CACHE PATH "Build directory of the Emscripten build (enables the web smoke tests)")
 
 if(EMSCRIPTEN)
   # The web build is the inference-only core: no CLI, no GoogleTest, no LibTorch.
   set(MRTA_BUILD_CLI OFF)
   set(MRTA_BUILD_TESTS OFF)
+  set(MRTA_WITH_TORCH OFF)
 endif()
 
 # Identical arithmetic natively and in WebAssembly: no fused multiply-add contraction.
@@ -25,6 +28,7 @@ endif()
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-math-errno)
 
 add_subdirectory(sim)
+add_subdirectory(model)
 add_subdirectory(web)
 if(MRTA_BUILD_CLI)
   add_subdirectory(app)

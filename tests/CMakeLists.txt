@@ -40,3 +40,12 @@ endif()
 # itself on hand-computed traces first.
 add_test(NAME check_traces_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_check_traces.sh)
 set_tests_properties(check_traces_selftest PROPERTIES LABELS "unit")
+
+# The networks: weight files, Eigen against LibTorch.
+mrta_add_test(test_weights SOURCES model/test_weights.cpp LABELS unit LIBS mrta::infer)
+if(MRTA_WITH_TORCH)
+  find_package(Torch REQUIRED)
+  mrta_add_test(test_parity SOURCES model/test_parity.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})
+  target_include_directories(test_parity PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
+  target_compile_options(test_parity PRIVATE -Wno-unused-parameter)
+endif()

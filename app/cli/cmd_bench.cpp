@@ -3,7 +3,13 @@
 #include <cstdio>
 #include <memory>
 
+#include <unistd.h>
+
 #include "cli/commands.h"
+#include "mrta/infer/timing.h"
+#ifdef MRTA_WITH_TORCH
+#include "mrta/train/init.h"
+#endif
 #include "mrta/sim/batch.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/generators.h"
@@ -79,6 +85,50 @@ void BenchSim(int repeats) {
               rate / 1e6, rate >= 5e6 ? "ok" : "MISSED");
 }
 
+void BenchInfer(int repeats, const std::string& wasmJs) {
+  std::printf("mrta bench infer: single thread, median of %d repeats, 10 of the authors' 200-task scenarios, 20 UAVs,\n"
+              "randomly initialised policies (speed does not depend on the weights)\n", repeats);
+  std::printf("| model | build | encoder per mission | per decision | greedy mission | decisions |\n");
+  std::printf("|-------|-------|--------------------:|-------------:|---------------:|----------:|\n");
+  const auto problems = AuthorsProblems(10, 200, 20);
+  for (const char* kind : {"cam", "am"}) {
+#ifdef MRTA_WITH_TORCH
+    infer::ModelConfig config;
+    infer::ParseModelKind(kind, &config.kind);
+    const infer::WeightFile weights = train::InitialWeights(config, 1);
+    const infer::Network network(weights);
+    const infer::InferTiming t = infer::TimeInference(network, problems, repeats);
+    std::printf("| %-5s | native | %16.1f us | %9.2f us | %11.0f us | %9.1f |\n", kind, t.encodeUs, t.decisionUs,
+                t.missionUs, t.decisions);
+    std::fflush(stdout);
+    if (wasmJs.empty()) continue;
+    // The WebAssembly build of the same measurement, under node.
+    char path[] = "/tmp/mrta-bench-XXXXXX";
+    const int fd = mkstemp(path);
+    if (fd < 0) throw std::runtime_error("cannot create a temporary weight file");
+    close(fd);
+    weights.Write(path);
+    const std::string cmd = "node --no-experimental-fetch '" + wasmJs + "' '" + path + "' " + std::to_string(repeats);
+    std::FILE* pipe = popen(cmd.c_str(), "r");
+    char line[512] = {0};
+    double enc = 0, dec = 0, mis = 0, n = 0;
+    const bool ok = pipe && std::fgets(line, sizeof line, pipe) &&
+                    std::sscanf(line, "encode_us=%lf decision_us=%lf mission_us=%lf decisions=%lf", &enc, &dec, &mis, &n) == 4;
+    if (pipe) pclose(pipe);
+    std::remove(path);
+    if (!ok) {
+      std::printf("| %-5s | wasm  | (node run failed: %s) |\n", kind, line);
+      continue;
+    }
+    std::printf("| %-5s | wasm   | %16.1f us | %9.2f us | %11.0f us | %9.1f |   wasm/native per decision %.2fx\n",
+                kind, enc, dec, mis, n, dec / t.decisionUs);
+#else
+    (void)kind;
+    throw std::runtime_error("bench infer needs LibTorch for its random weights (MRTA_WITH_TORCH=OFF)");
+#endif
+  }
+}
+
 }  // namespace
 
 void RegisterBench(CLI::App& app) {
@@ -88,6 +138,12 @@ void RegisterBench(CLI::App& app) {
   CLI::App* sim = bench->add_subcommand("sim", "Simulator: EDF mission time and batched stepping rate");
   sim->add_option("--repeats", *repeats, "repeats (the median is reported)")->check(CLI::Range(1, 100000))->capture_default_str();
   sim->callback([repeats]() { BenchSim(*repeats); });
+  auto inferRepeats = std::make_shared<int>(5);
+  auto wasm = std::make_shared<std::string>(MRTA_WASM_BENCH);
+  CLI::App* infer = bench->add_subcommand("infer", "CAM and AM inference: encoder, decision and mission time, native and WebAssembly");
+  infer->add_option("--repeats", *inferRepeats, "repeats (the median is reported)")->check(CLI::Range(1, 1000))->capture_default_str();
+  infer->add_option("--wasm", *wasm, "the WebAssembly bench (node script); \"\" to skip")->capture_default_str();
+  infer->callback([inferRepeats, wasm]() { BenchInfer(*inferRepeats, *wasm); });
 }
 
 }  // namespace mrta::cli

@@ -10,6 +10,7 @@ void RegisterGen(CLI::App& app);
 void RegisterEval(CLI::App& app);
 void RegisterReplay(CLI::App& app);
 void RegisterBench(CLI::App& app);
+void RegisterModel(CLI::App& app);
 
 /// Exit code a subcommand asks for (e.g. replay found rule violations); 0 by default.
 int& ExitCode();

@@ -3,12 +3,14 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "mrta/infer/policy.h"
 #include "mrta/io/scenario_io.h"
 
 namespace mrta::cli {
 
 std::unique_ptr<sim::Policy> MakePolicy(const std::string& spec) {
   if (auto p = sim::MakeClassicalPolicy(spec)) return p;
+  if (auto p = infer::MakeNetworkPolicyFromSpec(spec)) return p;
   throw std::invalid_argument("unknown policy '" + spec + "'; expected one of: " + PolicyHelp());
 }
 
@@ -17,7 +19,7 @@ std::string PolicyHelp() {
   for (const std::string& name : sim::ClassicalPolicyNames()) {
     out += (out.empty() ? "" : ", ") + name;
   }
-  return out;
+  return out + ", " + infer::NetworkPolicyHelp();
 }
 
 sim::RuleSet ParseRules(const std::string& text) {

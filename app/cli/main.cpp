@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   mrta::cli::RegisterGen(app);
   mrta::cli::RegisterEval(app);
   mrta::cli::RegisterReplay(app);
+  mrta::cli::RegisterModel(app);
   mrta::cli::RegisterBench(app);
   try {
     app.parse(argc, argv);

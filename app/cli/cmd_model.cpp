@@ -1,0 +1,80 @@
+// mrta init (a randomly initialised policy, LibTorch) and mrta info (what a weight file holds).
+#include <cstdio>
+#include <memory>
+
+#include "cli/commands.h"
+#include "mrta/infer/weights.h"
+#ifdef MRTA_WITH_TORCH
+#include "mrta/train/init.h"
+#endif
+
+namespace mrta::cli {
+
+namespace {
+
+struct InitOptions {
+  std::string model = "cam";
+  std::string context = "paper";
+  infer::ModelConfig config;
+  uint64_t seed = 1;
+  std::string out;
+};
+
+}  // namespace
+
+void RegisterModel(CLI::App& app) {
+  auto opt = std::make_shared<InitOptions>();
+  CLI::App* init = app.add_subcommand("init", "Write a randomly initialised CAM or AM policy");
+  init->add_option("--model", opt->model, "cam | am")->check(CLI::IsMember({"cam", "am"}))->capture_default_str();
+  init->add_option("--context", opt->context, "paper (fixed fleet size) | pooled (any fleet size)")
+      ->check(CLI::IsMember({"paper", "pooled"}))
+      ->capture_default_str();
+  init->add_option("--robots,-r", opt->config.robots, "fleet size of a paper context")->check(CLI::Range(1, 10000))->capture_default_str();
+  init->add_option("--embed", opt->config.embed, "embedding size")->capture_default_str();
+  init->add_option("--heads", opt->config.heads, "attention heads")->capture_default_str();
+  init->add_option("--neighbours,-k", opt->config.neighbours, "CAM: nearest other tasks")->capture_default_str();
+  init->add_option("--layers", opt->config.layers, "AM: encoder layers")->capture_default_str();
+  init->add_option("--feed-forward", opt->config.feedForward, "AM: feed-forward size")->capture_default_str();
+  init->add_option("--seed,-s", opt->seed, "LibTorch seed")->capture_default_str();
+  init->add_option("-o,--out", opt->out, "weight file to write")->required();
+  init->callback([opt]() {
+#ifdef MRTA_WITH_TORCH
+    infer::ModelConfig c = opt->config;
+    infer::ParseModelKind(opt->model, &c.kind);
+    infer::ParseContextKind(opt->context, &c.context);
+    if (c.context == infer::ContextKind::kPooled) c.robots = 0;
+    const std::string problem = c.Check();
+    if (!problem.empty()) throw std::invalid_argument(problem);
+    train::InitialWeights(c, opt->seed).Write(opt->out);
+    std::fprintf(stderr, "mrta init: wrote a %s/%s policy to %s\n", opt->model.c_str(), opt->context.c_str(),
+                 opt->out.c_str());
+#else
+    throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
+#endif
+  });
+
+  auto file = std::make_shared<std::string>();
+  auto tensors = std::make_shared<bool>(false);
+  CLI::App* info = app.add_subcommand("info", "Print a weight file's architecture and parameter counts");
+  info->add_option("file", *file, "weight file")->required()->check(CLI::ExistingFile);
+  info->add_flag("--tensors", *tensors, "also list every tensor");
+  info->callback([file, tensors]() {
+    const infer::WeightFile w = infer::WeightFile::Read(*file);
+    std::printf("%s: MRTA weight file, format version %u\n", file->c_str(), infer::kWeightFormatVersion);
+    std::printf("%s", w.config.ToText().c_str());
+    std::printf("context_size=%d\n", w.config.ContextSize());
+    std::printf("| block   | parameters |\n|---------|-----------:|\n");
+    for (const auto& [block, count] : w.ParameterCounts()) {
+      std::printf("| %-7s | %10lld |\n", block.c_str(), static_cast<long long>(count));
+    }
+    if (*tensors) {
+      for (const infer::TensorSpec& s : infer::ArchitectureTensors(w.config)) {
+        std::string shape;
+        for (int64_t d : s.shape) shape += (shape.empty() ? "" : " x ") + std::to_string(d);
+        std::printf("  %-32s %-9s %s\n", s.name.c_str(), s.block.c_str(), shape.c_str());
+      }
+    }
+  });
+}
+
+}  // namespace mrta::cli

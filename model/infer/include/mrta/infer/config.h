@@ -1,0 +1,65 @@
+// The architecture of a policy network, shared by the LibTorch (training) and Eigen
+// (inference) halves and stored in every weight file. docs/model.md describes the
+// networks, the features and their normalisation.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace mrta::infer {
+
+/// Which encoder: the paper's covariant k-nearest-neighbour encoder, or Kool's attention model.
+enum class ModelKind { kCam, kAm };
+/// Which decoder context: the paper's seven features for a fixed fleet size, or ours,
+/// pooled over the other robots so that one policy flies any fleet size.
+enum class ContextKind { kPaper, kPooled };
+
+const char* ModelKindName(ModelKind kind);      ///< "cam" / "am"
+const char* ContextKindName(ContextKind kind);  ///< "paper" / "pooled"
+bool ParseModelKind(const std::string& text, ModelKind* out);
+bool ParseContextKind(const std::string& text, ContextKind* out);
+
+/// Per-robot features of the `pooled` context (see features.h).
+constexpr int kOtherFeatures = 5;
+/// Numeric features of the deciding robot: time, range fraction, payload fraction.
+constexpr int kOwnFeatures = 3;
+
+/// Everything that fixes the shapes of the network. "Def + Default" style: a default
+/// constructed config is the paper's CAM.
+struct ModelConfig {
+  ModelKind kind = ModelKind::kCam;
+  ContextKind context = ContextKind::kPaper;
+  int embed = 128;      ///< embedding size D
+  int heads = 8;        ///< decoder glimpse heads (and AM encoder heads); D % heads == 0
+  int neighbours = 5;   ///< CAM: k nearest other tasks
+  int layers = 3;       ///< AM: attention layers
+  int feedForward = 512;///< AM: feed-forward hidden size
+  int robots = 20;      ///< `paper` context: the fleet size it is built for (0 for `pooled`)
+  double tanhClip = 10.0;
+
+  /// Size of the decoder context vector.
+  int ContextSize() const;
+  /// "" if consistent, else what is wrong (e.g. "embed 100 is not a multiple of heads 8").
+  std::string Check() const;
+  /// key=value lines, as stored in weight files.
+  std::string ToText() const;
+  /// Parses ToText() output; unknown keys, bad values and inconsistencies are errors
+  /// (returned as "" on success, else the problem).
+  std::string FromText(const std::string& text);
+};
+
+/// One named tensor of the architecture: name and shape, in storage order.
+struct TensorSpec {
+  std::string name;
+  std::vector<int64_t> shape;
+  std::string block;  ///< "encoder", "decoder" or "context", for `mrta info`
+};
+
+/// Every tensor a network with this config has, in a fixed order. Linear layers store
+/// weight [out, in] and bias [out], as torch::nn::Linear; batch normalisation stores
+/// weight, bias, running_mean and running_var.
+std::vector<TensorSpec> ArchitectureTensors(const ModelConfig& config);
+
+}  // namespace mrta::infer

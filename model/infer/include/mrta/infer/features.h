@@ -1,0 +1,49 @@
+// What the networks see of a mission: node features for the encoder and, at each
+// decision, the context features. Computed here once for both halves (LibTorch training
+// and Eigen inference), so that they are identical by construction.
+//
+// Normalisation (docs/model.md): lengths in units of s = max(width, height) of the area;
+// times in units of tau = 10 s / speed (for the paper's 1 km area at 10 km/h, tau = 1 h,
+// so times stay in hours); ranges and payloads as fractions of the fleet's maxima.
+#pragma once
+
+#include <vector>
+
+#include "mrta/infer/config.h"
+#include "mrta/sim/mission.h"
+
+namespace mrta::infer {
+
+/// The scales of a scenario.
+struct Scales {
+  double lengthKm = 1.0;  ///< s
+  double timeH = 1.0;     ///< tau
+};
+Scales ScalesOf(const sim::Scenario& scenario);
+
+/// Node features, row-major (N + 1) x 3: the depot (x, y, 0), then each task (x, y, deadline).
+std::vector<float> NodeFeatures(const sim::Problem& problem);
+
+/// CAM neighbourhoods: for each task i (row i - 1), the min(k, N - 1) nearest other tasks
+/// by location, nearest first, ties to the lower index; row-major N x k_eff node indices (1..N).
+std::vector<int> Neighbours(const sim::Problem& problem, int k);
+/// min(k, N - 1) for N tasks.
+int EffectiveNeighbours(int k, int tasks);
+
+/// Context features of the current decision.
+struct DecisionFeatures {
+  int current = 0;           ///< node the deciding robot stands at
+  float own[kOwnFeatures];   ///< time / tau, range / full range, payload / capacity
+  /// `paper`: per robot in index order (x / s, y / s, range, payload) of its destination
+  /// (its current node once arrived): 4 R values. `pooled`: the others' count / 20.
+  std::vector<float> robots;
+  /// `pooled`: per other robot in index order (x / s, y / s, range, payload,
+  /// (arrival - now) / tau): (R - 1) x kOtherFeatures values.
+  std::vector<float> others;
+};
+
+/// Fills `out` for mission.Robot() at mission.NowH(). For a `paper` context the
+/// mission's fleet must have config.robots robots (std::invalid_argument otherwise).
+void ComputeDecisionFeatures(const sim::Mission& mission, const ModelConfig& config, DecisionFeatures* out);
+
+}  // namespace mrta::infer

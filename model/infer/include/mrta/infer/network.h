@@ -1,0 +1,59 @@
+// The inference half of the networks (Eigen; no LibTorch; builds with em++). Eigen stays
+// out of this header. A Network is immutable once built and may be shared by threads;
+// an Encoding is one mission's precomputation and belongs to one thread.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mrta/infer/weights.h"
+#include "mrta/sim/mission.h"
+
+namespace mrta::infer {
+
+class Network;
+
+/// Per-mission state: node embeddings, the decoder's precomputed keys, values and
+/// fixed query, and scratch space for decisions. Reusable across missions.
+class Encoding {
+ public:
+  Encoding();
+  ~Encoding();
+  Encoding(Encoding&&) noexcept;
+  Encoding& operator=(Encoding&&) noexcept;
+  /// The encoder's node embeddings, row-major (N + 1) x D (node 0 = depot).
+  std::vector<float> NodeEmbeddings() const;
+
+ private:
+  friend class Network;
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+class Network {
+ public:
+  /// Builds the network from validated weights; throws WeightError if they do not
+  /// describe a complete network of their config.
+  explicit Network(WeightFile weights);
+  ~Network();
+  /// Reads and builds; throws WeightError naming the file.
+  static std::shared_ptr<const Network> Load(const std::string& path);
+
+  const ModelConfig& config() const;
+  const WeightFile& weights() const;
+
+  /// Encodes a problem: once per mission, before its first decision.
+  void Encode(const sim::Problem& problem, Encoding* encoding) const;
+  /// Log-probabilities over nodes 0..N of the decision `mission` is at (its Robot() at
+  /// NowH()); -infinity for infeasible nodes. `encoding` must come from Encode() of the
+  /// mission's problem. Throws std::invalid_argument for a `paper` policy flown by a
+  /// fleet of another size.
+  void LogProbs(const sim::Mission& mission, Encoding* encoding, std::vector<float>* logProbs) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace mrta::infer

@@ -1,0 +1,38 @@
+// Network policies for the simulator's policy interface: greedy, sampling with a
+// temperature, and best-of-K sampling.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "mrta/infer/network.h"
+#include "mrta/sim/policy.h"
+
+namespace mrta::infer {
+
+/// How a network policy turns log-probabilities into a decision.
+struct DecodeOptions {
+  enum class Mode { kGreedy, kSample, kBestOf };
+  Mode mode = Mode::kGreedy;
+  double temperature = 1.0;  ///< kSample / kBestOf: softmax temperature
+  int samples = 16;          ///< kBestOf: K sampled missions, the cheapest is flown
+  int threads = 0;           ///< kBestOf: worker threads (0 = all cores)
+};
+
+/// A policy flying `network`. Greedy takes the most probable node (ties to the lowest
+/// index); sampling draws from softmax(log p / T) with the mission's random stream;
+/// best-of-K flies K sampled missions at Begin() (in parallel, each with its own stream
+/// derived from the mission's), keeps the one with the lowest cost and replays it.
+std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> network, DecodeOptions options,
+                                               std::string name);
+
+/// Parses a policy spec "cam:FILE" or "am:FILE" with optional ",sample", ",best=K",
+/// ",t=T", ",threads=N" (e.g. "cam:assets/policies/cam.bin,best=32,t=1.5"); nullptr if
+/// the spec does not start with "cam:" or "am:". Throws std::invalid_argument for a bad
+/// option and WeightError for a bad file or a file of the other model kind.
+std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec);
+
+/// Help text for the spec syntax.
+std::string NetworkPolicyHelp();
+
+}  // namespace mrta::infer

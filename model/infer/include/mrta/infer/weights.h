@@ -1,0 +1,60 @@
+// The one weight-file format of the project: written from LibTorch (mrta_train), read
+// by both halves. Version 1, little-endian:
+//   "MRTAWTS\0" | u32 version | u32 n, config text (ModelConfig::ToText) |
+//   u32 tensors | per tensor: u32 n, name | u32 ndim | i64 dims[ndim] | f32 data |
+//   u32 CRC-32 (IEEE) of every byte before it.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "mrta/infer/config.h"
+
+namespace mrta::infer {
+
+/// A bad weight file. what() names the file and the problem on one line, e.g.
+/// "cam.bin: truncated (tensor 3 'enc.f.weight' needs 65536 bytes, 120 left)".
+class WeightError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+constexpr uint32_t kWeightFormatVersion = 1;
+
+/// A float32 tensor, row-major.
+struct Tensor {
+  std::vector<int64_t> shape;
+  std::vector<float> data;
+  int64_t Size() const;
+};
+
+/// Config plus named tensors; a plain value.
+struct WeightFile {
+  ModelConfig config;
+  std::map<std::string, Tensor> tensors;
+
+  /// Serialised bytes (see the file comment).
+  std::string Serialize() const;
+  /// Parses bytes; `source` names them in errors. Checks magic, version, bounds, CRC,
+  /// config and architecture (Validate). Throws WeightError.
+  static WeightFile Parse(const std::string& bytes, const std::string& source);
+  static WeightFile Read(const std::string& path);
+  /// Writes atomically. Throws std::runtime_error on I/O failure.
+  void Write(const std::string& path) const;
+
+  /// "" if the tensors are exactly ArchitectureTensors(config) (names, shapes) with
+  /// finite values, else the first problem.
+  std::string Validate() const;
+  /// The tensor `name`; throws WeightError if absent.
+  const Tensor& Get(const std::string& name) const;
+  /// Parameters per block ("encoder", "decoder", "context"), in block order, and total.
+  std::vector<std::pair<std::string, int64_t>> ParameterCounts() const;
+};
+
+/// CRC-32 (IEEE 802.3, as zlib's crc32).
+uint32_t Crc32(const void* data, size_t size);
+
+}  // namespace mrta::infer

@@ -1,0 +1,97 @@
+#include "mrta/infer/features.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace mrta::infer {
+
+Scales ScalesOf(const sim::Scenario& s) {
+  Scales sc;
+  sc.lengthKm = std::max(s.widthKm, s.heightKm);
+  sc.timeH = 10.0 * sc.lengthKm / s.fleet.speedKmh;
+  return sc;
+}
+
+std::vector<float> NodeFeatures(const sim::Problem& p) {
+  const Scales sc = ScalesOf(p.scenario());
+  std::vector<float> f(static_cast<size_t>(p.NumNodes()) * 3);
+  for (int k = 0; k < p.NumNodes(); ++k) {
+    f[3 * k + 0] = static_cast<float>(p.X(k) / sc.lengthKm);
+    f[3 * k + 1] = static_cast<float>(p.Y(k) / sc.lengthKm);
+    f[3 * k + 2] = k == 0 ? 0.0f : static_cast<float>(p.DeadlineH(k) / sc.timeH);
+  }
+  return f;
+}
+
+int EffectiveNeighbours(int k, int tasks) { return std::max(0, std::min(k, tasks - 1)); }
+
+std::vector<int> Neighbours(const sim::Problem& p, int k) {
+  const int n = p.NumTasks();
+  const int ke = EffectiveNeighbours(k, n);
+  std::vector<int> out(static_cast<size_t>(n) * ke);
+  std::vector<std::pair<double, int>> cand(n > 0 ? n - 1 : 0);
+  for (int i = 1; i <= n; ++i) {
+    size_t c = 0;
+    for (int j = 1; j <= n; ++j) {
+      if (j == i) continue;
+      const double dx = p.X(i) - p.X(j), dy = p.Y(i) - p.Y(j);
+      cand[c++] = {dx * dx + dy * dy, j};
+    }
+    std::partial_sort(cand.begin(), cand.begin() + ke, cand.end());
+    for (int m = 0; m < ke; ++m) out[static_cast<size_t>(i - 1) * ke + m] = cand[m].second;
+  }
+  return out;
+}
+
+void ComputeDecisionFeatures(const sim::Mission& m, const ModelConfig& config, DecisionFeatures* out) {
+  const sim::Problem& p = m.problem();
+  const sim::Fleet& fleet = p.scenario().fleet;
+  const Scales sc = ScalesOf(p.scenario());
+  const int robots = m.NumRobots();
+  if (config.context == ContextKind::kPaper && robots != config.robots) {
+    throw std::invalid_argument("this policy's paper context is built for " + std::to_string(config.robots) +
+                                " robots, the mission has " + std::to_string(robots) +
+                                " (a pooled policy flies any fleet size)");
+  }
+  const int me = m.Robot();
+  const sim::RobotState& self = m.robot(me);
+  const double now = m.NowH();
+  auto rangeFrac = [&](const sim::RobotState& r) { return static_cast<float>(r.rangeKm / fleet.rangeKm); };
+  auto loadFrac = [&](const sim::RobotState& r) {
+    return static_cast<float>(static_cast<double>(r.load) / fleet.capacity);
+  };
+  out->current = self.node;
+  out->own[0] = static_cast<float>(now / sc.timeH);
+  out->own[1] = rangeFrac(self);
+  out->own[2] = loadFrac(self);
+  if (config.context == ContextKind::kPaper) {
+    out->others.clear();
+    out->robots.resize(4 * static_cast<size_t>(robots));
+    for (int r = 0; r < robots; ++r) {
+      const sim::RobotState& rs = m.robot(r);
+      float* f = &out->robots[4 * static_cast<size_t>(r)];
+      f[0] = static_cast<float>(p.X(rs.node) / sc.lengthKm);
+      f[1] = static_cast<float>(p.Y(rs.node) / sc.lengthKm);
+      f[2] = rangeFrac(rs);
+      f[3] = loadFrac(rs);
+    }
+    return;
+  }
+  out->robots.assign(1, static_cast<float>((robots - 1) / 20.0));
+  out->others.resize(static_cast<size_t>(robots - 1) * kOtherFeatures);
+  size_t o = 0;
+  for (int r = 0; r < robots; ++r) {
+    if (r == me) continue;
+    const sim::RobotState& rs = m.robot(r);
+    float* f = &out->others[o];
+    f[0] = static_cast<float>(p.X(rs.node) / sc.lengthKm);
+    f[1] = static_cast<float>(p.Y(rs.node) / sc.lengthKm);
+    f[2] = rangeFrac(rs);
+    f[3] = loadFrac(rs);
+    f[4] = static_cast<float>((rs.arrivalH - now) / sc.timeH);
+    o += kOtherFeatures;
+  }
+}
+
+}  // namespace mrta::infer

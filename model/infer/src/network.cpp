@@ -1,0 +1,375 @@
+// Eigen forward pass of CAM and AM (docs/model.md). Matrices are row-major so that a
+// node's row (an embedding, a key, a value) is contiguous; a Linear layer stores
+// weight [out, in] as torch does, so y = W x and Y = X W^T.
+#include "mrta/infer/network.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+
+#include "mrta/infer/features.h"
+
+namespace mrta::infer {
+
+namespace {
+
+using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Vec = Eigen::VectorXf;
+using ConstMap = Eigen::Map<const Mat>;
+
+struct Linear {
+  Mat w;  // [out, in]
+  Vec b;  // [out], empty without bias
+
+  /// Y = X W^T (+ b per row).
+  Mat Rows(const Mat& x) const {
+    Mat y = x * w.transpose();
+    if (b.size()) y.rowwise() += b.transpose();
+    return y;
+  }
+};
+
+Linear GetLinear(const WeightFile& wf, const std::string& name, bool bias) {
+  const Tensor& w = wf.Get(name + ".weight");
+  Linear l;
+  l.w = ConstMap(w.data.data(), w.shape[0], w.shape[1]);
+  if (bias) l.b = Eigen::Map<const Vec>(wf.Get(name + ".bias").data.data(), w.shape[0]);
+  return l;
+}
+
+/// Batch normalisation with running statistics, folded to y = x * scale + shift.
+struct Norm {
+  Eigen::RowVectorXf scale, shift;
+  void Apply(Mat* x) const {
+    x->array().rowwise() *= scale.array();
+    x->rowwise() += shift;
+  }
+};
+
+Norm GetNorm(const WeightFile& wf, const std::string& name) {
+  constexpr float kEps = 1e-5f;  // torch::nn::BatchNorm1d's default
+  const int64_t d = wf.Get(name + ".weight").shape[0];
+  auto row = [&](const char* part) {
+    return Eigen::Map<const Eigen::RowVectorXf>(wf.Get(name + part).data.data(), d);
+  };
+  Norm n;
+  n.scale = row(".weight").array() / (row(".running_var").array() + kEps).sqrt();
+  n.shift = row(".bias").array() - row(".running_mean").array() * n.scale.array();
+  return n;
+}
+
+struct AttentionLayer {
+  Linear wq, wk, wv, wo, ff1, ff2;
+  Norm bn1, bn2;
+};
+
+/// Nodes per SIMD block of the decision kernels (a multiple of every vector width).
+constexpr int kBlock = 32;
+
+/// out[j] = scale * sum_c w[c] * cols[c * stride + j] (+ add[j]) for j < stride: a
+/// matrix-vector product over feature-major columns, a block of nodes at a time so that
+/// the accumulators stay in registers.
+void ProjectBlocks(const float* cols, int stride, const float* w, int n, float scale, const float* add, float* out) {
+  using Block = Eigen::Array<float, kBlock, 1>;
+  auto col = [&](int c, int j0) { return Eigen::Map<const Block>(cols + static_cast<size_t>(c) * stride + j0); };
+  for (int j0 = 0; j0 < stride; j0 += kBlock) {
+    // Four partial sums: independent chains of fused multiply-adds.
+    Block a0 = Block::Zero(), a1 = Block::Zero(), a2 = Block::Zero(), a3 = Block::Zero();
+    int c = 0;
+    for (; c + 4 <= n; c += 4) {
+      a0 += w[c] * col(c, j0);
+      a1 += w[c + 1] * col(c + 1, j0);
+      a2 += w[c + 2] * col(c + 2, j0);
+      a3 += w[c + 3] * col(c + 3, j0);
+    }
+    for (; c < n; ++c) a0 += w[c] * col(c, j0);
+    Eigen::Map<Block> o(out + j0);
+    o = ((a0 + a1) + (a2 + a3)) * scale;
+    if (add) o += Eigen::Map<const Block>(add + j0);
+  }
+}
+
+/// The glimpse's compatibilities for every head at once, for H heads of DK dimensions
+/// known at compile time (the default 8 x 16): a block of nodes keeps H accumulators in
+/// registers. compat[h * stride + j] = scale * q_h . K_h[j] + penalty[j].
+template <int H, int DK>
+void CompatFixed(const float* keys, int stride, const float* q, float scale, const float* penalty, float* compat) {
+  using Block = Eigen::Array<float, kBlock, 1>;
+  for (int j0 = 0; j0 < stride; j0 += kBlock) {
+    Block acc[H];
+    for (int h = 0; h < H; ++h) acc[h].setZero();
+    for (int dd = 0; dd < DK; ++dd) {
+      for (int h = 0; h < H; ++h) {
+        acc[h] += q[h * DK + dd] * Eigen::Map<const Block>(keys + static_cast<size_t>(h * DK + dd) * stride + j0);
+      }
+    }
+    const Eigen::Map<const Block> pen(penalty + j0);
+    for (int h = 0; h < H; ++h) Eigen::Map<Block>(compat + static_cast<size_t>(h) * stride + j0) = acc[h] * scale + pen;
+  }
+}
+
+/// heads_h = sum over the feasible j of attention_h[j] V_h[j], H accumulators in registers.
+template <int H, int DK>
+void WeightedValuesFixed(const float* values, const float* attention, int stride, const sim::NodeSpan& feasible,
+                         float* out) {
+  using Seg = Eigen::Array<float, DK, 1>;
+  Seg acc[H];
+  for (int h = 0; h < H; ++h) acc[h].setZero();
+  for (int j : feasible) {
+    const float* v = values + static_cast<size_t>(j) * H * DK;
+    for (int h = 0; h < H; ++h) acc[h] += attention[static_cast<size_t>(h) * stride + j] * Eigen::Map<const Seg>(v + h * DK);
+  }
+  for (int h = 0; h < H; ++h) Eigen::Map<Seg>(out + h * DK) = acc[h];
+}
+
+/// Row-wise softmax in place.
+void SoftmaxRows(Mat* a) {
+  for (Eigen::Index i = 0; i < a->rows(); ++i) {
+    auto row = a->row(i);
+    row.array() -= row.maxCoeff();
+    row = row.array().exp().matrix();
+    row /= row.sum();
+  }
+}
+
+}  // namespace
+
+struct Encoding::Impl {
+  Mat h;                 // node embeddings (N + 1) x D
+  // Glimpse and logit keys feature-major: column d holds every node's value, padded to
+  // `stride` (a multiple of kBlock) nodes, so a decision runs along the nodes in SIMD
+  // blocks with no horizontal sums. Values node-major: (N + 1) x D.
+  int nodes = 0, stride = 0;
+  std::vector<float> keys, logitKeys;  // D x stride
+  Mat values;
+  Mat ctxRows;           // (N + 1) x D: h W_ctx[h-part]^T, a row per node
+  Vec fixedQuery;        // W_fixed mean(h)
+  // Scratch for decisions.
+  DecisionFeatures features;
+  Vec query, glimpse, heads, pooled;
+  std::vector<float> penalty, logits;  // stride
+  std::vector<float> compat;           // H x stride
+  Mat otherRows;                       // pooled: (R - 1) x D
+};
+
+Encoding::Encoding() : m_impl(std::make_unique<Impl>()) {}
+Encoding::~Encoding() = default;
+Encoding::Encoding(Encoding&&) noexcept = default;
+Encoding& Encoding::operator=(Encoding&&) noexcept = default;
+
+std::vector<float> Encoding::NodeEmbeddings() const {
+  const Mat& h = m_impl->h;
+  return std::vector<float>(h.data(), h.data() + h.size());
+}
+
+struct Network::Impl {
+  WeightFile weights;
+  ModelConfig cfg;
+  // Encoder.
+  Linear depot, camD, camNb, camF, amInit;
+  std::vector<AttentionLayer> layers;
+  // Decoder.
+  Linear fixed, node, out, other;
+  Mat ctxOwn, ctxH, ctxRest;  // column blocks of W_ctx: [own 3 | h D | rest]
+
+  Mat EncodeNodes(const sim::Problem& p) const;
+  Mat Attention(const AttentionLayer& l, const Mat& h) const;
+};
+
+Network::Network(WeightFile weights) : m_impl(std::make_unique<Impl>()) {
+  const std::string problem = weights.Validate();
+  if (!problem.empty()) throw WeightError("weights: " + problem);
+  Impl& m = *m_impl;
+  m.weights = std::move(weights);
+  m.cfg = m.weights.config;
+  const WeightFile& w = m.weights;
+  m.depot = GetLinear(w, "enc.depot", true);
+  if (m.cfg.kind == ModelKind::kCam) {
+    m.camD = GetLinear(w, "enc.d", true);
+    m.camNb = GetLinear(w, "enc.nb", true);
+    m.camF = GetLinear(w, "enc.f", true);
+  } else {
+    m.amInit = GetLinear(w, "enc.init", true);
+    for (int l = 0; l < m.cfg.layers; ++l) {
+      const std::string p = "enc.layers." + std::to_string(l) + ".";
+      m.layers.push_back({GetLinear(w, p + "wq", false), GetLinear(w, p + "wk", false),
+                          GetLinear(w, p + "wv", false), GetLinear(w, p + "wo", false),
+                          GetLinear(w, p + "ff1", true), GetLinear(w, p + "ff2", true),
+                          GetNorm(w, p + "bn1"), GetNorm(w, p + "bn2")});
+    }
+  }
+  m.fixed = GetLinear(w, "dec.fixed", false);
+  m.node = GetLinear(w, "dec.node", false);
+  m.out = GetLinear(w, "dec.out", false);
+  const Mat ctx = GetLinear(w, "dec.ctx", false).w;
+  const int d = m.cfg.embed;
+  m.ctxOwn = ctx.leftCols(kOwnFeatures);
+  m.ctxH = ctx.middleCols(kOwnFeatures, d);
+  m.ctxRest = ctx.rightCols(ctx.cols() - kOwnFeatures - d);
+  if (m.cfg.context == ContextKind::kPooled) m.other = GetLinear(w, "dec.other", true);
+}
+
+Network::~Network() = default;
+
+std::shared_ptr<const Network> Network::Load(const std::string& path) {
+  return std::make_shared<const Network>(WeightFile::Read(path));
+}
+
+const ModelConfig& Network::config() const { return m_impl->cfg; }
+const WeightFile& Network::weights() const { return m_impl->weights; }
+
+Mat Network::Impl::Attention(const AttentionLayer& l, const Mat& h) const {
+  // Kool's multi-head attention: per head softmax(Q K^T / sqrt(dk)) V, concatenated, W_o.
+  const int heads = cfg.heads, dk = cfg.embed / cfg.heads;
+  const Mat q = l.wq.Rows(h), k = l.wk.Rows(h), v = l.wv.Rows(h);
+  Mat cat(h.rows(), cfg.embed);
+  const float norm = 1.0f / std::sqrt(static_cast<float>(dk));
+  for (int hd = 0; hd < heads; ++hd) {
+    Mat a = (q.middleCols(hd * dk, dk) * k.middleCols(hd * dk, dk).transpose()) * norm;
+    SoftmaxRows(&a);
+    cat.middleCols(hd * dk, dk) = a * v.middleCols(hd * dk, dk);
+  }
+  return l.wo.Rows(cat);
+}
+
+Mat Network::Impl::EncodeNodes(const sim::Problem& p) const {
+  const int n = p.NumTasks();
+  const std::vector<float> f = NodeFeatures(p);
+  const ConstMap feats(f.data(), n + 1, 3);
+  Mat h(n + 1, cfg.embed);
+  h.row(0) = depot.Rows(feats.topLeftCorner(1, 2));
+  const Mat tasks = feats.bottomRows(n);
+  if (cfg.kind == ModelKind::kCam) {
+    // F_i = sum over {F^d_i, F^Nb_ij (j in Nb_i)} of (W_f v + b_f). W_f and W_Nb are
+    // affine, so this equals W_f (F^d_i + W_Nb S_i + k b_Nb) + (k + 1) b_f with
+    // S_i = sum_j (d_j - d_i): one product per node instead of k + 1.
+    const int k = EffectiveNeighbours(cfg.neighbours, n);
+    const std::vector<int> nb = Neighbours(p, cfg.neighbours);
+    Mat s = Mat::Zero(n, 3);
+    for (int i = 0; i < n; ++i) {
+      for (int m = 0; m < k; ++m) s.row(i) += feats.row(nb[static_cast<size_t>(i) * k + m]) - tasks.row(i);
+    }
+    Mat inner = camD.Rows(tasks) + s * camNb.w.transpose();
+    inner.rowwise() += static_cast<float>(k) * camNb.b.transpose();
+    Mat fi = inner * camF.w.transpose();
+    fi.rowwise() += static_cast<float>(k + 1) * camF.b.transpose();
+    h.bottomRows(n) = fi;
+    return h;
+  }
+  h.bottomRows(n) = amInit.Rows(tasks);
+  for (const AttentionLayer& l : layers) {
+    // h = BN(h + MHA(h)); h = BN(h + FF(h))
+    Mat x = h + Attention(l, h);
+    l.bn1.Apply(&x);
+    Mat hidden = l.ff1.Rows(x).cwiseMax(0.0f);
+    h = x + l.ff2.Rows(hidden);
+    l.bn2.Apply(&h);
+  }
+  return h;
+}
+
+void Network::Encode(const sim::Problem& p, Encoding* encoding) const {
+  const Impl& m = *m_impl;
+  Encoding::Impl& e = *encoding->m_impl;
+  const int d = m.cfg.embed;
+  e.h = m.EncodeNodes(p);
+  // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
+  // and logit keys from one projection of every node.
+  const Vec mean = e.h.colwise().mean().transpose();
+  e.fixedQuery = m.fixed.w * mean;
+  const Mat kvl = m.node.Rows(e.h);
+  e.nodes = static_cast<int>(kvl.rows());
+  e.stride = (e.nodes + kBlock - 1) / kBlock * kBlock;
+  e.keys.assign(static_cast<size_t>(d) * e.stride, 0.0f);
+  e.logitKeys.assign(static_cast<size_t>(d) * e.stride, 0.0f);
+  for (int j = 0; j < e.nodes; ++j) {
+    for (int c = 0; c < d; ++c) {
+      e.keys[static_cast<size_t>(c) * e.stride + j] = kvl(j, c);
+      e.logitKeys[static_cast<size_t>(c) * e.stride + j] = kvl(j, 2 * d + c);
+    }
+  }
+  e.values = kvl.middleCols(d, d);
+  e.ctxRows = e.h * m.ctxH.transpose();
+}
+
+void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vector<float>* logProbs) const {
+  const Impl& m = *m_impl;
+  Encoding::Impl& e = *encoding->m_impl;
+  const ModelConfig& c = m.cfg;
+  const int d = c.embed, heads = c.heads, dk = d / heads;
+  DecisionFeatures& f = e.features;
+  ComputeDecisionFeatures(mission, c, &f);
+
+  // Query: fixed part + W_ctx [own | h[current] | rest]. Every product goes into a
+  // preallocated vector (noalias), so a decision allocates nothing once warmed up.
+  Vec& q = e.query;
+  q = e.fixedQuery + e.ctxRows.row(f.current).transpose();
+  q.noalias() += m.ctxOwn * Eigen::Map<const Vec>(f.own, kOwnFeatures);
+  if (c.context == ContextKind::kPaper) {
+    q.noalias() += m.ctxRest * Eigen::Map<const Vec>(f.robots.data(), static_cast<Eigen::Index>(f.robots.size()));
+  } else {
+    const Eigen::Index others = static_cast<Eigen::Index>(f.others.size() / kOtherFeatures);
+    e.pooled.setZero(d);
+    if (others > 0) {
+      const ConstMap o(f.others.data(), others, kOtherFeatures);
+      e.otherRows.noalias() = o * m.other.w.transpose();
+      e.otherRows.rowwise() += m.other.b.transpose();
+      e.pooled.noalias() = e.otherRows.cwiseMax(0.0f).colwise().mean().transpose();
+    }
+    q.noalias() += m.ctxRest.leftCols(d) * e.pooled;
+    q += m.ctxRest.col(d) * f.robots[0];
+  }
+
+  // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over the feasible nodes, then
+  // W_out. Infeasible (and padding) nodes get -inf through `penalty`.
+  const int nodes = e.nodes, stride = e.stride;
+  const uint8_t* mask = mission.Mask();
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  e.penalty.assign(static_cast<size_t>(stride), -kInf);
+  for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
+  const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
+  e.compat.resize(static_cast<size_t>(heads) * stride);
+  const bool fixedShape = heads == 8 && dk == 16;  // the default: kernels with registers for every head
+  if (fixedShape) {
+    CompatFixed<8, 16>(e.keys.data(), stride, q.data(), glimpseNorm, e.penalty.data(), e.compat.data());
+  }
+  for (int hd = 0; hd < heads; ++hd) {
+    float* row = e.compat.data() + static_cast<size_t>(hd) * stride;
+    if (!fixedShape) {
+      ProjectBlocks(e.keys.data() + static_cast<size_t>(hd) * dk * stride, stride, q.data() + hd * dk, dk,
+                    glimpseNorm, e.penalty.data(), row);
+    }
+    Eigen::Map<Eigen::ArrayXf> a(row, stride);
+    a = (a - a.maxCoeff()).exp();
+    a /= a.sum();
+  }
+  // heads_h = sum over feasible j of a_h[j] V_h[j]
+  const sim::NodeSpan feasible = mission.FeasibleNodes();
+  e.heads.resize(d);
+  if (fixedShape) {
+    WeightedValuesFixed<8, 16>(e.values.data(), e.compat.data(), stride, feasible, e.heads.data());
+  } else {
+    e.heads.setZero();
+    for (int hd = 0; hd < heads; ++hd) {
+      const float* a = e.compat.data() + static_cast<size_t>(hd) * stride;
+      auto acc = e.heads.segment(hd * dk, dk);
+      for (int j : feasible) acc += a[j] * Eigen::Map<const Vec>(e.values.row(j).data() + hd * dk, dk);
+    }
+  }
+  e.glimpse.noalias() = m.out.w * e.heads;
+
+  // Logits: C tanh(g . K_logit / sqrt(D)), log-softmax over the feasible nodes.
+  e.logits.resize(static_cast<size_t>(stride));
+  ProjectBlocks(e.logitKeys.data(), stride, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr,
+                e.logits.data());
+  Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), stride);
+  u = static_cast<float>(c.tanhClip) * u.tanh() + Eigen::Map<const Eigen::ArrayXf>(e.penalty.data(), stride);
+  const float maxLogit = u.maxCoeff();
+  const float logSum = maxLogit + std::log((u - maxLogit).exp().sum());
+  logProbs->resize(static_cast<size_t>(nodes));
+  Eigen::Map<Eigen::ArrayXf>(logProbs->data(), nodes) = u.head(nodes) - logSum;
+}
+
+}  // namespace mrta::infer

@@ -1,0 +1,182 @@
+#include "mrta/infer/policy.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <thread>
+
+#include "mrta/sim/evaluate.h"
+
+namespace mrta::infer {
+
+namespace {
+
+/// Greedy or sampling decisions, one at a time.
+class StepPolicy final : public sim::Policy {
+ public:
+  StepPolicy(std::shared_ptr<const Network> network, DecodeOptions options, std::string name)
+      : m_network(std::move(network)), m_options(options), m_name(std::move(name)) {}
+
+  std::string Name() const override { return m_name; }
+  void Begin(const sim::Mission& mission, sim::Rng&) override { m_network->Encode(mission.problem(), &m_encoding); }
+  int Choose(const sim::Mission& mission, sim::Rng& rng) override {
+    m_network->LogProbs(mission, &m_encoding, &m_logp);
+    const sim::NodeSpan feasible = mission.FeasibleNodes();
+    if (m_options.mode == DecodeOptions::Mode::kGreedy) {
+      int best = feasible[0];
+      for (int k : feasible) {
+        if (m_logp[k] > m_logp[best]) best = k;
+      }
+      return best;
+    }
+    // Sampling from softmax(log p / T), by inverse CDF over the feasible nodes.
+    const double invT = 1.0 / m_options.temperature;
+    double maxScaled = -std::numeric_limits<double>::infinity();
+    for (int k : feasible) maxScaled = std::max(maxScaled, m_logp[k] * invT);
+    double total = 0.0;
+    for (int k : feasible) total += std::exp(m_logp[k] * invT - maxScaled);
+    double u = rng.Uniform() * total;
+    for (int k : feasible) {
+      u -= std::exp(m_logp[k] * invT - maxScaled);
+      if (u < 0) return k;
+    }
+    return feasible[feasible.size() - 1];
+  }
+  std::unique_ptr<sim::Policy> Clone() const override {
+    return std::make_unique<StepPolicy>(m_network, m_options, m_name);
+  }
+
+ private:
+  std::shared_ptr<const Network> m_network;
+  DecodeOptions m_options;
+  std::string m_name;
+  Encoding m_encoding;
+  std::vector<float> m_logp;
+};
+
+/// Best of K sampled missions, chosen at Begin() and replayed decision by decision.
+class BestOfPolicy final : public sim::Policy {
+ public:
+  BestOfPolicy(std::shared_ptr<const Network> network, DecodeOptions options, std::string name)
+      : m_network(std::move(network)), m_options(options), m_name(std::move(name)) {}
+
+  std::string Name() const override { return m_name; }
+  void Begin(const sim::Mission& mission, sim::Rng& rng) override {
+    const int k = m_options.samples;
+    const uint64_t base = rng.Bits();
+    std::vector<double> cost(k);
+    std::vector<std::vector<sim::Decision>> decisions(k);
+    DecodeOptions sample = m_options;
+    sample.mode = DecodeOptions::Mode::kSample;
+    std::atomic<int> next{0};
+    auto work = [&]() {
+      StepPolicy policy(m_network, sample, m_name);
+      for (int i = next++; i < k; i = next++) {
+        sim::Mission m(mission.problemPtr());
+        sim::Rng r = sim::Rng::ForStream(base, static_cast<uint64_t>(i));
+        cost[i] = sim::FlyMission(m, policy, r).cost;
+        decisions[i] = m.Decisions();
+      }
+    };
+    int threads = m_options.threads > 0 ? m_options.threads
+                                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads = std::min(threads, k);
+    if (threads <= 1) {
+      work();
+    } else {
+      std::vector<std::thread> pool;
+      for (int t = 0; t < threads; ++t) pool.emplace_back(work);
+      for (std::thread& t : pool) t.join();
+    }
+    const int best = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
+    m_plan = std::move(decisions[best]);
+    m_step = 0;
+  }
+  int Choose(const sim::Mission& mission, sim::Rng&) override {
+    if (m_step >= m_plan.size() || m_plan[m_step].robot != mission.Robot()) {
+      throw std::logic_error(m_name + ": the mission diverged from the sampled plan");
+    }
+    return m_plan[m_step++].node;
+  }
+  std::unique_ptr<sim::Policy> Clone() const override {
+    return std::make_unique<BestOfPolicy>(m_network, m_options, m_name);
+  }
+
+ private:
+  std::shared_ptr<const Network> m_network;
+  DecodeOptions m_options;
+  std::string m_name;
+  std::vector<sim::Decision> m_plan;
+  size_t m_step = 0;
+};
+
+double ParseNumber(const std::string& text, const std::string& option) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || !std::isfinite(v)) {
+    throw std::invalid_argument("policy option " + option + ": '" + text + "' is not a number");
+  }
+  return v;
+}
+
+}  // namespace
+
+std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> network, DecodeOptions options,
+                                               std::string name) {
+  if (!(options.temperature > 0)) throw std::invalid_argument("temperature must be > 0");
+  if (options.mode == DecodeOptions::Mode::kBestOf) {
+    if (options.samples < 1) throw std::invalid_argument("best-of-K needs K >= 1");
+    return std::make_unique<BestOfPolicy>(std::move(network), options, std::move(name));
+  }
+  return std::make_unique<StepPolicy>(std::move(network), options, std::move(name));
+}
+
+std::string NetworkPolicyHelp() {
+  return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N";
+}
+
+std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) {
+  const size_t colon = spec.find(':');
+  if (colon == std::string::npos) return nullptr;
+  ModelKind kind;
+  if (!ParseModelKind(spec.substr(0, colon), &kind)) return nullptr;
+  std::string rest = spec.substr(colon + 1);
+  const size_t comma = rest.find(',');
+  const std::string path = rest.substr(0, comma);
+  if (path.empty()) throw std::invalid_argument("policy '" + spec + "': no weight file given");
+  DecodeOptions options;
+  for (size_t at = comma; at != std::string::npos;) {
+    const size_t end = rest.find(',', at + 1);
+    const std::string opt = rest.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
+    at = end;
+    const size_t eq = opt.find('=');
+    const std::string key = opt.substr(0, eq), value = eq == std::string::npos ? "" : opt.substr(eq + 1);
+    if (key == "greedy" && eq == std::string::npos) {
+      options.mode = DecodeOptions::Mode::kGreedy;
+    } else if (key == "sample" && eq == std::string::npos) {
+      options.mode = DecodeOptions::Mode::kSample;
+    } else if (key == "best") {
+      options.mode = DecodeOptions::Mode::kBestOf;
+      const double k = ParseNumber(value, "best");
+      if (k < 1 || k > 100000 || k != std::floor(k)) throw std::invalid_argument("policy option best=K needs an integer K >= 1");
+      options.samples = static_cast<int>(k);
+    } else if (key == "t") {
+      options.temperature = ParseNumber(value, "t");
+      if (!(options.temperature > 0)) throw std::invalid_argument("policy option t=T needs T > 0");
+    } else if (key == "threads") {
+      options.threads = static_cast<int>(ParseNumber(value, "threads"));
+    } else {
+      throw std::invalid_argument("policy '" + spec + "': unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
+    }
+  }
+  std::shared_ptr<const Network> network = Network::Load(path);
+  if (network->config().kind != kind) {
+    throw WeightError(path + ": holds a " + std::string(ModelKindName(network->config().kind)) + " policy, not " +
+                      ModelKindName(kind));
+  }
+  return MakeNetworkPolicy(std::move(network), options, spec);
+}
+
+}  // namespace mrta::infer

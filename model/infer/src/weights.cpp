@@ -1,0 +1,240 @@
+#include "mrta/infer/weights.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "mrta/sim/files.h"
+
+namespace mrta::infer {
+
+namespace {
+
+constexpr char kMagic[8] = {'M', 'R', 'T', 'A', 'W', 'T', 'S', '\0'};
+constexpr uint32_t kMaxNameBytes = 4096;
+constexpr uint32_t kMaxConfigBytes = 1 << 16;
+constexpr uint32_t kMaxDims = 8;
+
+void PutU32(std::string& out, uint32_t v) {
+  for (int i = 0; i < 4; ++i) out += static_cast<char>((v >> (8 * i)) & 0xFF);
+}
+void PutI64(std::string& out, int64_t v) {
+  const uint64_t u = static_cast<uint64_t>(v);
+  for (int i = 0; i < 8; ++i) out += static_cast<char>((u >> (8 * i)) & 0xFF);
+}
+
+/// Bounds-checked little-endian reader over untrusted bytes.
+class Reader {
+ public:
+  Reader(const std::string& bytes, size_t end, std::string source)
+      : m_bytes(bytes), m_end(end), m_source(std::move(source)) {}
+  [[noreturn]] void Fail(const std::string& what) const { throw WeightError(m_source + ": " + what); }
+  size_t Left() const { return m_end - m_pos; }
+  void Need(size_t n, const std::string& what) const {
+    if (n > Left()) {
+      Fail("truncated (" + what + " needs " + std::to_string(n) + " bytes, " + std::to_string(Left()) + " left)");
+    }
+  }
+  uint32_t U32(const std::string& what) {
+    Need(4, what);
+    uint32_t v = 0;
+    for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<uint8_t>(m_bytes[m_pos + i])) << (8 * i);
+    m_pos += 4;
+    return v;
+  }
+  int64_t I64(const std::string& what) {
+    Need(8, what);
+    uint64_t v = 0;
+    for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(static_cast<uint8_t>(m_bytes[m_pos + i])) << (8 * i);
+    m_pos += 8;
+    return static_cast<int64_t>(v);
+  }
+  std::string Bytes(size_t n, const std::string& what) {
+    Need(n, what);
+    std::string s = m_bytes.substr(m_pos, n);
+    m_pos += n;
+    return s;
+  }
+  void Floats(float* out, size_t count, const std::string& what) {
+    Need(count * 4, what);
+    for (size_t i = 0; i < count; ++i) {
+      uint32_t v = 0;
+      for (int b = 0; b < 4; ++b) v |= static_cast<uint32_t>(static_cast<uint8_t>(m_bytes[m_pos + 4 * i + b])) << (8 * b);
+      std::memcpy(out + i, &v, 4);
+    }
+    m_pos += count * 4;
+  }
+
+ private:
+  const std::string& m_bytes;
+  size_t m_end;
+  size_t m_pos = 0;
+  std::string m_source;
+};
+
+std::string ShapeText(const std::vector<int64_t>& shape) {
+  std::string s = "[";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + "]";
+}
+
+}  // namespace
+
+uint32_t Crc32(const void* data, size_t size) {
+  static uint32_t table[256];
+  static const bool init = [] {
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      table[i] = c;
+    }
+    return true;
+  }();
+  (void)init;
+  uint32_t crc = 0xFFFFFFFFu;
+  const auto* p = static_cast<const uint8_t*>(data);
+  for (size_t i = 0; i < size; ++i) crc = table[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
+  return crc ^ 0xFFFFFFFFu;
+}
+
+int64_t Tensor::Size() const {
+  int64_t n = 1;
+  for (int64_t d : shape) n *= d;
+  return n;
+}
+
+std::string WeightFile::Serialize() const {
+  std::string out(kMagic, sizeof kMagic);
+  PutU32(out, kWeightFormatVersion);
+  const std::string cfg = config.ToText();
+  PutU32(out, static_cast<uint32_t>(cfg.size()));
+  out += cfg;
+  PutU32(out, static_cast<uint32_t>(tensors.size()));
+  for (const auto& [name, t] : tensors) {
+    PutU32(out, static_cast<uint32_t>(name.size()));
+    out += name;
+    PutU32(out, static_cast<uint32_t>(t.shape.size()));
+    for (int64_t d : t.shape) PutI64(out, d);
+    for (float f : t.data) {
+      uint32_t v;
+      std::memcpy(&v, &f, 4);
+      PutU32(out, v);
+    }
+  }
+  PutU32(out, Crc32(out.data(), out.size()));
+  return out;
+}
+
+WeightFile WeightFile::Parse(const std::string& bytes, const std::string& source) {
+  if (bytes.size() < sizeof kMagic + 8 || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
+    throw WeightError(source + ": not an MRTA weight file (bad magic)");
+  }
+  Reader head(bytes, bytes.size(), source);
+  head.Bytes(sizeof kMagic, "magic");
+  const uint32_t version = head.U32("version");
+  if (version != kWeightFormatVersion) {
+    throw WeightError(source + ": weight format version " + std::to_string(version) + ", this build reads version " +
+                      std::to_string(kWeightFormatVersion));
+  }
+  // CRC over everything before the last four bytes.
+  const size_t body = bytes.size() - 4;
+  Reader tail(bytes, bytes.size(), source);
+  tail.Bytes(body, "body");
+  const uint32_t stored = tail.U32("checksum");
+  if (Crc32(bytes.data(), body) != stored) throw WeightError(source + ": corrupted (checksum mismatch)");
+
+  Reader r(bytes, body, source);
+  r.Bytes(sizeof kMagic + 4, "header");
+  WeightFile w;
+  const uint32_t cfgLen = r.U32("config length");
+  if (cfgLen > kMaxConfigBytes) r.Fail("config of " + std::to_string(cfgLen) + " bytes is too large");
+  const std::string problem = w.config.FromText(r.Bytes(cfgLen, "config"));
+  if (!problem.empty()) r.Fail(problem);
+  const uint32_t count = r.U32("tensor count");
+  for (uint32_t i = 0; i < count; ++i) {
+    const std::string at = "tensor " + std::to_string(i);
+    const uint32_t nameLen = r.U32(at + " name length");
+    if (nameLen == 0 || nameLen > kMaxNameBytes) r.Fail(at + ": bad name length " + std::to_string(nameLen));
+    const std::string name = r.Bytes(nameLen, at + " name");
+    const uint32_t ndim = r.U32(at + " '" + name + "' rank");
+    if (ndim > kMaxDims) r.Fail(at + " '" + name + "': rank " + std::to_string(ndim) + " > " + std::to_string(kMaxDims));
+    Tensor t;
+    uint64_t elems = 1;
+    for (uint32_t d = 0; d < ndim; ++d) {
+      const int64_t dim = r.I64(at + " '" + name + "' shape");
+      if (dim < 0 || dim > (int64_t{1} << 31)) r.Fail(at + " '" + name + "': bad dimension " + std::to_string(dim));
+      t.shape.push_back(dim);
+      elems *= static_cast<uint64_t>(dim);
+      if (elems > r.Left() / 4 + 1) r.Need(elems * 4, at + " '" + name + "'");
+    }
+    r.Need(elems * 4, at + " '" + name + "'");
+    t.data.resize(elems);
+    r.Floats(t.data.data(), elems, at + " '" + name + "'");
+    if (!w.tensors.emplace(name, std::move(t)).second) r.Fail("tensor '" + name + "' appears twice");
+  }
+  if (r.Left() != 0) r.Fail(std::to_string(r.Left()) + " unexpected bytes after the last tensor");
+  const std::string arch = w.Validate();
+  if (!arch.empty()) throw WeightError(source + ": " + arch);
+  return w;
+}
+
+WeightFile WeightFile::Read(const std::string& path) {
+  std::string bytes;
+  try {
+    bytes = sim::ReadWholeFile(path);
+  } catch (const std::runtime_error& e) {
+    throw WeightError(e.what());
+  }
+  return Parse(bytes, path);
+}
+
+void WeightFile::Write(const std::string& path) const { sim::WriteFileAtomic(path, Serialize()); }
+
+std::string WeightFile::Validate() const {
+  const std::string problem = config.Check();
+  if (!problem.empty()) return "config: " + problem;
+  const std::vector<TensorSpec> specs = ArchitectureTensors(config);
+  const std::string arch = std::string(ModelKindName(config.kind)) + "/" + ContextKindName(config.context);
+  for (const TensorSpec& s : specs) {
+    auto it = tensors.find(s.name);
+    if (it == tensors.end()) return "tensor '" + s.name + "' of the " + arch + " architecture is missing";
+    if (it->second.shape != s.shape) {
+      return "tensor '" + s.name + "' has shape " + ShapeText(it->second.shape) + ", the " + arch +
+             " architecture needs " + ShapeText(s.shape);
+    }
+    for (float f : it->second.data) {
+      if (!std::isfinite(f)) return "tensor '" + s.name + "' holds a non-finite value";
+    }
+  }
+  if (tensors.size() != specs.size()) {
+    for (const auto& [name, t] : tensors) {
+      bool known = false;
+      for (const TensorSpec& s : specs) known |= s.name == name;
+      if (!known) return "tensor '" + name + "' is not part of the " + arch + " architecture";
+    }
+  }
+  return "";
+}
+
+const Tensor& WeightFile::Get(const std::string& name) const {
+  auto it = tensors.find(name);
+  if (it == tensors.end()) throw WeightError("weights: tensor '" + name + "' missing");
+  return it->second;
+}
+
+std::vector<std::pair<std::string, int64_t>> WeightFile::ParameterCounts() const {
+  std::vector<std::pair<std::string, int64_t>> out = {{"encoder", 0}, {"decoder", 0}, {"context", 0}};
+  int64_t total = 0;
+  for (const TensorSpec& s : ArchitectureTensors(config)) {
+    if (s.name.find("running_") != std::string::npos) continue;  // statistics, not parameters
+    int64_t n = 1;
+    for (int64_t d : s.shape) n *= d;
+    for (auto& [block, count] : out) {
+      if (block == s.block) count += n;
+    }
+    total += n;
+  }
+  out.emplace_back("total", total);
+  return out;
+}
+
+}  // namespace mrta::infer

@@ -1,0 +1,194 @@
+#include "nets.h"
+
+#include "mrta/train/init.h"
+
+#include <cmath>
+
+namespace mrta::train {
+
+using torch::indexing::None;
+using torch::indexing::Slice;
+
+namespace {
+
+torch::nn::Linear MakeLinear(torch::nn::Module& parent, const std::string& name, int64_t in, int64_t out, bool bias) {
+  return parent.register_module(name, torch::nn::Linear(torch::nn::LinearOptions(in, out).bias(bias)));
+}
+
+}  // namespace
+
+AttentionLayerImpl::AttentionLayerImpl(int embed, int heads_, int feedForward) : heads(heads_) {
+  wq = MakeLinear(*this, "wq", embed, embed, false);
+  wk = MakeLinear(*this, "wk", embed, embed, false);
+  wv = MakeLinear(*this, "wv", embed, embed, false);
+  wo = MakeLinear(*this, "wo", embed, embed, false);
+  bn1 = register_module("bn1", torch::nn::BatchNorm1d(embed));
+  ff1 = MakeLinear(*this, "ff1", embed, feedForward, true);
+  ff2 = MakeLinear(*this, "ff2", feedForward, embed, true);
+  bn2 = register_module("bn2", torch::nn::BatchNorm1d(embed));
+}
+
+torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& h) {
+  const int64_t b = h.size(0), n = h.size(1), d = h.size(2), dk = d / heads;
+  auto split = [&](const torch::Tensor& x) { return x.view({b, n, heads, dk}).transpose(1, 2); };
+  const torch::Tensor q = split(wq(h)), k = split(wk(h)), v = split(wv(h));
+  const torch::Tensor att = torch::softmax(torch::matmul(q, k.transpose(-2, -1)) / std::sqrt(static_cast<double>(dk)), -1);
+  const torch::Tensor mha = wo(torch::matmul(att, v).transpose(1, 2).reshape({b, n, d}));
+  const torch::Tensor x = bn1((h + mha).view({-1, d})).view({b, n, d});
+  const torch::Tensor ff = ff2(torch::relu(ff1(x)));
+  return bn2((x + ff).view({-1, d})).view({b, n, d});
+}
+
+PolicyNetImpl::PolicyNetImpl(const infer::ModelConfig& config) : m_config(config) {
+  const std::string problem = config.Check();
+  if (!problem.empty()) throw std::invalid_argument("model config: " + problem);
+  const int d = config.embed;
+  enc = register_module("enc", std::make_shared<torch::nn::Module>());
+  dec = register_module("dec", std::make_shared<torch::nn::Module>());
+  depot = MakeLinear(*enc, "depot", 2, d, true);
+  if (config.kind == infer::ModelKind::kCam) {
+    camD = MakeLinear(*enc, "d", 3, d, true);
+    camNb = MakeLinear(*enc, "nb", 3, d, true);
+    camF = MakeLinear(*enc, "f", d, d, true);
+  } else {
+    amInit = MakeLinear(*enc, "init", 3, d, true);
+    layers = enc->register_module("layers", torch::nn::ModuleList());
+    for (int l = 0; l < config.layers; ++l) layers->push_back(AttentionLayer(d, config.heads, config.feedForward));
+  }
+  fixed = MakeLinear(*dec, "fixed", d, d, false);
+  node = MakeLinear(*dec, "node", d, 3 * d, false);
+  out = MakeLinear(*dec, "out", d, d, false);
+  ctx = MakeLinear(*dec, "ctx", config.ContextSize(), d, false);
+  if (config.context == infer::ContextKind::kPooled) other = MakeLinear(*dec, "other", infer::kOtherFeatures, d, true);
+}
+
+torch::Tensor PolicyNetImpl::Encode(const torch::Tensor& nodes, const torch::Tensor& neighbours) {
+  const int64_t b = nodes.size(0), n = nodes.size(1) - 1;
+  const torch::Tensor h0 = depot(nodes.index({Slice(), Slice(0, 1), Slice(0, 2)}));
+  const torch::Tensor tasks = nodes.index({Slice(), Slice(1, None)});
+  if (m_config.kind == infer::ModelKind::kAm) {
+    torch::Tensor h = torch::cat({h0, amInit(tasks)}, 1);
+    for (const auto& layer : *layers) h = layer->as<AttentionLayer>()->forward(h);
+    return h;
+  }
+  // CAM, Eqs. 3-6: F_i = sum over {F^d_i, F^Nb_ij} of (W_f v + b_f), factored as
+  // W_f (F^d_i + W_Nb S_i + k b_Nb) + (k + 1) b_f with S_i = sum_j (d_j - d_i).
+  const int64_t k = neighbours.defined() ? neighbours.size(2) : 0;
+  torch::Tensor s = torch::zeros_like(tasks);
+  if (k > 0) {
+    const torch::Tensor idx = neighbours.reshape({b, n * k, 1}).expand({b, n * k, 3});
+    const torch::Tensor nb = nodes.gather(1, idx).view({b, n, k, 3});
+    s = (nb - tasks.unsqueeze(2)).sum(2);
+  }
+  const torch::Tensor inner = camD(tasks) + torch::matmul(s, camNb->weight.t()) + static_cast<double>(k) * camNb->bias;
+  const torch::Tensor f = torch::matmul(inner, camF->weight.t()) + static_cast<double>(k + 1) * camF->bias;
+  return torch::cat({h0, f}, 1);
+}
+
+torch::Tensor CamEncodeLiteral(PolicyNetImpl& net, const torch::Tensor& nodes, const torch::Tensor& neighbours) {
+  const int64_t b = nodes.size(0), n = nodes.size(1) - 1, k = neighbours.size(2);
+  const torch::Tensor tasks = nodes.index({Slice(), Slice(1, None)});
+  const torch::Tensor idx = neighbours.reshape({b, n * k, 1}).expand({b, n * k, 3});
+  const torch::Tensor nb = nodes.gather(1, idx).view({b, n, k, 3});
+  const torch::Tensor fd = net.camD(tasks);                           // [B, N, D]
+  const torch::Tensor fnb = net.camNb(nb - tasks.unsqueeze(2));       // [B, N, k, D]
+  const torch::Tensor f = net.camF(fd) + net.camF(fnb).sum(2);        // W_f to each vector, summed
+  return torch::cat({net.depot(nodes.index({Slice(), Slice(0, 1), Slice(0, 2)})), f}, 1);
+}
+
+Precomputed PolicyNetImpl::Precompute(const torch::Tensor& h) {
+  Precomputed p;
+  p.h = h;
+  p.fixedQuery = fixed(h.mean(1));
+  const std::vector<torch::Tensor> kvl = node(h).chunk(3, -1);
+  p.keys = kvl[0];
+  p.values = kvl[1];
+  p.logitKeys = kvl[2];
+  return p;
+}
+
+torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatch& d) {
+  const int64_t b = pre.h.size(0), nodes = pre.h.size(1), dim = pre.h.size(2);
+  const int64_t t = d.current.size(1), heads = m_config.heads, dk = dim / heads;
+  const torch::Tensor hc = pre.h.gather(1, d.current.unsqueeze(-1).expand({b, t, dim}));  // [B, T, D]
+  torch::Tensor ctxIn;
+  if (m_config.context == infer::ContextKind::kPaper) {
+    ctxIn = torch::cat({d.own, hc, d.robots}, -1);
+  } else {
+    torch::Tensor pooled = torch::zeros({b, t, dim}, pre.h.options());
+    if (d.others.defined() && d.others.size(2) > 0) {
+      const torch::Tensor mask = d.othersMask.unsqueeze(-1).to(pre.h.dtype());  // [B, T, R-1, 1]
+      const torch::Tensor phi = torch::relu(other(d.others)) * mask;
+      pooled = phi.sum(2) / mask.sum(2).clamp_min(1.0);
+    }
+    ctxIn = torch::cat({d.own, hc, pooled, d.robots}, -1);
+  }
+  const torch::Tensor q = pre.fixedQuery.unsqueeze(1) + ctx(ctxIn);  // [B, T, D]
+
+  // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over feasible nodes, then W_out.
+  const torch::Tensor infeasible = d.feasible.logical_not().unsqueeze(2);  // [B, T, 1, N+1]
+  const torch::Tensor qh = q.view({b, t, heads, dk});
+  const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk});
+  const torch::Tensor vh = pre.values.view({b, nodes, heads, dk});
+  torch::Tensor compat = torch::einsum("bthd,bnhd->bthn", {qh, kh}) / std::sqrt(static_cast<double>(dk));
+  compat = compat.masked_fill(infeasible, -std::numeric_limits<double>::infinity());
+  const torch::Tensor att = torch::softmax(compat, -1);
+  const torch::Tensor glimpse = out(torch::einsum("bthn,bnhd->bthd", {att, vh}).reshape({b, t, dim}));
+
+  // Logits: C tanh(g . K_logit / sqrt(D)), infeasible -inf, log-softmax.
+  torch::Tensor logits = torch::einsum("btd,bnd->btn", {glimpse, pre.logitKeys}) / std::sqrt(static_cast<double>(dim));
+  logits = m_config.tanhClip * torch::tanh(logits);
+  logits = logits.masked_fill(d.feasible.logical_not(), -std::numeric_limits<double>::infinity());
+  return torch::log_softmax(logits, -1);
+}
+
+infer::WeightFile PolicyNetImpl::ToWeights() {
+  infer::WeightFile w;
+  w.config = m_config;
+  std::map<std::string, torch::Tensor> all;
+  for (const auto& p : named_parameters()) all[p.key()] = p.value();
+  for (const auto& p : named_buffers()) all[p.key()] = p.value();
+  for (const infer::TensorSpec& spec : infer::ArchitectureTensors(m_config)) {
+    auto it = all.find(spec.name);
+    if (it == all.end()) throw std::logic_error("PolicyNet has no tensor " + spec.name);
+    const torch::Tensor c = it->second.detach().to(torch::kFloat32).contiguous().cpu();
+    infer::Tensor t;
+    t.shape.assign(c.sizes().begin(), c.sizes().end());
+    t.data.assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+    w.tensors[spec.name] = std::move(t);
+  }
+  return w;
+}
+
+void PolicyNetImpl::LoadWeights(const infer::WeightFile& w) {
+  const std::string problem = w.Validate();
+  if (!problem.empty()) throw infer::WeightError("weights: " + problem);
+  if (w.config.ToText() != m_config.ToText()) {
+    throw infer::WeightError("weights: their config differs from the network's");
+  }
+  torch::NoGradGuard noGrad;
+  std::map<std::string, torch::Tensor> all;
+  for (const auto& p : named_parameters()) all[p.key()] = p.value();
+  for (const auto& p : named_buffers()) all[p.key()] = p.value();
+  for (const auto& [name, t] : w.tensors) {
+    torch::Tensor src = torch::from_blob(const_cast<float*>(t.data.data()), t.shape, torch::kFloat32);
+    all.at(name).copy_(src);
+  }
+}
+
+void KoolInit(torch::nn::Module& module) {
+  torch::NoGradGuard noGrad;
+  for (auto& p : module.parameters()) {
+    const double stdv = 1.0 / std::sqrt(static_cast<double>(p.size(-1)));
+    p.uniform_(-stdv, stdv);
+  }
+}
+
+infer::WeightFile InitialWeights(const infer::ModelConfig& config, uint64_t seed) {
+  torch::manual_seed(seed);
+  PolicyNet net(config);
+  KoolInit(*net);
+  return net->ToWeights();
+}
+
+}  // namespace mrta::train

@@ -1,0 +1,77 @@
+// LibTorch networks of CAM and AM (docs/model.md), batched over missions. Private to
+// mrta_train and its tests: the public headers of mrta_train expose no torch types.
+// Parameter names equal infer::ArchitectureTensors(), so weights move to and from
+// WeightFile by name.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "mrta/infer/config.h"
+#include "mrta/infer/weights.h"
+
+namespace mrta::train {
+
+/// Kool's multi-head attention layer with batch normalisation and feed-forward.
+struct AttentionLayerImpl : torch::nn::Module {
+  AttentionLayerImpl(int embed, int heads, int feedForward);
+  torch::Tensor forward(const torch::Tensor& h);  // [B, n, D] -> [B, n, D]
+
+  int heads;
+  torch::nn::Linear wq{nullptr}, wk{nullptr}, wv{nullptr}, wo{nullptr}, ff1{nullptr}, ff2{nullptr};
+  torch::nn::BatchNorm1d bn1{nullptr}, bn2{nullptr};
+};
+TORCH_MODULE(AttentionLayer);
+
+/// Decoder inputs of T decisions of B missions (T = 1 when stepping).
+struct DecisionBatch {
+  torch::Tensor current;  ///< [B, T] int64: the deciding robot's node
+  torch::Tensor own;      ///< [B, T, 3]
+  torch::Tensor robots;   ///< paper: [B, T, 4R]; pooled: [B, T, 1] (the others' count / 20)
+  torch::Tensor others;   ///< pooled: [B, T, R - 1, 5]; undefined for paper
+  torch::Tensor othersMask; ///< pooled: [B, T, R - 1] bool, true = a robot (fleets of several sizes)
+  torch::Tensor feasible; ///< [B, T, N + 1] bool
+};
+
+/// What the decoder precomputes once per mission.
+struct Precomputed {
+  torch::Tensor h;           ///< [B, N+1, D]
+  torch::Tensor fixedQuery;  ///< [B, D]
+  torch::Tensor keys, values, logitKeys;  ///< [B, N+1, D]
+};
+
+class PolicyNetImpl : public torch::nn::Module {
+ public:
+  explicit PolicyNetImpl(const infer::ModelConfig& config);
+
+  const infer::ModelConfig& config() const { return m_config; }
+  /// nodes [B, N+1, 3] (depot row: x, y, 0); neighbours [B, N, k] int64 node indices
+  /// (CAM only; may be undefined for AM) -> embeddings [B, N+1, D].
+  torch::Tensor Encode(const torch::Tensor& nodes, const torch::Tensor& neighbours);
+  Precomputed Precompute(const torch::Tensor& h);
+  /// Log-probabilities [B, T, N+1] (-inf where infeasible).
+  torch::Tensor LogProbs(const Precomputed& pre, const DecisionBatch& d);
+
+  /// Copies every parameter and batch-norm statistic into a WeightFile and back.
+  infer::WeightFile ToWeights();
+  void LoadWeights(const infer::WeightFile& weights);
+
+ private:
+  infer::ModelConfig m_config;
+
+ public:
+  // Layers, public for tests. Containers "enc" and "dec" give the parameter names.
+  std::shared_ptr<torch::nn::Module> enc, dec;
+  torch::nn::Linear depot{nullptr}, camD{nullptr}, camNb{nullptr}, camF{nullptr}, amInit{nullptr};
+  torch::nn::ModuleList layers{nullptr};
+  torch::nn::Linear fixed{nullptr}, node{nullptr}, out{nullptr}, ctx{nullptr}, other{nullptr};
+};
+TORCH_MODULE(PolicyNet);
+
+/// Kool's initialisation: every parameter uniform in +-1/sqrt(last dimension).
+void KoolInit(torch::nn::Module& module);
+
+/// The CAM encoder literally as the paper writes it (W_f applied to each of the k + 1
+/// vectors, then summed), for testing that PolicyNet's factored form equals it.
+torch::Tensor CamEncodeLiteral(PolicyNetImpl& net, const torch::Tensor& nodes, const torch::Tensor& neighbours);
+
+}  // namespace mrta::train

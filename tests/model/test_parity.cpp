@@ -1,0 +1,213 @@
+// Eigen inference against LibTorch: for randomly initialised CAM and AM with both
+// context variants, at every decision of whole greedy missions on the authors'
+// scenarios, the log-probabilities agree within 1e-4 and both halves choose the same node.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "mrta/infer/features.h"
+#include "mrta/infer/network.h"
+#include "mrta/sim/generators.h"
+#include "mrta/sim/rng.h"
+#include "mrta/train/init.h"
+#include "nets.h"
+
+namespace mrta {
+namespace {
+
+using infer::ContextKind;
+using infer::ModelKind;
+
+constexpr double kTolerance = 1e-4;
+
+/// Random batch-norm statistics and gains, so that AM's normalisation is not the identity, and
+/// decoder weights scaled up, so that the distributions are far from uniform (as a
+/// trained policy's) and a mismatch cannot hide in near-equal probabilities.
+void Sharpen(infer::WeightFile* w, uint64_t seed) {
+  sim::Rng rng(seed);
+  for (auto& [name, t] : w->tensors) {
+    const bool mean = name.find("running_mean") != std::string::npos;
+    const bool var = name.find("running_var") != std::string::npos;
+    // Kool's uniform +-1/sqrt(D) makes the batch-norm gains tiny and every AM embedding
+    // nearly the same; gains of order one keep the nodes apart.
+    const bool gain = name.find(".bn") != std::string::npos && name.find(".weight") != std::string::npos;
+    const float scale = name.rfind("dec.", 0) == 0 ? 2.0f : 1.0f;
+    for (float& v : t.data) {
+      if (mean) v = static_cast<float>(rng.Uniform(-0.5, 0.5));
+      if (var) v = static_cast<float>(rng.Uniform(0.5, 2.0));
+      if (gain) v = static_cast<float>(rng.Uniform(0.5, 1.5));
+      if (!mean && !var && !gain) v *= scale;
+    }
+  }
+}
+
+torch::Tensor NodesTensor(const sim::Problem& p) {
+  std::vector<float> f = infer::NodeFeatures(p);
+  return torch::from_blob(f.data(), {1, p.NumNodes(), 3}, torch::kFloat32).clone();
+}
+
+torch::Tensor NeighboursTensor(const sim::Problem& p, int k) {
+  const int ke = infer::EffectiveNeighbours(k, p.NumTasks());
+  std::vector<int> nb = infer::Neighbours(p, k);
+  std::vector<int64_t> wide(nb.begin(), nb.end());
+  return torch::from_blob(wide.data(), {1, p.NumTasks(), ke}, torch::kInt64).clone();
+}
+
+train::DecisionBatch Decision(const sim::Mission& m, const infer::ModelConfig& c) {
+  infer::DecisionFeatures f;
+  infer::ComputeDecisionFeatures(m, c, &f);
+  train::DecisionBatch d;
+  d.current = torch::full({1, 1}, f.current, torch::kInt64);
+  d.own = torch::from_blob(f.own, {1, 1, infer::kOwnFeatures}, torch::kFloat32).clone();
+  d.robots = torch::from_blob(f.robots.data(), {1, 1, static_cast<int64_t>(f.robots.size())}, torch::kFloat32).clone();
+  if (c.context == ContextKind::kPooled) {
+    const int64_t others = static_cast<int64_t>(f.others.size() / infer::kOtherFeatures);
+    d.others = torch::from_blob(f.others.data(), {1, 1, others, infer::kOtherFeatures}, torch::kFloat32).clone();
+    d.othersMask = torch::ones({1, 1, others}, torch::kBool);
+  }
+  std::vector<uint8_t> mask(m.Mask(), m.Mask() + m.problem().NumNodes());
+  d.feasible = torch::from_blob(mask.data(), {1, 1, m.problem().NumNodes()}, torch::kUInt8).clone().to(torch::kBool);
+  return d;
+}
+
+struct Variant {
+  ModelKind kind;
+  ContextKind context;
+  int robots;  // fleet flown
+};
+
+class Parity : public ::testing::TestWithParam<Variant> {};
+
+TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
+  torch::NoGradGuard noGrad;
+  torch::set_num_threads(1);
+  const Variant v = GetParam();
+  infer::ModelConfig config;
+  config.kind = v.kind;
+  config.context = v.context;
+  config.robots = v.context == ContextKind::kPaper ? v.robots : 0;
+  infer::WeightFile weights = train::InitialWeights(config, 7);
+  Sharpen(&weights, 3);
+  const infer::Network eigen(weights);
+  train::PolicyNet torchNet(config);
+  torchNet->LoadWeights(weights);
+  torchNet->eval();
+
+  sim::GeneratorSpec spec;
+  spec.generator = "authors";
+  spec.tasks = 200;
+  spec.count = 3;
+  spec.fleet.robots = v.robots;
+  double worst = 0.0, peak = 0.0;
+  int decisions = 0, nearTies = 0;
+  for (const sim::Scenario& s : sim::Generate(spec)) {
+    auto problem = std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
+    sim::Mission m(problem);
+    infer::Encoding enc;
+    eigen.Encode(*problem, &enc);
+    const torch::Tensor h = torchNet->Encode(NodesTensor(*problem), NeighboursTensor(*problem, config.neighbours));
+    // The encoders agree.
+    const std::vector<float> he = enc.NodeEmbeddings();
+    const torch::Tensor ht = torch::from_blob(const_cast<float*>(he.data()), h.sizes(), torch::kFloat32);
+    ASSERT_LT((ht - h).abs().max().item<double>(), kTolerance) << s.name;
+    const train::Precomputed pre = torchNet->Precompute(h);
+    std::vector<float> logp;
+    while (!m.Done()) {
+      eigen.LogProbs(m, &enc, &logp);
+      const torch::Tensor lt = torchNet->LogProbs(pre, Decision(m, config)).view({-1});
+      const float* tp = lt.data_ptr<float>();
+      int bestE = -1, bestT = -1;
+      for (int k = 0; k < problem->NumNodes(); ++k) {
+        if (!m.IsFeasible(k)) {
+          ASSERT_TRUE(std::isinf(logp[k]) && logp[k] < 0) << "node " << k;
+          ASSERT_TRUE(std::isinf(tp[k]) && tp[k] < 0) << "node " << k;
+          continue;
+        }
+        worst = std::max(worst, std::fabs(static_cast<double>(logp[k]) - tp[k]));
+        if (bestE < 0 || logp[k] > logp[bestE]) bestE = k;
+        if (bestT < 0 || tp[k] > tp[bestT]) bestT = k;
+      }
+      peak += std::exp(logp[bestE]);
+      ASSERT_LE(worst, kTolerance) << s.name << " decision " << decisions;
+      // The same choice wherever it is determined beyond the tolerance; a near-tie (the
+      // top two within 2 x tolerance, e.g. both saturated at the tanh clip) may go either way.
+      double second = -std::numeric_limits<double>::infinity();
+      for (int k = 0; k < problem->NumNodes(); ++k) {
+        if (k != bestE && m.IsFeasible(k)) second = std::max(second, static_cast<double>(logp[k]));
+      }
+      if (logp[bestE] - second > 2 * kTolerance) {
+        ASSERT_EQ(bestE, bestT) << s.name << " decision " << decisions;
+      } else {
+        ++nearTies;
+        ASSERT_LE(logp[bestE] - logp[bestT], 2 * kTolerance);
+      }
+      m.Step(bestE);
+      ++decisions;
+    }
+  }
+  EXPECT_GT(decisions, 50);  // whole missions were flown (a lone UAV serves few tasks)
+  RecordProperty("max_abs_logp_difference", std::to_string(worst));
+  RecordProperty("mean_top_probability", std::to_string(peak / decisions));
+  std::printf("max |logp difference| %.3g, mean probability of the chosen node %.3f, %d decisions, %d near-ties\n",
+              worst, peak / decisions, decisions, nearTies);
+  EXPECT_LT(nearTies, decisions / 20);
+}
+
+INSTANTIATE_TEST_SUITE_P(Model, Parity,
+                         ::testing::Values(Variant{ModelKind::kCam, ContextKind::kPaper, 20},
+                                           Variant{ModelKind::kAm, ContextKind::kPaper, 20},
+                                           Variant{ModelKind::kCam, ContextKind::kPooled, 20},
+                                           Variant{ModelKind::kAm, ContextKind::kPooled, 7},
+                                           Variant{ModelKind::kCam, ContextKind::kPooled, 1}),
+                         [](const auto& info) {
+                           return std::string(infer::ModelKindName(info.param.kind)) + "_" +
+                                  infer::ContextKindName(info.param.context) + "_" + std::to_string(info.param.robots);
+                         });
+
+TEST(CamEncoder, FactoredFormEqualsThePapersSum) {
+  torch::NoGradGuard noGrad;
+  infer::ModelConfig config;
+  train::PolicyNet net(config);
+  net->LoadWeights(train::InitialWeights(config, 11));
+  sim::GeneratorSpec spec;
+  spec.tasks = 60;
+  spec.count = 1;
+  const auto problem = std::make_shared<const sim::Problem>(sim::Generate(spec)[0], sim::RuleSet::kPaper);
+  const torch::Tensor nodes = NodesTensor(*problem), nb = NeighboursTensor(*problem, 5);
+  const torch::Tensor fast = net->Encode(nodes, nb);
+  const torch::Tensor literal = train::CamEncodeLiteral(*net, nodes, nb);
+  EXPECT_LT((fast - literal).abs().max().item<double>(), 1e-5);
+}
+
+TEST(CamEncoder, NeighboursArePerInstance) {
+  // The authors' code took neighbours from batch item 0 for every instance; ours does not.
+  sim::GeneratorSpec spec;
+  spec.tasks = 30;
+  spec.count = 2;
+  const auto scenarios = sim::Generate(spec);
+  const sim::Problem a(scenarios[0], sim::RuleSet::kPaper), b(scenarios[1], sim::RuleSet::kPaper);
+  EXPECT_NE(infer::Neighbours(a, 5), infer::Neighbours(b, 5));
+  // Each row: the 5 nearest other tasks, nearest first.
+  const std::vector<int> nb = infer::Neighbours(a, 5);
+  for (int i = 1; i <= a.NumTasks(); ++i) {
+    double previous = 0.0;
+    for (int m = 0; m < 5; ++m) {
+      const int j = nb[(i - 1) * 5 + m];
+      EXPECT_NE(j, i);
+      EXPECT_GE(a.Dist(i, j), previous);
+      previous = a.Dist(i, j);
+      for (int other = 1; other <= a.NumTasks(); ++other) {
+        bool listed = other == i;
+        for (int q = 0; q < 5; ++q) listed |= nb[(i - 1) * 5 + q] == other;
+        if (!listed) {
+          EXPECT_GE(a.Dist(i, other), a.Dist(i, nb[(i - 1) * 5 + 4]));
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace mrta
