@@ -1,5 +1,12 @@
 # mrta_infer: the networks' inference half on Eigen (no LibTorch; builds with em++).
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+if(EMSCRIPTEN)
+  # Eigen is header-only C++: em++ uses Debian's headers directly (the toolchain's
+  # package search is confined to its sysroot).
+  add_library(Eigen3::Eigen INTERFACE IMPORTED)
+  set_target_properties(Eigen3::Eigen PROPERTIES INTERFACE_INCLUDE_DIRECTORIES /usr/include/eigen3)
+else()
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+endif()
 add_library(mrta_infer
   infer/src/config.cpp
   infer/src/weights.cpp
@@ -10,7 +17,14 @@ add_library(mrta_infer
 add_library(mrta::infer ALIAS mrta_infer)
 target_include_directories(mrta_infer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/infer/include)
 target_link_libraries(mrta_infer PUBLIC mrta::sim PRIVATE Eigen3::Eigen)
-if(MRTA_NATIVE_ARCH AND NOT EMSCRIPTEN)
+if(EMSCRIPTEN)
+  # WebAssembly SIMD128 through LLVM's vectoriser. Eigen 3.4's SSE path cannot be
+  # used: with clang it emits x86 inline asm (see docs/model.md), so Eigen runs its
+  # scalar code here and -msimd128 vectorises the loops.
+  target_compile_options(mrta_infer PRIVATE -msimd128 -O3 -ffp-contract=fast)
+  target_compile_definitions(mrta_infer PRIVATE EIGEN_DONT_VECTORIZE)
+  target_link_options(mrta_infer INTERFACE -msimd128)
+elseif(MRTA_NATIVE_ARCH)
   # Eigen picks AVX2/FMA kernels when the compiler may use them.
   target_compile_options(mrta_infer PRIVATE -march=native -ffp-contract=fast -Wno-maybe-uninitialized)
 endif()

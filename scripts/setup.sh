@@ -10,6 +10,8 @@ packages=(
   python3
   # sim/ and the mrta command line
   nlohmann-json3-dev libcli11-dev
+  # the networks: Eigen (inference), LibTorch with a fast BLAS (training)
+  libeigen3-dev libtorch-dev libopenblas0-pthread
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # WebAssembly build of the core and its node smoke tests

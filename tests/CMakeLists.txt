@@ -34,6 +34,12 @@ if(MRTA_WASM_DIR)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/test_wasm_smoke.sh
             ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_sim_smoke ${MRTA_WASM_DIR}/bin/mrta_sim_smoke.js)
   set_tests_properties(web_sim_smoke PROPERTIES LABELS "web")
+  if(MRTA_WITH_TORCH)
+    add_test(NAME web_infer_trace
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/test_wasm_infer.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+              ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_infer_smoke ${MRTA_WASM_DIR}/bin/mrta_infer_smoke.js)
+    set_tests_properties(web_infer_trace PROPERTIES LABELS "web;parity")
+  endif()
 endif()
 
 # The independent Python implementation of the rules (used by cli_end_to_end) checks

@@ -3,11 +3,17 @@
 // weight [out, in] as torch does, so y = W x and Y = X W^T.
 #include "mrta/infer/network.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
 #include <Eigen/Dense>
+#if defined(__wasm_simd128__)
+#include <wasm_simd128.h>
+#endif
 
 #include "mrta/infer/features.h"
 
@@ -65,6 +71,64 @@ struct AttentionLayer {
   Norm bn1, bn2;
 };
 
+#if defined(__wasm_simd128__)
+// WebAssembly: Eigen runs scalar here (see CMakeLists.txt), so the decision's few hot
+// loops are written with SIMD128 intrinsics. Cephes' single-precision exp polynomial
+// (relative error ~1e-7); -inf gives exactly 0.
+inline v128_t ExpLanes(v128_t in) {
+  const v128_t v = wasm_f32x4_min(wasm_f32x4_max(in, wasm_f32x4_splat(-87.3f)), wasm_f32x4_splat(88.3f));
+  const v128_t fx = wasm_f32x4_floor(wasm_f32x4_add(wasm_f32x4_mul(v, wasm_f32x4_splat(1.44269504088896341f)),
+                                                    wasm_f32x4_splat(0.5f)));
+  v128_t r = wasm_f32x4_sub(v, wasm_f32x4_mul(fx, wasm_f32x4_splat(0.693359375f)));
+  r = wasm_f32x4_add(r, wasm_f32x4_mul(fx, wasm_f32x4_splat(2.12194440e-4f)));
+  const v128_t z = wasm_f32x4_mul(r, r);
+  v128_t y = wasm_f32x4_splat(1.9875691500e-4f);
+  for (float k : {1.3981999507e-3f, 8.3334519073e-3f, 4.1665795894e-2f, 1.6666665459e-1f, 5.0000001201e-1f}) {
+    y = wasm_f32x4_add(wasm_f32x4_mul(y, r), wasm_f32x4_splat(k));
+  }
+  y = wasm_f32x4_add(wasm_f32x4_add(wasm_f32x4_mul(y, z), r), wasm_f32x4_splat(1.0f));
+  const v128_t scale = wasm_i32x4_shl(wasm_i32x4_add(wasm_i32x4_trunc_sat_f32x4(fx), wasm_i32x4_splat(127)), 23);
+  const v128_t out = wasm_f32x4_mul(y, scale);
+  return wasm_v128_andnot(out, wasm_f32x4_lt(in, wasm_f32x4_splat(-87.3f)));  // zero where in < -87.3
+}
+void Exp(float* x, int n) {  // n % 4 == 0
+  for (int i = 0; i < n; i += 4) wasm_v128_store(x + i, ExpLanes(wasm_v128_load(x + i)));
+}
+void Tanh(float* x, int n) {  // tanh(x) = 1 - 2 / (exp(2x) + 1)
+  const v128_t one = wasm_f32x4_splat(1.0f), two = wasm_f32x4_splat(2.0f);
+  for (int i = 0; i < n; i += 4) {
+    const v128_t e = ExpLanes(wasm_f32x4_mul(two, wasm_v128_load(x + i)));
+    wasm_v128_store(x + i, wasm_f32x4_sub(one, wasm_f32x4_div(two, wasm_f32x4_add(e, one))));
+  }
+}
+/// y = W x for row-major W (rows x cols).
+void MatVec(const float* w, int rows, int cols, const float* x, float* y) {
+  for (int r = 0; r < rows; ++r) {
+    const float* row = w + static_cast<size_t>(r) * cols;
+    v128_t s0 = wasm_f32x4_splat(0.0f), s1 = s0;
+    int c = 0;
+    for (; c + 8 <= cols; c += 8) {
+      s0 = wasm_f32x4_add(s0, wasm_f32x4_mul(wasm_v128_load(row + c), wasm_v128_load(x + c)));
+      s1 = wasm_f32x4_add(s1, wasm_f32x4_mul(wasm_v128_load(row + c + 4), wasm_v128_load(x + c + 4)));
+    }
+    const v128_t s = wasm_f32x4_add(s0, s1);
+    float t = wasm_f32x4_extract_lane(s, 0) + wasm_f32x4_extract_lane(s, 1) + wasm_f32x4_extract_lane(s, 2) +
+              wasm_f32x4_extract_lane(s, 3);
+    for (; c < cols; ++c) t += row[c] * x[c];
+    y[r] = t;
+  }
+}
+#else
+void Exp(float* x, int n) {
+  Eigen::Map<Eigen::ArrayXf> a(x, n);
+  a = a.exp();
+}
+void Tanh(float* x, int n) {
+  Eigen::Map<Eigen::ArrayXf> a(x, n);
+  a = a.tanh();
+}
+#endif
+
 /// Nodes per SIMD block of the decision kernels (a multiple of every vector width).
 constexpr int kBlock = 32;
 
@@ -72,6 +136,25 @@ constexpr int kBlock = 32;
 /// matrix-vector product over feature-major columns, a block of nodes at a time so that
 /// the accumulators stay in registers.
 void ProjectBlocks(const float* cols, int stride, const float* w, int n, float scale, const float* add, float* out) {
+#if defined(__wasm_simd128__)
+  constexpr int kLanes = kBlock / 4;
+  for (int j0 = 0; j0 < stride; j0 += kBlock) {
+    v128_t acc[kLanes];
+    for (v128_t& a : acc) a = wasm_f32x4_splat(0.0f);
+    for (int c = 0; c < n; ++c) {
+      const v128_t wc = wasm_f32x4_splat(w[c]);
+      const float* col = cols + static_cast<size_t>(c) * stride + j0;
+      for (int k = 0; k < kLanes; ++k) acc[k] = wasm_f32x4_add(acc[k], wasm_f32x4_mul(wc, wasm_v128_load(col + 4 * k)));
+    }
+    const v128_t sc = wasm_f32x4_splat(scale);
+    for (int k = 0; k < kLanes; ++k) {
+      v128_t o = wasm_f32x4_mul(acc[k], sc);
+      if (add) o = wasm_f32x4_add(o, wasm_v128_load(add + j0 + 4 * k));
+      wasm_v128_store(out + j0 + 4 * k, o);
+    }
+  }
+  return;
+#endif
   using Block = Eigen::Array<float, kBlock, 1>;
   auto col = [&](int c, int j0) { return Eigen::Map<const Block>(cols + static_cast<size_t>(c) * stride + j0); };
   for (int j0 = 0; j0 < stride; j0 += kBlock) {
@@ -149,7 +232,7 @@ struct Encoding::Impl {
   // Scratch for decisions.
   DecisionFeatures features;
   Vec query, glimpse, heads, pooled;
-  std::vector<float> penalty, logits;  // stride
+  std::vector<float> penalty, logits, expScratch;  // stride
   std::vector<float> compat;           // H x stride
   Mat otherRows;                       // pooled: (R - 1) x D
 };
@@ -308,7 +391,13 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   q = e.fixedQuery + e.ctxRows.row(f.current).transpose();
   q.noalias() += m.ctxOwn * Eigen::Map<const Vec>(f.own, kOwnFeatures);
   if (c.context == ContextKind::kPaper) {
+#if defined(__wasm_simd128__)
+    e.pooled.resize(d);
+    MatVec(m.ctxRest.data(), d, static_cast<int>(m.ctxRest.cols()), f.robots.data(), e.pooled.data());
+    q += e.pooled;
+#else
     q.noalias() += m.ctxRest * Eigen::Map<const Vec>(f.robots.data(), static_cast<Eigen::Index>(f.robots.size()));
+#endif
   } else {
     const Eigen::Index others = static_cast<Eigen::Index>(f.others.size() / kOtherFeatures);
     e.pooled.setZero(d);
@@ -331,7 +420,11 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
   e.compat.resize(static_cast<size_t>(heads) * stride);
+#if defined(__wasm_simd128__)
+  const bool fixedShape = false;  // the SIMD128 ProjectBlocks per head
+#else
   const bool fixedShape = heads == 8 && dk == 16;  // the default: kernels with registers for every head
+#endif
   if (fixedShape) {
     CompatFixed<8, 16>(e.keys.data(), stride, q.data(), glimpseNorm, e.penalty.data(), e.compat.data());
   }
@@ -342,7 +435,8 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
                     glimpseNorm, e.penalty.data(), row);
     }
     Eigen::Map<Eigen::ArrayXf> a(row, stride);
-    a = (a - a.maxCoeff()).exp();
+    a -= a.maxCoeff();
+    Exp(row, stride);
     a /= a.sum();
   }
   // heads_h = sum over feasible j of a_h[j] V_h[j]
@@ -354,20 +448,49 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     e.heads.setZero();
     for (int hd = 0; hd < heads; ++hd) {
       const float* a = e.compat.data() + static_cast<size_t>(hd) * stride;
+#if defined(__wasm_simd128__)
+      if (dk == 16) {  // the default: four accumulators in registers
+        v128_t a0 = wasm_f32x4_splat(0.0f), a1 = a0, a2 = a0, a3 = a0;
+        for (int j : feasible) {
+          const v128_t aj = wasm_f32x4_splat(a[j]);
+          const float* v = e.values.row(j).data() + hd * dk;
+          a0 = wasm_f32x4_add(a0, wasm_f32x4_mul(aj, wasm_v128_load(v)));
+          a1 = wasm_f32x4_add(a1, wasm_f32x4_mul(aj, wasm_v128_load(v + 4)));
+          a2 = wasm_f32x4_add(a2, wasm_f32x4_mul(aj, wasm_v128_load(v + 8)));
+          a3 = wasm_f32x4_add(a3, wasm_f32x4_mul(aj, wasm_v128_load(v + 12)));
+        }
+        float* out = e.heads.data() + hd * dk;
+        wasm_v128_store(out, a0);
+        wasm_v128_store(out + 4, a1);
+        wasm_v128_store(out + 8, a2);
+        wasm_v128_store(out + 12, a3);
+        continue;
+      }
+#endif
       auto acc = e.heads.segment(hd * dk, dk);
       for (int j : feasible) acc += a[j] * Eigen::Map<const Vec>(e.values.row(j).data() + hd * dk, dk);
     }
   }
+#if defined(__wasm_simd128__)
+  e.glimpse.resize(d);
+  MatVec(m.out.w.data(), d, d, e.heads.data(), e.glimpse.data());
+#else
   e.glimpse.noalias() = m.out.w * e.heads;
+#endif
 
   // Logits: C tanh(g . K_logit / sqrt(D)), log-softmax over the feasible nodes.
   e.logits.resize(static_cast<size_t>(stride));
   ProjectBlocks(e.logitKeys.data(), stride, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr,
                 e.logits.data());
   Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), stride);
-  u = static_cast<float>(c.tanhClip) * u.tanh() + Eigen::Map<const Eigen::ArrayXf>(e.penalty.data(), stride);
+  Tanh(e.logits.data(), stride);
+  u = static_cast<float>(c.tanhClip) * u + Eigen::Map<const Eigen::ArrayXf>(e.penalty.data(), stride);
   const float maxLogit = u.maxCoeff();
-  const float logSum = maxLogit + std::log((u - maxLogit).exp().sum());
+  e.expScratch.resize(static_cast<size_t>(stride));
+  Eigen::Map<Eigen::ArrayXf> shifted(e.expScratch.data(), stride);
+  shifted = u - maxLogit;
+  Exp(e.expScratch.data(), stride);
+  const float logSum = maxLogit + std::log(shifted.sum());
   logProbs->resize(static_cast<size_t>(nodes));
   Eigen::Map<Eigen::ArrayXf>(logProbs->data(), nodes) = u.head(nodes) - logSum;
 }
