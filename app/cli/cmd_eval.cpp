@@ -1,4 +1,5 @@
 // mrta eval: fly every scenario of a dataset with one or more policies; print a table.
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 
@@ -24,14 +25,14 @@ struct EvalOptions {
   int threads = 0;
 };
 
-void PrintHeader(const std::string& data, const Dataset& d, const std::string& rules) {
+void PrintHeader(const std::string& data, const Dataset& d, const std::string& rules, int width) {
   const sim::Scenario& s0 = d.scenarios.front();
   std::printf("# %s: %zu scenarios, %d tasks, %d UAVs, range %g km, payload %d, %g km/h, rules %s\n",
               data.c_str(), d.scenarios.size(), s0.NumTasks(), s0.fleet.robots, s0.fleet.rangeKm,
               s0.fleet.capacity, s0.fleet.speedKmh, rules.c_str());
-  std::printf("| %-10s | %10s | %11s | %12s | %9s | %11s | %9s | %10s |\n", "policy", "mean cost",
+  std::printf("| %-*s | %10s | %11s | %12s | %9s | %11s | %9s | %10s |\n", width, "policy", "mean cost",
               "median cost", "completion %", "full", "distance km", "decisions", "ms/mission");
-  std::printf("|%s|%s|%s|%s|%s|%s|%s|%s|\n", "------------", "-----------:", "------------:",
+  std::printf("|%s|%s|%s|%s|%s|%s|%s|%s|\n", std::string(width + 2, '-').c_str(), "-----------:", "------------:",
               "-------------:", "----------:", "------------:", "----------:", "-----------:");
 }
 
@@ -53,7 +54,9 @@ void RegisterEval(CLI::App& app) {
     for (const std::string& spec : opt->policies) policies.push_back(MakePolicy(spec));
     const Dataset d = LoadDataset(opt->data, opt->robots, rules);
 
-    PrintHeader(opt->data, d, opt->rules);
+    int width = 10;
+    for (const auto& policy : policies) width = std::max(width, static_cast<int>(policy->Name().size()));
+    PrintHeader(opt->data, d, opt->rules, width);
     std::string traces;
     for (const auto& policy : policies) {
       ProgressBar bar(policy->Name(), static_cast<int>(d.problems.size()));
@@ -62,9 +65,10 @@ void RegisterEval(CLI::App& app) {
           [&](int done, int) { bar.Update(done); });
       bar.Finish();
       const sim::Summary s = sim::Summarize(records);
-      std::printf("| %-10s | %10.5f | %11.5f | %12.3f | %4d/%-4d | %11.3f | %9.1f | %10.3f |\n",
+      const std::string full = std::to_string(s.fullyCompleted) + "/" + std::to_string(s.missions);
+      std::printf("| %-*s | %10.5f | %11.5f | %12.3f | %9s | %11.3f | %9.1f | %10.3f |\n", width,
                   policy->Name().c_str(), s.meanCost, s.medianCost, s.meanCompletionPct,
-                  s.fullyCompleted, s.missions, s.meanDistanceKm, s.meanDecisions, s.meanWallMs);
+                  full.c_str(), s.meanDistanceKm, s.meanDecisions, s.meanWallMs);
       std::fflush(stdout);
       if (opt->trace.empty()) continue;
       for (size_t i = 0; i < records.size(); ++i) {

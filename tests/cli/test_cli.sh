@@ -72,6 +72,24 @@ expect_error "one json, many scenarios" "holds one scenario" $mrta gen -c 2 -o "
 expect_error "no subcommand" "subcommand" $mrta
 expect_error "huge fleet in a trace" "robots: must be in 1..100000" $mrta replay --data "$work/paper.jsonl" --trace <(printf '{"scenario":0,"robots":2000000000,"decisions":[],"completed":0,"distance":0,"cost":1}\n')
 
+# Network policies: init, info, eval with every decoding mode, traces that replay.
+expect_ok "init cam" $mrta init --model cam --context paper --robots 4 --seed 2 -o "$work/cam.bin"
+expect_ok "init am pooled" $mrta init --model am --context pooled --seed 2 -o "$work/am.bin"
+expect_ok "info" $mrta info "$work/cam.bin" --tensors
+grep -q "context_size=147" "$work/out" && grep -q "| encoder |      17920 |" "$work/out" && ok || fail "info: $(cat "$work/out")"
+expect_ok "eval networks" $mrta eval -p "cam:$work/cam.bin" -p "am:$work/am.bin,sample,t=1.5" -p "am:$work/am.bin,best=4" \
+  --data "$work/paper.jsonl" --robots 4 --trace "$work/t-net.jsonl"
+[ "$(grep -c '^| ' "$work/out")" -eq 4 ] && ok || fail "eval networks: $(cat "$work/out")"
+expect_ok "replay networks" $mrta replay --data "$work/paper.jsonl" --trace "$work/t-net.jsonl"
+grep -q "15 exact, 0 with errors" "$work/out" && ok || fail "replay networks: $(cat "$work/out")"
+expect_ok "python check networks" python3 "$here/../tools/check_traces.py" --data "$work/paper.jsonl" --trace "$work/t-net.jsonl"
+expect_ok "pooled flies any fleet" $mrta eval -p "am:$work/am.bin" --data "$work/flood.jsonl" --robots 9
+expect_error "paper context, other fleet" "built for 4 robots" $mrta eval -p "cam:$work/cam.bin" --data "$work/paper.jsonl" --robots 5
+expect_error "wrong kind" "holds a cam policy, not am" $mrta eval -p "am:$work/cam.bin" --data "$work/paper.jsonl" --robots 4
+head -c 1000 "$work/cam.bin" > "$work/cut.bin"
+expect_error "truncated weights" "cut.bin: truncated" $mrta info "$work/cut.bin"
+expect_error "bad option" "unknown option 'fast'" $mrta eval -p "cam:$work/cam.bin,fast" --data "$work/paper.jsonl"
+
 # The authors' 200-task set (when ../shared is present): EDF at about 99.99 %, 97/100.
 if [ -n "$shared" ] && [ -f "$shared/data/authors/tasks200.jsonl" ]; then
   expect_ok "eval authors 200" $mrta eval -p edf --data "$shared/data/authors/tasks200.jsonl" --trace "$work/a200.jsonl"

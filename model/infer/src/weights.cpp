@@ -77,6 +77,41 @@ std::string ShapeText(const std::vector<int64_t>& shape) {
   return s + "]";
 }
 
+/// The structure between the version and the checksum; throws WeightError.
+WeightFile ParseBody(const std::string& bytes, size_t body, const std::string& source) {
+  Reader r(bytes, body, source);
+  r.Bytes(sizeof kMagic + 4, "header");
+  WeightFile w;
+  const uint32_t cfgLen = r.U32("config length");
+  if (cfgLen > kMaxConfigBytes) r.Fail("config of " + std::to_string(cfgLen) + " bytes is too large");
+  const std::string problem = w.config.FromText(r.Bytes(cfgLen, "config"));
+  if (!problem.empty()) r.Fail(problem);
+  const uint32_t count = r.U32("tensor count");
+  for (uint32_t i = 0; i < count; ++i) {
+    const std::string at = "tensor " + std::to_string(i);
+    const uint32_t nameLen = r.U32(at + " name length");
+    if (nameLen == 0 || nameLen > kMaxNameBytes) r.Fail(at + ": bad name length " + std::to_string(nameLen));
+    const std::string name = r.Bytes(nameLen, at + " name");
+    const uint32_t ndim = r.U32(at + " '" + name + "' rank");
+    if (ndim > kMaxDims) r.Fail(at + " '" + name + "': rank " + std::to_string(ndim) + " > " + std::to_string(kMaxDims));
+    Tensor t;
+    uint64_t elems = 1;
+    for (uint32_t d = 0; d < ndim; ++d) {
+      const int64_t dim = r.I64(at + " '" + name + "' shape");
+      if (dim < 0 || dim > (int64_t{1} << 31)) r.Fail(at + " '" + name + "': bad dimension " + std::to_string(dim));
+      t.shape.push_back(dim);
+      elems *= static_cast<uint64_t>(dim);
+      if (elems > r.Left() / 4 + 1) r.Need(elems * 4, at + " '" + name + "'");
+    }
+    r.Need(elems * 4, at + " '" + name + "'");
+    t.data.resize(elems);
+    r.Floats(t.data.data(), elems, at + " '" + name + "'");
+    if (!w.tensors.emplace(name, std::move(t)).second) r.Fail("tensor '" + name + "' appears twice");
+  }
+  if (r.Left() != 0) r.Fail(std::to_string(r.Left()) + " unexpected bytes after the last tensor");
+  return w;
+}
+
 }  // namespace
 
 uint32_t Crc32(const void* data, size_t size) {
@@ -135,43 +170,22 @@ WeightFile WeightFile::Parse(const std::string& bytes, const std::string& source
     throw WeightError(source + ": weight format version " + std::to_string(version) + ", this build reads version " +
                       std::to_string(kWeightFormatVersion));
   }
-  // CRC over everything before the last four bytes.
+  // The structure first, so that a truncated file says where it ends; then the CRC of
+  // everything before the last four bytes (a failed structure with a bad CRC is reported
+  // as both); then the architecture.
   const size_t body = bytes.size() - 4;
   Reader tail(bytes, bytes.size(), source);
   tail.Bytes(body, "body");
-  const uint32_t stored = tail.U32("checksum");
-  if (Crc32(bytes.data(), body) != stored) throw WeightError(source + ": corrupted (checksum mismatch)");
-
-  Reader r(bytes, body, source);
-  r.Bytes(sizeof kMagic + 4, "header");
+  const bool crcOk = Crc32(bytes.data(), body) == tail.U32("checksum");
   WeightFile w;
-  const uint32_t cfgLen = r.U32("config length");
-  if (cfgLen > kMaxConfigBytes) r.Fail("config of " + std::to_string(cfgLen) + " bytes is too large");
-  const std::string problem = w.config.FromText(r.Bytes(cfgLen, "config"));
-  if (!problem.empty()) r.Fail(problem);
-  const uint32_t count = r.U32("tensor count");
-  for (uint32_t i = 0; i < count; ++i) {
-    const std::string at = "tensor " + std::to_string(i);
-    const uint32_t nameLen = r.U32(at + " name length");
-    if (nameLen == 0 || nameLen > kMaxNameBytes) r.Fail(at + ": bad name length " + std::to_string(nameLen));
-    const std::string name = r.Bytes(nameLen, at + " name");
-    const uint32_t ndim = r.U32(at + " '" + name + "' rank");
-    if (ndim > kMaxDims) r.Fail(at + " '" + name + "': rank " + std::to_string(ndim) + " > " + std::to_string(kMaxDims));
-    Tensor t;
-    uint64_t elems = 1;
-    for (uint32_t d = 0; d < ndim; ++d) {
-      const int64_t dim = r.I64(at + " '" + name + "' shape");
-      if (dim < 0 || dim > (int64_t{1} << 31)) r.Fail(at + " '" + name + "': bad dimension " + std::to_string(dim));
-      t.shape.push_back(dim);
-      elems *= static_cast<uint64_t>(dim);
-      if (elems > r.Left() / 4 + 1) r.Need(elems * 4, at + " '" + name + "'");
-    }
-    r.Need(elems * 4, at + " '" + name + "'");
-    t.data.resize(elems);
-    r.Floats(t.data.data(), elems, at + " '" + name + "'");
-    if (!w.tensors.emplace(name, std::move(t)).second) r.Fail("tensor '" + name + "' appears twice");
+  try {
+    w = ParseBody(bytes, body, source);
+  } catch (const WeightError& e) {
+    if (crcOk) throw;
+    throw WeightError(source + ": truncated or corrupted (checksum mismatch; " +
+                      std::string(e.what()).substr(source.size() + 2) + ")");
   }
-  if (r.Left() != 0) r.Fail(std::to_string(r.Left()) + " unexpected bytes after the last tensor");
+  if (!crcOk) throw WeightError(source + ": corrupted (checksum mismatch)");
   const std::string arch = w.Validate();
   if (!arch.empty()) throw WeightError(source + ": " + arch);
   return w;
