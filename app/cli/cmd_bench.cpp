@@ -108,20 +108,29 @@ void BenchInfer(int repeats, const std::string& wasmJs) {
     if (fd < 0) throw std::runtime_error("cannot create a temporary weight file");
     close(fd);
     weights.Write(path);
-    const std::string cmd = "node --no-experimental-fetch '" + wasmJs + "' '" + path + "' " + std::to_string(repeats);
-    std::FILE* pipe = popen(cmd.c_str(), "r");
-    char line[512] = {0};
-    double enc = 0, dec = 0, mis = 0, n = 0;
-    const bool ok = pipe && std::fgets(line, sizeof line, pipe) &&
-                    std::sscanf(line, "encode_us=%lf decision_us=%lf mission_us=%lf decisions=%lf", &enc, &dec, &mis, &n) == 4;
-    if (pipe) pclose(pipe);
-    std::remove(path);
-    if (!ok) {
-      std::printf("| %-5s | wasm  | (node run failed: %s) |\n", kind, line);
-      continue;
+    // Twice: with V8's optimising compiler up front (--no-liftoff: the steady state a
+    // page reaches as V8 tiers up hot functions; wasm has no on-stack replacement, so a
+    // single long-running call like this bench would otherwise stay in baseline code),
+    // and with node's default tiering.
+    for (const char* flags : {"--no-liftoff", ""}) {
+      const std::string cmd = std::string("node --no-experimental-fetch ") + flags + " '" + wasmJs + "' '" + path +
+                              "' " + std::to_string(repeats);
+      std::FILE* pipe = popen(cmd.c_str(), "r");
+      char line[512] = {0};
+      double enc = 0, dec = 0, mis = 0, n = 0;
+      const bool ok = pipe && std::fgets(line, sizeof line, pipe) &&
+                      std::sscanf(line, "encode_us=%lf decision_us=%lf mission_us=%lf decisions=%lf", &enc, &dec, &mis,
+                                  &n) == 4;
+      if (pipe) pclose(pipe);
+      const char* build = *flags ? "wasm, optimised" : "wasm, default tiering";
+      if (!ok) {
+        std::printf("| %-5s | %s | (node run failed: %s) |\n", kind, build, line);
+        continue;
+      }
+      std::printf("| %-5s | %s | %16.1f us | %9.2f us | %11.0f us | %9.1f |   %.2fx native per decision\n", kind,
+                  build, enc, dec, mis, n, dec / t.decisionUs);
     }
-    std::printf("| %-5s | wasm   | %16.1f us | %9.2f us | %11.0f us | %9.1f |   wasm/native per decision %.2fx\n",
-                kind, enc, dec, mis, n, dec / t.decisionUs);
+    std::remove(path);
 #else
     (void)kind;
     throw std::runtime_error("bench infer needs LibTorch for its random weights (MRTA_WITH_TORCH=OFF)");

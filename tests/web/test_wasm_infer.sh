@@ -14,8 +14,8 @@ failed=0
 for variant in "cam paper 20" "am paper 20" "cam pooled 20" "am pooled 7"; do
   set -- $variant
   "$mrta" init --model "$1" --context "$2" --robots 20 --seed 5 -o "$work/w.bin" 2>/dev/null
-  "$native" "$work/w.bin" "$3" > "$work/native.txt"
-  node --no-experimental-fetch "$wasm" "$work/w.bin" "$3" > "$work/wasm.txt"
+  "$native" "$work/w.bin" "$3" sharpen > "$work/native.txt"
+  node --no-experimental-fetch "$wasm" "$work/w.bin" "$3" sharpen > "$work/wasm.txt"
   if cmp -s "$work/native.txt" "$work/wasm.txt"; then
     echo "$1/$2 with $3 UAVs: identical traces ($(($(wc -l < "$work/native.txt") - 1)) decisions, $(tail -1 "$work/native.txt"))"
     passed=$((passed + 1))
