@@ -7,6 +7,7 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_replay.cpp
   cli/cmd_bench.cpp
   cli/cmd_model.cpp
+  cli/cmd_train.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::io mrta::infer CLI11::CLI11)

@@ -32,11 +32,12 @@ endif()
 # mrta_train: LibTorch networks, initialisation and the weight-file writer.
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
-  add_library(mrta_train train/src/nets.cpp)
+  find_package(Boost 1.70 REQUIRED)  # header-only: Boost.Math's Student t distribution
+  add_library(mrta_train train/src/nets.cpp train/src/trainer.cpp train/src/rollout.cpp)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)
-  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE ${TORCH_LIBRARIES})
+  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE ${TORCH_LIBRARIES} Boost::headers)
   # LibTorch's headers warn a lot under -Wextra; they are not ours.
   target_compile_options(mrta_train PRIVATE -Wno-unused-parameter)
 endif()

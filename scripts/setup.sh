@@ -12,6 +12,8 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   # the networks: Eigen (inference), LibTorch with a fast BLAS (training)
   libeigen3-dev libtorch-dev libopenblas0-pthread
+  # the trainer's baseline test (Boost.Math, header-only)
+  libboost-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # WebAssembly build of the core and its node smoke tests

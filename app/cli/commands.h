@@ -11,6 +11,8 @@ void RegisterEval(CLI::App& app);
 void RegisterReplay(CLI::App& app);
 void RegisterBench(CLI::App& app);
 void RegisterModel(CLI::App& app);
+/// After RegisterBench: adds `bench train` to it.
+void RegisterTrain(CLI::App& app);
 
 /// Exit code a subcommand asks for (e.g. replay found rule violations); 0 by default.
 int& ExitCode();

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   mrta::cli::RegisterReplay(app);
   mrta::cli::RegisterModel(app);
   mrta::cli::RegisterBench(app);
+  mrta::cli::RegisterTrain(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -13,6 +13,7 @@
 #include "mrta/sim/rng.h"
 #include "mrta/train/init.h"
 #include "nets.h"
+#include "rollout.h"
 
 namespace mrta {
 namespace {
@@ -75,7 +76,9 @@ train::DecisionBatch Decision(const sim::Mission& m, const infer::ModelConfig& c
 struct Variant {
   ModelKind kind;
   ContextKind context;
-  int robots;  // fleet flown
+  int robots;         // fleet flown
+  int embed = 128;    // 48 x 4 heads exercises the generic (not 8 x 16) decision kernels
+  int heads = 8;
 };
 
 class Parity : public ::testing::TestWithParam<Variant> {};
@@ -88,6 +91,8 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   config.kind = v.kind;
   config.context = v.context;
   config.robots = v.context == ContextKind::kPaper ? v.robots : 0;
+  config.embed = v.embed;
+  config.heads = v.heads;
   infer::WeightFile weights = train::InitialWeights(config, 7);
   Sharpen(&weights, 3);
   const infer::Network eigen(weights);
@@ -160,10 +165,12 @@ INSTANTIATE_TEST_SUITE_P(Model, Parity,
                                            Variant{ModelKind::kAm, ContextKind::kPaper, 20},
                                            Variant{ModelKind::kCam, ContextKind::kPooled, 20},
                                            Variant{ModelKind::kAm, ContextKind::kPooled, 7},
-                                           Variant{ModelKind::kCam, ContextKind::kPooled, 1}),
+                                           Variant{ModelKind::kCam, ContextKind::kPooled, 1},
+                                           Variant{ModelKind::kAm, ContextKind::kPooled, 5, 48, 4}),
                          [](const auto& info) {
                            return std::string(infer::ModelKindName(info.param.kind)) + "_" +
-                                  infer::ContextKindName(info.param.context) + "_" + std::to_string(info.param.robots);
+                                  infer::ContextKindName(info.param.context) + "_" + std::to_string(info.param.robots) +
+                                  "_d" + std::to_string(info.param.embed);
                          });
 
 TEST(CamEncoder, FactoredFormEqualsThePapersSum) {
@@ -207,6 +214,119 @@ TEST(CamEncoder, NeighboursArePerInstance) {
       }
     }
   }
+}
+
+}  // namespace
+}  // namespace mrta
+
+namespace mrta {
+namespace {
+
+/// The trainer's batched path: B missions x T decisions in one LibTorch pass (as in the
+/// teacher-forced step) against Eigen at every decision, for both encoders and contexts.
+TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
+  torch::NoGradGuard noGrad;
+  for (ModelKind kind : {ModelKind::kCam, ModelKind::kAm}) {
+    for (ContextKind context : {ContextKind::kPaper, ContextKind::kPooled}) {
+      infer::ModelConfig config;
+      config.kind = kind;
+      config.context = context;
+      config.robots = context == ContextKind::kPaper ? 6 : 0;
+      infer::WeightFile weights = train::InitialWeights(config, 9);
+      Sharpen(&weights, 4);
+      const infer::Network eigen(weights);
+      train::PolicyNet net(config);
+      net->LoadWeights(weights);
+      net->eval();
+      sim::GeneratorSpec spec;
+      spec.tasks = 40;
+      spec.count = 3;
+      spec.fleet.robots = 6;
+      std::vector<std::shared_ptr<const sim::Problem>> problems;
+      for (const sim::Scenario& s : sim::Generate(spec)) problems.push_back(std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper));
+      const train::RolloutBatch r = train::Rollout(eigen, problems, true, 5, 2, true);
+      const int b = r.missions, t = r.steps, n = r.nodes;
+      train::DecisionBatch d;
+      d.current = torch::from_blob(const_cast<int64_t*>(r.current.data()), {b, t}, torch::kInt64);
+      d.own = torch::from_blob(const_cast<float*>(r.own.data()), {b, t, infer::kOwnFeatures}, torch::kFloat32);
+      d.robots = torch::from_blob(const_cast<float*>(r.robots.data()), {b, t, r.robotsWidth}, torch::kFloat32);
+      if (context == ContextKind::kPooled) {
+        d.others = torch::from_blob(const_cast<float*>(r.otherFeatures.data()), {b, t, r.others, infer::kOtherFeatures},
+                                    torch::kFloat32);
+      }
+      d.feasible = torch::from_blob(const_cast<uint8_t*>(r.feasible.data()), {b, t, n}, torch::kUInt8).to(torch::kBool);
+      const torch::Tensor nodes = torch::from_blob(const_cast<float*>(r.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
+      const torch::Tensor nb = r.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(r.neighbourIds.data()),
+                                                                    {b, n - 1, r.neighbours}, torch::kInt64)
+                                                 : torch::Tensor();
+      const torch::Tensor logp = net->LogProbs(net->Precompute(net->Encode(nodes, nb)), d).contiguous();
+      double worst = 0;
+      for (int i = 0; i < b; ++i) {
+        // Replay mission i with Eigen and compare every decision's distribution.
+        sim::Mission m(problems[i]);
+        infer::Encoding enc;
+        eigen.Encode(*problems[i], &enc);
+        std::vector<float> lp;
+        for (int s = 0; s < t && r.valid[static_cast<size_t>(i) * t + s]; ++s) {
+          eigen.LogProbs(m, &enc, &lp);
+          const float* tp = logp.data_ptr<float>() + (static_cast<size_t>(i) * t + s) * n;
+          for (int k = 0; k < n; ++k) {
+            if (m.IsFeasible(k)) worst = std::max(worst, std::fabs(static_cast<double>(lp[k]) - tp[k]));
+          }
+          m.Step(static_cast<int>(r.actions[static_cast<size_t>(i) * t + s]));
+        }
+        EXPECT_TRUE(m.Done());
+      }
+      EXPECT_LT(worst, kTolerance) << infer::ModelKindName(kind) << "/" << infer::ContextKindName(context);
+    }
+  }
+}
+
+TEST(BatchedParity, BatchEncodingEqualsOneByOne) {
+  torch::NoGradGuard noGrad;
+  for (ModelKind kind : {ModelKind::kCam, ModelKind::kAm}) {
+    infer::ModelConfig config;
+    config.kind = kind;
+    train::PolicyNet net(config);
+    infer::WeightFile w = train::InitialWeights(config, 2);
+    Sharpen(&w, 1);
+    net->LoadWeights(w);
+    net->eval();
+    sim::GeneratorSpec spec;
+    spec.tasks = 25;
+    spec.count = 2;
+    const auto scenarios = sim::Generate(spec);
+    const sim::Problem a(scenarios[0], sim::RuleSet::kPaper), b(scenarios[1], sim::RuleSet::kPaper);
+    const bool cam = kind == ModelKind::kCam;
+    const torch::Tensor ha = net->Encode(NodesTensor(a), cam ? NeighboursTensor(a, 5) : torch::Tensor());
+    const torch::Tensor hb = net->Encode(NodesTensor(b), cam ? NeighboursTensor(b, 5) : torch::Tensor());
+    const torch::Tensor both = net->Encode(torch::cat({NodesTensor(a), NodesTensor(b)}),
+                                           cam ? torch::cat({NeighboursTensor(a, 5), NeighboursTensor(b, 5)}) : torch::Tensor());
+    EXPECT_LT((both - torch::cat({ha, hb})).abs().max().item<double>(), 1e-5) << infer::ModelKindName(kind);
+  }
+}
+
+TEST(PooledContext, InvariantToTheOrderOfTheOtherRobots) {
+  torch::NoGradGuard noGrad;
+  infer::ModelConfig config;
+  config.context = ContextKind::kPooled;
+  config.robots = 0;
+  train::PolicyNet net(config);
+  net->LoadWeights(train::InitialWeights(config, 3));
+  sim::GeneratorSpec spec;
+  spec.tasks = 30;
+  spec.count = 1;
+  spec.fleet.robots = 5;
+  const auto problem = std::make_shared<const sim::Problem>(sim::Generate(spec)[0], sim::RuleSet::kPaper);
+  sim::Mission m(problem);
+  for (int i = 0; i < 7; ++i) m.Step(m.FeasibleNodes()[m.FeasibleNodes().size() / 2]);
+  const train::Precomputed pre = net->Precompute(net->Encode(NodesTensor(*problem), NeighboursTensor(*problem, 5)));
+  train::DecisionBatch d = Decision(m, config);
+  const torch::Tensor base = net->LogProbs(pre, d);
+  d.others = d.others.flip(2);  // reverse the other robots
+  const torch::Tensor flipped = net->LogProbs(pre, d);
+  const torch::Tensor feasible = d.feasible;
+  EXPECT_LT((base - flipped).masked_fill(feasible.logical_not(), 0).abs().max().item<double>(), 1e-5);
 }
 
 }  // namespace

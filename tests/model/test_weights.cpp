@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "mrta/infer/features.h"
 #include "mrta/infer/network.h"
 #include "mrta/infer/policy.h"
 #include "mrta/sim/evaluate.h"
@@ -152,6 +153,49 @@ TEST(Network, LogProbsAreADistributionOverFeasibleNodes) {
   }
 }
 
+TEST(Features, DecisionFeaturesByHand) {
+  // Depot (0, 0) in a 2 x 2 km area (s = 2 km, tau = 10 * 2 / 10 = 2 h); range 8, payload 4.
+  sim::Scenario s;
+  s.widthKm = s.heightKm = 2.0;
+  s.depotX = s.depotY = 0.0;
+  s.fleet = sim::Fleet{3, 8.0, 4, 10.0};
+  s.tasks = {{1.0, 0.0, 1.0}, {0.0, 2.0, 1.5}, {2.0, 2.0, 1.8}};
+  const auto problem = std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
+  const std::vector<float> nodes = NodeFeatures(*problem);
+  EXPECT_FLOAT_EQ(nodes[3 + 0], 0.5f);   // task 1 x / s
+  EXPECT_FLOAT_EQ(nodes[3 + 2], 0.5f);   // deadline 1 h / tau
+  EXPECT_FLOAT_EQ(nodes[6 + 1], 1.0f);
+  sim::Mission m(problem);
+  m.Step(1);  // robot 0 -> task 1 (1 km, arrives 0.1 h)
+  m.Step(2);  // robot 1 -> task 2 (2 km, arrives 0.2 h)
+  ASSERT_EQ(m.Robot(), 2);
+  ModelConfig paper;
+  paper.robots = 3;
+  DecisionFeatures f;
+  ComputeDecisionFeatures(m, paper, &f);
+  EXPECT_EQ(f.current, 0);
+  EXPECT_FLOAT_EQ(f.own[0], 0.0f);  // t = 0: robot 2 decides at the start
+  EXPECT_FLOAT_EQ(f.own[1], 1.0f);
+  EXPECT_FLOAT_EQ(f.own[2], 1.0f);
+  ASSERT_EQ(f.robots.size(), 12u);  // (x, y, range, payload) per robot, index order
+  EXPECT_FLOAT_EQ(f.robots[0], 0.5f);             // robot 0's destination x / s
+  EXPECT_FLOAT_EQ(f.robots[2], 7.0f / 8.0f);       // range after its leg
+  EXPECT_FLOAT_EQ(f.robots[3], 3.0f / 4.0f);       // one kit used (arrives in time)
+  EXPECT_FLOAT_EQ(f.robots[4 + 1], 1.0f);          // robot 1's destination y / s
+  m.Step(3);  // robot 2 -> task 3; robot 0 decides next at 0.1 h
+  ModelConfig pooled;
+  pooled.context = ContextKind::kPooled;
+  pooled.robots = 0;
+  ComputeDecisionFeatures(m, pooled, &f);
+  ASSERT_EQ(m.Robot(), 0);
+  EXPECT_EQ(f.current, 1);
+  EXPECT_NEAR(f.own[0], 0.1f / 2.0f, 1e-7);        // now / tau
+  ASSERT_EQ(f.others.size(), 2u * kOtherFeatures);  // robots 1 and 2, index order
+  EXPECT_FLOAT_EQ(f.others[1], 1.0f);               // robot 1 -> (0, 2): y / s
+  EXPECT_NEAR(f.others[4], (0.2f - 0.1f) / 2.0f, 1e-7);  // its arrival - now, / tau
+  EXPECT_FLOAT_EQ(f.robots[0], 2.0f / 20.0f);       // two others / 20
+}
+
 TEST(Network, PaperContextRefusesAnotherFleetSize) {
   const Network net(RandomWeights(ModelKind::kCam, ContextKind::kPaper));  // 3 robots
   const auto problem = SmallProblem(10, 4);
@@ -160,6 +204,15 @@ TEST(Network, PaperContextRefusesAnotherFleetSize) {
   net.Encode(*problem, &enc);
   std::vector<float> logp;
   EXPECT_THROW(net.LogProbs(m, &enc, &logp), std::invalid_argument);
+  // Best-of-K reports the same error from its worker threads instead of terminating.
+  auto best = MakeNetworkPolicy(std::make_shared<const Network>(RandomWeights(ModelKind::kCam, ContextKind::kPaper)),
+                                DecodeOptions{DecodeOptions::Mode::kBestOf, 1.0, 4, 2}, "best");
+  sim::Rng rng(1);
+  EXPECT_THROW(best->Begin(m, rng), std::invalid_argument);
+  // An encoding of another problem is refused, not read out of bounds.
+  Encoding other;
+  net.Encode(*SmallProblem(5, 4), &other);
+  EXPECT_THROW(net.LogProbs(m, &other, &logp), std::logic_error);
 }
 
 TEST(Policy, SpecsDecodingModesAndErrors) {
@@ -180,13 +233,17 @@ TEST(Policy, SpecsDecodingModesAndErrors) {
   auto greedy = MakeNetworkPolicyFromSpec("cam:" + path);
   auto sample = MakeNetworkPolicyFromSpec("cam:" + path + ",sample,t=1.5");
   auto best = MakeNetworkPolicyFromSpec("cam:" + path + ",best=8,threads=2");
+  auto bestOne = MakeNetworkPolicyFromSpec("cam:" + path + ",best=8,threads=1");
+  EXPECT_THROW(MakeNetworkPolicyFromSpec("cam:" + path + ",threads=1e20"), std::invalid_argument);
   const auto g1 = sim::EvaluatePolicy(problems, *greedy, 1, 1), g2 = sim::EvaluatePolicy(problems, *greedy, 2, 2);
   const auto s1 = sim::EvaluatePolicy(problems, *sample, 1, 1), s2 = sim::EvaluatePolicy(problems, *sample, 1, 2);
   const auto b1 = sim::EvaluatePolicy(problems, *best, 1, 1), b2 = sim::EvaluatePolicy(problems, *best, 1, 2);
+  const auto bo = sim::EvaluatePolicy(problems, *bestOne, 1, 1);
   for (size_t i = 0; i < problems.size(); ++i) {
     EXPECT_EQ(g1[i].outcome.distanceKm, g2[i].outcome.distanceKm);  // greedy ignores the seed
     EXPECT_EQ(s1[i].outcome.distanceKm, s2[i].outcome.distanceKm);  // sampling is reproducible
     EXPECT_EQ(b1[i].outcome.distanceKm, b2[i].outcome.distanceKm);
+    EXPECT_EQ(b1[i].outcome.distanceKm, bo[i].outcome.distanceKm);  // whatever the policy's own threads
   }
   double sampleMean = 0, bestMean = 0;
   for (size_t i = 0; i < problems.size(); ++i) sampleMean += s1[i].outcome.cost, bestMean += b1[i].outcome.cost;

@@ -46,7 +46,7 @@ std::string ModelConfig::Check() const {
     return bad("robots", robots, "must be in 1..10000 for the paper context");
   }
   if (context == ContextKind::kPooled && robots != 0) return bad("robots", robots, "must be 0 for the pooled context");
-  if (!(tanhClip > 0) || !std::isfinite(tanhClip)) return "tanh_clip must be a positive number";
+  if (!(tanhClip > 0) || !(tanhClip <= 1e6)) return "tanh_clip must be a number in (0, 1e6]";
   return "";
 }
 

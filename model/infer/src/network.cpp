@@ -354,10 +354,15 @@ Mat Network::Impl::EncodeNodes(const sim::Problem& p) const {
 }
 
 void Network::Encode(const sim::Problem& p, Encoding* encoding) const {
+  Mat h = m_impl->EncodeNodes(p);
+  EncodeFrom(p, h.data(), encoding);
+}
+
+void Network::EncodeFrom(const sim::Problem& p, const float* embeddings, Encoding* encoding) const {
   const Impl& m = *m_impl;
   Encoding::Impl& e = *encoding->m_impl;
   const int d = m.cfg.embed;
-  e.h = m.EncodeNodes(p);
+  e.h = ConstMap(embeddings, p.NumNodes(), d);
   // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
   // and logit keys from one projection of every node.
   const Vec mean = e.h.colwise().mean().transpose();
@@ -382,6 +387,9 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   Encoding::Impl& e = *encoding->m_impl;
   const ModelConfig& c = m.cfg;
   const int d = c.embed, heads = c.heads, dk = d / heads;
+  if (e.nodes != mission.problem().NumNodes() || e.h.cols() != d) {
+    throw std::logic_error("Network::LogProbs: the encoding is not of this mission's problem (call Encode first)");
+  }
   DecisionFeatures& f = e.features;
   ComputeDecisionFeatures(mission, c, &f);
 

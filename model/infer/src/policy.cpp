@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <exception>
+#include <mutex>
 #include <thread>
 
 #include "mrta/sim/evaluate.h"
@@ -23,26 +25,7 @@ class StepPolicy final : public sim::Policy {
   void Begin(const sim::Mission& mission, sim::Rng&) override { m_network->Encode(mission.problem(), &m_encoding); }
   int Choose(const sim::Mission& mission, sim::Rng& rng) override {
     m_network->LogProbs(mission, &m_encoding, &m_logp);
-    const sim::NodeSpan feasible = mission.FeasibleNodes();
-    if (m_options.mode == DecodeOptions::Mode::kGreedy) {
-      int best = feasible[0];
-      for (int k : feasible) {
-        if (m_logp[k] > m_logp[best]) best = k;
-      }
-      return best;
-    }
-    // Sampling from softmax(log p / T), by inverse CDF over the feasible nodes.
-    const double invT = 1.0 / m_options.temperature;
-    double maxScaled = -std::numeric_limits<double>::infinity();
-    for (int k : feasible) maxScaled = std::max(maxScaled, m_logp[k] * invT);
-    double total = 0.0;
-    for (int k : feasible) total += std::exp(m_logp[k] * invT - maxScaled);
-    double u = rng.Uniform() * total;
-    for (int k : feasible) {
-      u -= std::exp(m_logp[k] * invT - maxScaled);
-      if (u < 0) return k;
-    }
-    return feasible[feasible.size() - 1];
+    return SelectNode(m_logp, mission.FeasibleNodes(), m_options, rng);
   }
   std::unique_ptr<sim::Policy> Clone() const override {
     return std::make_unique<StepPolicy>(m_network, m_options, m_name);
@@ -66,32 +49,47 @@ class BestOfPolicy final : public sim::Policy {
   void Begin(const sim::Mission& mission, sim::Rng& rng) override {
     const int k = m_options.samples;
     const uint64_t base = rng.Bits();
-    std::vector<double> cost(k);
-    std::vector<std::vector<sim::Decision>> decisions(k);
     DecodeOptions sample = m_options;
     sample.mode = DecodeOptions::Mode::kSample;
-    std::atomic<int> next{0};
-    auto work = [&]() {
-      StepPolicy policy(m_network, sample, m_name);
-      for (int i = next++; i < k; i = next++) {
-        sim::Mission m(mission.problemPtr());
-        sim::Rng r = sim::Rng::ForStream(base, static_cast<uint64_t>(i));
-        cost[i] = sim::FlyMission(m, policy, r).cost;
-        decisions[i] = m.Decisions();
-      }
+    // Each worker keeps its cheapest plan (ties to the lower sample index); the first
+    // exception of any worker is rethrown here.
+    struct Best {
+      double cost = std::numeric_limits<double>::infinity();
+      int index = -1;
+      std::vector<sim::Decision> plan;
     };
     int threads = m_options.threads > 0 ? m_options.threads
                                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    threads = std::min(threads, k);
-    if (threads <= 1) {
-      work();
-    } else {
-      std::vector<std::thread> pool;
-      for (int t = 0; t < threads; ++t) pool.emplace_back(work);
-      for (std::thread& t : pool) t.join();
+    threads = std::max(1, std::min(threads, k));
+    std::vector<Best> best(threads);
+    std::atomic<int> next{0};
+    std::exception_ptr failure;
+    std::mutex failureMutex;
+    auto work = [&](int w) {
+      try {
+        StepPolicy policy(m_network, sample, m_name);
+        for (int i = next++; i < k; i = next++) {
+          sim::Mission m(mission.problemPtr());
+          sim::Rng r = sim::Rng::ForStream(base, static_cast<uint64_t>(i));
+          const double cost = sim::FlyMission(m, policy, r).cost;
+          if (cost < best[w].cost || (cost == best[w].cost && i < best[w].index)) best[w] = {cost, i, m.Decisions()};
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(failureMutex);
+        if (!failure) failure = std::current_exception();
+        next = k;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int w = 1; w < threads; ++w) pool.emplace_back(work, w);
+    work(0);
+    for (std::thread& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
+    Best* winner = &best[0];
+    for (Best& b : best) {
+      if (b.cost < winner->cost || (b.cost == winner->cost && b.index < winner->index)) winner = &b;
     }
-    const int best = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
-    m_plan = std::move(decisions[best]);
+    m_plan = std::move(winner->plan);
     m_step = 0;
   }
   int Choose(const sim::Mission& mission, sim::Rng&) override {
@@ -122,6 +120,29 @@ double ParseNumber(const std::string& text, const std::string& option) {
 }
 
 }  // namespace
+
+int SelectNode(const std::vector<float>& logp, const sim::NodeSpan& feasible, const DecodeOptions& options,
+               sim::Rng& rng) {
+  if (options.mode == DecodeOptions::Mode::kGreedy) {
+    int best = feasible[0];
+    for (int k : feasible) {
+      if (logp[k] > logp[best]) best = k;
+    }
+    return best;
+  }
+  // Sampling from softmax(log p / T), by inverse CDF over the feasible nodes.
+  const double invT = 1.0 / options.temperature;
+  double maxScaled = -std::numeric_limits<double>::infinity();
+  for (int k : feasible) maxScaled = std::max(maxScaled, logp[k] * invT);
+  double total = 0.0;
+  for (int k : feasible) total += std::exp(logp[k] * invT - maxScaled);
+  double u = rng.Uniform() * total;
+  for (int k : feasible) {
+    u -= std::exp(logp[k] * invT - maxScaled);
+    if (u < 0) return k;
+  }
+  return feasible[feasible.size() - 1];
+}
 
 std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> network, DecodeOptions options,
                                                std::string name) {
@@ -166,7 +187,9 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) 
       options.temperature = ParseNumber(value, "t");
       if (!(options.temperature > 0)) throw std::invalid_argument("policy option t=T needs T > 0");
     } else if (key == "threads") {
-      options.threads = static_cast<int>(ParseNumber(value, "threads"));
+      const double n = ParseNumber(value, "threads");
+      if (n < 0 || n > 1024 || n != std::floor(n)) throw std::invalid_argument("policy option threads=N needs an integer in 0..1024");
+      options.threads = static_cast<int>(n);
     } else {
       throw std::invalid_argument("policy '" + spec + "': unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
     }

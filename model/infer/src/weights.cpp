@@ -28,8 +28,8 @@ class Reader {
   Reader(const std::string& bytes, size_t end, std::string source)
       : m_bytes(bytes), m_end(end), m_source(std::move(source)) {}
   [[noreturn]] void Fail(const std::string& what) const { throw WeightError(m_source + ": " + what); }
-  size_t Left() const { return m_end - m_pos; }
-  void Need(size_t n, const std::string& what) const {
+  uint64_t Left() const { return m_end - m_pos; }
+  void Need(uint64_t n, const std::string& what) const {  // 64-bit: no wrap in 32-bit WebAssembly
     if (n > Left()) {
       Fail("truncated (" + what + " needs " + std::to_string(n) + " bytes, " + std::to_string(Left()) + " left)");
     }
@@ -101,7 +101,7 @@ WeightFile ParseBody(const std::string& bytes, size_t body, const std::string& s
       if (dim < 0 || dim > (int64_t{1} << 31)) r.Fail(at + " '" + name + "': bad dimension " + std::to_string(dim));
       t.shape.push_back(dim);
       elems *= static_cast<uint64_t>(dim);
-      if (elems > r.Left() / 4 + 1) r.Need(elems * 4, at + " '" + name + "'");
+      if (elems > r.Left() / 4) r.Need(elems * 4, at + " '" + name + "'");
     }
     r.Need(elems * 4, at + " '" + name + "'");
     t.data.resize(elems);
@@ -217,6 +217,9 @@ std::string WeightFile::Validate() const {
     }
     for (float f : it->second.data) {
       if (!std::isfinite(f)) return "tensor '" + s.name + "' holds a non-finite value";
+      if (f < 0 && s.name.find("running_var") != std::string::npos) {
+        return "tensor '" + s.name + "' holds a negative variance";
+      }
     }
   }
   if (tensors.size() != specs.size()) {

@@ -1,5 +1,7 @@
 #include "nets.h"
 
+#include "mrta/infer/features.h"
+
 #include "mrta/train/init.h"
 
 #include <cmath>
@@ -73,7 +75,10 @@ torch::Tensor PolicyNetImpl::Encode(const torch::Tensor& nodes, const torch::Ten
   }
   // CAM, Eqs. 3-6: F_i = sum over {F^d_i, F^Nb_ij} of (W_f v + b_f), factored as
   // W_f (F^d_i + W_Nb S_i + k b_Nb) + (k + 1) b_f with S_i = sum_j (d_j - d_i).
-  const int64_t k = neighbours.defined() ? neighbours.size(2) : 0;
+  const int64_t k = infer::EffectiveNeighbours(m_config.neighbours, static_cast<int>(n));
+  if (k > 0 && (!neighbours.defined() || neighbours.size(0) != b || neighbours.size(1) != n || neighbours.size(2) != k)) {
+    throw std::invalid_argument("PolicyNet::Encode: CAM needs neighbours [B, N, " + std::to_string(k) + "]");
+  }
   torch::Tensor s = torch::zeros_like(tasks);
   if (k > 0) {
     const torch::Tensor idx = neighbours.reshape({b, n * k, 1}).expand({b, n * k, 3});
@@ -117,7 +122,9 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   } else {
     torch::Tensor pooled = torch::zeros({b, t, dim}, pre.h.options());
     if (d.others.defined() && d.others.size(2) > 0) {
-      const torch::Tensor mask = d.othersMask.unsqueeze(-1).to(pre.h.dtype());  // [B, T, R-1, 1]
+      const torch::Tensor present = d.othersMask.defined() ? d.othersMask
+                                                           : torch::ones(d.others.sizes().slice(0, 3), torch::kBool);
+      const torch::Tensor mask = present.unsqueeze(-1).to(pre.h.dtype());  // [B, T, R-1, 1]
       const torch::Tensor phi = torch::relu(other(d.others)) * mask;
       pooled = phi.sum(2) / mask.sum(2).clamp_min(1.0);
     }

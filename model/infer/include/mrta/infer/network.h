@@ -45,6 +45,10 @@ class Network {
 
   /// Encodes a problem: once per mission, before its first decision.
   void Encode(const sim::Problem& problem, Encoding* encoding) const;
+  /// As Encode, with node embeddings computed elsewhere (row-major (N + 1) x D): the
+  /// trainer encodes a batch in LibTorch (batch normalisation in training mode) and
+  /// decodes here, so that rollouts sample from the distribution it differentiates.
+  void EncodeFrom(const sim::Problem& problem, const float* embeddings, Encoding* encoding) const;
   /// Log-probabilities over nodes 0..N of the decision `mission` is at (its Robot() at
   /// NowH()); -infinity for infeasible nodes. `encoding` must come from Encode() of the
   /// mission's problem. Throws std::invalid_argument for a `paper` policy flown by a

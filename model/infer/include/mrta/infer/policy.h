@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "mrta/infer/network.h"
 #include "mrta/sim/policy.h"
@@ -18,6 +19,11 @@ struct DecodeOptions {
   int samples = 16;          ///< kBestOf: K sampled missions, the cheapest is flown
   int threads = 0;           ///< kBestOf: worker threads (0 = all cores)
 };
+
+/// The decision rule of network policies: the most probable feasible node (greedy,
+/// ties to the lowest index) or a draw from softmax(log p / T) over the feasible nodes.
+int SelectNode(const std::vector<float>& logProbs, const sim::NodeSpan& feasible, const DecodeOptions& options,
+               sim::Rng& rng);
 
 /// A policy flying `network`. Greedy takes the most probable node (ties to the lowest
 /// index); sampling draws from softmax(log p / T) with the mission's random stream;

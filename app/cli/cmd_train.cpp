@@ -1,0 +1,104 @@
+// mrta train: REINFORCE with a greedy-rollout baseline; mrta bench train.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+
+#include "cli/commands.h"
+#include "cli/progress.h"
+#include "mrta/sim/files.h"
+#ifdef MRTA_WITH_TORCH
+#include "mrta/train/trainer.h"
+#endif
+
+namespace mrta::cli {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnInterrupt(int) { g_stop = true; }
+
+struct TrainOptions {
+  std::string config, out, resume;
+  std::vector<std::string> set;
+};
+
+#ifdef MRTA_WITH_TORCH
+train::TrainConfig ReadConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  train::TrainConfig c;
+  std::string text = file.empty() ? "" : sim::ReadWholeFile(file);
+  for (const std::string& o : overrides) text += "\n" + o;
+  const std::string problem = c.Apply(text);
+  if (!problem.empty()) throw std::invalid_argument((file.empty() ? std::string("--set") : file) + ": " + problem);
+  return c;
+}
+#endif
+
+}  // namespace
+
+void RegisterTrain(CLI::App& app) {
+  auto opt = std::make_shared<TrainOptions>();
+  CLI::App* cmd = app.add_subcommand("train", "Train a CAM or AM policy (REINFORCE, greedy-rollout baseline)");
+  cmd->add_option("--config,-c", opt->config, "config file (key=value lines; see docs/training.md)");
+  cmd->add_option("--set", opt->set, "override a config key: --set epochs=5 (repeatable)");
+  cmd->add_option("--out,-o", opt->out, "run directory for a new run");
+  cmd->add_option("--resume", opt->resume, "continue the run in this directory");
+  cmd->callback([opt]() {
+#ifdef MRTA_WITH_TORCH
+    std::unique_ptr<train::Trainer> trainer;
+    if (!opt->resume.empty()) {
+      trainer = train::Trainer::Resume(opt->resume);
+    } else if (!opt->out.empty()) {
+      trainer = std::make_unique<train::Trainer>(ReadConfig(opt->config, opt->set), opt->out);
+    } else {
+      throw std::invalid_argument("give --out DIR for a new run or --resume DIR");
+    }
+    const train::TrainConfig& c = trainer->config();
+    const std::string dir = !opt->resume.empty() ? opt->resume : opt->out;
+    std::signal(SIGINT, OnInterrupt);
+    std::signal(SIGTERM, OnInterrupt);
+    const int batches = c.instancesPerEpoch / c.batch;
+    auto bar = std::make_unique<ProgressBar>("epoch " + std::to_string(trainer->Epoch()), batches);
+    int done = 0;
+    trainer->Run(&g_stop, [&](const train::Metric& m) {
+      if (m.json.find("\"type\":\"step\"") != std::string::npos) {
+        bar->Update(++done);
+        return;
+      }
+      bar->Finish();
+      std::printf("%s\n", m.json.c_str());
+      std::fflush(stdout);
+      done = 0;
+      bar = std::make_unique<ProgressBar>("epoch " + std::to_string(trainer->Epoch() + 1), batches);
+    });
+    bar->Finish();
+    if (g_stop) {
+      std::fprintf(stderr, "mrta train: interrupted; saved %s/checkpoint.bin (continue with --resume %s)\n", dir.c_str(),
+                   dir.c_str());
+    } else {
+      std::fprintf(stderr, "mrta train: %d epochs done; best policy %s/policy-best.bin\n", trainer->Epoch(), dir.c_str());
+    }
+#else
+    throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
+#endif
+  });
+
+  auto bench = std::make_shared<TrainOptions>();
+  CLI::App* b = nullptr;
+  for (CLI::App* sub : app.get_subcommands({})) {
+    if (sub->get_name() == "bench") b = sub;
+  }
+  if (!b) return;
+  CLI::App* t = b->add_subcommand("train", "One training epoch at the paper's settings, timed by part");
+  t->add_option("--config,-c", bench->config, "config file (default: the paper's CAM settings)");
+  t->add_option("--set", bench->set, "override a config key (repeatable), e.g. --set model.model=am");
+  t->callback([bench]() {
+#ifdef MRTA_WITH_TORCH
+    std::printf("mrta bench train: %s", train::BenchEpoch(ReadConfig(bench->config, bench->set)).c_str());
+#else
+    throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
+#endif
+  });
+}
+
+}  // namespace mrta::cli

@@ -1,0 +1,86 @@
+// REINFORCE with a greedy-rollout baseline (Kool et al.; the authors' defaults), on CPU.
+// No torch types here: the CLI and the studio drive the trainer through this header.
+//
+// One step: B fresh instances; the current policy samples a mission on each (Eigen, in
+// parallel); the frozen baseline policy flies each greedily (Eigen); one teacher-forced
+// LibTorch pass recomputes the sampled decisions' log-probabilities with autograd;
+// loss = mean((cost - baseline cost) * log-likelihood); gradient norm clipped; Adam.
+// After an epoch the candidate replaces the baseline when its greedy cost on the
+// baseline's instance set is lower and a one-sided paired t-test gives p < threshold.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "mrta/infer/config.h"
+#include "mrta/sim/scenario.h"
+
+namespace mrta::train {
+
+/// Every setting of a run. Text form: key=value lines (ToText / FromText).
+struct TrainConfig {
+  infer::ModelConfig model;        ///< model.* keys
+  // Instances: per batch, a task count and a fleet size drawn uniformly from the ranges
+  // (min == max for the paper's fixed setting), paper distribution, this rule set.
+  int tasksMin = 200, tasksMax = 200;
+  int robotsMin = 20, robotsMax = 20;
+  sim::RuleSet rules = sim::RuleSet::kPaper;
+  int epochs = 100;
+  int batch = 100;
+  int instancesPerEpoch = 10000;
+  double learningRate = 1e-4;
+  double gradClip = 1.0;
+  int baselineInstances = 1000;    ///< greedy evaluation set of the baseline test
+  double baselinePValue = 0.05;
+  bool warmup = false;             ///< epoch 0 with an exponential moving-average baseline
+  double warmupBeta = 0.8;
+  int validationInstances = 1000;  ///< fixed validation set (seeded), greedy
+  uint64_t seed = 1234;
+  int threads = 0;                 ///< 0 = all cores
+
+  std::string ToText() const;
+  /// Applies key=value lines (unknown keys and bad values are errors: returns the problem).
+  std::string Apply(const std::string& text);
+  /// "" if consistent, else the problem.
+  std::string Check() const;
+};
+
+/// One line of the metrics stream (also written to DIR/metrics.jsonl as JSON).
+struct Metric {
+  std::string json;
+};
+
+/// A training run in a directory: DIR/config.txt, DIR/checkpoint.bin (written atomically
+/// after every epoch), DIR/metrics.jsonl, DIR/policy-best.bin (best validation cost),
+/// DIR/policy-last.bin.
+class Trainer {
+ public:
+  /// Starts a new run in `dir` (created; must not hold a checkpoint).
+  Trainer(const TrainConfig& config, const std::string& dir);
+  /// Continues the run in `dir` exactly where its last checkpoint left it.
+  static std::unique_ptr<Trainer> Resume(const std::string& dir);
+  ~Trainer();
+
+  /// Trains until the configured epochs are done or `*stop` becomes true (checked
+  /// between steps; the interrupted epoch is redone from its start on resume, from the
+  /// checkpoint at the end of the previous epoch). `onMetric` (optional) sees every
+  /// metric line as it is written, from this thread.
+  void Run(const std::atomic<bool>* stop, const std::function<void(const Metric&)>& onMetric = {});
+
+  int Epoch() const;  ///< epochs completed
+  const TrainConfig& config() const;
+
+ private:
+  Trainer();
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+/// Times the parts of one training epoch at `config` (sampling rollouts, baseline
+/// rollouts, forward/backward, optimiser, baseline test) and returns a report.
+std::string BenchEpoch(const TrainConfig& config);
+
+}  // namespace mrta::train

@@ -1,0 +1,118 @@
+#include "rollout.h"
+
+#include <algorithm>
+#include <atomic>
+#include <thread>
+
+#include "mrta/infer/features.h"
+#include "mrta/infer/policy.h"
+
+namespace mrta::train {
+
+namespace {
+
+/// One mission's record before padding.
+struct Record {
+  std::vector<int64_t> current, actions;
+  std::vector<float> own, robots, others;
+  std::vector<uint8_t> feasible;
+};
+
+}  // namespace
+
+RolloutBatch Rollout(const infer::Network& network, const std::vector<std::shared_ptr<const sim::Problem>>& problems,
+                     bool sample, uint64_t seed, int threads, bool record, const float* embeddings) {
+  const infer::ModelConfig& cfg = network.config();
+  const int b = static_cast<int>(problems.size());
+  RolloutBatch out;
+  out.missions = b;
+  out.nodes = problems[0]->NumNodes();
+  out.cost.resize(b);
+  out.completed.resize(b);
+  std::vector<Record> records(record ? b : 0);
+
+  std::atomic<int> next{0};
+  auto work = [&]() {
+    infer::DecodeOptions options;
+    options.mode = sample ? infer::DecodeOptions::Mode::kSample : infer::DecodeOptions::Mode::kGreedy;
+    infer::Encoding encoding;
+    std::vector<float> logp;
+    infer::DecisionFeatures f;
+    const size_t perMission = static_cast<size_t>(problems[0]->NumNodes()) * cfg.embed;
+    for (int i = next++; i < b; i = next++) {
+      sim::Mission m(problems[i]);
+      sim::Rng rng = sim::Rng::ForStream(seed, static_cast<uint64_t>(i));
+      if (embeddings) {
+        network.EncodeFrom(*problems[i], embeddings + perMission * i, &encoding);
+      } else {
+        network.Encode(*problems[i], &encoding);
+      }
+      Record* r = record ? &records[i] : nullptr;
+      while (!m.Done()) {
+        if (r) {
+          infer::ComputeDecisionFeatures(m, cfg, &f);
+          r->current.push_back(f.current);
+          r->own.insert(r->own.end(), f.own, f.own + infer::kOwnFeatures);
+          r->robots.insert(r->robots.end(), f.robots.begin(), f.robots.end());
+          r->others.insert(r->others.end(), f.others.begin(), f.others.end());
+          r->feasible.insert(r->feasible.end(), m.Mask(), m.Mask() + m.problem().NumNodes());
+        }
+        network.LogProbs(m, &encoding, &logp);
+        const int node = infer::SelectNode(logp, m.FeasibleNodes(), options, rng);
+        if (r) r->actions.push_back(node);
+        m.Step(node);
+      }
+      out.cost[i] = m.Result().cost;
+      out.completed[i] = m.Result().completed;
+    }
+  };
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::max(1, std::min(threads, b));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  if (!record) return out;
+
+  // Pad to the longest mission.
+  const int n = out.nodes;
+  const int robots = problems[0]->NumRobots();
+  out.neighbours = cfg.kind == infer::ModelKind::kCam ? infer::EffectiveNeighbours(cfg.neighbours, n - 1) : 0;
+  out.robotsWidth = cfg.context == infer::ContextKind::kPaper ? 4 * robots : 1;
+  out.others = cfg.context == infer::ContextKind::kPooled ? robots - 1 : 0;
+  for (const Record& r : records) out.steps = std::max(out.steps, static_cast<int>(r.actions.size()));
+  const size_t bt = static_cast<size_t>(b) * out.steps;
+  out.current.assign(bt, 0);
+  out.actions.assign(bt, 0);
+  out.valid.assign(bt, 0);
+  out.own.assign(bt * infer::kOwnFeatures, 0.0f);
+  out.robots.assign(bt * out.robotsWidth, 0.0f);
+  out.otherFeatures.assign(bt * out.others * infer::kOtherFeatures, 0.0f);
+  out.feasible.assign(bt * n, 0);
+  for (int i = 0; i < b; ++i) {
+    const Record& r = records[i];
+    const size_t steps = r.actions.size();
+    const size_t base = static_cast<size_t>(i) * out.steps;
+    std::copy(r.current.begin(), r.current.end(), out.current.begin() + base);
+    std::copy(r.actions.begin(), r.actions.end(), out.actions.begin() + base);
+    std::fill(out.valid.begin() + base, out.valid.begin() + base + steps, 1);
+    std::copy(r.own.begin(), r.own.end(), out.own.begin() + base * infer::kOwnFeatures);
+    std::copy(r.robots.begin(), r.robots.end(), out.robots.begin() + base * out.robotsWidth);
+    std::copy(r.others.begin(), r.others.end(), out.otherFeatures.begin() + base * out.others * infer::kOtherFeatures);
+    std::copy(r.feasible.begin(), r.feasible.end(), out.feasible.begin() + base * n);
+    for (size_t t = steps; t < static_cast<size_t>(out.steps); ++t) out.feasible[(base + t) * n] = 1;  // padding: depot
+  }
+  out.nodeFeatures.reserve(static_cast<size_t>(b) * n * 3);
+  out.neighbourIds.reserve(static_cast<size_t>(b) * (n - 1) * out.neighbours);
+  for (const auto& p : problems) {
+    const std::vector<float> nf = infer::NodeFeatures(*p);
+    out.nodeFeatures.insert(out.nodeFeatures.end(), nf.begin(), nf.end());
+    if (out.neighbours > 0) {
+      const std::vector<int> nb = infer::Neighbours(*p, cfg.neighbours);
+      out.neighbourIds.insert(out.neighbourIds.end(), nb.begin(), nb.end());
+    }
+  }
+  return out;
+}
+
+}  // namespace mrta::train

@@ -1,0 +1,537 @@
+// REINFORCE with a greedy-rollout baseline on CPU (see trainer.h for the loop).
+#include "mrta/train/trainer.h"
+
+#include <malloc.h>
+#include <sys/resource.h>
+
+#include <boost/math/distributions/students_t.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <thread>
+
+#include <unistd.h>
+
+#include "mrta/infer/features.h"
+#include "mrta/infer/network.h"
+#include "mrta/sim/files.h"
+#include "mrta/sim/generators.h"
+#include "mrta/sim/rng.h"
+#include "nets.h"
+#include "rollout.h"
+
+namespace mrta::train {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// ---------------------------------------------------------------------------------------
+// Config text
+
+std::string TrainConfig::ToText() const {
+  std::ostringstream o;
+  std::istringstream model(this->model.ToText());
+  for (std::string line; std::getline(model, line);) o << "model." << line << "\n";
+  o << "tasks_min=" << tasksMin << "\ntasks_max=" << tasksMax << "\nrobots_min=" << robotsMin
+    << "\nrobots_max=" << robotsMax << "\nrules=" << sim::RuleSetName(rules) << "\nepochs=" << epochs
+    << "\nbatch=" << batch << "\ninstances_per_epoch=" << instancesPerEpoch << "\nlearning_rate=" << learningRate
+    << "\ngrad_clip=" << gradClip << "\nbaseline_instances=" << baselineInstances
+    << "\nbaseline_p_value=" << baselinePValue << "\nwarmup=" << (warmup ? 1 : 0) << "\nwarmup_beta=" << warmupBeta
+    << "\nvalidation_instances=" << validationInstances << "\nseed=" << seed << "\nthreads=" << threads << "\n";
+  return o.str();
+}
+
+std::string TrainConfig::Apply(const std::string& text) {
+  std::istringstream in(text);
+  std::string modelText = model.ToText();
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    const size_t eq = line.find('=');
+    if (eq == std::string::npos) return "config line '" + line + "' is not key=value";
+    const std::string key = line.substr(0, eq), value = line.substr(eq + 1);
+    if (key.rfind("model.", 0) == 0) {
+      modelText += key.substr(6) + "=" + value + "\n";  // later lines win in FromText
+      continue;
+    }
+    char* end = nullptr;
+    const double num = std::strtod(value.c_str(), &end);
+    const bool isNum = !value.empty() && *end == '\0' && std::isfinite(num);
+    auto integer = [&](int* field) {
+      if (!isNum || num != std::floor(num) || std::fabs(num) > 1e9) return "config " + key + "=" + value + " is not an integer";
+      *field = static_cast<int>(num);
+      return std::string();
+    };
+    auto real = [&](double* field) {
+      if (!isNum) return "config " + key + "=" + value + " is not a number";
+      *field = num;
+      return std::string();
+    };
+    std::string err;
+    int flag = 0;
+    if (key == "tasks_min") err = integer(&tasksMin);
+    else if (key == "tasks_max") err = integer(&tasksMax);
+    else if (key == "robots_min") err = integer(&robotsMin);
+    else if (key == "robots_max") err = integer(&robotsMax);
+    else if (key == "rules") err = sim::ParseRuleSet(value, &rules) ? "" : "config rules=" + value + " is not paper or authors-code";
+    else if (key == "epochs") err = integer(&epochs);
+    else if (key == "batch") err = integer(&batch);
+    else if (key == "instances_per_epoch") err = integer(&instancesPerEpoch);
+    else if (key == "learning_rate") err = real(&learningRate);
+    else if (key == "grad_clip") err = real(&gradClip);
+    else if (key == "baseline_instances") err = integer(&baselineInstances);
+    else if (key == "baseline_p_value") err = real(&baselinePValue);
+    else if (key == "warmup") err = integer(&flag), warmup = flag != 0;
+    else if (key == "warmup_beta") err = real(&warmupBeta);
+    else if (key == "validation_instances") err = integer(&validationInstances);
+    else if (key == "seed") err = isNum && num >= 0 ? (seed = static_cast<uint64_t>(num), "") : "config seed=" + value + " is not a seed";
+    else if (key == "threads") err = integer(&threads);
+    else return "unknown config key '" + key + "'";
+    if (!err.empty()) return err;
+  }
+  const std::string problem = model.FromText(modelText);
+  if (!problem.empty()) return problem;
+  return Check();
+}
+
+std::string TrainConfig::Check() const {
+  if (tasksMin < 2 || tasksMax < tasksMin || tasksMax > 5000) return "tasks_min..tasks_max must be within 2..5000";
+  if (robotsMin < 1 || robotsMax < robotsMin || robotsMax > 1000) return "robots_min..robots_max must be within 1..1000";
+  if (model.context == infer::ContextKind::kPaper && (robotsMin != model.robots || robotsMax != model.robots)) {
+    return "a paper-context model flies exactly model.robots=" + std::to_string(model.robots) +
+           " robots: set robots_min = robots_max = model.robots (or use model.context=pooled)";
+  }
+  if (epochs < 1 || batch < 1 || instancesPerEpoch < batch) return "need epochs >= 1 and instances_per_epoch >= batch >= 1";
+  if (!(learningRate > 0) || !(gradClip > 0)) return "learning_rate and grad_clip must be > 0";
+  if (baselineInstances < 2 || validationInstances < 1) return "need baseline_instances >= 2 and validation_instances >= 1";
+  if (!(baselinePValue > 0 && baselinePValue < 1)) return "baseline_p_value must be in (0, 1)";
+  if (!(warmupBeta >= 0 && warmupBeta < 1)) return "warmup_beta must be in [0, 1)";
+  return model.Check();
+}
+
+// ---------------------------------------------------------------------------------------
+// The run
+
+namespace {
+
+using ProblemList = std::vector<std::shared_ptr<const sim::Problem>>;
+
+/// Instances of one batch: task count and fleet size drawn from the ranges, then the
+/// paper distribution; everything a function of (seed, stream) so that a resumed run
+/// sees the same instances.
+ProblemList MakeProblems(const TrainConfig& c, uint64_t stream, int count) {
+  sim::Rng rng = sim::Rng::ForStream(c.seed, stream);
+  sim::GeneratorSpec spec;
+  spec.generator = "paper";
+  spec.tasks = c.tasksMin + static_cast<int>(rng.Below(static_cast<uint64_t>(c.tasksMax - c.tasksMin + 1)));
+  spec.fleet.robots = c.robotsMin + static_cast<int>(rng.Below(static_cast<uint64_t>(c.robotsMax - c.robotsMin + 1)));
+  spec.count = count;
+  spec.seed = rng.Bits();
+  ProblemList out;
+  for (sim::Scenario& s : sim::Generate(spec)) out.push_back(std::make_shared<const sim::Problem>(std::move(s), c.rules));
+  return out;
+}
+
+/// Streams of MakeProblems: batches, baseline sets and the validation set never collide.
+uint64_t BatchStream(int epoch, int batch) { return (uint64_t{1} << 40) + uint64_t(epoch) * 100000 + batch; }
+uint64_t BaselineStream(int generation, int part) { return (uint64_t{2} << 40) + uint64_t(generation) * 100000 + part; }
+uint64_t ValidationStream(int part) { return (uint64_t{3} << 40) + part; }
+
+/// Instances split into batch-sized groups (each its own task count and fleet size).
+std::vector<ProblemList> MakeSet(const TrainConfig& c, int count, const std::function<uint64_t(int)>& stream) {
+  std::vector<ProblemList> out;
+  for (int part = 0; count > 0; ++part) {
+    const int n = std::min(count, c.batch);
+    out.push_back(MakeProblems(c, stream(part), n));
+    count -= n;
+  }
+  return out;
+}
+
+std::vector<double> GreedyCosts(const infer::Network& net, const std::vector<ProblemList>& set, int threads,
+                                double* completion = nullptr) {
+  std::vector<double> costs;
+  double done = 0, total = 0;
+  for (const ProblemList& part : set) {
+    const RolloutBatch r = Rollout(net, part, false, 0, threads, false);
+    costs.insert(costs.end(), r.cost.begin(), r.cost.end());
+    for (size_t i = 0; i < part.size(); ++i) done += r.completed[i], total += part[i]->NumTasks();
+  }
+  if (completion) *completion = 100.0 * done / total;
+  return costs;
+}
+
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / v.size();
+}
+
+/// One-sided paired t-test of "candidate < baseline": the p-value.
+double PairedPValue(const std::vector<double>& candidate, const std::vector<double>& baseline) {
+  const size_t n = candidate.size();
+  std::vector<double> d(n);
+  for (size_t i = 0; i < n; ++i) d[i] = candidate[i] - baseline[i];
+  const double mean = Mean(d);
+  double var = 0;
+  for (double x : d) var += (x - mean) * (x - mean);
+  var /= static_cast<double>(n - 1);
+  if (var <= 0) return mean < 0 ? 0.0 : 1.0;
+  const double t = mean / std::sqrt(var / static_cast<double>(n));
+  return boost::math::cdf(boost::math::students_t(static_cast<double>(n - 1)), t);
+}
+
+std::string Json(std::initializer_list<std::pair<const char*, double>> fields, const char* type) {
+  std::string s = std::string("{\"type\":\"") + type + "\"";
+  char buf[64];
+  for (const auto& [k, v] : fields) {
+    if (std::isfinite(v)) {
+      std::snprintf(buf, sizeof buf, "%.10g", v);
+    } else {
+      std::snprintf(buf, sizeof buf, "null");
+    }
+    s += std::string(",\"") + k + "\":" + buf;
+  }
+  return s + "}";
+}
+
+torch::Tensor FloatTensor(const std::vector<float>& v, std::vector<int64_t> shape) {
+  return torch::from_blob(const_cast<float*>(v.data()), shape, torch::kFloat32);
+}
+torch::Tensor LongTensor(const std::vector<int64_t>& v, std::vector<int64_t> shape) {
+  return torch::from_blob(const_cast<int64_t*>(v.data()), shape, torch::kInt64);
+}
+torch::Tensor BoolTensor(const std::vector<uint8_t>& v, std::vector<int64_t> shape) {
+  return torch::from_blob(const_cast<uint8_t*>(v.data()), shape, torch::kUInt8).to(torch::kBool);
+}
+
+}  // namespace
+
+struct Trainer::Impl {
+  TrainConfig cfg;
+  std::string dir;
+  PolicyNet net{nullptr};
+  std::unique_ptr<torch::optim::Adam> optimizer;
+  infer::WeightFile baseline;
+  int baselineGeneration = 0;  // which baseline set (redrawn after each replacement)
+  int epoch = 0, batchInEpoch = 0;
+  int64_t step = 0;
+  double bestValidation = std::numeric_limits<double>::infinity();
+  double ema = 0.0;
+  bool emaReady = false;
+  // Timing of the current epoch (seconds), for the epoch metric and BenchEpoch.
+  double tSample = 0, tBaseline = 0, tForwardBackward = 0, tOptimizer = 0, tBaselineTest = 0;
+
+  int Threads() const {
+    return cfg.threads > 0 ? cfg.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  }
+  void Setup();
+  void Step(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
+  void EndEpoch(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
+  void Save() const;
+  void Load();
+  void Emit(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric, const std::string& line) {
+    metrics << line << "\n";
+    metrics.flush();
+    if (onMetric) onMetric(Metric{line});
+  }
+};
+
+void Trainer::Impl::Setup() {
+  // Keep freed large blocks instead of returning them to the OS and faulting them in
+  // again at every step (spec/toolchain.md: a backward pass 2.7 s -> 0.8 s).
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  torch::set_num_threads(Threads());
+  net = PolicyNet(cfg.model);
+  optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(cfg.learningRate));
+}
+
+void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric) {
+  const auto t0 = Clock::now();
+  const ProblemList problems = MakeProblems(cfg, BatchStream(epoch, batchInEpoch), cfg.batch);
+  const int b = static_cast<int>(problems.size());
+  const int nodes = problems[0]->NumNodes();
+
+  // Sampled rollouts: the encoder in LibTorch (training mode, as differentiated below),
+  // the decoder on the Eigen snapshot of the current weights.
+  net->train();
+  const infer::Network current(net->ToWeights());
+  std::vector<float> nodeFeatures;
+  std::vector<int64_t> neighbourIds;
+  for (const auto& p : problems) {
+    const std::vector<float> f = infer::NodeFeatures(*p);
+    nodeFeatures.insert(nodeFeatures.end(), f.begin(), f.end());
+    if (cfg.model.kind == infer::ModelKind::kCam) {
+      const std::vector<int> nb = infer::Neighbours(*p, cfg.model.neighbours);
+      neighbourIds.insert(neighbourIds.end(), nb.begin(), nb.end());
+    }
+  }
+  const int k = cfg.model.kind == infer::ModelKind::kCam ? infer::EffectiveNeighbours(cfg.model.neighbours, nodes - 1) : 0;
+  const torch::Tensor nodesT = FloatTensor(nodeFeatures, {b, nodes, 3});
+  const torch::Tensor nbT = k > 0 ? LongTensor(neighbourIds, {b, nodes - 1, k}) : torch::Tensor();
+  std::vector<float> embeddings;
+  {
+    torch::NoGradGuard noGrad;
+    const torch::Tensor h = net->Encode(nodesT, nbT).contiguous();
+    embeddings.assign(h.data_ptr<float>(), h.data_ptr<float>() + h.numel());
+  }
+  const uint64_t sampleSeed = sim::Rng::ForStream(cfg.seed, BatchStream(epoch, batchInEpoch)).Bits();
+  const RolloutBatch r = Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data());
+  const auto t1 = Clock::now();
+
+  // Baseline: the frozen policy's greedy cost, or during warm-up an exponential average.
+  std::vector<double> base(b);
+  const bool warm = cfg.warmup && epoch == 0;
+  if (warm) {
+    const double mean = Mean(r.cost);
+    ema = emaReady ? cfg.warmupBeta * ema + (1 - cfg.warmupBeta) * mean : mean;
+    emaReady = true;
+    std::fill(base.begin(), base.end(), ema);
+  } else {
+    const infer::Network frozen(baseline);
+    base = Rollout(frozen, problems, false, 0, Threads(), false).cost;
+  }
+  const auto t2 = Clock::now();
+
+  // Teacher-forced pass: every sampled decision's log-probability, with autograd.
+  const int t = r.steps;
+  DecisionBatch d;
+  d.current = LongTensor(r.current, {b, t});
+  d.own = FloatTensor(r.own, {b, t, infer::kOwnFeatures});
+  d.robots = FloatTensor(r.robots, {b, t, r.robotsWidth});
+  if (cfg.model.context == infer::ContextKind::kPooled) {
+    d.others = FloatTensor(r.otherFeatures, {b, t, r.others, infer::kOtherFeatures});
+    d.othersMask = torch::ones({b, t, r.others}, torch::kBool);
+  }
+  d.feasible = BoolTensor(r.feasible, {b, t, nodes});
+  const torch::Tensor actions = LongTensor(r.actions, {b, t});
+  const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
+  const Precomputed pre = net->Precompute(net->Encode(nodesT, nbT));
+  const torch::Tensor logp = net->LogProbs(pre, d);                         // [B, T, N+1]
+  const torch::Tensor chosen = logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid;
+  const torch::Tensor likelihood = chosen.sum(1);                           // [B]
+  std::vector<double> advantageV(b);
+  for (int i = 0; i < b; ++i) advantageV[i] = r.cost[i] - base[i];
+  const torch::Tensor advantage = torch::tensor(advantageV, torch::kFloat64).to(torch::kFloat32);
+  const torch::Tensor loss = (advantage * likelihood).mean();
+  optimizer->zero_grad();
+  loss.backward();
+  const auto t3 = Clock::now();
+  const double gradNorm = torch::nn::utils::clip_grad_norm_(net->parameters(), cfg.gradClip);
+  optimizer->step();
+  const auto t4 = Clock::now();
+
+  double entropy;
+  {
+    torch::NoGradGuard noGrad;
+    const torch::Tensor p = logp.exp();
+    const torch::Tensor plogp = torch::where(d.feasible, p * logp, torch::zeros_like(p)).sum(-1);  // [B, T]
+    entropy = (-(plogp * valid).sum() / valid.sum().clamp_min(1.0)).item<double>();
+  }
+  auto secs = [](Clock::time_point a, Clock::time_point z) { return std::chrono::duration<double>(z - a).count(); };
+  tSample += secs(t0, t1);
+  tBaseline += secs(t1, t2);
+  tForwardBackward += secs(t2, t3);
+  tOptimizer += secs(t3, t4);
+  const double stepTime = secs(t0, Clock::now());
+  ++step;
+  ++batchInEpoch;
+  Emit(metrics, onMetric,
+       Json({{"epoch", epoch}, {"step", static_cast<double>(step)}, {"batch", batchInEpoch}, {"tasks", nodes - 1},
+             {"robots", problems[0]->NumRobots()}, {"cost", Mean(r.cost)}, {"baseline_cost", Mean(base)},
+             {"loss", loss.item<double>()}, {"grad_norm", gradNorm}, {"grad_norm_clipped", std::min(gradNorm, cfg.gradClip)},
+             {"lr", cfg.learningRate}, {"entropy", entropy}, {"instances_per_s", b / stepTime}},
+            "step"));
+}
+
+void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric) {
+  const auto t0 = Clock::now();
+  const infer::Network current(net->ToWeights());
+  // Baseline test: candidate vs baseline, greedy, on the baseline's instance set.
+  const std::vector<ProblemList> set =
+      MakeSet(cfg, cfg.baselineInstances, [&](int part) { return BaselineStream(baselineGeneration, part); });
+  const std::vector<double> cand = GreedyCosts(current, set, Threads());
+  const bool warm = cfg.warmup && epoch == 0;
+  double p = 1.0, baseMean = std::numeric_limits<double>::quiet_NaN();
+  bool replaced = false;
+  if (warm) {
+    replaced = true;  // the warm-up epoch ends with the first rollout baseline
+  } else {
+    const std::vector<double> base = GreedyCosts(infer::Network(baseline), set, Threads());
+    baseMean = Mean(base);
+    p = PairedPValue(cand, base);
+    replaced = Mean(cand) < baseMean && p < cfg.baselinePValue;
+  }
+  if (replaced) {
+    baseline = net->ToWeights();
+    ++baselineGeneration;
+  }
+  tBaselineTest = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  // Validation on a fixed set; the best policy is exported.
+  double completion = 0;
+  const std::vector<ProblemList> val = MakeSet(cfg, cfg.validationInstances, ValidationStream);
+  const double valCost = Mean(GreedyCosts(current, val, Threads(), &completion));
+  if (valCost < bestValidation) {
+    bestValidation = valCost;
+    current.weights().Write(dir + "/policy-best.bin");
+  }
+  current.weights().Write(dir + "/policy-last.bin");
+  Emit(metrics, onMetric,
+       Json({{"epoch", epoch}, {"step", static_cast<double>(step)}, {"candidate_cost", Mean(cand)},
+             {"baseline_cost", baseMean}, {"p_value", p}, {"baseline_replaced", replaced ? 1.0 : 0.0},
+             {"validation_cost", valCost}, {"validation_completion", completion}, {"best_validation_cost", bestValidation},
+             {"time_sampling_s", tSample}, {"time_baseline_s", tBaseline}, {"time_forward_backward_s", tForwardBackward},
+             {"time_optimizer_s", tOptimizer}, {"time_baseline_test_s", tBaselineTest}},
+            "epoch"));
+  ++epoch;
+  batchInEpoch = 0;
+  tSample = tBaseline = tForwardBackward = tOptimizer = 0;
+}
+
+void Trainer::Impl::Save() const {
+  // One archive: weights and batch-norm statistics, Adam's state, the baseline policy,
+  // the counters. Serialised in memory, then written atomically.
+  torch::serialize::OutputArchive archive;
+  torch::serialize::OutputArchive model, adam;
+  net->save(model);
+  optimizer->save(adam);
+  archive.write("model", model);
+  archive.write("adam", adam);
+  const std::string bl = baseline.Serialize();
+  archive.write("baseline", torch::from_blob(const_cast<char*>(bl.data()), {static_cast<int64_t>(bl.size())}, torch::kUInt8).clone());
+  archive.write("counters", torch::tensor({int64_t(epoch), int64_t(batchInEpoch), step, int64_t(baselineGeneration),
+                                           int64_t(emaReady)}));
+  archive.write("reals", torch::tensor({bestValidation, ema}, torch::kFloat64));
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  sim::WriteFileAtomic(dir + "/checkpoint.bin", bytes.str());
+}
+
+void Trainer::Impl::Load() {
+  torch::serialize::InputArchive archive, model, adam;
+  std::istringstream bytes(sim::ReadWholeFile(dir + "/checkpoint.bin"));
+  archive.load_from(bytes);
+  archive.read("model", model);
+  archive.read("adam", adam);
+  net->load(model);
+  optimizer->load(adam);
+  torch::Tensor bl, counters, reals;
+  archive.read("baseline", bl);
+  archive.read("counters", counters);
+  archive.read("reals", reals);
+  baseline = infer::WeightFile::Parse(std::string(reinterpret_cast<const char*>(bl.data_ptr<uint8_t>()), bl.numel()),
+                                      dir + "/checkpoint.bin (baseline)");
+  epoch = static_cast<int>(counters[0].item<int64_t>());
+  batchInEpoch = static_cast<int>(counters[1].item<int64_t>());
+  step = counters[2].item<int64_t>();
+  baselineGeneration = static_cast<int>(counters[3].item<int64_t>());
+  emaReady = counters[4].item<int64_t>() != 0;
+  bestValidation = reals[0].item<double>();
+  ema = reals[1].item<double>();
+}
+
+Trainer::Trainer() : m_impl(std::make_unique<Impl>()) {}
+
+Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() {
+  const std::string problem = config.Check();
+  if (!problem.empty()) throw std::invalid_argument("train config: " + problem);
+  fs::create_directories(dir);
+  if (fs::exists(dir + "/checkpoint.bin")) {
+    throw std::invalid_argument(dir + " already holds a run (use --resume " + dir + ")");
+  }
+  Impl& m = *m_impl;
+  m.cfg = config;
+  m.dir = dir;
+  m.Setup();
+  torch::manual_seed(config.seed);
+  KoolInit(*m.net);
+  m.baseline = m.net->ToWeights();
+  sim::WriteFileAtomic(dir + "/config.txt", config.ToText());
+  std::ofstream(dir + "/metrics.jsonl", std::ios::trunc);
+  m.Save();
+}
+
+std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir) {
+  std::unique_ptr<Trainer> t(new Trainer());
+  Impl& m = *t->m_impl;
+  m.dir = dir;
+  const std::string problem = m.cfg.Apply(sim::ReadWholeFile(dir + "/config.txt"));
+  if (!problem.empty()) throw std::invalid_argument(dir + "/config.txt: " + problem);
+  m.Setup();
+  m.Load();
+  // Drop metric lines of steps after the checkpoint (an interrupted run may have written them).
+  std::ifstream in(dir + "/metrics.jsonl");
+  std::string kept, line;
+  while (std::getline(in, line)) {
+    const size_t at = line.find("\"step\":");
+    if (at != std::string::npos && std::strtoll(line.c_str() + at + 7, nullptr, 10) > m.step) continue;
+    kept += line + "\n";
+  }
+  sim::WriteFileAtomic(dir + "/metrics.jsonl", kept);
+  return t;
+}
+
+Trainer::~Trainer() = default;
+
+void Trainer::Run(const std::atomic<bool>* stop, const std::function<void(const Metric&)>& onMetric) {
+  Impl& m = *m_impl;
+  std::ofstream metrics(m.dir + "/metrics.jsonl", std::ios::app);
+  const int batches = m.cfg.instancesPerEpoch / m.cfg.batch;
+  while (m.epoch < m.cfg.epochs) {
+    while (m.batchInEpoch < batches) {
+      if (stop && stop->load()) {
+        m.Save();
+        return;
+      }
+      m.Step(metrics, onMetric);
+    }
+    m.EndEpoch(metrics, onMetric);
+    m.Save();
+  }
+}
+
+int Trainer::Epoch() const { return m_impl->epoch; }
+const TrainConfig& Trainer::config() const { return m_impl->cfg; }
+
+std::string BenchEpoch(const TrainConfig& config) {
+  const std::string dir = (fs::temp_directory_path() / ("mrta-bench-train-" + std::to_string(::getpid()))).string();
+  fs::remove_all(dir);
+  TrainConfig c = config;
+  c.epochs = 1;
+  const auto t0 = Clock::now();
+  std::string report;
+  {
+    Trainer trainer(c, dir);
+    std::string last;
+    trainer.Run(nullptr, [&](const Metric& m) { last = m.json; });
+    const double total = std::chrono::duration<double>(Clock::now() - t0).count();
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    auto field = [&](const char* key) {
+      const size_t at = last.find(std::string("\"") + key + "\":");
+      return at == std::string::npos ? 0.0 : std::strtod(last.c_str() + at + std::strlen(key) + 3, nullptr);
+    };
+    char buf[1024];
+    std::snprintf(buf, sizeof buf,
+                  "one epoch: %d instances, batch %d, %d-%d tasks, %d-%d UAVs, %s/%s, %d threads\n"
+                  "| part | seconds |\n|---|---:|\n| sampling rollouts | %.1f |\n| baseline rollouts | %.1f |\n"
+                  "| forward/backward | %.1f |\n| optimiser | %.1f |\n| baseline test (%d greedy) | %.1f |\n"
+                  "| epoch total (incl. validation of %d) | %.1f |\n| peak memory | %.2f GiB |\n",
+                  c.instancesPerEpoch, c.batch, c.tasksMin, c.tasksMax, c.robotsMin, c.robotsMax,
+                  infer::ModelKindName(c.model.kind), infer::ContextKindName(c.model.context),
+                  c.threads > 0 ? c.threads : static_cast<int>(std::thread::hardware_concurrency()),
+                  field("time_sampling_s"), field("time_baseline_s"), field("time_forward_backward_s"),
+                  field("time_optimizer_s"), c.baselineInstances, field("time_baseline_test_s"),
+                  c.validationInstances, total, usage.ru_maxrss / (1024.0 * 1024.0));
+    report = buf;
+  }
+  fs::remove_all(dir);
+  return report;
+}
+
+}  // namespace mrta::train

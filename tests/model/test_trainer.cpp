@@ -1,0 +1,122 @@
+// The trainer on tiny runs: metrics, checkpoints, exact resumption, interruption, config errors.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "mrta/infer/weights.h"
+#include "mrta/sim/files.h"
+#include "mrta/train/trainer.h"
+
+namespace mrta::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+TrainConfig Tiny(infer::ModelKind kind, infer::ContextKind context) {
+  TrainConfig c;
+  c.model.kind = kind;
+  c.model.context = context;
+  c.model.embed = 32;
+  c.model.heads = 4;
+  c.model.layers = 1;
+  c.model.feedForward = 64;
+  c.model.robots = context == infer::ContextKind::kPaper ? 4 : 0;
+  c.tasksMin = 15;
+  c.tasksMax = context == infer::ContextKind::kPaper ? 15 : 25;
+  c.robotsMin = context == infer::ContextKind::kPaper ? 4 : 2;
+  c.robotsMax = context == infer::ContextKind::kPaper ? 4 : 6;
+  c.epochs = 2;
+  c.batch = 8;
+  c.instancesPerEpoch = 24;
+  c.baselineInstances = 16;
+  c.validationInstances = 8;
+  c.threads = 1;
+  c.learningRate = 1e-3;
+  return c;
+}
+
+std::string Dir(const std::string& name) {
+  const std::string d = ::testing::TempDir() + "/mrta_train_" + name;
+  fs::remove_all(d);
+  return d;
+}
+
+std::vector<std::string> Lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+TEST(Trainer, RunsWritesMetricsAndPolicies) {
+  for (auto [kind, context] : {std::pair{infer::ModelKind::kCam, infer::ContextKind::kPaper},
+                               std::pair{infer::ModelKind::kAm, infer::ContextKind::kPooled}}) {
+    TrainConfig c = Tiny(kind, context);
+    c.warmup = kind == infer::ModelKind::kAm;
+    const std::string dir = Dir(std::string(infer::ModelKindName(kind)));
+    Trainer trainer(c, dir);
+    int steps = 0, epochs = 0;
+    trainer.Run(nullptr, [&](const Metric& m) {
+      steps += m.json.find("\"type\":\"step\"") != std::string::npos;
+      epochs += m.json.find("\"type\":\"epoch\"") != std::string::npos;
+    });
+    EXPECT_EQ(steps, 6);
+    EXPECT_EQ(epochs, 2);
+    EXPECT_EQ(trainer.Epoch(), 2);
+    const std::vector<std::string> lines = Lines(dir + "/metrics.jsonl");
+    ASSERT_EQ(lines.size(), 8u);
+    for (const char* key : {"\"loss\":", "\"grad_norm\":", "\"entropy\":", "\"instances_per_s\":", "\"baseline_cost\":"}) {
+      EXPECT_NE(lines[0].find(key), std::string::npos) << key;
+    }
+    EXPECT_NE(lines[3].find("\"validation_cost\":"), std::string::npos);
+    EXPECT_NE(lines[3].find("\"p_value\":"), std::string::npos);
+    EXPECT_EQ(infer::WeightFile::Read(dir + "/policy-best.bin").Validate(), "");
+    EXPECT_EQ(infer::WeightFile::Read(dir + "/policy-last.bin").config.ToText(), c.model.ToText());
+  }
+}
+
+TEST(Trainer, ResumeContinuesExactly) {
+  const TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  const std::string straight = Dir("straight"), halves = Dir("halves");
+  Trainer(c, straight).Run(nullptr);
+
+  // Stop after two steps (mid-epoch), resume, stop again after the first epoch, resume.
+  {
+    Trainer t(c, halves);
+    std::atomic<bool> stop{false};
+    int seen = 0;
+    t.Run(&stop, [&](const Metric&) { stop = ++seen >= 2; });
+  }
+  {
+    auto t = Trainer::Resume(halves);
+    std::atomic<bool> stop{false};
+    t->Run(&stop, [&](const Metric& m) { stop = m.json.find("\"type\":\"epoch\"") != std::string::npos; });
+    EXPECT_EQ(t->Epoch(), 1);
+  }
+  Trainer::Resume(halves)->Run(nullptr);
+
+  const infer::WeightFile a = infer::WeightFile::Read(straight + "/policy-last.bin");
+  const infer::WeightFile b = infer::WeightFile::Read(halves + "/policy-last.bin");
+  EXPECT_EQ(a.Serialize(), b.Serialize()) << "resumed training diverged";
+  EXPECT_EQ(Lines(straight + "/metrics.jsonl").size(), Lines(halves + "/metrics.jsonl").size());
+}
+
+TEST(Trainer, ConfigErrorsAndExistingRuns) {
+  TrainConfig c;
+  EXPECT_NE(c.Apply("epochs=x").find("not an integer"), std::string::npos);
+  EXPECT_NE(c.Apply("nonsense=1").find("unknown config key"), std::string::npos);
+  EXPECT_NE(c.Apply("robots_min=10\nrobots_max=10").find("paper-context model flies exactly"), std::string::npos);
+  EXPECT_EQ(c.Apply("model.context=pooled\nmodel.robots=0\nrobots_min=5\nrobots_max=30\ntasks_min=50\ntasks_max=300"), "");
+  TrainConfig back;
+  EXPECT_EQ(back.Apply(c.ToText()), "");
+  EXPECT_EQ(back.ToText(), c.ToText());
+  const std::string dir = Dir("twice");
+  const TrainConfig tiny = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPaper);
+  { Trainer t(tiny, dir); }
+  EXPECT_THROW(Trainer(tiny, dir), std::invalid_argument);
+  EXPECT_THROW(Trainer::Resume(Dir("missing")), std::exception);
+}
+
+}  // namespace
+}  // namespace mrta::train
