@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <chrono>
 #include <fstream>
+#include <functional>
+#include <thread>
 
 #include "mrta/infer/weights.h"
 #include "mrta/sim/files.h"
@@ -116,6 +119,60 @@ TEST(Trainer, ConfigErrorsAndExistingRuns) {
   { Trainer t(tiny, dir); }
   EXPECT_THROW(Trainer(tiny, dir), std::invalid_argument);
   EXPECT_THROW(Trainer::Resume(Dir("missing")), std::exception);
+}
+
+}  // namespace
+}  // namespace mrta::train
+
+namespace mrta::train {
+namespace {
+
+bool WaitFor(const std::function<bool()>& done, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+TEST(TrainerThread, StartPauseResumeStopWithMetricsAndSnapshots) {
+  TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  c.epochs = 50;
+  const std::string dir = Dir("thread");
+  TrainerThread t(std::make_unique<Trainer>(c, dir));
+  EXPECT_EQ(t.state(), TrainerThread::State::kIdle);
+  EXPECT_EQ(t.Snapshot(), nullptr);
+  t.Start();
+  std::vector<std::string> lines;
+  size_t next = 0;
+  ASSERT_TRUE(WaitFor([&] { next = t.MetricsSince(next, &lines); return lines.size() >= 3; }, 60));
+  ASSERT_NE(t.Snapshot(), nullptr);
+  EXPECT_EQ(t.Snapshot()->config().ToText(), c.model.ToText());
+
+  t.Pause();
+  ASSERT_TRUE(WaitFor([&] { return t.state() == TrainerThread::State::kPaused; }, 60));
+  next = t.MetricsSince(next, &lines);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::vector<std::string> none;
+  EXPECT_EQ(t.MetricsSince(next, &none), next) << "trained while paused";
+  EXPECT_TRUE(std::filesystem::exists(dir + "/checkpoint.bin"));
+
+  t.Resume();
+  ASSERT_TRUE(WaitFor([&] { return t.MetricsSince(next, &none) > next; }, 60));
+  t.Stop();
+  ASSERT_TRUE(WaitFor([&] { return t.state() == TrainerThread::State::kStopped; }, 60));
+  // The stopped run resumes from its directory.
+  auto again = Trainer::Resume(dir);
+  EXPECT_LT(again->Epoch(), 50);
+}
+
+TEST(TrainerThread, RunsToTheEnd) {
+  TrainerThread t(std::make_unique<Trainer>(Tiny(infer::ModelKind::kCam, infer::ContextKind::kPaper), Dir("thread_end")));
+  t.Start();
+  ASSERT_TRUE(WaitFor([&] { return t.state() == TrainerThread::State::kDone; }, 120)) << t.Error();
+  std::vector<std::string> lines;
+  EXPECT_EQ(t.MetricsSince(0, &lines), 8u);
 }
 
 }  // namespace

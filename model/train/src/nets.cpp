@@ -133,17 +133,18 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   const torch::Tensor q = pre.fixedQuery.unsqueeze(1) + ctx(ctxIn);  // [B, T, D]
 
   // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over feasible nodes, then W_out.
-  const torch::Tensor infeasible = d.feasible.logical_not().unsqueeze(2);  // [B, T, 1, N+1]
-  const torch::Tensor qh = q.view({b, t, heads, dk});
-  const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk});
-  const torch::Tensor vh = pre.values.view({b, nodes, heads, dk});
-  torch::Tensor compat = torch::einsum("bthd,bnhd->bthn", {qh, kh}) / std::sqrt(static_cast<double>(dk));
+  // Batched matrix products over (mission, head): [T, dk] x [dk, N+1] per pair.
+  const torch::Tensor infeasible = d.feasible.logical_not().unsqueeze(1);                 // [B, 1, T, N+1]
+  const torch::Tensor qh = q.view({b, t, heads, dk}).permute({0, 2, 1, 3});               // [B, H, T, dk]
+  const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});    // [B, H, dk, N+1]
+  const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});  // [B, H, N+1, dk]
+  torch::Tensor compat = torch::matmul(qh, kh) / std::sqrt(static_cast<double>(dk));      // [B, H, T, N+1]
   compat = compat.masked_fill(infeasible, -std::numeric_limits<double>::infinity());
   const torch::Tensor att = torch::softmax(compat, -1);
-  const torch::Tensor glimpse = out(torch::einsum("bthn,bnhd->bthd", {att, vh}).reshape({b, t, dim}));
+  const torch::Tensor glimpse = out(torch::matmul(att, vh).permute({0, 2, 1, 3}).reshape({b, t, dim}));
 
   // Logits: C tanh(g . K_logit / sqrt(D)), infeasible -inf, log-softmax.
-  torch::Tensor logits = torch::einsum("btd,bnd->btn", {glimpse, pre.logitKeys}) / std::sqrt(static_cast<double>(dim));
+  torch::Tensor logits = torch::matmul(glimpse, pre.logitKeys.transpose(1, 2)) / std::sqrt(static_cast<double>(dim));
   logits = m_config.tanhClip * torch::tanh(logits);
   logits = logits.masked_fill(d.feasible.logical_not(), -std::numeric_limits<double>::infinity());
   return torch::log_softmax(logits, -1);

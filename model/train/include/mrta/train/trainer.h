@@ -14,8 +14,10 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "mrta/infer/config.h"
+#include "mrta/infer/network.h"
 #include "mrta/sim/scenario.h"
 
 namespace mrta::train {
@@ -72,11 +74,42 @@ class Trainer {
 
   int Epoch() const;  ///< epochs completed
   const TrainConfig& config() const;
+  /// The current weights (call from the thread running Run, e.g. inside onMetric).
+  infer::WeightFile CurrentWeights() const;
 
  private:
   Trainer();
   struct Impl;
   std::unique_ptr<Impl> m_impl;
+};
+
+/// Runs a Trainer on its own thread, for the studio: every method is thread-safe and
+/// returns at once (no lock is held across a training step). Pause and Stop take effect
+/// after the current step, and both save a checkpoint.
+class TrainerThread {
+ public:
+  enum class State { kIdle, kRunning, kPaused, kStopped, kDone, kFailed };
+
+  explicit TrainerThread(std::unique_ptr<Trainer> trainer);
+  /// Stops (saving a checkpoint) and joins.
+  ~TrainerThread();
+
+  void Start();   ///< begins training (once)
+  void Pause();
+  void Resume();
+  void Stop();    ///< ends the thread; the run can be resumed later from its directory
+
+  State state() const;
+  std::string Error() const;  ///< what went wrong (kFailed)
+  /// Metric lines from index `from` on, appended to `out`; returns the next index.
+  size_t MetricsSince(size_t from, std::vector<std::string>* out) const;
+  /// The weights after the latest step, as an inference network (nullptr before the first).
+  std::shared_ptr<const infer::Network> Snapshot() const;
+
+ private:
+  void Work();
+  struct Shared;
+  std::unique_ptr<Shared> m_shared;
 };
 
 /// Times the parts of one training epoch at `config` (sampling rollouts, baseline
