@@ -18,7 +18,9 @@ int main(int argc, char** argv) {
   try {
     const auto network = infer::Network::Load(argv[1]);
     sim::GeneratorSpec spec;
-    spec.generator = "authors";
+    spec.generator = "authors";  // the same scenarios as `mrta bench infer`
+    spec.tasks = 200;
+    spec.fleet.robots = 20;
     spec.count = 10;
     std::vector<std::shared_ptr<const sim::Problem>> problems;
     for (sim::Scenario& s : sim::Generate(spec)) problems.push_back(std::make_shared<const sim::Problem>(std::move(s), sim::RuleSet::kPaper));

@@ -160,8 +160,11 @@ std::string WeightFile::Serialize() const {
 }
 
 WeightFile WeightFile::Parse(const std::string& bytes, const std::string& source) {
-  if (bytes.size() < sizeof kMagic + 8 || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
+  if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
     throw WeightError(source + ": not an MRTA weight file (bad magic)");
+  }
+  if (bytes.size() < sizeof kMagic + 8) {
+    throw WeightError(source + ": truncated (" + std::to_string(bytes.size()) + " bytes, not even a header)");
   }
   Reader head(bytes, bytes.size(), source);
   head.Bytes(sizeof kMagic, "magic");
