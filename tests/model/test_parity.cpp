@@ -255,9 +255,10 @@ TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
                                     torch::kFloat32);
       }
       d.feasible = torch::from_blob(const_cast<uint8_t*>(r.feasible.data()), {b, t, n}, torch::kUInt8).to(torch::kBool);
-      const torch::Tensor nodes = torch::from_blob(const_cast<float*>(r.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
-      const torch::Tensor nb = r.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(r.neighbourIds.data()),
-                                                                    {b, n - 1, r.neighbours}, torch::kInt64)
+      const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
+      const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
+      const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),
+                                                                     {b, n - 1, in.neighbours}, torch::kInt64)
                                                  : torch::Tensor();
       const torch::Tensor logp = net->LogProbs(net->Precompute(net->Encode(nodes, nb)), d).contiguous();
       double worst = 0;

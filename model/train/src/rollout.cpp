@@ -20,6 +20,24 @@ struct Record {
 
 }  // namespace
 
+EncoderInputs MakeEncoderInputs(const infer::ModelConfig& cfg,
+                                const std::vector<std::shared_ptr<const sim::Problem>>& problems) {
+  EncoderInputs in;
+  const int n = problems[0]->NumNodes();
+  in.neighbours = cfg.kind == infer::ModelKind::kCam ? infer::EffectiveNeighbours(cfg.neighbours, n - 1) : 0;
+  in.nodeFeatures.reserve(problems.size() * n * 3);
+  in.neighbourIds.reserve(problems.size() * (n - 1) * in.neighbours);
+  for (const auto& p : problems) {
+    const std::vector<float> nf = infer::NodeFeatures(*p);
+    in.nodeFeatures.insert(in.nodeFeatures.end(), nf.begin(), nf.end());
+    if (in.neighbours > 0) {
+      const std::vector<int> nb = infer::Neighbours(*p, cfg.neighbours);
+      in.neighbourIds.insert(in.neighbourIds.end(), nb.begin(), nb.end());
+    }
+  }
+  return in;
+}
+
 RolloutBatch Rollout(const infer::Network& network, const std::vector<std::shared_ptr<const sim::Problem>>& problems,
                      bool sample, uint64_t seed, int threads, bool record, const float* embeddings) {
   const infer::ModelConfig& cfg = network.config();
@@ -77,7 +95,6 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   // Pad to the longest mission.
   const int n = out.nodes;
   const int robots = problems[0]->NumRobots();
-  out.neighbours = cfg.kind == infer::ModelKind::kCam ? infer::EffectiveNeighbours(cfg.neighbours, n - 1) : 0;
   out.robotsWidth = cfg.context == infer::ContextKind::kPaper ? 4 * robots : 1;
   out.others = cfg.context == infer::ContextKind::kPooled ? robots - 1 : 0;
   for (const Record& r : records) out.steps = std::max(out.steps, static_cast<int>(r.actions.size()));
@@ -101,16 +118,6 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
     std::copy(r.others.begin(), r.others.end(), out.otherFeatures.begin() + base * out.others * infer::kOtherFeatures);
     std::copy(r.feasible.begin(), r.feasible.end(), out.feasible.begin() + base * n);
     for (size_t t = steps; t < static_cast<size_t>(out.steps); ++t) out.feasible[(base + t) * n] = 1;  // padding: depot
-  }
-  out.nodeFeatures.reserve(static_cast<size_t>(b) * n * 3);
-  out.neighbourIds.reserve(static_cast<size_t>(b) * (n - 1) * out.neighbours);
-  for (const auto& p : problems) {
-    const std::vector<float> nf = infer::NodeFeatures(*p);
-    out.nodeFeatures.insert(out.nodeFeatures.end(), nf.begin(), nf.end());
-    if (out.neighbours > 0) {
-      const std::vector<int> nb = infer::Neighbours(*p, cfg.neighbours);
-      out.neighbourIds.insert(out.neighbourIds.end(), nb.begin(), nb.end());
-    }
   }
   return out;
 }

@@ -15,9 +15,7 @@ namespace mrta::train {
 /// longest mission's T decisions. Row-major arrays; padded steps have valid = 0, only
 /// the depot feasible and action 0.
 struct RolloutBatch {
-  int missions = 0, nodes = 0, neighbours = 0, steps = 0, robotsWidth = 0, others = 0;
-  std::vector<float> nodeFeatures;   ///< B x (N+1) x 3
-  std::vector<int64_t> neighbourIds; ///< B x N x k
+  int missions = 0, nodes = 0, steps = 0, robotsWidth = 0, others = 0;
   std::vector<int64_t> current;      ///< B x T
   std::vector<float> own;            ///< B x T x 3
   std::vector<float> robots;         ///< B x T x robotsWidth
@@ -28,6 +26,16 @@ struct RolloutBatch {
   std::vector<double> cost;          ///< B
   std::vector<int> completed;        ///< B
 };
+
+/// The encoder's inputs for a batch (same N tasks): node features B x (N+1) x 3 and, for
+/// CAM, neighbour node indices B x N x k.
+struct EncoderInputs {
+  int neighbours = 0;  ///< k (0 for AM)
+  std::vector<float> nodeFeatures;
+  std::vector<int64_t> neighbourIds;
+};
+EncoderInputs MakeEncoderInputs(const infer::ModelConfig& config,
+                                const std::vector<std::shared_ptr<const sim::Problem>>& problems);
 
 /// Flies every problem with `network`: sampled (temperature 1, stream (seed, b)) when
 /// `sample`, else greedy. Records the decisions when `record`. Parallel over `threads`.

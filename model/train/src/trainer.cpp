@@ -262,19 +262,10 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   // the decoder on the Eigen snapshot of the current weights.
   net->train();
   const infer::Network current(net->ToWeights());
-  std::vector<float> nodeFeatures;
-  std::vector<int64_t> neighbourIds;
-  for (const auto& p : problems) {
-    const std::vector<float> f = infer::NodeFeatures(*p);
-    nodeFeatures.insert(nodeFeatures.end(), f.begin(), f.end());
-    if (cfg.model.kind == infer::ModelKind::kCam) {
-      const std::vector<int> nb = infer::Neighbours(*p, cfg.model.neighbours);
-      neighbourIds.insert(neighbourIds.end(), nb.begin(), nb.end());
-    }
-  }
-  const int k = cfg.model.kind == infer::ModelKind::kCam ? infer::EffectiveNeighbours(cfg.model.neighbours, nodes - 1) : 0;
-  const torch::Tensor nodesT = FloatTensor(nodeFeatures, {b, nodes, 3});
-  const torch::Tensor nbT = k > 0 ? LongTensor(neighbourIds, {b, nodes - 1, k}) : torch::Tensor();
+  const EncoderInputs inputs = MakeEncoderInputs(cfg.model, problems);
+  const int k = inputs.neighbours;
+  const torch::Tensor nodesT = FloatTensor(inputs.nodeFeatures, {b, nodes, 3});
+  const torch::Tensor nbT = k > 0 ? LongTensor(inputs.neighbourIds, {b, nodes - 1, k}) : torch::Tensor();
   std::vector<float> embeddings;
   {
     torch::NoGradGuard noGrad;
