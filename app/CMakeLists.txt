@@ -8,6 +8,7 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_bench.cpp
   cli/cmd_model.cpp
   cli/cmd_train.cpp
+  cli/cmd_report.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::io mrta::infer CLI11::CLI11)
@@ -23,3 +24,38 @@ if(MRTA_WITH_TORCH)
 endif()
 add_executable(mrta cli/main.cpp)
 target_link_libraries(mrta PRIVATE mrta_cli_lib)
+
+# The desktop studio: Dear ImGui (Debian's libimgui-dev, with the GLFW and OpenGL3
+# backend sources it ships), GLFW 3.3, OpenGL 3.3.
+option(MRTA_BUILD_STUDIO "Build mrta-studio (needs libimgui-dev, libglfw3-dev, libgl-dev)" ON)
+if(MRTA_BUILD_STUDIO AND MRTA_WITH_TORCH)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+  pkg_check_modules(GLFW3 REQUIRED IMPORTED_TARGET glfw3)
+  find_package(OpenGL REQUIRED)
+  find_package(nlohmann_json REQUIRED)
+  set(IMGUI_BACKENDS_DIR "/usr/share/doc/libimgui-dev/examples/backends" CACHE PATH "Dear ImGui backend sources")
+  add_library(mrta_imgui_backends STATIC
+    ${IMGUI_BACKENDS_DIR}/imgui_impl_glfw.cpp
+    ${IMGUI_BACKENDS_DIR}/imgui_impl_opengl3.cpp)
+  target_include_directories(mrta_imgui_backends PUBLIC /usr/include/imgui /usr/include/imgui/backends)
+  target_link_libraries(mrta_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::GLFW3 OpenGL::GL ${CMAKE_DL_LIBS})
+  target_compile_options(mrta_imgui_backends PRIVATE -w)
+
+  # Everything but main(), so the tests link the same code.
+  add_library(mrta_studio_lib STATIC
+    studio/planner.cpp
+    studio/map_view.cpp
+    studio/document.cpp
+    studio/charts.cpp
+    studio/settings.cpp
+    studio/file_dialog.cpp
+    studio/training_panel.cpp
+    studio/studio.cpp)
+  target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio)
+  target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::io mrta::infer mrta::train mrta_imgui_backends
+                        nlohmann_json::nlohmann_json)
+  target_compile_definitions(mrta_studio_lib PRIVATE MRTA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+  add_executable(mrta-studio studio/main.cpp)
+  target_link_libraries(mrta-studio PRIVATE mrta_studio_lib CLI11::CLI11)
+endif()

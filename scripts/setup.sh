@@ -18,6 +18,13 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # WebAssembly build of the core and its node smoke tests
   emscripten nodejs
+  # mrta report: the figures
+  gnuplot-nox
+  # mrta-studio: Dear ImGui (+ the GLFW/OpenGL3 backend sources it ships), GLFW, OpenGL,
+  # stb_image_write for screenshots, a font
+  libimgui-dev libstb-dev libglfw3-dev libgl-dev fonts-dejavu-core
+  # studio tests: a virtual X server with Mesa, scripted input, PNG reading
+  xvfb xauth libgl1-mesa-dri xdotool python3-pil
 )
 
 missing=()

@@ -13,6 +13,8 @@ void RegisterBench(CLI::App& app);
 void RegisterModel(CLI::App& app);
 /// After RegisterBench: adds `bench train` to it.
 void RegisterTrain(CLI::App& app);
+/// `mrta report`: the results report (Markdown and gnuplot figures) from the shipped policies.
+void RegisterReport(CLI::App& app);
 
 /// Exit code a subcommand asks for (e.g. replay found rule violations); 0 by default.
 int& ExitCode();

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   mrta::cli::RegisterModel(app);
   mrta::cli::RegisterBench(app);
   mrta::cli::RegisterTrain(app);
+  mrta::cli::RegisterReport(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

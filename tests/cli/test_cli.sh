@@ -7,19 +7,7 @@ set -uo pipefail
 mrta=$1
 shared=${2:-}
 here=$(cd "$(dirname "$0")" && pwd)
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fails=0
-passes=0
-ok() { passes=$((passes + 1)); }
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-expect_ok() { local what=$1; shift; if "$@" >"$work/out" 2>"$work/err"; then ok; else fail "$what: exit $? $(cat "$work/err")"; fi; }
-# expect_error WHAT PATTERN CMD...: exit != 0 and stderr matches PATTERN on one line
-expect_error() {
-  local what=$1 pattern=$2; shift 2
-  if "$@" >"$work/out" 2>"$work/err"; then fail "$what: exit 0"; return; fi
-  if grep -q -- "$pattern" "$work/err" && [ "$(grep -c . "$work/err")" -le 3 ]; then ok; else fail "$what: stderr was: $(cat "$work/err")"; fi
-}
+source "$here/harness.sh"
 policies=(random feas-rnd edf nearest slack)
 pargs=(); for p in "${policies[@]}"; do pargs+=(--policy "$p"); done
 
@@ -100,5 +88,4 @@ else
   echo "skipped: ../shared/data/authors/tasks200.jsonl not present"
 fi
 
-echo "$passes passed, $fails failed"
-[ $fails -eq 0 ]
+finish

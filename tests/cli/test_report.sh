@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# End-to-end test of `mrta report`: random-weight policies (mrta init), training logs
+# from tiny real `mrta train` runs, a report on 3 scenarios; checks the Markdown's
+# sections, that every figure it references is a real PNG, that a missing policy is named,
+# and the errors (no such --policies folder, no policy in it, gnuplot missing).
+# Usage: test_report.sh path/to/mrta. Exit 77 (skipped) without gnuplot or LibTorch.
+set -uo pipefail
+mrta=$1
+here=$(cd "$(dirname "$0")" && pwd)
+source "$here/harness.sh"
+# expect_error1 WHAT PATTERN CMD...: expect_error, and the exit code is 1
+expect_error1() { expect_error "$@"; [ "$last_rc" -eq 1 ] && ok || fail "$1: exit $last_rc, expected 1"; }
+
+if ! command -v gnuplot >/dev/null; then echo "skipped: gnuplot is not installed"; exit 77; fi
+if ! $mrta init --model cam --seed 1 -o "$work/probe.bin" 2>"$work/err"; then
+  grep -q "without LibTorch" "$work/err" && { echo "skipped: mrta built without LibTorch"; exit 77; }
+fi
+
+# Policies: random weights; the pooled one flies any fleet size.
+pol=$work/policies
+mkdir -p "$pol"
+expect_ok "init cam" $mrta init --model cam --context paper --robots 20 --seed 1 -o "$pol/cam.bin"
+expect_ok "init am" $mrta init --model am --context paper --robots 20 --seed 2 -o "$pol/am.bin"
+expect_ok "init cam-pooled" $mrta init --model cam --context pooled --seed 3 -o "$pol/cam-pooled.bin"
+# Training logs from two-epoch runs on tiny instances (about a second each).
+tiny=(--set epochs=2 --set instances_per_epoch=20 --set batch=10 --set baseline_instances=10
+      --set validation_instances=10 --set tasks_min=20 --set tasks_max=20)
+expect_ok "train cam" $mrta train --out "$work/run-cam" "${tiny[@]}"
+expect_ok "train am" $mrta train --out "$work/run-am" --set model.model=am "${tiny[@]}"
+cp "$work/run-cam/metrics.jsonl" "$pol/cam.metrics.jsonl"
+cp "$work/run-am/metrics.jsonl" "$pol/am.metrics.jsonl"
+
+# check_report DIR: README.md has every section and each PNG it references is a real PNG.
+check_report() {
+  local dir=$1 md=$1/README.md
+  [ -f "$md" ] && ok || { fail "$md not written"; return; }
+  for heading in "^# MRTA Studio: results" "^## 1\. Learning curves" "^## 2\. Cost and completion at 200 tasks" \
+                 "^## 3\. Against the number of tasks" "^## 4\. Harder settings" "^## 5\. Decision time"; do
+    grep -q "$heading" "$md" && ok || fail "$md: no heading matching '$heading'"
+  done
+  grep -q "^Produced by \`.*mrta report .*--scenarios 3" "$md" && ok || fail "$md: the command is not stated"
+  local pngs
+  pngs=$(grep -o '](\([^)]*\.png\))' "$md" | sed 's/^](//; s/)$//')
+  [ -n "$pngs" ] && ok || fail "$md: references no figure"
+  for png in $pngs; do
+    local f=$dir/$png
+    if [ ! -f "$f" ]; then fail "$png referenced but missing"; continue; fi
+    [ "$(head -c 8 "$f" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] && ok || fail "$png: not a PNG"
+    [ "$(stat -c %s "$f")" -gt 5000 ] && ok || fail "$png: only $(stat -c %s "$f") bytes"
+  done
+  [ -f "$dir/report.gp" ] && [ -f "$dir/results.csv" ] && ok || fail "$dir: report.gp or results.csv missing"
+}
+
+expect_ok "report" $mrta report --policies "$pol" --out "$work/report" --scenarios 3 --best 2
+check_report "$work/report"
+md=$work/report/README.md
+[ "$(grep -o '!\[[^]]*\]([^)]*\.png)' "$md" | wc -l)" -eq 3 ] && ok || fail "expected 3 figures: $(grep png "$md")"
+grep -q "| CAM-pooled best-of-2 |" "$md" && ok || fail "no best-of-K row: $(cat "$md")"
+grep -qE '^\| AM \| [^|]+ \| n/a \| n/a \| [^|]+ \|$' "$md" && ok || fail "AM (paper context, 20 UAVs) should be n/a with 10 and 5 UAVs"
+grep -q '\*\*' "$md" && ok || fail "no best setting marked"
+# 2 epochs per log in the learning curves' data.
+[ "$(grep -vc '^#' "$work/report/learning_cam.dat")" -eq 2 ] && ok || fail "learning_cam.dat: $(cat "$work/report/learning_cam.dat")"
+
+# Only cam-pooled.bin: the missing ones are named, the report still complete.
+mkdir -p "$work/pooled-only"
+cp "$pol/cam-pooled.bin" "$work/pooled-only/"
+expect_ok "report, one policy" $mrta report --policies "$work/pooled-only" --out "$work/report2" --scenarios 3 --best 2
+check_report "$work/report2"
+grep -q "Policy \`am.bin\` is missing" "$work/report2/README.md" && grep -q "Policy \`cam.bin\` is missing" "$work/report2/README.md" \
+  && ok || fail "missing policies not named: $(head -20 "$work/report2/README.md")"
+grep -q "no learning-curve figure" "$work/report2/README.md" && ok || fail "no log: the figure should be said absent"
+
+# Errors: a short message, exit 1.
+expect_error1 "no such policies dir" "--policies $work/nowhere: not a directory" \
+  $mrta report --policies "$work/nowhere" --out "$work/r3" --scenarios 1
+mkdir -p "$work/empty"
+expect_error1 "no policy in the dir" "none of cam.bin, am.bin, cam-pooled.bin" \
+  $mrta report --policies "$work/empty" --out "$work/r4" --scenarios 1
+expect_error1 "gnuplot missing" "needs gnuplot" \
+  env PATH=/nonexistent "$mrta" report --policies "$pol" --out "$work/r5" --scenarios 1
+printf 'not a weight file' > "$work/empty/cam.bin"
+expect_error1 "bad weight file" "cam.bin" $mrta report --policies "$work/empty" --out "$work/r6" --scenarios 1
+
+finish
