@@ -27,6 +27,9 @@ add_test(NAME cli_end_to_end
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
           ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(cli_end_to_end PROPERTIES LABELS "cli" SKIP_RETURN_CODE 77)
+# mrta report: Markdown and gnuplot figures (skipped without gnuplot).
+add_test(NAME cli_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_report.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta)
+set_tests_properties(cli_report PROPERTIES LABELS "cli" SKIP_RETURN_CODE 77)
 
 # WebAssembly: the Emscripten build's smoke program must print exactly what the native one does.
 if(MRTA_WASM_DIR)
@@ -55,4 +58,16 @@ if(MRTA_WITH_TORCH)
   target_include_directories(test_parity PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
   target_compile_options(test_parity PRIVATE -Wno-unused-parameter)
   mrta_add_test(test_trainer SOURCES model/test_trainer.cpp LABELS unit LIBS mrta::infer mrta::train)
+endif()
+
+# The studio: its model (document, planner, settings) in GoogleTest, and the app itself
+# under Xvfb with real X input (skipped only when no X server can start).
+if(TARGET mrta-studio)
+  mrta_add_test(test_studio SOURCES studio/test_studio.cpp LABELS unit LIBS mrta_studio_lib)
+  # Debian's python3 (with python3-pil), not whatever python3 comes first on PATH.
+  find_program(MRTA_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  add_test(NAME studio_gui
+    COMMAND ${MRTA_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/studio/test_studio_gui.py
+            ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta-studio ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta)
+  set_tests_properties(studio_gui PROPERTIES LABELS "gui" SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()

@@ -123,7 +123,56 @@ struct River {
   }
 };
 
+/// The river: a polyline across the area with its mean in the middle band. The first
+/// draws of a scenario's stream, so FloodRiver() can redraw it alone.
+River DrawRiver(Rng& rng, double w, double h) {
+  River river;
+  const double meanY = h * (0.5 + kRiverBand * (rng.Uniform() - 0.5));
+  for (int i = 0; i < kRiverPoints; ++i) {
+    river.px[i] = w * i / (kRiverPoints - 1);
+    river.py[i] = std::clamp(meanY + h * kRiverWiggle * (2 * rng.Uniform() - 1), 0.05 * h, 0.95 * h);
+  }
+  return river;
+}
+
+Rng ScenarioStream(const GeneratorSpec& spec, int index) {
+  return Rng::ForStream(spec.seed ^ 0xF100D5EEDull, static_cast<uint64_t>(index));
+}
+
 }  // namespace flood
+
+FloodGeography FloodRiver(const GeneratorSpec& spec, int index) {
+  using namespace flood;
+  Rng rng = ScenarioStream(spec, index);
+  const River river = DrawRiver(rng, spec.widthKm, spec.heightKm);
+  FloodGeography g;
+  g.riverX.assign(river.px, river.px + kRiverPoints);
+  g.riverY.assign(river.py, river.py + kRiverPoints);
+  g.plainKm = kPlainWidth * spec.heightKm;
+  return g;
+}
+
+bool ParseGeneratedName(const std::string& name, std::string* generator, int* tasks, uint64_t* seed,
+                        int* index) {
+  char kind[16] = {0};
+  int n = 0, i = 0, used = 0;
+  unsigned long long sd = 0;
+  if (std::sscanf(name.c_str(), "%15[a-z]-%d-s%llu-%d%n", kind, &n, &sd, &i, &used) == 4 &&
+      used == static_cast<int>(name.size())) {
+  } else if (std::sscanf(name.c_str(), "%15[a-z]-%d-%d%n", kind, &n, &i, &used) == 3 &&
+             used == static_cast<int>(name.size()) && std::string(kind) == "authors") {
+    sd = 1234;
+  } else {
+    return false;
+  }
+  const std::string k = kind;
+  if (k != "paper" && k != "authors" && k != "flood") return false;
+  *generator = k;
+  *tasks = n;
+  *seed = sd;
+  *index = i;
+  return true;
+}
 
 std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
   using namespace flood;
@@ -131,17 +180,11 @@ std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
   std::vector<Scenario> out;
   out.reserve(spec.count);
   for (int s = 0; s < spec.count; ++s) {
-    Rng rng = Rng::ForStream(spec.seed ^ 0xF100D5EEDull, static_cast<uint64_t>(s));
+    Rng rng = ScenarioStream(spec, s);
     Scenario sc = Blank(spec);
     sc.name = Label("flood", spec.tasks, spec.seed, s, true);
 
-    // The river: a polyline across the area with its mean in the middle band.
-    River river;
-    const double meanY = h * (0.5 + kRiverBand * (rng.Uniform() - 0.5));
-    for (int i = 0; i < kRiverPoints; ++i) {
-      river.px[i] = w * i / (kRiverPoints - 1);
-      river.py[i] = std::clamp(meanY + h * kRiverWiggle * (2 * rng.Uniform() - 1), 0.05 * h, 0.95 * h);
-    }
+    const River river = DrawRiver(rng, w, h);
     const double plain = kPlainWidth * h;
 
     // Neighbourhoods: centres on the flood plain on either bank, each with its own

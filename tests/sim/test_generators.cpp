@@ -1,6 +1,7 @@
 // Generators: the authors' test sets bit for bit, determinism, and the flood distribution.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "../test_support.h"
@@ -120,6 +121,50 @@ TEST(Generators, FloodIsClusteredValidAndServable) {
   // Victims live in neighbourhoods: much closer to each other than uniform points.
   EXPECT_LT(floodNn, 0.7 * paperNn);
   EXPECT_EQ(io::ScenarioToJson(flood[4]), io::ScenarioToJson(Generate(Spec("flood", 200, 5, 3))[4]));
+}
+
+double DistanceToPolyline(const FloodGeography& g, double x, double y) {
+  double best = 1e300;
+  for (size_t i = 0; i + 1 < g.riverX.size(); ++i) {
+    const double ax = g.riverX[i], ay = g.riverY[i], bx = g.riverX[i + 1] - ax, by = g.riverY[i + 1] - ay;
+    const double u = std::clamp(((x - ax) * bx + (y - ay) * by) / (bx * bx + by * by), 0.0, 1.0);
+    best = std::min(best, std::hypot(x - ax - u * bx, y - ay - u * by));
+  }
+  return best;
+}
+
+TEST(Generators, FloodRiverIsTheOneTheVictimsLiveBy) {
+  const GeneratorSpec spec = Spec("flood", 200, 4, 11);
+  const auto flood = Generate(spec);
+  for (int s = 0; s < 4; ++s) {
+    const FloodGeography g = FloodRiver(spec, s);
+    ASSERT_EQ(g.riverX.size(), g.riverY.size());
+    ASSERT_GE(g.riverX.size(), 2u);
+    // Scattered victims lie on the plain and neighbourhoods start on it: nearly all
+    // victims are within the plain (plus a cluster's spread) of the river.
+    int near = 0;
+    for (const Task& t : flood[s].tasks) near += DistanceToPolyline(g, t.x, t.y) <= g.plainKm + 0.1;
+    EXPECT_GE(near, 190) << flood[s].name;
+    // The depot stands on dry ground beyond the plain.
+    EXPECT_GT(DistanceToPolyline(g, flood[s].depotX, flood[s].depotY), g.plainKm) << flood[s].name;
+    std::string gen;
+    int tasks = 0, index = 0;
+    uint64_t seed = 0;
+    ASSERT_TRUE(ParseGeneratedName(flood[s].name, &gen, &tasks, &seed, &index)) << flood[s].name;
+    EXPECT_EQ(gen, "flood");
+    EXPECT_EQ(tasks, 200);
+    EXPECT_EQ(seed, 11u);
+    EXPECT_EQ(index, s);
+  }
+  std::string gen;
+  int tasks = 0, index = 0;
+  uint64_t seed = 0;
+  ASSERT_TRUE(ParseGeneratedName("authors-50-007", &gen, &tasks, &seed, &index));
+  EXPECT_EQ(seed, 1234u);
+  EXPECT_EQ(index, 7);
+  EXPECT_FALSE(ParseGeneratedName("my scenario", &gen, &tasks, &seed, &index));
+  EXPECT_FALSE(ParseGeneratedName("flood-200-s7-003x", &gen, &tasks, &seed, &index));
+  EXPECT_FALSE(ParseGeneratedName("lake-200-s7-003", &gen, &tasks, &seed, &index));
 }
 
 TEST(Generators, RejectBadSpecs) {

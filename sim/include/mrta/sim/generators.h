@@ -41,6 +41,19 @@ std::vector<Scenario> GenerateAuthors(const GeneratorSpec& spec);
 /// hold out, clamped to [0.1, 1) h; the depot stands on dry ground, placed to keep tours short.
 std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec);
 
+/// The geography behind flood scenario `index` of `spec` (for maps): the river polyline
+/// (km, left to right) and how far the flood plain reaches from it.
+struct FloodGeography {
+  std::vector<double> riverX, riverY;
+  double plainKm = 0.0;
+};
+FloodGeography FloodRiver(const GeneratorSpec& spec, int index);
+
+/// Reads back the label a generator gives its scenarios ("flood-200-s7-003",
+/// "authors-200-000"): generator, task count, seed and index; false for any other name.
+bool ParseGeneratedName(const std::string& name, std::string* generator, int* tasks, uint64_t* seed,
+                        int* index);
+
 /// Dispatches on spec.generator; throws std::invalid_argument for an unknown name or
 /// a non-positive task count or scenario count.
 std::vector<Scenario> Generate(const GeneratorSpec& spec);

@@ -1,0 +1,43 @@
+// A file browser in ImGui (no native dialogs on every platform): a path field,
+// directory listing with folders first, filtering by extension, and for saving a
+// file-name field. Opened with Open(); Draw() returns true once when the user accepts.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mrta::studio {
+
+class FileDialog {
+ public:
+  enum class Mode { kOpen, kSave };
+
+  /// `extensions` like {".json", ".jsonl"}; empty = every file.
+  void Open(Mode mode, const std::string& title, const std::string& startPath,
+            std::vector<std::string> extensions);
+  /// Draws the modal when open; returns true the frame the user accepts (see path()).
+  bool Draw();
+  bool IsOpen() const { return m_open; }
+  const std::string& path() const { return m_result; }
+
+ private:
+  void List();
+
+  Mode m_mode = Mode::kOpen;
+  std::string m_title;
+  std::vector<std::string> m_extensions;
+  bool m_open = false, m_justOpened = false;
+  char m_dir[1024] = {0};
+  char m_name[256] = {0};
+  std::string m_result, m_error;
+  struct Entry {
+    std::string name;
+    bool directory = false;
+    uintmax_t size = 0;
+  };
+  std::vector<Entry> m_entries;
+  int m_selected = -1;
+};
+
+}  // namespace mrta::studio

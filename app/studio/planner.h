@@ -1,0 +1,114 @@
+// Mission rollouts off the UI thread. The UI asks for a plan (a scenario flown by a
+// policy); a worker thread flies it and publishes an immutable Plan that the UI reads
+// without locks. A newer request supersedes an older one that has not started.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "mrta/infer/network.h"
+#include "mrta/sim/mission.h"
+#include "mrta/sim/policy.h"
+#include "mrta/sim/timeline.h"
+
+namespace mrta::studio {
+
+/// Which policy flies a mission. Exactly one of the three is used, in this order:
+/// `network` (a trainer snapshot), `spec` starting with "cam:"/"am:", else a classical name.
+struct PolicyChoice {
+  std::string spec = "edf";                        ///< "edf", "cam:FILE", "cam:FILE,best=16" ...
+  std::shared_ptr<const infer::Network> network;  ///< a live snapshot (training dashboard)
+  std::string label;                               ///< display name ("" = spec)
+
+  std::string Label() const { return label.empty() ? spec : label; }
+};
+
+/// Builds the policy; throws std::exception with a readable message.
+std::unique_ptr<sim::Policy> MakePolicy(const PolicyChoice& choice);
+
+/// A mission flown to the end, with everything the UI shows about it. Immutable.
+struct Plan {
+  uint64_t request = 0;            ///< the request that produced it
+  std::string policy;              ///< label of the policy
+  std::shared_ptr<const sim::Problem> problem;
+  std::shared_ptr<const sim::Timeline> timeline;
+  sim::Outcome outcome;
+  double planMs = 0.0;             ///< wall time of the whole rollout (incl. Begin)
+  double msPerDecision = 0.0;
+  std::string error;               ///< non-empty: the policy failed, nothing else is set
+};
+
+/// Flies `scenario` with `choice` on the calling thread (paper rules unless told).
+std::shared_ptr<const Plan> FlyPlan(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice,
+                                    uint64_t seed);
+
+/// One background worker with a queue of length one per channel: Request() replaces a
+/// pending request; Latest() is the newest finished plan. Thread-safe.
+class Planner {
+ public:
+  Planner();
+  ~Planner();
+  Planner(const Planner&) = delete;
+  Planner& operator=(const Planner&) = delete;
+
+  /// Asks for a plan; returns its request number (increasing).
+  uint64_t Request(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice, uint64_t seed = 1);
+  /// The newest finished plan (nullptr before the first).
+  std::shared_ptr<const Plan> Latest() const;
+  /// True while a request is queued or being flown.
+  bool Busy() const;
+  /// Number of the newest request (0 = none).
+  uint64_t Requested() const;
+
+ private:
+  struct Job {
+    uint64_t id = 0;
+    sim::Scenario scenario;
+    sim::RuleSet rules = sim::RuleSet::kPaper;
+    PolicyChoice choice;
+    uint64_t seed = 1;
+  };
+  void Work();
+
+  mutable std::mutex m_mutex;
+  std::condition_variable m_wake;
+  std::unique_ptr<Job> m_pending;
+  bool m_running = false;
+  bool m_quit = false;
+  uint64_t m_next = 0;
+  std::shared_ptr<const Plan> m_latest;
+  std::thread m_thread;
+};
+
+/// What a UAV is doing at some time of a plan, derived from its legs.
+struct UavState {
+  double x = 0.0, y = 0.0;      ///< km
+  double headingRad = 0.0;      ///< direction of the current or last leg
+  bool flying = false;
+  double rangeLeftKm = 0.0;     ///< ferry range left on this tour
+  int payloadLeft = 0;          ///< kits left on this tour
+  int target = -1;              ///< node it flies to (or stands at), -1 before any leg
+  int tours = 0;                ///< tours started
+  int delivered = 0;            ///< kits delivered so far
+  double distanceKm = 0.0;      ///< flown so far
+};
+UavState UavStateAt(const Plan& plan, int robot, double tH);
+
+/// Mission-wide counts at time t.
+struct MissionStateAt {
+  int completed = 0, missed = 0, assigned = 0, pending = 0;
+  double distanceKm = 0.0;
+  int decisions = 0;
+};
+MissionStateAt MissionAt(const Plan& plan, double tH);
+
+/// Tasks missed by the end of the plan, in order of deadline.
+std::vector<int> MissedTasks(const Plan& plan);
+
+}  // namespace mrta::studio

@@ -1,0 +1,330 @@
+#include "training_panel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <imgui.h>
+#include <nlohmann/json.hpp>
+
+#include "mrta/train/trainer.h"
+
+namespace mrta::studio {
+
+namespace {
+
+double Now() { return ImGui::GetTime(); }
+
+const char* StateName(train::TrainerThread::State s) {
+  switch (s) {
+    case train::TrainerThread::State::kIdle: return "starting";
+    case train::TrainerThread::State::kRunning: return "running";
+    case train::TrainerThread::State::kPaused: return "paused";
+    case train::TrainerThread::State::kStopped: return "stopped (checkpoint saved)";
+    case train::TrainerThread::State::kDone: return "done";
+    case train::TrainerThread::State::kFailed: return "failed";
+  }
+  return "?";
+}
+
+std::string FormatDuration(double s) {
+  char buf[32];
+  if (!std::isfinite(s) || s < 0) return "?";
+  const int t = static_cast<int>(s + 0.5);
+  if (t >= 3600) std::snprintf(buf, sizeof buf, "%dh %02dm", t / 3600, t / 60 % 60);
+  else if (t >= 60) std::snprintf(buf, sizeof buf, "%dm %02ds", t / 60, t % 60);
+  else std::snprintf(buf, sizeof buf, "%ds", t);
+  return buf;
+}
+
+}  // namespace
+
+bool TrainingHistory::Add(const std::string& line) {
+  nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return false;
+  auto num = [&](const char* key, double fallback = NAN) {
+    auto it = j.find(key);
+    return it != j.end() && it->is_number() ? it->get<double>() : fallback;
+  };
+  const std::string type = j.value("type", "");
+  const double step = num("step", 0);
+  if (type == "step") {
+    cost.x.push_back(step), cost.y.push_back(num("cost"));
+    baseline.x.push_back(step), baseline.y.push_back(num("baseline_cost"));
+    loss.x.push_back(step), loss.y.push_back(num("loss"));
+    gradNorm.x.push_back(step), gradNorm.y.push_back(num("grad_norm"));
+    gradClipped.x.push_back(step), gradClipped.y.push_back(num("grad_norm_clipped"));
+    rate.x.push_back(step), rate.y.push_back(num("instances_per_s"));
+    entropy.x.push_back(step), entropy.y.push_back(num("entropy"));
+    lastEpoch = static_cast<int>(num("epoch", lastEpoch));
+    lastStep = static_cast<int>(step);
+    lastRate = num("instances_per_s", lastRate);
+    return true;
+  }
+  if (type == "epoch") {
+    valCost.x.push_back(step), valCost.y.push_back(num("validation_cost"));
+    valCompletion.x.push_back(step), valCompletion.y.push_back(num("validation_completion"));
+    if (num("baseline_replaced", 0) != 0) replacements.push_back(step);
+    bestValidation = num("best_validation_cost", bestValidation);
+    ++epochs;
+    lastEpoch = static_cast<int>(num("epoch", lastEpoch));
+    return true;
+  }
+  return false;
+}
+
+TrainingPanel::TrainingPanel() = default;
+
+TrainingPanel::~TrainingPanel() {
+  if (m_launcher.joinable()) m_launcher.join();
+  m_thread.reset();  // stops and saves a checkpoint
+  std::lock_guard<std::mutex> lock(m_mutex);
+  m_launched.reset();
+}
+
+bool TrainingPanel::running() const {
+  return m_launching || (m_thread && (m_thread->state() == train::TrainerThread::State::kRunning ||
+                                      m_thread->state() == train::TrainerThread::State::kIdle));
+}
+
+std::shared_ptr<const infer::Network> TrainingPanel::Snapshot(uint64_t* version) const {
+  if (version) *version = m_snapshotVersion;
+  return m_snapshot;
+}
+
+void TrainingPanel::Launch(std::function<std::unique_ptr<train::TrainerThread>()> make) {
+  if (m_launching) return;
+  if (m_launcher.joinable()) m_launcher.join();
+  m_thread.reset();
+  m_history = TrainingHistory();
+  m_metricsSeen = 0;
+  m_snapshot.reset();
+  m_error.clear();
+  m_launching = true;
+  m_launcher = std::thread([this, make] {
+    std::unique_ptr<train::TrainerThread> t;
+    std::string error;
+    try {
+      t = make();
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    std::lock_guard<std::mutex> lock(m_mutex);
+    m_launched = std::move(t);
+    m_launchError = error;
+    m_launching = false;
+  });
+}
+
+std::string TrainingPanel::StartNew() {
+  train::TrainConfig c;
+  std::string text;
+  char buf[128];
+  text += std::string("model.model=") + (m_model == 0 ? "cam" : "am") + "\n";
+  text += std::string("model.context=") + (m_context == 0 ? "paper" : "pooled") + "\n";
+  std::snprintf(buf, sizeof buf, "model.robots=%d\n", m_context == 0 ? m_robots[0] : 0);
+  text += buf;
+  std::snprintf(buf, sizeof buf, "tasks_min=%d\ntasks_max=%d\nrobots_min=%d\nrobots_max=%d\n", m_tasks[0],
+                std::max(m_tasks[0], m_tasks[1]), m_robots[0], m_context == 0 ? m_robots[0] : std::max(m_robots[0], m_robots[1]));
+  text += buf;
+  std::snprintf(buf, sizeof buf, "epochs=%d\nbatch=%d\ninstances_per_epoch=%d\nthreads=%d\nseed=%d\n", m_epochs, m_batch,
+                m_instances, m_threads, m_seed);
+  text += buf;
+  std::snprintf(buf, sizeof buf, "learning_rate=%g\nvalidation_instances=%d\nbaseline_instances=%d\nwarmup=%d\n", m_lr,
+                m_validation, m_baselineInstances, m_warmup ? 1 : 0);
+  text += buf;
+  std::string problem = c.Apply(text);
+  if (problem.empty()) problem = c.Check();
+  if (!problem.empty()) return m_error = problem;
+  const std::string dir = m_dir;
+  if (dir.empty()) return m_error = "run directory: give a directory for the new run";
+  std::error_code ec;
+  if (std::filesystem::exists(std::filesystem::path(dir) / "checkpoint.bin", ec)) {
+    return m_error = dir + ": holds a run already; resume it or choose another directory";
+  }
+  m_runDirUsed = dir;
+  m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
+  m_totalEpochs = c.epochs;
+  Launch([c, dir] {
+    return std::make_unique<train::TrainerThread>(std::make_unique<train::Trainer>(c, dir));
+  });
+  return "";
+}
+
+std::string TrainingPanel::ResumeDir(const std::string& dir) {
+  std::error_code ec;
+  if (!std::filesystem::exists(std::filesystem::path(dir) / "checkpoint.bin", ec)) {
+    return m_error = dir + "/checkpoint.bin: no checkpoint to resume";
+  }
+  m_runDirUsed = dir;
+  Launch([dir] {
+    auto trainer = train::Trainer::Resume(dir);
+    auto t = std::make_unique<train::TrainerThread>(std::move(trainer));
+    return t;
+  });
+  return "";
+}
+
+void TrainingPanel::Stop() {
+  if (m_thread) m_thread->Stop();
+}
+
+void TrainingPanel::Poll() {
+  {
+    std::unique_lock<std::mutex> lock(m_mutex);
+    if (m_launched || !m_launchError.empty()) {
+      std::unique_ptr<train::TrainerThread> t = std::move(m_launched);
+      const std::string error = m_launchError;
+      m_launchError.clear();
+      lock.unlock();
+      if (m_launcher.joinable()) m_launcher.join();
+      if (!error.empty()) {
+        m_error = error;
+      } else {
+        m_thread = std::move(t);
+        // The run's history so far (a resumed run): the metrics file as it stands now.
+        std::ifstream in(m_runDirUsed + "/metrics.jsonl");
+        std::string line;
+        while (std::getline(in, line)) m_history.Add(line);
+        m_stepsAtStart = std::max(0, m_history.lastStep);
+        // Read the run's own settings for the progress bar.
+        try {
+          std::ifstream cfg(m_runDirUsed + "/config.txt");
+          std::string text((std::istreambuf_iterator<char>(cfg)), std::istreambuf_iterator<char>());
+          train::TrainConfig c;
+          if (c.Apply(text).empty()) {
+            m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
+            m_totalEpochs = c.epochs;
+          }
+        } catch (const std::exception&) {
+        }
+        m_metricsSeen = 0;
+        m_startedAt = Now();
+        m_thread->Start();
+      }
+    }
+  }
+  if (!m_thread) return;
+  m_lines.clear();
+  m_metricsSeen = m_thread->MetricsSince(m_metricsSeen, &m_lines);
+  for (const std::string& l : m_lines) m_history.Add(l);
+  if (!m_lines.empty()) {
+    auto snap = m_thread->Snapshot();
+    if (snap && snap != m_snapshot) {
+      m_snapshot = std::move(snap);
+      ++m_snapshotVersion;
+    }
+  }
+  if (m_thread->state() == train::TrainerThread::State::kFailed && m_error.empty()) m_error = m_thread->Error();
+}
+
+void TrainingPanel::Draw() {
+  const bool active = running() || (m_thread && m_thread->state() == train::TrainerThread::State::kPaused);
+  if (ImGui::CollapsingHeader("Run configuration", active ? 0 : ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::BeginDisabled(active);
+    ImGui::SetNextItemWidth(120);
+    ImGui::Combo("model", &m_model, "CAM\0AM\0");
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(120);
+    ImGui::Combo("context", &m_context, "paper\0pooled\0");
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("paper: the decoder context of the paper, tied to one fleet size\n"
+                        "pooled: robot features pooled, any fleet size");
+    }
+    ImGui::SetNextItemWidth(200);
+    ImGui::DragInt2("tasks (min, max)", m_tasks, 1, 2, 2000);
+    ImGui::SetNextItemWidth(200);
+    if (m_context == 0) {
+      ImGui::DragInt("UAVs", &m_robots[0], 0.2f, 1, 200);
+    } else {
+      ImGui::DragInt2("UAVs (min, max)", m_robots, 0.2f, 1, 200);
+    }
+    ImGui::SetNextItemWidth(120);
+    ImGui::DragInt("epochs", &m_epochs, 0.2f, 1, 10000);
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(100);
+    ImGui::DragInt("batch", &m_batch, 0.5f, 1, 10000);
+    ImGui::SetNextItemWidth(120);
+    ImGui::DragInt("instances / epoch", &m_instances, 10, 1, 1000000);
+    ImGui::SetNextItemWidth(120);
+    ImGui::InputFloat("learning rate", &m_lr, 0, 0, "%.2e");
+    ImGui::SetNextItemWidth(120);
+    ImGui::DragInt("validation set", &m_validation, 5, 1, 100000);
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(100);
+    ImGui::DragInt("baseline set", &m_baselineInstances, 5, 2, 100000);
+    ImGui::SetNextItemWidth(120);
+    ImGui::DragInt("threads", &m_threads, 0.1f, 0, 64);
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(100);
+    ImGui::DragInt("seed", &m_seed, 1, 0, 1 << 30);
+    ImGui::Checkbox("exponential-baseline warm-up epoch", &m_warmup);
+    if (ImGui::Button("Paper settings")) {
+      m_model = 0, m_context = 0, m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
+      m_batch = 100, m_instances = 10000, m_validation = 1000, m_baselineInstances = 1000, m_lr = 1e-4f, m_epochs = 100;
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Quick demo")) {
+      m_tasks[0] = m_tasks[1] = 50, m_robots[0] = m_robots[1] = 5, m_batch = 50, m_instances = 2000;
+      m_validation = 200, m_baselineInstances = 200, m_epochs = 20;
+    }
+    ImGui::SetNextItemWidth(-90);
+    ImGui::InputText("run dir", m_dir, sizeof m_dir);
+    ImGui::EndDisabled();
+  }
+
+  ImGui::Separator();
+  ImGui::BeginDisabled(active);
+  if (ImGui::Button("Start new run")) StartNew();
+  ImGui::SameLine();
+  if (ImGui::Button("Resume run dir")) ResumeDir(m_dir);
+  ImGui::EndDisabled();
+  if (m_thread) {
+    const auto state = m_thread->state();
+    ImGui::SameLine();
+    if (state == train::TrainerThread::State::kRunning) {
+      if (ImGui::Button("Pause")) m_thread->Pause();
+    } else if (state == train::TrainerThread::State::kPaused) {
+      if (ImGui::Button("Resume")) m_thread->Resume();
+    }
+    ImGui::SameLine();
+    ImGui::BeginDisabled(state == train::TrainerThread::State::kStopped || state == train::TrainerThread::State::kDone ||
+                         state == train::TrainerThread::State::kFailed);
+    if (ImGui::Button("Stop")) m_thread->Stop();
+    ImGui::EndDisabled();
+    ImGui::Text("%s: %s", m_runDirUsed.c_str(), StateName(state));
+  } else if (m_launching) {
+    ImGui::Text("%s: preparing the run (validation and baseline sets)...", m_runDirUsed.c_str());
+  }
+  if (!m_error.empty()) ImGui::TextColored(ImVec4(1, 0.45f, 0.4f, 1), "%s", m_error.c_str());
+  ImGui::Checkbox("Watch the current policy on the map", &m_watch);
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("Re-plans the scenario on the map with the trainer's latest weights");
+
+  // Progress and ETA.
+  const TrainingHistory& h = m_history;
+  const int total = m_stepsPerEpoch * m_totalEpochs;
+  const int done = std::max(0, h.lastStep + 1);
+  const double elapsed = Now() - m_startedAt;
+  const int stepsHere = done - m_stepsAtStart;
+  const double eta = stepsHere > 0 ? elapsed / stepsHere * (total - done) : NAN;
+  char overlay[128];
+  std::snprintf(overlay, sizeof overlay, "epoch %d / %d, step %d / %d, ETA %s", std::max(0, h.lastEpoch) + (h.lastStep >= 0),
+                m_totalEpochs, done, total, FormatDuration(eta).c_str());
+  ImGui::ProgressBar(total > 0 ? std::min(1.0f, static_cast<float>(done) / total) : 0.0f, ImVec2(-1, 0), overlay);
+  ImGui::Text("%.1f instances/s   best validation cost %.5f   baseline replaced %zu times", h.lastRate,
+              h.bestValidation, h.replacements.size());
+
+  const float w = ImGui::GetContentRegionAvail().x;
+  const float ch = 150;
+  LineChart("cost", "training cost vs baseline (per step)", {&h.cost, &h.baseline}, ImVec2(w, ch), h.replacements, "step");
+  LineChart("val", "validation cost (per epoch)", {&h.valCost}, ImVec2(w, ch), h.replacements, "step");
+  LineChart("valc", "validation completion % (per epoch)", {&h.valCompletion}, ImVec2(w, ch), h.replacements, "step");
+  LineChart("loss", "loss", {&h.loss}, ImVec2(w, ch), h.replacements, "step");
+  LineChart("grad", "gradient norm (before and after clipping)", {&h.gradNorm, &h.gradClipped}, ImVec2(w, ch), {}, "step");
+  LineChart("rate", "instances per second", {&h.rate}, ImVec2(w, ch), {}, "step");
+  ImGui::TextDisabled("Orange dashes: baseline replaced (one-sided paired t-test).");
+}
+
+}  // namespace mrta::studio

@@ -1,0 +1,233 @@
+// The studio's model, without a window: the edited document (refusal, undo, redo,
+// saving), mission plans and the UAV states drawn from them, the planner thread, the
+// training metrics history and the settings file.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "document.h"
+#include "mrta/io/scenario_io.h"
+#include "mrta/sim/evaluate.h"
+#include "mrta/sim/files.h"
+#include "mrta/sim/generators.h"
+#include "planner.h"
+#include "settings.h"
+#include "training_panel.h"
+
+namespace mrta::studio {
+namespace {
+
+namespace fs = std::filesystem;
+
+sim::Scenario Paper(int tasks, int robots, uint64_t seed) {
+  sim::GeneratorSpec spec;
+  spec.tasks = tasks;
+  spec.fleet.robots = robots;
+  spec.count = 1;
+  spec.seed = seed;
+  return sim::GeneratePaper(spec)[0];
+}
+
+std::string TempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("mrta-test-studio-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+TEST(Document, RefusesInvalidEditsAndNamesTheField) {
+  Document doc;
+  doc.Load({Paper(10, 3, 1)}, 0, "");
+  const uint64_t rev = doc.revision();
+  sim::Scenario s = doc.scenario();
+  s.tasks[3].deadlineH = -0.5;
+  const std::string problem = doc.Apply(s, "deadline");
+  EXPECT_NE(problem.find("tasks[3].deadline"), std::string::npos) << problem;
+  EXPECT_EQ(doc.revision(), rev);
+  EXPECT_FALSE(doc.CanUndo());
+  s = doc.scenario();
+  s.tasks[0].x = 1.5;  // outside the 1 km area
+  EXPECT_NE(doc.Apply(s, "move").find("tasks[0]"), std::string::npos);
+  s = doc.scenario();
+  s.tasks.clear();
+  EXPECT_FALSE(doc.Apply(s, "delete all").empty());
+  EXPECT_EQ(doc.scenario().NumTasks(), 10);
+}
+
+TEST(Document, UndoRedoAndDragsMergeIntoOneStep) {
+  Document doc;
+  const sim::Scenario original = Paper(10, 3, 2);
+  doc.Load({original}, 0, "");
+  sim::Scenario s = doc.scenario();
+  s.tasks.push_back({0.5, 0.5, 0.4});
+  ASSERT_EQ(doc.Apply(s, "add"), "");
+  for (int i = 0; i < 5; ++i) {
+    s = doc.scenario();
+    s.tasks[0].x += 0.01;
+    ASSERT_EQ(doc.Apply(s, "move", "drag"), "");
+  }
+  doc.EndMerge();
+  EXPECT_EQ(doc.UndoLabel(), "move");
+  const double moved = doc.scenario().tasks[0].x;
+  EXPECT_NEAR(moved, original.tasks[0].x + 0.05, 1e-12);
+  doc.Undo();  // the whole drag at once
+  EXPECT_EQ(doc.scenario().tasks[0].x, original.tasks[0].x);
+  EXPECT_EQ(doc.scenario().NumTasks(), 11);
+  doc.Undo();
+  EXPECT_EQ(doc.scenario().NumTasks(), 10);
+  EXPECT_FALSE(doc.CanUndo());
+  doc.Redo();
+  doc.Redo();
+  EXPECT_EQ(doc.scenario().tasks[0].x, moved);
+  EXPECT_FALSE(doc.CanRedo());
+  // A new edit clears the redo stack.
+  doc.Undo();
+  s = doc.scenario();
+  s.depotX = 0.1;
+  ASSERT_EQ(doc.Apply(s, "depot"), "");
+  EXPECT_FALSE(doc.CanRedo());
+}
+
+TEST(Document, SavesJsonAndDatasetsAndKeepsEditsAcrossScenarios) {
+  const std::string dir = TempDir("doc");
+  Document doc;
+  doc.Load({Paper(5, 2, 1), Paper(6, 2, 2), Paper(7, 2, 3)}, 1, "");
+  sim::Scenario s = doc.scenario();
+  s.tasks[0].deadlineH = 0.77;
+  ASSERT_EQ(doc.Apply(s, "deadline"), "");
+  EXPECT_TRUE(doc.dirty());
+  doc.SelectScenario(2);
+  EXPECT_EQ(doc.scenario().NumTasks(), 7);
+  doc.Save(dir + "/set.jsonl");
+  EXPECT_FALSE(doc.dirty());
+  const io::ScenarioFile file = io::LoadScenarios(dir + "/set.jsonl");
+  ASSERT_EQ(file.scenarios.size(), 3u);
+  EXPECT_EQ(file.scenarios[1].tasks[0].deadlineH, 0.77);  // the edit of scenario 1 was kept
+  doc.Save(dir + "/one.json");
+  const io::ScenarioFile one = io::LoadScenarios(dir + "/one.json");
+  ASSERT_EQ(one.scenarios.size(), 1u);
+  EXPECT_EQ(one.scenarios[0].NumTasks(), 7);
+  EXPECT_THROW(doc.Save(dir + "/no/such/dir/x.json"), std::exception);
+  fs::remove_all(dir);
+}
+
+TEST(Plan, AgreesWithTheSimulatorAndTheTimeline) {
+  const sim::Scenario sc = Paper(60, 5, 3);
+  PolicyChoice choice;
+  choice.spec = "edf";
+  const auto plan = FlyPlan(sc, sim::RuleSet::kPaper, choice, 1);
+  ASSERT_TRUE(plan->error.empty()) << plan->error;
+  auto problem = std::make_shared<const sim::Problem>(sc, sim::RuleSet::kPaper);
+  const auto edf = sim::MakeClassicalPolicy("edf");
+  const auto records = sim::EvaluatePolicy({problem}, *edf, 1, 1, false);
+  EXPECT_EQ(plan->outcome.completed, records[0].outcome.completed);
+  EXPECT_DOUBLE_EQ(plan->outcome.cost, records[0].outcome.cost);
+
+  // At t = 0 every UAV is at the depot with a full range and payload.
+  for (int r = 0; r < 5; ++r) {
+    const UavState u = UavStateAt(*plan, r, 0.0);
+    EXPECT_DOUBLE_EQ(u.x, sc.depotX);
+    EXPECT_DOUBLE_EQ(u.rangeLeftKm, sc.fleet.rangeKm);
+    EXPECT_EQ(u.payloadLeft, sc.fleet.capacity);
+  }
+  // At the end the distances add up to the outcome's and the counts match.
+  const double end = plan->timeline->EndH() + 1;
+  double distance = 0;
+  int delivered = 0;
+  for (int r = 0; r < 5; ++r) {
+    const UavState u = UavStateAt(*plan, r, end);
+    distance += u.distanceKm;
+    delivered += u.delivered;
+    EXPECT_FALSE(u.flying);
+    EXPECT_NEAR(u.x, sc.depotX, 1e-12);  // paper rules: everyone flies home
+  }
+  EXPECT_NEAR(distance, plan->outcome.distanceKm, 1e-9);
+  EXPECT_EQ(delivered, plan->outcome.completed);
+  const MissionStateAt m = MissionAt(*plan, end);
+  EXPECT_EQ(m.completed, plan->outcome.completed);
+  EXPECT_EQ(m.completed + m.missed, 60);
+  EXPECT_EQ(static_cast<int>(MissedTasks(*plan).size()), 60 - plan->outcome.completed);
+  // Range never goes below zero and payload never below zero at any time.
+  for (double t = 0; t < end; t += 0.01) {
+    for (int r = 0; r < 5; ++r) {
+      const UavState u = UavStateAt(*plan, r, t);
+      EXPECT_GE(u.rangeLeftKm, 0.0);
+      EXPECT_GE(u.payloadLeft, 0);
+      EXPECT_LE(u.rangeLeftKm, sc.fleet.rangeKm + 1e-12);
+    }
+  }
+}
+
+TEST(Plan, ABadPolicyGivesAMessageNotACrash) {
+  PolicyChoice choice;
+  choice.spec = "no-such-policy";
+  const auto plan = FlyPlan(Paper(10, 2, 1), sim::RuleSet::kPaper, choice, 1);
+  EXPECT_NE(plan->error.find("no-such-policy"), std::string::npos);
+  choice.spec = "cam:/nonexistent/weights.bin";
+  const auto plan2 = FlyPlan(Paper(10, 2, 1), sim::RuleSet::kPaper, choice, 1);
+  EXPECT_NE(plan2->error.find("/nonexistent/weights.bin"), std::string::npos) << plan2->error;
+}
+
+TEST(Planner, PublishesTheNewestRequest) {
+  Planner planner;
+  PolicyChoice choice;
+  choice.spec = "slack";
+  uint64_t last = 0;
+  for (int i = 0; i < 5; ++i) last = planner.Request(Paper(80, 4, i + 1), sim::RuleSet::kPaper, choice);
+  const auto t0 = std::chrono::steady_clock::now();
+  while ((!planner.Latest() || planner.Latest()->request != last) &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(planner.Latest());
+  EXPECT_EQ(planner.Latest()->request, last);
+  EXPECT_EQ(planner.Latest()->problem->scenario().name, Paper(80, 4, 5).name);
+  EXPECT_FALSE(planner.Busy());
+}
+
+TEST(TrainingHistory, ReadsTheTrainersMetricLines) {
+  TrainingHistory h;
+  EXPECT_TRUE(h.Add(R"({"type":"step","epoch":0,"step":0,"cost":0.5,"baseline_cost":0.6,"loss":1,"grad_norm":2,)"
+                    R"("grad_norm_clipped":1,"lr":0.0001,"entropy":3,"instances_per_s":40})"));
+  EXPECT_TRUE(h.Add(R"({"type":"step","epoch":0,"step":1,"cost":0.4,"baseline_cost":0.6,"loss":1,"grad_norm":2,)"
+                    R"("grad_norm_clipped":1,"lr":0.0001,"entropy":3,"instances_per_s":42})"));
+  EXPECT_TRUE(h.Add(R"({"type":"epoch","epoch":0,"step":2,"baseline_replaced":1,"validation_cost":-0.3,)"
+                    R"("validation_completion":97.5,"best_validation_cost":-0.3})"));
+  EXPECT_FALSE(h.Add("not json"));
+  EXPECT_FALSE(h.Add(R"({"type":"other"})"));
+  EXPECT_EQ(h.cost.y.size(), 2u);
+  EXPECT_EQ(h.cost.y[1], 0.4);
+  EXPECT_EQ(h.valCompletion.y[0], 97.5);
+  ASSERT_EQ(h.replacements.size(), 1u);
+  EXPECT_EQ(h.replacements[0], 2);
+  EXPECT_EQ(h.lastStep, 1);
+  EXPECT_EQ(h.lastRate, 42);
+  EXPECT_EQ(h.epochs, 1);
+}
+
+TEST(Settings, RoundTripAndIgnoreBadValues) {
+  const std::string dir = TempDir("settings");
+  Settings s;
+  s.theme = "light";
+  s.policy = "cam:x.bin,best=8";
+  s.speed = 12.5;
+  for (int i = 0; i < 12; ++i) s.AddRecent(dir + "/f" + std::to_string(i % 11) + ".json");
+  EXPECT_EQ(s.recent.size(), 10u);
+  EXPECT_EQ(s.recent.front(), dir + "/f0.json");  // re-added: moved to the front, no duplicate
+  ASSERT_EQ(SaveSettings(dir, s), "");
+  const Settings r = LoadSettings(dir);
+  EXPECT_EQ(r.theme, "light");
+  EXPECT_EQ(r.policy, s.policy);
+  EXPECT_EQ(r.speed, 12.5);
+  EXPECT_EQ(r.recent, s.recent);
+  sim::WriteFileAtomic(dir + "/settings.ini", "theme=purple\nspeed=-3\nfont_size=x\ngarbage\n");
+  const Settings d = LoadSettings(dir);
+  EXPECT_EQ(d.theme, "dark");
+  EXPECT_EQ(d.speed, 1.0);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace mrta::studio
