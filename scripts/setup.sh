@@ -25,6 +25,8 @@ packages=(
   libimgui-dev libstb-dev libglfw3-dev libgl-dev fonts-dejavu-core
   # studio tests: a virtual X server with Mesa, scripted input, PNG reading
   xvfb xauth libgl1-mesa-dri xdotool python3-pil
+  # scripts/screenshots.sh: capturing the X screen
+  imagemagick
 )
 
 missing=()

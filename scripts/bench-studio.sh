@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# The studio's frame-time benchmark: a flood scenario of 1000 victims and 50 UAVs flown by
+# `slack` (or the policy given), playing at 5x with the training dashboard in front and a
+# training run going on (a small CAM run in a temporary directory), under Xvfb. Prints the
+# UI thread's CPU time per frame (median, p90, max) over 600 frames. Needs a build.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+policy=${1:-slack}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+xvfb-run -a -s "-screen 0 1600x900x24" ./build/bin/mrta-studio --size 1600x900 --settings "$tmp" \
+  --generate flood:1000:50:1 --policy "$policy" --speed 5 --panel training \
+  --measure-frames 600 --measure-train --measure-out "$tmp/frames.json"
+xvfb-run -a -s "-screen 0 1600x900x24" ./build/bin/mrta-studio --size 1600x900 --settings "$tmp" \
+  --generate flood:1000:50:1 --policy "$policy" --speed 5 --measure-frames 600
