@@ -40,14 +40,17 @@ void RegisterTrain(CLI::App& app) {
   auto opt = std::make_shared<TrainOptions>();
   CLI::App* cmd = app.add_subcommand("train", "Train a CAM or AM policy (REINFORCE, greedy-rollout baseline)");
   cmd->add_option("--config,-c", opt->config, "config file (key=value lines; see docs/training.md)");
-  cmd->add_option("--set", opt->set, "override a config key: --set epochs=5 (repeatable)");
+  cmd->add_option("--set", opt->set,
+                  "override a config key: --set epochs=5 (repeatable; with --resume only learning_rate, epochs, threads)");
   cmd->add_option("--out,-o", opt->out, "run directory for a new run");
   cmd->add_option("--resume", opt->resume, "continue the run in this directory");
   cmd->callback([opt]() {
 #ifdef MRTA_WITH_TORCH
     std::unique_ptr<train::Trainer> trainer;
     if (!opt->resume.empty()) {
-      trainer = train::Trainer::Resume(opt->resume);
+      std::string overrides;
+      for (const std::string& o : opt->set) overrides += o + "\n";
+      trainer = train::Trainer::Resume(opt->resume, overrides);
     } else if (!opt->out.empty()) {
       trainer = std::make_unique<train::Trainer>(ReadConfig(opt->config, opt->set), opt->out);
     } else {

@@ -224,43 +224,74 @@ namespace {
 
 /// The trainer's batched path: B missions x T decisions in one LibTorch pass (as in the
 /// teacher-forced step) against Eigen at every decision, for both encoders and contexts.
+
+/// Eigen and LibTorch networks with the same sharpened random weights (paper context for
+/// 6 robots, or pooled), the LibTorch one in evaluation mode.
+struct Twin {
+  infer::ModelConfig config;
+  std::unique_ptr<infer::Network> eigen;
+  train::PolicyNet net{nullptr};
+};
+Twin MakeTwin(ModelKind kind, ContextKind context, uint64_t seed, int sharpen) {
+  Twin t;
+  t.config.kind = kind;
+  t.config.context = context;
+  t.config.robots = context == ContextKind::kPaper ? 6 : 0;
+  infer::WeightFile weights = train::InitialWeights(t.config, seed);
+  Sharpen(&weights, sharpen);
+  t.eigen = std::make_unique<infer::Network>(weights);
+  t.net = train::PolicyNet(t.config);
+  t.net->LoadWeights(weights);
+  t.net->eval();
+  return t;
+}
+
+/// `count` paper scenarios of 40 tasks and 6 UAVs carrying `capacity` kits.
+std::vector<std::shared_ptr<const sim::Problem>> Problems(int count, int capacity) {
+  sim::GeneratorSpec spec;
+  spec.tasks = 40;
+  spec.count = count;
+  spec.fleet.robots = 6;
+  spec.fleet.capacity = capacity;
+  std::vector<std::shared_ptr<const sim::Problem>> problems;
+  for (const sim::Scenario& s : sim::Generate(spec)) problems.push_back(std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper));
+  return problems;
+}
+
+/// The teacher-forced log-probabilities [B, T, N+1] of a recorded rollout.
+torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& config,
+                            const std::vector<std::shared_ptr<const sim::Problem>>& problems,
+                            const train::RolloutBatch& r) {
+  const int b = r.missions, t = r.steps, n = r.nodes;
+  train::DecisionBatch d;
+  d.current = torch::from_blob(const_cast<int64_t*>(r.current.data()), {b, t}, torch::kInt64);
+  d.own = torch::from_blob(const_cast<float*>(r.own.data()), {b, t, infer::kOwnFeatures}, torch::kFloat32);
+  d.robots = torch::from_blob(const_cast<float*>(r.robots.data()), {b, t, r.robotsWidth}, torch::kFloat32);
+  if (config.context == ContextKind::kPooled) {
+    d.others = torch::from_blob(const_cast<float*>(r.otherFeatures.data()), {b, t, r.others, infer::kOtherFeatures},
+                                torch::kFloat32);
+  }
+  d.feasible = torch::from_blob(const_cast<uint8_t*>(r.feasible.data()), {b, t, n}, torch::kUInt8).to(torch::kBool);
+  const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
+  const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
+  const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),
+                                                                 {b, n - 1, in.neighbours}, torch::kInt64)
+                                             : torch::Tensor();
+  return net->LogProbs(net->Precompute(net->Encode(nodes, nb)), d).contiguous();
+}
+
 TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
   torch::NoGradGuard noGrad;
   for (ModelKind kind : {ModelKind::kCam, ModelKind::kAm}) {
     for (ContextKind context : {ContextKind::kPaper, ContextKind::kPooled}) {
-      infer::ModelConfig config;
-      config.kind = kind;
-      config.context = context;
-      config.robots = context == ContextKind::kPaper ? 6 : 0;
-      infer::WeightFile weights = train::InitialWeights(config, 9);
-      Sharpen(&weights, 4);
-      const infer::Network eigen(weights);
-      train::PolicyNet net(config);
-      net->LoadWeights(weights);
-      net->eval();
-      sim::GeneratorSpec spec;
-      spec.tasks = 40;
-      spec.count = 3;
-      spec.fleet.robots = 6;
-      std::vector<std::shared_ptr<const sim::Problem>> problems;
-      for (const sim::Scenario& s : sim::Generate(spec)) problems.push_back(std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper));
+      Twin twin = MakeTwin(kind, context, 9, 4);
+      const infer::ModelConfig& config = twin.config;
+      const infer::Network& eigen = *twin.eigen;
+      train::PolicyNet& net = twin.net;
+      const auto problems = Problems(3, 10);
       const train::RolloutBatch r = train::Rollout(eigen, problems, true, 5, 2, true);
       const int b = r.missions, t = r.steps, n = r.nodes;
-      train::DecisionBatch d;
-      d.current = torch::from_blob(const_cast<int64_t*>(r.current.data()), {b, t}, torch::kInt64);
-      d.own = torch::from_blob(const_cast<float*>(r.own.data()), {b, t, infer::kOwnFeatures}, torch::kFloat32);
-      d.robots = torch::from_blob(const_cast<float*>(r.robots.data()), {b, t, r.robotsWidth}, torch::kFloat32);
-      if (context == ContextKind::kPooled) {
-        d.others = torch::from_blob(const_cast<float*>(r.otherFeatures.data()), {b, t, r.others, infer::kOtherFeatures},
-                                    torch::kFloat32);
-      }
-      d.feasible = torch::from_blob(const_cast<uint8_t*>(r.feasible.data()), {b, t, n}, torch::kUInt8).to(torch::kBool);
-      const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
-      const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
-      const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),
-                                                                     {b, n - 1, in.neighbours}, torch::kInt64)
-                                                 : torch::Tensor();
-      const torch::Tensor logp = net->LogProbs(net->Precompute(net->Encode(nodes, nb)), d).contiguous();
+      const torch::Tensor logp = TeacherForced(net, config, problems, r);
       double worst = 0;
       for (int i = 0; i < b; ++i) {
         // Replay mission i with Eigen and compare every decision's distribution.
@@ -279,6 +310,36 @@ TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
         EXPECT_TRUE(m.Done());
       }
       EXPECT_LT(worst, kTolerance) << infer::ModelKindName(kind) << "/" << infer::ContextKindName(context);
+    }
+  }
+}
+
+// The trainer does not record forced decisions (one feasible node): the missions, and
+// every mission's log-likelihood, must be what they are with every decision recorded.
+TEST(BatchedParity, SkippingForcedDecisionsKeepsTheLikelihood) {
+  torch::NoGradGuard noGrad;
+  for (ContextKind context : {ContextKind::kPaper, ContextKind::kPooled}) {
+    Twin twin = MakeTwin(ModelKind::kCam, context, 4, 2);
+    const infer::ModelConfig& config = twin.config;
+    const infer::Network& eigen = *twin.eigen;
+    train::PolicyNet& net = twin.net;
+    const auto problems = Problems(4, 3);  // capacity 3: many forced trips home
+    const train::RolloutBatch all = train::Rollout(eigen, problems, true, 7, 2, true, nullptr, false);
+    const train::RolloutBatch skip = train::Rollout(eigen, problems, true, 7, 2, true, nullptr, true);
+    ASSERT_EQ(all.cost, skip.cost);
+    ASSERT_EQ(all.decisions, skip.decisions);
+    EXPECT_LT(skip.steps, all.steps);
+    auto likelihood = [&](const train::RolloutBatch& r) {
+      const torch::Tensor logp = TeacherForced(net, config, problems, r);
+      const torch::Tensor actions = torch::from_blob(const_cast<int64_t*>(r.actions.data()), {r.missions, r.steps}, torch::kInt64);
+      const torch::Tensor valid =
+          torch::from_blob(const_cast<uint8_t*>(r.valid.data()), {r.missions, r.steps}, torch::kUInt8).to(torch::kFloat32);
+      return (logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid).sum(1);
+    };
+    const torch::Tensor a = likelihood(all), b = likelihood(skip);
+    for (int i = 0; i < all.missions; ++i) {
+      EXPECT_NEAR(a[i].item<double>(), b[i].item<double>(), 1e-3 + 1e-5 * std::fabs(a[i].item<double>()))
+          << infer::ContextKindName(context) << " mission " << i;
     }
   }
 }

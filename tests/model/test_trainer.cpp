@@ -105,6 +105,30 @@ TEST(Trainer, ResumeContinuesExactly) {
   EXPECT_EQ(Lines(straight + "/metrics.jsonl").size(), Lines(halves + "/metrics.jsonl").size());
 }
 
+TEST(Trainer, ResumeMayLowerTheLearningRateAndAddEpochs) {
+  TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPaper);
+  c.epochs = 1;
+  const std::string dir = Dir("decay");
+  Trainer(c, dir).Run(nullptr);
+  EXPECT_THROW(Trainer::Resume(dir, "seed=9\n"), std::invalid_argument);
+  EXPECT_THROW(Trainer::Resume(dir, "model.embed=64\n"), std::invalid_argument);
+  EXPECT_THROW(Trainer::Resume(dir, "learning_rate=-1\n"), std::invalid_argument);
+  auto t = Trainer::Resume(dir, "learning_rate=0.00025\nepochs=2\n");
+  EXPECT_EQ(t->config().epochs, 2);
+  t->Run(nullptr);
+  EXPECT_EQ(t->Epoch(), 2);
+  EXPECT_NE(sim::ReadWholeFile(dir + "/config.txt").find("learning_rate=0.00025"), std::string::npos);
+  int decayed = 0;
+  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
+    if (line.find("\"epoch\":1,") != std::string::npos && line.find("\"type\":\"step\"") != std::string::npos) {
+      EXPECT_NE(line.find("\"lr\":0.00025"), std::string::npos) << line;
+      ++decayed;
+    }
+  }
+  EXPECT_EQ(decayed, c.instancesPerEpoch / c.batch);
+  fs::remove_all(dir);
+}
+
 TEST(Trainer, ConfigErrorsAndExistingRuns) {
   TrainConfig c;
   EXPECT_NE(c.Apply("epochs=x").find("not an integer"), std::string::npos);

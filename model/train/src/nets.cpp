@@ -33,8 +33,11 @@ AttentionLayerImpl::AttentionLayerImpl(int embed, int heads_, int feedForward) :
 torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& h) {
   const int64_t b = h.size(0), n = h.size(1), d = h.size(2), dk = d / heads;
   auto split = [&](const torch::Tensor& x) { return x.view({b, n, heads, dk}).transpose(1, 2); };
-  const torch::Tensor q = split(wq(h)), k = split(wk(h)), v = split(wv(h));
-  const torch::Tensor att = torch::softmax(torch::matmul(q, k.transpose(-2, -1)) / std::sqrt(static_cast<double>(dk)), -1);
+  // The 1/sqrt(dk) scale folded into W_q (a D x D matrix) rather than applied to the
+  // [B, H, n, n] scores: one pass less over the largest tensor, forward and backward.
+  const torch::Tensor wqScaled = wq->weight * (1.0 / std::sqrt(static_cast<double>(dk)));
+  const torch::Tensor q = split(torch::nn::functional::linear(h, wqScaled)), k = split(wk(h)), v = split(wv(h));
+  const torch::Tensor att = torch::softmax(torch::matmul(q, k.transpose(-2, -1)), -1);
   const torch::Tensor mha = wo(torch::matmul(att, v).transpose(1, 2).reshape({b, n, d}));
   const torch::Tensor x = bn1((h + mha).view({-1, d})).view({b, n, d});
   const torch::Tensor ff = ff2(torch::relu(ff1(x)));
@@ -134,19 +137,25 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
 
   // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over feasible nodes, then W_out.
   // Batched matrix products over (mission, head): [T, dk] x [dk, N+1] per pair.
-  const torch::Tensor infeasible = d.feasible.logical_not().unsqueeze(1);                 // [B, 1, T, N+1]
-  const torch::Tensor qh = q.view({b, t, heads, dk}).permute({0, 2, 1, 3});               // [B, H, T, dk]
-  const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});    // [B, H, dk, N+1]
-  const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});  // [B, H, N+1, dk]
-  torch::Tensor compat = torch::matmul(qh, kh) / std::sqrt(static_cast<double>(dk));      // [B, H, T, N+1]
-  compat = compat.masked_fill(infeasible, -std::numeric_limits<double>::infinity());
+  // The [B, H, T, N+1] tensors dominate the step (memory-bound), so as few passes over
+  // them as possible: the 1/sqrt(dk) scale goes on q, and the mask is added in place to
+  // the matmul's output (which its backward does not need) instead of masked_fill.
+  const float negInf = -std::numeric_limits<float>::infinity();
+  const torch::Tensor maskAdd =
+      torch::zeros(d.feasible.sizes(), pre.h.options()).masked_fill_(d.feasible.logical_not(), negInf).unsqueeze(1);
+  const torch::Tensor qh =
+      (q / std::sqrt(static_cast<double>(dk))).view({b, t, heads, dk}).permute({0, 2, 1, 3});  // [B, H, T, dk]
+  const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});        // [B, H, dk, N+1]
+  const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});      // [B, H, N+1, dk]
+  torch::Tensor compat = torch::matmul(qh, kh);                                               // [B, H, T, N+1]
+  compat.add_(maskAdd);
   const torch::Tensor att = torch::softmax(compat, -1);
   const torch::Tensor glimpse = out(torch::matmul(att, vh).permute({0, 2, 1, 3}).reshape({b, t, dim}));
 
   // Logits: C tanh(g . K_logit / sqrt(D)), infeasible -inf, log-softmax.
   torch::Tensor logits = torch::matmul(glimpse, pre.logitKeys.transpose(1, 2)) / std::sqrt(static_cast<double>(dim));
   logits = m_config.tanhClip * torch::tanh(logits);
-  logits = logits.masked_fill(d.feasible.logical_not(), -std::numeric_limits<double>::infinity());
+  logits = logits + maskAdd.squeeze(1);
   return torch::log_softmax(logits, -1);
 }
 

@@ -39,7 +39,8 @@ EncoderInputs MakeEncoderInputs(const infer::ModelConfig& cfg,
 }
 
 RolloutBatch Rollout(const infer::Network& network, const std::vector<std::shared_ptr<const sim::Problem>>& problems,
-                     bool sample, uint64_t seed, int threads, bool record, const float* embeddings) {
+                     bool sample, uint64_t seed, int threads, bool record, const float* embeddings,
+                     bool skipForced) {
   const infer::ModelConfig& cfg = network.config();
   const int b = static_cast<int>(problems.size());
   RolloutBatch out;
@@ -47,6 +48,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   out.nodes = problems[0]->NumNodes();
   out.cost.resize(b);
   out.completed.resize(b);
+  out.decisions.resize(b);
   std::vector<Record> records(record ? b : 0);
 
   std::atomic<int> next{0};
@@ -66,8 +68,11 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
         network.Encode(*problems[i], &encoding);
       }
       Record* r = record ? &records[i] : nullptr;
+      int decisions = 0;
       while (!m.Done()) {
-        if (r) {
+        ++decisions;
+        // A forced decision (one feasible node) has log-probability 0 and no gradient.
+        if (r && (!skipForced || m.FeasibleNodes().size() > 1)) {
           infer::ComputeDecisionFeatures(m, cfg, &f);
           r->current.push_back(f.current);
           r->own.insert(r->own.end(), f.own, f.own + infer::kOwnFeatures);
@@ -77,9 +82,10 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
         }
         network.LogProbs(m, &encoding, &logp);
         const int node = infer::SelectNode(logp, m.FeasibleNodes(), options, rng);
-        if (r) r->actions.push_back(node);
+        if (r && r->actions.size() < r->current.size()) r->actions.push_back(node);
         m.Step(node);
       }
+      out.decisions[i] = decisions;
       out.cost[i] = m.Result().cost;
       out.completed[i] = m.Result().completed;
     }

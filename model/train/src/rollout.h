@@ -25,6 +25,7 @@ struct RolloutBatch {
   std::vector<uint8_t> valid;        ///< B x T
   std::vector<double> cost;          ///< B
   std::vector<int> completed;        ///< B
+  std::vector<int> decisions;        ///< B: every decision of the mission, recorded or not
 };
 
 /// The encoder's inputs for a batch (same N tasks): node features B x (N+1) x 3 and, for
@@ -40,7 +41,10 @@ EncoderInputs MakeEncoderInputs(const infer::ModelConfig& config,
 /// Flies every problem with `network`: sampled (temperature 1, stream (seed, b)) when
 /// `sample`, else greedy. Records the decisions when `record`. Parallel over `threads`.
 /// `embeddings` (B x (N+1) x D, optional) replaces the network's own encoder.
+/// `skipForced`: do not record decisions with a single feasible node (their
+/// log-probability is exactly 0 and they carry no gradient); the missions are the same.
 RolloutBatch Rollout(const infer::Network& network, const std::vector<std::shared_ptr<const sim::Problem>>& problems,
-                     bool sample, uint64_t seed, int threads, bool record, const float* embeddings = nullptr);
+                     bool sample, uint64_t seed, int threads, bool record, const float* embeddings = nullptr,
+                     bool skipForced = false);
 
 }  // namespace mrta::train

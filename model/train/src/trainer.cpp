@@ -8,6 +8,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <numeric>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -266,14 +267,18 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const int k = inputs.neighbours;
   const torch::Tensor nodesT = FloatTensor(inputs.nodeFeatures, {b, nodes, 3});
   const torch::Tensor nbT = k > 0 ? LongTensor(inputs.neighbourIds, {b, nodes - 1, k}) : torch::Tensor();
+  // One encoder pass per step, with autograd: the rollouts fly on its values and the
+  // teacher-forced pass below differentiates through the same graph (batch
+  // normalisation sees the batch once, as in the authors' code).
+  const torch::Tensor h = net->Encode(nodesT, nbT);
   std::vector<float> embeddings;
   {
-    torch::NoGradGuard noGrad;
-    const torch::Tensor h = net->Encode(nodesT, nbT).contiguous();
-    embeddings.assign(h.data_ptr<float>(), h.data_ptr<float>() + h.numel());
+    const torch::Tensor hc = h.detach().contiguous();
+    embeddings.assign(hc.data_ptr<float>(), hc.data_ptr<float>() + hc.numel());
   }
   const uint64_t sampleSeed = sim::Rng::ForStream(cfg.seed, BatchStream(epoch, batchInEpoch)).Bits();
-  const RolloutBatch r = Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data());
+  const RolloutBatch r =
+      Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true);
   const auto t1 = Clock::now();
 
   // Baseline: the frozen policy's greedy cost, or during warm-up an exponential average.
@@ -303,7 +308,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   d.feasible = BoolTensor(r.feasible, {b, t, nodes});
   const torch::Tensor actions = LongTensor(r.actions, {b, t});
   const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
-  const Precomputed pre = net->Precompute(net->Encode(nodesT, nbT));
+  const Precomputed pre = net->Precompute(h);
   const torch::Tensor logp = net->LogProbs(pre, d);                         // [B, T, N+1]
   const torch::Tensor chosen = logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid;
   const torch::Tensor likelihood = chosen.sum(1);                           // [B]
@@ -323,7 +328,9 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     torch::NoGradGuard noGrad;
     const torch::Tensor p = logp.exp();
     const torch::Tensor plogp = torch::where(d.feasible, p * logp, torch::zeros_like(p)).sum(-1);  // [B, T]
-    entropy = (-(plogp * valid).sum() / valid.sum().clamp_min(1.0)).item<double>();
+    // Mean over every decision; the forced ones (not recorded) have entropy 0.
+    const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0);
+    entropy = -(plogp * valid).sum().item<double>() / std::max(1.0, all);
   }
   auto secs = [](Clock::time_point a, Clock::time_point z) { return std::chrono::duration<double>(z - a).count(); };
   tSample += secs(t0, t1);
@@ -449,14 +456,34 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
   m.Save();
 }
 
-std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir) {
+std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::string& overrides) {
   std::unique_ptr<Trainer> t(new Trainer());
   Impl& m = *t->m_impl;
   m.dir = dir;
   const std::string problem = m.cfg.Apply(sim::ReadWholeFile(dir + "/config.txt"));
   if (!problem.empty()) throw std::invalid_argument(dir + "/config.txt: " + problem);
+  if (!overrides.empty()) {
+    // Only what does not change the run's instances or architecture may change.
+    std::istringstream in(overrides);
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty()) continue;
+      const std::string key = line.substr(0, line.find('='));
+      if (key != "learning_rate" && key != "epochs" && key != "threads") {
+        throw std::invalid_argument("--set " + key + ": a resumed run can change only learning_rate, epochs and threads");
+      }
+    }
+    const std::string bad = m.cfg.Apply(overrides);
+    if (!bad.empty()) throw std::invalid_argument("--set: " + bad);
+    const std::string inconsistent = m.cfg.Check();
+    if (!inconsistent.empty()) throw std::invalid_argument("--set: " + inconsistent);
+  }
   m.Setup();
   m.Load();
+  // The configured learning rate wins over the one stored with Adam's state.
+  for (auto& group : m.optimizer->param_groups()) {
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(m.cfg.learningRate);
+  }
+  if (!overrides.empty()) sim::WriteFileAtomic(dir + "/config.txt", m.cfg.ToText());
   // Drop metric lines of steps after the checkpoint (an interrupted run may have written them).
   std::ifstream in(dir + "/metrics.jsonl");
   std::string kept, line;

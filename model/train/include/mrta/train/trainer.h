@@ -62,8 +62,10 @@ class Trainer {
  public:
   /// Starts a new run in `dir` (created; must not hold a checkpoint).
   Trainer(const TrainConfig& config, const std::string& dir);
-  /// Continues the run in `dir` exactly where its last checkpoint left it.
-  static std::unique_ptr<Trainer> Resume(const std::string& dir);
+  /// Continues the run in `dir` exactly where its last checkpoint left it. `overrides`
+  /// (key=value lines) may change learning_rate (e.g. to decay it past a plateau),
+  /// epochs and threads, and are written back to DIR/config.txt; other keys are errors.
+  static std::unique_ptr<Trainer> Resume(const std::string& dir, const std::string& overrides = "");
   ~Trainer();
 
   /// Trains until the configured epochs are done or `*stop` becomes true (checked
