@@ -519,7 +519,7 @@ void Studio::DrawMap() {
   scene.highlightTask = m_highlightTask;
   scene.highlightUav = m_highlightUav >= 0 ? m_highlightUav : m_hoverUav;
   m_markers.clear();
-  m_map.Draw(dl, scene, &m_markers);
+  m_map.Draw(dl, scene, m_options.ignoreMouse ? &m_markers : nullptr);  // markers: screenshots only
   // The drag rectangle of a box selection.
   if (m_drag == Drag::kBox) {
     dl->AddRectFilled(m_dragStart, io.MousePos, IM_COL32(0, 200, 255, 40));
