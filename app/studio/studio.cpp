@@ -1223,6 +1223,10 @@ void Studio::DrawComparePanel() {
 }
 
 void Studio::DrawDialogs() {
+  if (m_training->TakeBrowseRequest()) {
+    m_dialog.Open(FileDialog::Mode::kOpen, "Resume a training run (pick its checkpoint.bin)", "runs/", {".bin"});
+    m_dialogPurpose = DialogPurpose::kResumeRun;
+  }
   if (m_dialog.Draw()) {
     const std::string path = m_dialog.path();
     switch (m_dialogPurpose) {
@@ -1232,7 +1236,12 @@ void Studio::DrawDialogs() {
         SelectPolicy(NetworkSpecFor(path));
         Replan();
         break;
-      case DialogPurpose::kResumeRun: m_training->ResumeDir(path); break;
+      case DialogPurpose::kResumeRun: {
+        const std::string dir = fs::path(path).parent_path().string();
+        std::snprintf(m_training->runDir(), 512, "%s", dir.c_str());
+        m_training->ResumeDir(dir);
+        break;
+      }
       case DialogPurpose::kNone: break;
     }
     m_dialogPurpose = DialogPurpose::kNone;

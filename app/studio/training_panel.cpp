@@ -280,6 +280,8 @@ void TrainingPanel::Draw() {
   if (ImGui::Button("Start new run")) StartNew();
   ImGui::SameLine();
   if (ImGui::Button("Resume run dir")) ResumeDir(m_dir);
+  ImGui::SameLine();
+  if (ImGui::Button("Browse for a run...")) m_browse = true;
   ImGui::EndDisabled();
   if (m_thread) {
     const auto state = m_thread->state();

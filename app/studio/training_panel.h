@@ -9,6 +9,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "charts.h"
@@ -63,6 +64,9 @@ class TrainingPanel {
   const TrainingHistory& history() const { return m_history; }
   /// Run directory text field.
   char* runDir() { return m_dir; }
+  /// The user asked to browse for a run to resume (the studio opens its file dialog and
+  /// calls ResumeDir with the chosen checkpoint's directory). Reading clears it.
+  bool TakeBrowseRequest() { return std::exchange(m_browse, false); }
 
  private:
   void Launch(std::function<std::unique_ptr<train::TrainerThread>()> make);
@@ -89,6 +93,7 @@ class TrainingPanel {
   double m_startedAt = 0;
   int m_stepsAtStart = 0;
   bool m_watch = true;
+  bool m_browse = false;
   std::shared_ptr<const infer::Network> m_snapshot;
   uint64_t m_snapshotVersion = 0;
   std::vector<std::string> m_lines;
