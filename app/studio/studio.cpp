@@ -383,6 +383,8 @@ void Studio::HandleShortcuts() {
   if (plan && ImGui::IsKeyPressed(GLFW_KEY_LEFT, true)) StepDecision(*plan, -1);
   if (ImGui::IsKeyPressed(GLFW_KEY_HOME, false)) m_timeH = 0;
   if (ImGui::IsKeyPressed(GLFW_KEY_F, false)) m_fitRequested = true;
+  if (ImGui::IsKeyPressed(GLFW_KEY_T, false)) m_showTours = !m_showTours;
+  if (ImGui::IsKeyPressed(GLFW_KEY_P, false)) m_showPlanned = !m_showPlanned;
   if (ImGui::IsKeyPressed(GLFW_KEY_V, false) || ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false)) m_tool = Tool::kSelect;
   if (ImGui::IsKeyPressed(GLFW_KEY_A, false)) m_tool = Tool::kAdd;
   if (ImGui::IsKeyPressed(GLFW_KEY_D, false)) m_tool = Tool::kDelete;
@@ -461,6 +463,8 @@ void Studio::DrawMenu() {
   }
   if (ImGui::BeginMenu("View")) {
     if (ImGui::MenuItem("Fit to area", "F")) m_fitRequested = true;
+    ImGui::MenuItem("Show tours", "T", &m_showTours);
+    ImGui::MenuItem("Show planned legs", "P", &m_showPlanned);
     ImGui::Separator();
     const char* names[] = {"Mission", "Playback", "Details (UAVs, compare, training)", "Editor"};
     for (int i = 0; i < 4; ++i) ImGui::MenuItem(names[i], nullptr, &m_show[i]);
@@ -518,6 +522,8 @@ void Studio::DrawMap() {
   scene.depotSelected = m_depotSelected;
   scene.highlightTask = m_highlightTask;
   scene.highlightUav = m_highlightUav >= 0 ? m_highlightUav : m_hoverUav;
+  scene.showTours = m_showTours;
+  scene.showPlanned = m_showPlanned;
   m_markers.clear();
   m_map.Draw(dl, scene, m_options.ignoreMouse ? &m_markers : nullptr);  // markers: screenshots only
   // The drag rectangle of a box selection.
@@ -1262,7 +1268,8 @@ void Studio::DrawDialogs() {
     if (ImGui::Begin("Keyboard and mouse", &m_showHelp)) {
       ImGui::TextUnformatted(
           "Map: wheel zooms about the cursor, drag (left on empty ground, right or\n"
-          "middle anywhere) pans, F fits the area.\n"
+          "middle anywhere) pans, F fits the area, T shows or hides the tours, P the\n"
+          "planned legs.\n"
           "Space play / pause, Left / Right one decision back / forward, Home to t = 0.\n"
           "Tools: V select and move (click, shift-click adds, ctrl-click toggles,\n"
           "shift- or ctrl-drag selects a box, drag moves), A add a task by clicking,\n"

@@ -164,6 +164,7 @@ class Studio {
   bool m_showHelp = false;
   bool m_quit = false;
   bool m_fitRequested = true;
+  bool m_showTours = true, m_showPlanned = true;
   int m_frames = 0;
   std::string m_focusPanel;
   std::vector<DrawnMarker> m_markers;
