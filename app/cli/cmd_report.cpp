@@ -728,6 +728,20 @@ void ReportWriter::Headline() {
           "implementation of the rules measuring the classical heuristics on the 100 scenarios of this test set.\n\n";
 }
 
+/// The share of tasks a UAV flying straight from the depot at t = 0 reaches by their
+/// deadline (and can fly home from): no policy completes more.
+double ReachablePct(const std::vector<std::shared_ptr<const sim::Problem>>& problems) {
+  double sum = 0;
+  for (const auto& p : problems) {
+    int reachable = 0;
+    for (int k = 1; k <= p->NumTasks(); ++k) {
+      reachable += p->Servable(k) && p->HomeKm(k) / p->scenario().fleet.speedKmh <= p->DeadlineH(k);
+    }
+    sum += 100.0 * reachable / p->NumTasks();
+  }
+  return problems.empty() ? NAN : sum / problems.size();
+}
+
 void ReportWriter::Scaling() {
   std::string data;
   std::vector<std::vector<std::string>> costRows, doneRows;
@@ -758,6 +772,9 @@ void ReportWriter::Scaling() {
     m_scalingLabels.push_back(c.label);
   }
   Write("scaling.dat", data);
+  std::vector<std::string> bound{"*upper bound: reachable in time*"};
+  for (int tasks : kScalingTasks) bound.push_back(Fmt("%.2f", ReachablePct(m_eval.Problems({tasks, 20}))));
+  doneRows.push_back(bound);
   std::vector<std::string> header{"policy"};
   for (int tasks : kScalingTasks) header.push_back(Fmt("%d tasks", tasks));
   m_md += "## 3. Against the number of tasks, 20 UAVs (the paper's Fig. 6)\n\n";
@@ -765,7 +782,9 @@ void ReportWriter::Scaling() {
   m_md += "Mean cost ± the half-width of its 95 % confidence interval (1.96 sd / √n):\n\n" +
           MdTable(header, costRows) + "\nMean tasks completed %, same intervals:\n\n" + MdTable(header, doneRows) +
           "\nThe networks are the 200-task policies, flown greedily. The paper reports 100 % completion for CAM at "
-          "50, 100 and 150 tasks, and for AM at 50 and 100.\n\n";
+          "50, 100 and 150 tasks, and for AM at 50 and 100. The upper bound counts the tasks a UAV flying "
+          "straight from the depot at t = 0 reaches by their deadline: the others cannot be completed by any "
+          "policy, so a policy at the bound completes every task that can be completed.\n\n";
 }
 
 void ReportWriter::Harder() {
@@ -784,6 +803,8 @@ void ReportWriter::Harder() {
     }
     if (best < m_all.size()) rows[best].back() = "**" + rows[best].back() + "**";
   }
+  rows.push_back({"*upper bound: reachable in time*"});
+  for (const Setting& s : settings) rows.back().push_back(Fmt("(%.2f %%)", ReachablePct(m_eval.Problems(s))));
   m_md += "## 4. Harder settings\n\n";
   m_md += "Mean cost (mean tasks completed %); the lowest mean cost of each setting in bold. The first column "
           "repeats the headline setting for reference. n/a: a paper-context network is built for one fleet "
