@@ -68,14 +68,19 @@ void LineChart(const char* id, const char* title, const std::vector<const Series
   // Grid and tick labels.
   char buf[48];
   const double ys = NiceStep(ymax - ymin, 4);
-  for (double y = std::ceil(ymin / ys) * ys; y <= ymax; y += ys) {
+  // Integer tick counters: a float loop could stall when the step is below one ulp.
+  const double y0 = std::ceil(ymin / ys);
+  for (int i = 0; i < 50 && (y0 + i) * ys <= ymax; ++i) {
+    const double y = (y0 + i) * ys;
     dl->AddLine(ImVec2(a.x, sy(y)), ImVec2(b.x, sy(y)), grid, 1);
     FormatValue(buf, sizeof buf, std::fabs(y) < ys * 1e-6 ? 0.0 : y);
     const ImVec2 ts = ImGui::CalcTextSize(buf);
     dl->AddText(ImVec2(a.x - ts.x - 4, sy(y) - ts.y / 2), text, buf);
   }
   const double xs = NiceStep(xmax - xmin, 5);
-  for (double x = std::ceil(xmin / xs) * xs; x <= xmax; x += xs) {
+  const double x0 = std::ceil(xmin / xs);
+  for (int i = 0; i < 50 && (x0 + i) * xs <= xmax; ++i) {
+    const double x = (x0 + i) * xs;
     dl->AddLine(ImVec2(sx(x), b.y), ImVec2(sx(x), b.y + 3), text, 1);
     FormatValue(buf, sizeof buf, x);
     const ImVec2 ts = ImGui::CalcTextSize(buf);

@@ -89,6 +89,9 @@ void Document::Save(const std::string& path) {
   m_dataset[m_index] = m_scenario;
   if (io::IsJsonLines(path)) {
     io::SaveScenarios(path, m_dataset);
+  } else if (m_dataset.size() > 1) {
+    throw std::invalid_argument(path + ": this dataset holds " + std::to_string(m_dataset.size()) +
+                                " scenarios; save it as .jsonl (a .json file holds one scenario)");
   } else {
     io::SaveScenarios(path, {m_scenario});
   }

@@ -34,7 +34,8 @@ class Document {
   void Undo();
   void Redo();
 
-  /// Writes the dataset (JSONL) or the current scenario (JSON) atomically; throws on failure.
+  /// Writes the dataset (JSONL) or a one-scenario document (JSON) atomically; throws on
+  /// failure, and for a .json path when the dataset holds several scenarios.
   void Save(const std::string& path);
   const std::string& path() const { return m_path; }
   bool dirty() const { return m_dirty; }

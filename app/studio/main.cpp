@@ -5,6 +5,7 @@
 #include <imgui.h>
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
+#include <imgui_internal.h>  // ErrorCheckEndFrameRecover
 #include <stb/stb_image_write.h>
 #include <time.h>
 #include <unistd.h>
@@ -169,7 +170,13 @@ int main(int argc, char** argv) {
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
       ImGui::NewFrame();
-      studio.Frame();
+      try {
+        studio.Frame();
+      } catch (const std::exception& e) {
+        // Nothing a frame does should throw; if it does, say so and keep the session.
+        studio.ShowError(std::string("unexpected error: ") + e.what());
+        ImGui::ErrorCheckEndFrameRecover(nullptr);
+      }
       ImGui::Render();
       int fbw, fbh;
       glfwGetFramebufferSize(window, &fbw, &fbh);
@@ -230,6 +237,7 @@ int main(int argc, char** argv) {
       }
     }
     if (measureFrames > 0) studio.training().Stop();
+    glfwHideWindow(window);  // the teardown below may wait for a training step
     ImGui_ImplOpenGL3_Shutdown();
     ImGui_ImplGlfw_Shutdown();
     // Studio's destructor stops the trainer and saves the settings.

@@ -59,12 +59,13 @@ Planner::~Planner() {
 }
 
 uint64_t Planner::Request(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice,
-                          uint64_t seed) {
+                          uint64_t seed, uint64_t revision) {
   auto job = std::make_unique<Job>();
   job->scenario = scenario;
   job->rules = rules;
   job->choice = choice;
   job->seed = seed;
+  job->revision = revision;
   uint64_t id;
   {
     std::lock_guard<std::mutex> lock(m_mutex);
@@ -100,6 +101,7 @@ void Planner::Work() {
     lock.unlock();
     std::shared_ptr<const Plan> plan = FlyPlan(job->scenario, job->rules, job->choice, job->seed);
     const_cast<Plan&>(*plan).request = job->id;
+    const_cast<Plan&>(*plan).revision = job->revision;
     lock.lock();
     m_running = false;
     if (!m_latest || m_latest->request < job->id) m_latest = std::move(plan);

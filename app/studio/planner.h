@@ -35,6 +35,7 @@ std::unique_ptr<sim::Policy> MakePolicy(const PolicyChoice& choice);
 /// A mission flown to the end, with everything the UI shows about it. Immutable.
 struct Plan {
   uint64_t request = 0;            ///< the request that produced it
+  uint64_t revision = 0;           ///< the caller's revision of the scenario it was flown on
   std::string policy;              ///< label of the policy
   std::shared_ptr<const sim::Problem> problem;
   std::shared_ptr<const sim::Timeline> timeline;
@@ -58,7 +59,9 @@ class Planner {
   Planner& operator=(const Planner&) = delete;
 
   /// Asks for a plan; returns its request number (increasing).
-  uint64_t Request(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice, uint64_t seed = 1);
+  /// `revision` is stored in the plan (the document revision it belongs to).
+  uint64_t Request(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice, uint64_t seed = 1,
+                   uint64_t revision = 0);
   /// The newest finished plan (nullptr before the first).
   std::shared_ptr<const Plan> Latest() const;
   /// True while a request is queued or being flown.
@@ -73,6 +76,7 @@ class Planner {
     sim::RuleSet rules = sim::RuleSet::kPaper;
     PolicyChoice choice;
     uint64_t seed = 1;
+    uint64_t revision = 0;
   };
   void Work();
 

@@ -54,8 +54,11 @@ uint64_t HashString(const std::string& s) {
   return h;
 }
 
-/// Guesses cam/am from a weight file's header (falls back to cam).
-std::string NetworkSpecFor(const std::string& path) {
+/// Guesses cam/am from a weight file's header (falls back to cam); the path made absolute.
+std::string NetworkSpecFor(const std::string& relative) {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(relative, ec);
+  const std::string path = ec ? relative : abs.lexically_normal().string();
   try {
     const infer::WeightFile w = infer::WeightFile::Read(path);
     return std::string(infer::ModelKindName(w.config.kind)) + ":" + path;
@@ -76,13 +79,21 @@ Studio::Studio(StudioOptions options) : m_options(std::move(options)) {
   m_training = std::make_unique<TrainingPanel>();
   if (m_options.assetsDir.empty()) {
 #ifdef MRTA_ASSETS_DIR
-    m_options.assetsDir = fs::exists("assets/policies") ? "assets" : MRTA_ASSETS_DIR;
+    std::error_code ec;
+    m_options.assetsDir = fs::exists("assets/policies", ec) ? "assets" : MRTA_ASSETS_DIR;
 #else
     m_options.assetsDir = "assets";
 #endif
   }
   LoadPolicyList();
   std::string spec = !m_options.policy.empty() ? m_options.policy : m_settings.policy;
+  if (m_options.policy.empty() && !spec.empty() && spec.find(':') != std::string::npos) {
+    // The remembered weight file may have moved since: fall back to the default.
+    std::string file = spec.substr(spec.find(':') + 1);
+    file = file.substr(0, file.rfind(",best="));
+    std::error_code ec;
+    if (!fs::exists(file, ec)) spec.clear();
+  }
   if (spec.empty()) spec = m_policies.empty() ? "slack" : m_policies.front().spec;
   SelectPolicy(spec);
   if (!m_options.scenario.empty()) OpenFile(m_options.scenario, m_options.index);
@@ -100,6 +111,7 @@ Studio::Studio(StudioOptions options) : m_options(std::move(options)) {
     try {
       if (spec.fleet.robots < 1) throw std::invalid_argument("--generate: UAVs must be >= 1");
       m_doc.Load(sim::Generate(spec), m_options.index, "");
+      m_structureRevision = m_doc.revision();
     } catch (const std::exception& e) {
       m_errorPopup = e.what();
     }
@@ -122,6 +134,7 @@ Studio::Studio(StudioOptions options) : m_options(std::move(options)) {
 }
 
 Studio::~Studio() {
+  m_cancelCompare = true;
   SaveSettingsNow();
   // ImGui keeps a pointer to m_iniPath: save the layout now and let go of it.
   ImGui::SaveIniSettingsToDisk(m_iniPath.c_str());
@@ -169,7 +182,7 @@ void Studio::LoadPolicyList() {
 
 void Studio::SelectPolicy(const std::string& spec) {
   std::string base = spec;
-  const size_t comma = base.find(',');
+  const size_t comma = base.rfind(",best=");
   if (comma != std::string::npos) {
     const std::string opts = base.substr(comma);
     base = base.substr(0, comma);
@@ -211,11 +224,14 @@ PolicyChoice Studio::CurrentChoice() const {
   return c;
 }
 
-void Studio::Replan() {
+void Studio::Replan(bool snapshotOnly) {
   PolicyChoice choice = CurrentChoice();
   uint64_t version = 0;
   if (m_training->watching()) {
-    if (auto snap = m_training->Snapshot(&version)) {
+    auto snap = m_training->Snapshot(&version);
+    const sim::Scenario& sc = m_doc.scenario();
+    // A paper-context snapshot flies only its own fleet size.
+    if (snap && (snap->config().context == infer::ContextKind::kPooled || snap->config().robots == sc.fleet.robots)) {
       choice.network = snap;
       choice.spec = m_decode == 1 ? ",best=" + std::to_string(m_bestK) : "";
       choice.label = "training snapshot";
@@ -223,10 +239,10 @@ void Studio::Replan() {
       m_watchedAt = ImGui::GetTime();
     }
   }
-  m_requestId = m_planner.Request(m_doc.scenario(), sim::RuleSet::kPaper, choice);
+  m_requestId = m_planner.Request(m_doc.scenario(), sim::RuleSet::kPaper, choice, 1, m_doc.revision());
   m_requestRevision = m_doc.revision();
   m_requestPolicy = choice.Label();
-  m_pinned.reset();
+  if (!snapshotOnly) m_pinned.reset();
 }
 
 void Studio::UpdatePlan() {
@@ -236,7 +252,7 @@ void Studio::UpdatePlan() {
   uint64_t version = 0;
   if (m_training->watching() && m_training->Snapshot(&version) && version != m_watchedVersion &&
       ImGui::GetTime() - m_watchedAt > 0.5 && !m_planner.Busy()) {
-    Replan();
+    Replan(/*snapshotOnly=*/true);
   }
 }
 
@@ -244,6 +260,10 @@ const Plan* Studio::ShownPlan() const {
   const Plan* p = m_pinned ? m_pinned.get() : m_plan.get();
   if (!p || !p->error.empty() || !p->problem) return nullptr;
   if (p->problem->NumTasks() != m_doc.scenario().NumTasks()) return nullptr;
+  // Plans of an earlier scenario (another file, dataset entry, generated set; tasks added,
+  // deleted, undone) are hidden; after a move or a fleet edit the last plan stays until
+  // the re-plan arrives.
+  if (p->revision < m_structureRevision) return nullptr;
   return p;
 }
 
@@ -260,6 +280,8 @@ void Studio::Refuse(const std::string& message) {
 }
 
 void Studio::Edit(const sim::Scenario& edited, const std::string& what, const std::string& mergeKey) {
+  // Adding or deleting tasks renumbers them: older plans no longer describe the scenario.
+  const std::string structural = edited.NumTasks() != m_doc.scenario().NumTasks() ? "tasks" : "";
   const std::string problem = m_doc.Apply(edited, what, mergeKey);
   if (!problem.empty()) {
     Refuse("Refused (" + what + "): " + problem);
@@ -269,6 +291,7 @@ void Studio::Edit(const sim::Scenario& edited, const std::string& what, const st
   m_messageIsError = false;
   m_messageAt = ImGui::GetTime();
   m_selected.resize(m_doc.scenario().NumTasks(), 0);
+  if (!structural.empty()) m_structureRevision = m_doc.revision();
   Replan();
 }
 
@@ -280,6 +303,7 @@ void Studio::OpenFile(const std::string& path, int index) {
                                std::to_string(file.scenarios.size()));
     }
     m_doc.Load(std::move(file.scenarios), index, path);
+    m_structureRevision = m_doc.revision();
     m_settings.AddRecent(path);
     m_selected.assign(m_doc.scenario().NumTasks(), 0);
     m_depotSelected = false;
@@ -349,20 +373,15 @@ void Studio::Frame() {
 
 void Studio::HandleShortcuts() {
   const ImGuiIO& io = ImGui::GetIO();
-  if (io.WantTextInput || m_dialog.IsOpen()) return;
+  if (io.WantTextInput || m_dialog.IsOpen() || ImGui::IsPopupOpen("", ImGuiPopupFlags_AnyPopupId)) return;
   const bool ctrl = io.KeyCtrl;
   if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_Z, false)) {
-    if (io.KeyShift) m_doc.Redo();
-    else m_doc.Undo();
-    m_selected.assign(m_doc.scenario().NumTasks(), 0);
-    Replan();
+    UndoRedo(io.KeyShift);
   } else if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_Y, false)) {
-    m_doc.Redo();
-    m_selected.assign(m_doc.scenario().NumTasks(), 0);
-    Replan();
+    UndoRedo(true);
   } else if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_S, false)) {
     if (m_doc.path().empty() || io.KeyShift) {
-      m_dialog.Open(FileDialog::Mode::kSave, "Save scenario", "scenario.json", {".json", ".jsonl"});
+      m_dialog.Open(FileDialog::Mode::kSave, "Save scenario", DefaultSaveName(), {".json", ".jsonl"});
       m_dialogPurpose = DialogPurpose::kSaveAs;
     } else {
       SaveFile(m_doc.path());
@@ -391,6 +410,21 @@ void Studio::HandleShortcuts() {
   if (ImGui::IsKeyPressed(GLFW_KEY_DELETE, false) || ImGui::IsKeyPressed(GLFW_KEY_BACKSPACE, false)) {
     DeleteSelected();
   }
+}
+
+void Studio::UndoRedo(bool redo) {
+  if (redo ? !m_doc.CanRedo() : !m_doc.CanUndo()) return;
+  if (redo) m_doc.Redo();
+  else m_doc.Undo();
+  m_structureRevision = m_doc.revision();
+  m_selected.assign(m_doc.scenario().NumTasks(), 0);
+  m_depotSelected = false;
+  Replan();
+}
+
+std::string Studio::DefaultSaveName() const {
+  if (!m_doc.path().empty()) return m_doc.path();
+  return m_doc.dataset().size() > 1 ? "scenarios.jsonl" : "scenario.json";
 }
 
 void Studio::StepDecision(const Plan& plan, int direction) {
@@ -435,8 +469,7 @@ void Studio::DrawMenu() {
     }
     if (ImGui::MenuItem("Save", "Ctrl+S", false, !m_doc.path().empty())) SaveFile(m_doc.path());
     if (ImGui::MenuItem("Save as...", "Ctrl+Shift+S")) {
-      m_dialog.Open(FileDialog::Mode::kSave, "Save scenario", m_doc.path().empty() ? "scenario.json" : m_doc.path(),
-                    {".json", ".jsonl"});
+      m_dialog.Open(FileDialog::Mode::kSave, "Save scenario", DefaultSaveName(), {".json", ".jsonl"});
       m_dialogPurpose = DialogPurpose::kSaveAs;
     }
     ImGui::Separator();
@@ -444,16 +477,8 @@ void Studio::DrawMenu() {
     ImGui::EndMenu();
   }
   if (ImGui::BeginMenu("Edit")) {
-    if (ImGui::MenuItem(("Undo " + m_doc.UndoLabel()).c_str(), "Ctrl+Z", false, m_doc.CanUndo())) {
-      m_doc.Undo();
-      m_selected.assign(m_doc.scenario().NumTasks(), 0);
-      Replan();
-    }
-    if (ImGui::MenuItem(("Redo " + m_doc.RedoLabel()).c_str(), "Ctrl+Y", false, m_doc.CanRedo())) {
-      m_doc.Redo();
-      m_selected.assign(m_doc.scenario().NumTasks(), 0);
-      Replan();
-    }
+    if (ImGui::MenuItem(("Undo " + m_doc.UndoLabel()).c_str(), "Ctrl+Z", false, m_doc.CanUndo())) UndoRedo(false);
+    if (ImGui::MenuItem(("Redo " + m_doc.RedoLabel()).c_str(), "Ctrl+Y", false, m_doc.CanRedo())) UndoRedo(true);
     ImGui::Separator();
     if (ImGui::MenuItem("Select all tasks", "Ctrl+A")) std::fill(m_selected.begin(), m_selected.end(), 1);
     if (ImGui::MenuItem("Select tool", "V", m_tool == Tool::kSelect)) m_tool = Tool::kSelect;
@@ -568,16 +593,20 @@ void Studio::MapInput(const ImVec2& canvasMin, const ImVec2& canvasMax) {
       sim::Scenario s = sc;
       s.tasks.push_back({wx, wy, m_newDeadline});
       Edit(s, "add a task");
+      m_hoverTask = m_hoverUav = -1;
       m_selected.assign(m_doc.scenario().NumTasks(), 0);
       if (m_doc.scenario().NumTasks() == s.NumTasks()) m_selected.back() = 1;
     } else if (m_tool == Tool::kDelete && task >= 0) {
       sim::Scenario s = sc;
       s.tasks.erase(s.tasks.begin() + task);
       Edit(s, "delete a task");
+      m_hoverTask = m_hoverUav = -1;
       m_selected.assign(m_doc.scenario().NumTasks(), 0);
     } else if (task >= 0 || depot) {
       if (io.KeyCtrl && task >= 0) {
         m_selected[task] ^= 1;
+      } else if (io.KeyCtrl && depot) {
+        m_depotSelected = !m_depotSelected;
       } else if (depot) {
         if (!io.KeyShift) std::fill(m_selected.begin(), m_selected.end(), 0);
         m_depotSelected = true;
@@ -642,7 +671,7 @@ void Studio::Tooltip(const ImVec2& mouse) {
   const Plan* plan = ShownPlan();
   if (m_hoverUav >= 0 && plan) {
     const UavState u = UavStateAt(*plan, m_hoverUav, m_timeH);
-    const sim::Fleet& f = sc.fleet;
+    const sim::Fleet& f = plan->problem->scenario().fleet;
     ImGui::BeginTooltip();
     ImGui::TextColored(ImGui::ColorConvertU32ToFloat4(colors::Uav(m_hoverUav)), "UAV %d", m_hoverUav);
     ImGui::Text("range left  %.3f / %.3f km", u.rangeLeftKm, f.rangeKm);
@@ -653,7 +682,7 @@ void Studio::Tooltip(const ImVec2& mouse) {
     ImGui::EndTooltip();
     return;
   }
-  if (m_hoverTask >= 0) {
+  if (m_hoverTask >= 0 && m_hoverTask < sc.NumTasks()) {
     const sim::Task& t = sc.tasks[m_hoverTask];
     ImGui::BeginTooltip();
     ImGui::Text("Task %d", m_hoverTask + 1);
@@ -861,7 +890,7 @@ void Studio::DrawUavPanel() {
     ImGui::TextDisabled("no mission");
     return;
   }
-  const sim::Fleet& f = m_doc.scenario().fleet;
+  const sim::Fleet& f = plan->problem->scenario().fleet;
   if (ImGui::BeginTable("uavs", 6, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_BordersInnerV |
                                        ImGuiTableFlags_Resizable)) {
     ImGui::TableSetupScrollFreeze(0, 1);
@@ -930,11 +959,11 @@ void Studio::DrawEditorPanel() {
   ImGui::SetNextItemWidth(120);
   ImGui::DragFloat("new task deadline (h)", &m_newDeadline, 0.005f, 0.01f, 10.0f, "%.3f");
   ImGui::BeginDisabled(!m_doc.CanUndo());
-  if (ImGui::Button("Undo")) m_doc.Undo(), m_selected.assign(m_doc.scenario().NumTasks(), 0), Replan();
+  if (ImGui::Button("Undo")) UndoRedo(false);
   ImGui::EndDisabled();
   ImGui::SameLine();
   ImGui::BeginDisabled(!m_doc.CanRedo());
-  if (ImGui::Button("Redo")) m_doc.Redo(), m_selected.assign(m_doc.scenario().NumTasks(), 0), Replan();
+  if (ImGui::Button("Redo")) UndoRedo(true);
   ImGui::EndDisabled();
   ImGui::SameLine();
   ImGui::TextDisabled("click: select, shift/ctrl-drag: box, drag: move");
@@ -1056,6 +1085,7 @@ void Studio::DrawEditorPanel() {
       if (m_genTasks < 1 || m_genTasks > sim::kMaxTasks) throw std::invalid_argument("tasks: must be in 1.." + std::to_string(sim::kMaxTasks));
       if (m_genRobots < 1 || m_genRobots > 10000) throw std::invalid_argument("UAVs: must be in 1..10000");
       m_doc.Load(sim::Generate(spec), 0, "");
+      m_structureRevision = m_doc.revision();
       m_selected.assign(m_doc.scenario().NumTasks(), 0);
       m_terrainDirty = m_fitRequested = true;
       m_timeH = 0;
@@ -1079,16 +1109,19 @@ void Studio::DrawEditorPanel() {
   ImGui::EndDisabled();
   ImGui::SameLine();
   if (ImGui::Button("Save as...")) {
-    m_dialog.Open(FileDialog::Mode::kSave, "Save scenario", m_doc.path().empty() ? "scenario.json" : m_doc.path(),
-                  {".json", ".jsonl"});
+    m_dialog.Open(FileDialog::Mode::kSave, "Save scenario", DefaultSaveName(), {".json", ".jsonl"});
     m_dialogPurpose = DialogPurpose::kSaveAs;
   }
   const int size = static_cast<int>(m_doc.dataset().size());
   if (size > 1) {
-    int index = m_doc.index();
+    // The scenario opens when the slider is released (each switch rebuilds the terrain).
+    if (!m_datasetSliding) m_datasetPick = m_doc.index();
     ImGui::SetNextItemWidth(200);
-    if (ImGui::SliderInt("scenario of dataset", &index, 0, size - 1)) {
-      m_doc.SelectScenario(index);
+    ImGui::SliderInt("scenario of dataset", &m_datasetPick, 0, size - 1);
+    m_datasetSliding = ImGui::IsItemActive();
+    if (ImGui::IsItemDeactivated() && m_datasetPick != m_doc.index()) {
+      m_doc.SelectScenario(m_datasetPick);
+      m_structureRevision = m_doc.revision();
       m_selected.assign(m_doc.scenario().NumTasks(), 0);
       m_terrainDirty = true;
       m_timeH = 0;
@@ -1132,6 +1165,7 @@ void Studio::StartCompare() {
   const sim::Scenario scenario = m_doc.scenario();
   m_compareThread = std::thread([this, choices, scenario] {
     for (const PolicyChoice& c : choices) {
+      if (m_cancelCompare) break;
       auto plan = FlyPlan(scenario, sim::RuleSet::kPaper, c, 1);
       {
         std::lock_guard<std::mutex> lock(m_compareMutex);

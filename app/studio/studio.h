@@ -49,6 +49,8 @@ class Studio {
   bool Settled() const;
   /// Markers drawn in the last frame and the view, as JSON (the screenshot's sidecar).
   std::string SidecarJson() const;
+  /// Shows a message in the problem popup.
+  void ShowError(const std::string& message) { m_errorPopup = message; }
   /// Saves settings (theme, recent files, policy, speed).
   void SaveSettingsNow();
   /// The training dashboard (for measurement runs).
@@ -71,7 +73,11 @@ class Studio {
   void LoadPolicyList();
   void SelectPolicy(const std::string& spec);
   PolicyChoice CurrentChoice() const;
-  void Replan();
+  /// Asks the planner for the current scenario and policy. `snapshotOnly`: only the
+  /// trainer's snapshot changed (keeps a comparison row on view).
+  void Replan(bool snapshotOnly = false);
+  void UndoRedo(bool redo);
+  std::string DefaultSaveName() const;
   void UpdatePlan();
   void OpenFile(const std::string& path, int index);
   void SaveFile(const std::string& path);
@@ -145,6 +151,7 @@ class Studio {
   // Comparison.
   std::thread m_compareThread;
   std::atomic<bool> m_comparing{false};
+  std::atomic<bool> m_cancelCompare{false};
   std::atomic<int> m_compareDone{0};
   int m_compareTotal = 0;
   mutable std::mutex m_compareMutex;
@@ -164,6 +171,9 @@ class Studio {
   bool m_showHelp = false;
   bool m_quit = false;
   bool m_fitRequested = true;
+  uint64_t m_structureRevision = 0;  // plans older than this describe another scenario
+  int m_datasetPick = 0;
+  bool m_datasetSliding = false;
   bool m_showTours = true, m_showPlanned = true;
   int m_frames = 0;
   std::string m_focusPanel;

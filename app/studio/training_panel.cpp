@@ -48,7 +48,8 @@ bool TrainingHistory::Add(const std::string& line) {
     auto it = j.find(key);
     return it != j.end() && it->is_number() ? it->get<double>() : fallback;
   };
-  const std::string type = j.value("type", "");
+  const auto typeIt = j.find("type");
+  const std::string type = typeIt != j.end() && typeIt->is_string() ? typeIt->get<std::string>() : "";
   const double step = num("step", 0);
   if (type == "step") {
     cost.x.push_back(step), cost.y.push_back(num("cost"));
@@ -113,8 +114,8 @@ void TrainingPanel::Launch(std::function<std::unique_ptr<train::TrainerThread>()
     }
     std::lock_guard<std::mutex> lock(m_mutex);
     m_launched = std::move(t);
-    m_launchError = error;
-    m_launching = false;
+    m_launchError = error.empty() && !m_launched ? "the run could not be prepared" : error;
+    // m_launching stays set until Poll() adopts the result on the UI thread.
   });
 }
 
@@ -180,6 +181,7 @@ void TrainingPanel::Poll() {
       m_launchError.clear();
       lock.unlock();
       if (m_launcher.joinable()) m_launcher.join();
+      m_launching = false;
       if (!error.empty()) {
         m_error = error;
       } else {
@@ -188,13 +190,13 @@ void TrainingPanel::Poll() {
         std::ifstream in(m_runDirUsed + "/metrics.jsonl");
         std::string line;
         while (std::getline(in, line)) m_history.Add(line);
-        m_stepsAtStart = std::max(0, m_history.lastStep);
+        m_stepsAtStart = std::max(0, m_history.lastStep);  // "step" counts completed steps
         // Read the run's own settings for the progress bar.
         try {
           std::ifstream cfg(m_runDirUsed + "/config.txt");
           std::string text((std::istreambuf_iterator<char>(cfg)), std::istreambuf_iterator<char>());
           train::TrainConfig c;
-          if (c.Apply(text).empty()) {
+          if (c.Apply(text).empty() && c.Check().empty()) {
             m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
             m_totalEpochs = c.epochs;
           }
@@ -307,7 +309,7 @@ void TrainingPanel::Draw() {
   // Progress and ETA.
   const TrainingHistory& h = m_history;
   const int total = m_stepsPerEpoch * m_totalEpochs;
-  const int done = std::max(0, h.lastStep + 1);
+  const int done = std::max(0, h.lastStep);  // completed steps
   const double elapsed = Now() - m_startedAt;
   const int stepsHere = done - m_stepsAtStart;
   const double eta = stepsHere > 0 ? elapsed / stepsHere * (total - done) : NAN;

@@ -92,7 +92,7 @@ class TrainingPanel {
   int m_stepsPerEpoch = 1, m_totalEpochs = 1;
   double m_startedAt = 0;
   int m_stepsAtStart = 0;
-  bool m_watch = true;
+  bool m_watch = false;
   bool m_browse = false;
   std::shared_ptr<const infer::Network> m_snapshot;
   uint64_t m_snapshotVersion = 0;

@@ -105,7 +105,12 @@ TEST(Document, SavesJsonAndDatasetsAndKeepsEditsAcrossScenarios) {
   const io::ScenarioFile file = io::LoadScenarios(dir + "/set.jsonl");
   ASSERT_EQ(file.scenarios.size(), 3u);
   EXPECT_EQ(file.scenarios[1].tasks[0].deadlineH, 0.77);  // the edit of scenario 1 was kept
-  doc.Save(dir + "/one.json");
+  // A .json file holds one scenario: saving three there is refused, not truncated.
+  EXPECT_THROW(doc.Save(dir + "/three.json"), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(dir + "/three.json"));
+  Document single;
+  single.Load({Paper(7, 2, 3)}, 0, "");
+  single.Save(dir + "/one.json");
   const io::ScenarioFile one = io::LoadScenarios(dir + "/one.json");
   ASSERT_EQ(one.scenarios.size(), 1u);
   EXPECT_EQ(one.scenarios[0].NumTasks(), 7);
