@@ -248,6 +248,7 @@ void MapView::SetTerrain(const Terrain& terrain) {
                terrain.rgba.data());
   m_riverX = terrain.riverX;
   m_riverY = terrain.riverY;
+  m_hasTerrain = true;
 }
 
 float MapView::TaskRadius() const { return std::clamp(static_cast<float>(m_pxPerKm * 0.0065), 3.5f, 10.0f); }
@@ -256,7 +257,7 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
   const sim::Scenario& sc = *scene.scenario;
   const ImVec2 lo = ToScreen(0, sc.heightKm), hi = ToScreen(sc.widthKm, 0);
   dl->PushClipRect(m_origin, ImVec2(m_origin.x + m_size.x, m_origin.y + m_size.y), true);
-  if (m_texture) {
+  if (m_texture && m_hasTerrain) {
     dl->AddImage(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(m_texture)), lo, hi);
   } else {
     dl->AddRectFilled(lo, hi, IM_COL32(160, 190, 120, 255));

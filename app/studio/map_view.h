@@ -81,6 +81,8 @@ class MapView {
 
   /// Uploads the terrain picture (replacing the previous one). Needs a GL context.
   void SetTerrain(const Terrain& terrain);
+  /// Draws plain ground until the next SetTerrain.
+  void ClearTerrain() { m_hasTerrain = false; }
 
   /// Draws the scene into `dl`; returns the markers drawn (if `markers` is set).
   void Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarker>* markers) const;
@@ -102,6 +104,7 @@ class MapView {
   double m_centerX = 0.5, m_centerY = 0.5, m_pxPerKm = 500;
   bool m_fitted = false;
   unsigned m_texture = 0;
+  bool m_hasTerrain = false;
   std::vector<double> m_riverX, m_riverY;
   double m_terrainW = 1, m_terrainH = 1;
 };

@@ -3,6 +3,7 @@
 #include <GLFW/glfw3.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -268,7 +269,7 @@ const Plan* Studio::ShownPlan() const {
 }
 
 bool Studio::Settled() const {
-  if (m_frames < 3 || m_planner.Busy() || m_comparing) return false;
+  if (m_frames < 3 || m_planner.Busy() || m_comparing || m_terrainKey != m_terrainWanted) return false;
   if (!m_plan || m_plan->request != m_requestId) return false;
   return true;
 }
@@ -332,13 +333,23 @@ void Studio::SaveFile(const std::string& path) {
 }
 
 void Studio::NewTerrain() {
+  // The picture is drawn on a worker (a few hundred ms) and uploaded here, on the GL thread.
+  if (m_terrainJob.valid() && m_terrainJob.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+    TerrainJob job = m_terrainJob.get();
+    if (job.key == m_terrainWanted) {
+      m_map.SetTerrain(job.terrain);
+      m_terrainKey = job.key;
+    }
+  }
   const sim::Scenario& sc = m_doc.scenario();
   char key[160];
   std::snprintf(key, sizeof key, "%s|%g|%g", sc.name.c_str(), sc.widthKm, sc.heightKm);
-  if (!m_terrainDirty && m_terrainKey == key) return;
-  m_map.SetTerrain(MakeTerrain(sc, HashString(sc.name)));
-  m_terrainKey = key;
-  m_terrainDirty = false;
+  if (m_terrainWanted != key) m_map.ClearTerrain();  // plain ground until the new picture is ready
+  m_terrainWanted = key;
+  if (m_terrainKey == key || m_terrainJob.valid()) return;
+  const sim::Scenario copy = sc;
+  const std::string k = key;
+  m_terrainJob = std::async(std::launch::async, [copy, k] { return TerrainJob{k, MakeTerrain(copy, HashString(copy.name))}; });
 }
 
 void Studio::Frame() {

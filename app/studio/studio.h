@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -110,8 +111,13 @@ class Studio {
   std::string m_iniPath;
   Document m_doc;
   MapView m_map;
-  bool m_terrainDirty = true;
-  std::string m_terrainKey;
+  bool m_terrainDirty = true;  // (the terrain follows the scenario's name and area)
+  struct TerrainJob {
+    std::string key;
+    Terrain terrain;
+  };
+  std::future<TerrainJob> m_terrainJob;
+  std::string m_terrainKey, m_terrainWanted;  // shown / wanted: name|width|height
   Planner m_planner;
   std::shared_ptr<const Plan> m_plan;        // newest plan of the planner
   std::shared_ptr<const Plan> m_pinned;      // a comparison row being viewed (overrides m_plan)
