@@ -1207,10 +1207,10 @@ void Studio::DrawComparePanel() {
     ImGui::TextColored(ImVec4(1, 0.8f, 0.3f, 1), "The scenario changed since: run again to compare the edited one.");
   }
   const ImGuiTableFlags flags = ImGuiTableFlags_RowBg | ImGuiTableFlags_Sortable | ImGuiTableFlags_BordersInnerV |
-                                ImGuiTableFlags_ScrollY | ImGuiTableFlags_Resizable;
+                                ImGuiTableFlags_ScrollY | ImGuiTableFlags_ScrollX | ImGuiTableFlags_Resizable;
   if (!rows.empty() && ImGui::BeginTable("compare", 7, flags)) {
-    ImGui::TableSetupScrollFreeze(0, 1);
-    ImGui::TableSetupColumn("policy", ImGuiTableColumnFlags_WidthStretch);
+    ImGui::TableSetupScrollFreeze(1, 1);
+    ImGui::TableSetupColumn("policy", ImGuiTableColumnFlags_WidthFixed, 190);
     ImGui::TableSetupColumn("cost J", ImGuiTableColumnFlags_DefaultSort | ImGuiTableColumnFlags_WidthFixed, 70);
     ImGui::TableSetupColumn("completed", ImGuiTableColumnFlags_WidthFixed, 80);
     ImGui::TableSetupColumn("distance", ImGuiTableColumnFlags_WidthFixed, 65);
