@@ -93,6 +93,12 @@ uint32_t Pack(Rgb c) {
 }
 
 void AddDashedLine(ImDrawList* dl, ImVec2 a, ImVec2 b, ImU32 col, float thickness, float dash, float gap) {
+  // Nothing to draw for a leg entirely outside the clip rectangle (zoomed in).
+  const ImVec4 clip = dl->_ClipRectStack.back();
+  if (std::max(a.x, b.x) < clip.x || std::min(a.x, b.x) > clip.z || std::max(a.y, b.y) < clip.y ||
+      std::min(a.y, b.y) > clip.w) {
+    return;
+  }
   const float dx = b.x - a.x, dy = b.y - a.y;
   const float len = std::sqrt(dx * dx + dy * dy);
   if (len < 1e-3f) return;
@@ -270,6 +276,7 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
   const double t = scene.timeH;
   const float r = TaskRadius();
   const int n = sc.NumTasks();
+  const int seg = r < 6 ? 10 : 16;  // circle segments: small markers need fewer
   double minD = 1e300, maxD = -1e300;
   for (const sim::Task& task : sc.tasks) minD = std::min(minD, task.deadlineH), maxD = std::max(maxD, task.deadlineH);
 
@@ -288,9 +295,9 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
           const float u = static_cast<float>((t - leg.departH) / std::max(1e-12, leg.arriveH - leg.departH));
           const ImVec2 m(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y));
           dl->AddLine(a, m, WithAlpha(col, dim ? 60 : 220), width);
-          if (scene.showPlanned) AddDashedLine(dl, m, b, WithAlpha(col, dim ? 30 : 110), 1.3f, 5, 4);
+          if (scene.showPlanned) AddDashedLine(dl, m, b, WithAlpha(col, dim ? 30 : 110), 1.3f, 7, 5);
         } else if (scene.showPlanned) {
-          AddDashedLine(dl, a, b, WithAlpha(col, dim ? 30 : 110), 1.3f, 5, 4);
+          AddDashedLine(dl, a, b, WithAlpha(col, dim ? 30 : 110), 1.3f, 7, 5);
         }
       }
     }
@@ -314,21 +321,21 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
     ImU32 centre = deadline;
     switch (state) {
       case sim::TaskState::kUnvisited:
-        dl->AddCircleFilled(p, r, deadline, 16);
-        dl->AddCircle(p, r, IM_COL32(30, 30, 30, 200), 16, 1.0f);
+        dl->AddCircleFilled(p, r, deadline, seg);
+        dl->AddCircle(p, r, IM_COL32(30, 30, 30, 200), seg, 1.0f);
         break;
       case sim::TaskState::kAssigned:
-        dl->AddCircleFilled(p, r, deadline, 16);
+        dl->AddCircleFilled(p, r, deadline, seg);
         dl->AddCircle(p, r + 2.0f, robot >= 0 ? colors::Uav(robot) : IM_COL32(255, 255, 255, 255), 16, 2.5f);
         break;
       case sim::TaskState::kCompleted:
         centre = colors::kCompleted;
-        dl->AddCircleFilled(p, r, colors::kCompleted, 16);
-        dl->AddCircle(p, r, deadline, 16, 2.0f);
+        dl->AddCircleFilled(p, r, colors::kCompleted, seg);
+        dl->AddCircle(p, r, deadline, seg, 2.0f);
         break;
       case sim::TaskState::kMissed: {
         centre = colors::kMissed;
-        dl->AddCircleFilled(p, r, colors::kMissed, 16);
+        dl->AddCircleFilled(p, r, colors::kMissed, seg);
         const float c = r * 0.75f;
         dl->AddLine(ImVec2(p.x - c, p.y - c), ImVec2(p.x + c, p.y + c), colors::kMissedCross, 2.0f);
         dl->AddLine(ImVec2(p.x - c, p.y + c), ImVec2(p.x + c, p.y - c), colors::kMissedCross, 2.0f);

@@ -283,7 +283,7 @@ void TrainingPanel::Draw() {
   ImGui::SameLine();
   if (ImGui::Button("Resume run dir")) ResumeDir(m_dir);
   ImGui::SameLine();
-  if (ImGui::Button("Browse for a run...")) m_browse = true;
+  if (ImGui::Button("Browse...")) m_browse = true;
   ImGui::EndDisabled();
   if (m_thread) {
     const auto state = m_thread->state();
