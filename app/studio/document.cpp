@@ -65,21 +65,15 @@ std::string Document::Apply(const sim::Scenario& edited, const std::string& what
   return "";
 }
 
-void Document::Undo() {
-  if (m_undo.empty()) return;
-  m_redo.push_back({m_scenario, m_undo.back().what});
-  m_scenario = std::move(m_undo.back().scenario);
-  m_undo.pop_back();
-  m_mergeKey.clear();
-  m_dirty = true;
-  Changed();
-}
+void Document::Undo() { Move(&m_undo, &m_redo); }
 
-void Document::Redo() {
-  if (m_redo.empty()) return;
-  m_undo.push_back({m_scenario, m_redo.back().what});
-  m_scenario = std::move(m_redo.back().scenario);
-  m_redo.pop_back();
+void Document::Redo() { Move(&m_redo, &m_undo); }
+
+void Document::Move(std::vector<Entry>* from, std::vector<Entry>* to) {
+  if (from->empty()) return;
+  to->push_back({m_scenario, from->back().what});
+  m_scenario = std::move(from->back().scenario);
+  from->pop_back();
   m_mergeKey.clear();
   m_dirty = true;
   Changed();

@@ -51,6 +51,8 @@ class Document {
     std::string what;
   };
   void Changed();
+  /// Undo / redo: the top of `from` becomes the scenario, the scenario goes onto `to`.
+  void Move(std::vector<Entry>* from, std::vector<Entry>* to);
 
   sim::Scenario m_scenario;
   std::vector<sim::Scenario> m_dataset;

@@ -241,7 +241,6 @@ void Studio::Replan(bool snapshotOnly) {
     }
   }
   m_requestId = m_planner.Request(m_doc.scenario(), sim::RuleSet::kPaper, choice, 1, m_doc.revision());
-  m_requestRevision = m_doc.revision();
   m_requestPolicy = choice.Label();
   if (!snapshotOnly) m_pinned.reset();
 }
@@ -282,7 +281,7 @@ void Studio::Refuse(const std::string& message) {
 
 void Studio::Edit(const sim::Scenario& edited, const std::string& what, const std::string& mergeKey) {
   // Adding or deleting tasks renumbers them: older plans no longer describe the scenario.
-  const std::string structural = edited.NumTasks() != m_doc.scenario().NumTasks() ? "tasks" : "";
+  const bool structural = edited.NumTasks() != m_doc.scenario().NumTasks();
   const std::string problem = m_doc.Apply(edited, what, mergeKey);
   if (!problem.empty()) {
     Refuse("Refused (" + what + "): " + problem);
@@ -292,7 +291,7 @@ void Studio::Edit(const sim::Scenario& edited, const std::string& what, const st
   m_messageIsError = false;
   m_messageAt = ImGui::GetTime();
   m_selected.resize(m_doc.scenario().NumTasks(), 0);
-  if (!structural.empty()) m_structureRevision = m_doc.revision();
+  if (structural) m_structureRevision = m_doc.revision();
   Replan();
 }
 
@@ -309,7 +308,6 @@ void Studio::OpenFile(const std::string& path, int index) {
     m_selected.assign(m_doc.scenario().NumTasks(), 0);
     m_depotSelected = false;
     m_fitRequested = true;
-    m_terrainDirty = true;
     m_timeH = 0;
     m_message = "Opened " + path + (file.warnings.empty() ? "" : " (" + file.warnings.front() + ")");
     m_messageIsError = false;
@@ -1065,7 +1063,7 @@ void Studio::DrawEditorPanel() {
     if (changed) {
       const bool area = s.widthKm != sc.widthKm || s.heightKm != sc.heightKm;
       Edit(s, "fleet / area");
-      if (area) m_terrainDirty = true, m_fitRequested = true;
+      if (area) m_fitRequested = true;
     }
   }
 
@@ -1098,7 +1096,7 @@ void Studio::DrawEditorPanel() {
       m_doc.Load(sim::Generate(spec), 0, "");
       m_structureRevision = m_doc.revision();
       m_selected.assign(m_doc.scenario().NumTasks(), 0);
-      m_terrainDirty = m_fitRequested = true;
+      m_fitRequested = true;
       m_timeH = 0;
       m_playing = true;
       Replan();
@@ -1134,8 +1132,7 @@ void Studio::DrawEditorPanel() {
       m_doc.SelectScenario(m_datasetPick);
       m_structureRevision = m_doc.revision();
       m_selected.assign(m_doc.scenario().NumTasks(), 0);
-      m_terrainDirty = true;
-      m_timeH = 0;
+        m_timeH = 0;
       Replan();
     }
   }

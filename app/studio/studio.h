@@ -111,7 +111,6 @@ class Studio {
   std::string m_iniPath;
   Document m_doc;
   MapView m_map;
-  bool m_terrainDirty = true;  // (the terrain follows the scenario's name and area)
   struct TerrainJob {
     std::string key;
     Terrain terrain;
@@ -121,7 +120,6 @@ class Studio {
   Planner m_planner;
   std::shared_ptr<const Plan> m_plan;        // newest plan of the planner
   std::shared_ptr<const Plan> m_pinned;      // a comparison row being viewed (overrides m_plan)
-  uint64_t m_requestRevision = 0;            // document revision of the newest request
   uint64_t m_requestId = 0;
   std::string m_requestPolicy;
 

@@ -72,7 +72,8 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
       while (!m.Done()) {
         ++decisions;
         // A forced decision (one feasible node) has log-probability 0 and no gradient.
-        if (r && (!skipForced || m.FeasibleNodes().size() > 1)) {
+        const bool recorded = r && (!skipForced || m.FeasibleNodes().size() > 1);
+        if (recorded) {
           infer::ComputeDecisionFeatures(m, cfg, &f);
           r->current.push_back(f.current);
           r->own.insert(r->own.end(), f.own, f.own + infer::kOwnFeatures);
@@ -82,7 +83,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
         }
         network.LogProbs(m, &encoding, &logp);
         const int node = infer::SelectNode(logp, m.FeasibleNodes(), options, rng);
-        if (r && r->actions.size() < r->current.size()) r->actions.push_back(node);
+        if (recorded) r->actions.push_back(node);
         m.Step(node);
       }
       out.decisions[i] = decisions;
