@@ -11,16 +11,7 @@
 namespace mrta::studio {
 
 std::unique_ptr<sim::Policy> MakePolicy(const PolicyChoice& choice) {
-  if (choice.network) {
-    infer::DecodeOptions options;
-    const std::string& s = choice.spec;
-    const size_t best = s.find("best=");
-    if (best != std::string::npos) {
-      options.mode = infer::DecodeOptions::Mode::kBestOf;
-      options.samples = std::max(1, std::atoi(s.c_str() + best + 5));
-    }
-    return infer::MakeNetworkPolicy(choice.network, options, choice.Label());
-  }
+  if (choice.network) return infer::MakeNetworkPolicy(choice.network, choice.decode, choice.Label());
   if (auto p = infer::MakeNetworkPolicyFromSpec(choice.spec)) return p;
   if (auto p = sim::MakeClassicalPolicy(choice.spec)) return p;
   throw std::invalid_argument("unknown policy '" + choice.spec + "'");

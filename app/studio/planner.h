@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "mrta/infer/network.h"
+#include "mrta/infer/policy.h"
 #include "mrta/sim/mission.h"
 #include "mrta/sim/policy.h"
 #include "mrta/sim/timeline.h"
@@ -24,6 +25,7 @@ namespace mrta::studio {
 struct PolicyChoice {
   std::string spec = "edf";                        ///< "edf", "cam:FILE", "cam:FILE,best=16" ...
   std::shared_ptr<const infer::Network> network;  ///< a live snapshot (training dashboard)
+  infer::DecodeOptions decode;                     ///< how `network` decodes (a spec says it itself)
   std::string label;                               ///< display name ("" = spec)
 
   std::string Label() const { return label.empty() ? spec : label; }

@@ -234,7 +234,11 @@ void Studio::Replan(bool snapshotOnly) {
     // A paper-context snapshot flies only its own fleet size.
     if (snap && (snap->config().context == infer::ContextKind::kPooled || snap->config().robots == sc.fleet.robots)) {
       choice.network = snap;
-      choice.spec = m_decode == 1 ? ",best=" + std::to_string(m_bestK) : "";
+      choice.spec.clear();
+      if (m_decode == 1) {
+        choice.decode.mode = infer::DecodeOptions::Mode::kBestOf;
+        choice.decode.samples = m_bestK;
+      }
       choice.label = "training snapshot";
       m_watchedVersion = version;
       m_watchedAt = ImGui::GetTime();
@@ -1158,7 +1162,7 @@ void Studio::StartCompare() {
   if (auto snap = m_training->Snapshot(&version)) {
     PolicyChoice c;
     c.network = snap;
-    c.spec = "";
+    c.spec.clear();
     c.label = "training snapshot";
     choices.push_back(c);
   }
