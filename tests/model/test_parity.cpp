@@ -79,6 +79,8 @@ struct Variant {
   int robots;         // fleet flown
   int embed = 128;    // 48 x 4 heads exercises the generic (not 8 x 16) decision kernels
   int heads = 8;
+  infer::DynamicKind dynamic = infer::DynamicKind::kNone;
+  infer::ActionKind actions = infer::ActionKind::kRules;
 };
 
 class Parity : public ::testing::TestWithParam<Variant> {};
@@ -93,6 +95,8 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   config.robots = v.context == ContextKind::kPaper ? v.robots : 0;
   config.embed = v.embed;
   config.heads = v.heads;
+  config.dynamic = v.dynamic;
+  config.actions = v.actions;
   infer::WeightFile weights = train::InitialWeights(config, 7);
   Sharpen(&weights, 3);
   const infer::Network eigen(weights);
@@ -117,15 +121,20 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
     const std::vector<float> he = enc.NodeEmbeddings();
     const torch::Tensor ht = torch::from_blob(const_cast<float*>(he.data()), h.sizes(), torch::kFloat32);
     ASSERT_LT((ht - h).abs().max().item<double>(), kTolerance) << s.name;
-    const train::Precomputed pre = torchNet->Precompute(h);
+    const train::Precomputed pre = torchNet->Precompute(h, NodesTensor(*problem));
     std::vector<float> logp;
     while (!m.Done()) {
       eigen.LogProbs(m, &enc, &logp);
-      const torch::Tensor lt = torchNet->LogProbs(pre, Decision(m, config)).view({-1});
+      train::DecisionBatch db = Decision(m, config);
+      const uint8_t* allowed = enc.Actions().Mask();
+      db.feasible = torch::from_blob(const_cast<uint8_t*>(allowed), {1, 1, problem->NumNodes()}, torch::kUInt8)
+                        .clone()
+                        .to(torch::kBool);
+      const torch::Tensor lt = torchNet->LogProbs(pre, db).view({-1});
       const float* tp = lt.data_ptr<float>();
       int bestE = -1, bestT = -1;
       for (int k = 0; k < problem->NumNodes(); ++k) {
-        if (!m.IsFeasible(k)) {
+        if (!allowed[k]) {
           ASSERT_TRUE(std::isinf(logp[k]) && logp[k] < 0) << "node " << k;
           ASSERT_TRUE(std::isinf(tp[k]) && tp[k] < 0) << "node " << k;
           continue;
@@ -166,11 +175,17 @@ INSTANTIATE_TEST_SUITE_P(Model, Parity,
                                            Variant{ModelKind::kCam, ContextKind::kPooled, 20},
                                            Variant{ModelKind::kAm, ContextKind::kPooled, 7},
                                            Variant{ModelKind::kCam, ContextKind::kPooled, 1},
-                                           Variant{ModelKind::kAm, ContextKind::kPooled, 5, 48, 4}),
+                                           Variant{ModelKind::kAm, ContextKind::kPooled, 5, 48, 4},
+                                           Variant{ModelKind::kCam, ContextKind::kPooled, 6, 128, 8,
+                                                   infer::DynamicKind::kSlack, infer::ActionKind::kTimely},
+                                           Variant{ModelKind::kCam, ContextKind::kPaper, 20, 48, 4,
+                                                   infer::DynamicKind::kSlack}),
                          [](const auto& info) {
                            return std::string(infer::ModelKindName(info.param.kind)) + "_" +
                                   infer::ContextKindName(info.param.context) + "_" + std::to_string(info.param.robots) +
-                                  "_d" + std::to_string(info.param.embed);
+                                  "_d" + std::to_string(info.param.embed) +
+                                  (info.param.dynamic == infer::DynamicKind::kSlack ? "_slack" : "") +
+                                  (info.param.actions == infer::ActionKind::kTimely ? "_timely" : "");
                          });
 
 TEST(CamEncoder, FactoredFormEqualsThePapersSum) {
@@ -232,10 +247,12 @@ struct Twin {
   std::unique_ptr<infer::Network> eigen;
   train::PolicyNet net{nullptr};
 };
-Twin MakeTwin(ModelKind kind, ContextKind context, uint64_t seed, int sharpen) {
+Twin MakeTwin(ModelKind kind, ContextKind context, uint64_t seed, int sharpen,
+              infer::ActionKind actions = infer::ActionKind::kRules) {
   Twin t;
   t.config.kind = kind;
   t.config.context = context;
+  t.config.actions = actions;
   t.config.robots = context == ContextKind::kPaper ? 6 : 0;
   infer::WeightFile weights = train::InitialWeights(t.config, seed);
   Sharpen(&weights, sharpen);
@@ -277,7 +294,7 @@ torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& con
   const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),
                                                                  {b, n - 1, in.neighbours}, torch::kInt64)
                                              : torch::Tensor();
-  return net->LogProbs(net->Precompute(net->Encode(nodes, nb)), d).contiguous();
+  return net->LogProbs(net->Precompute(net->Encode(nodes, nb), nodes), d).contiguous();
 }
 
 TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
@@ -312,6 +329,49 @@ TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
       EXPECT_LT(worst, kTolerance) << infer::ModelKindName(kind) << "/" << infer::ContextKindName(context);
     }
   }
+}
+
+// With `timely` actions the recorded masks are the policy's action sets (not the rules'),
+// and the teacher-forced pass reproduces Eigen's distribution over them.
+TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
+  torch::NoGradGuard noGrad;
+  Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 11, 4, infer::ActionKind::kTimely);
+  sim::GeneratorSpec spec;
+  spec.tasks = 60;
+  spec.count = 3;
+  spec.fleet.robots = 2;  // few UAVs: late tasks within reach at many decisions
+  std::vector<std::shared_ptr<const sim::Problem>> problems;
+  for (const sim::Scenario& s : sim::Generate(spec)) problems.push_back(std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper));
+  const train::RolloutBatch r = train::Rollout(*twin.eigen, problems, true, 3, 2, true, nullptr, true);
+  const int t = r.steps, n = r.nodes;
+  const torch::Tensor logp = TeacherForced(twin.net, twin.config, problems, r);
+  double worst = 0;
+  int narrowed = 0;
+  for (int i = 0; i < r.missions; ++i) {
+    sim::Mission m(problems[i]);
+    infer::Encoding enc;
+    twin.eigen->Encode(*problems[i], &enc);
+    std::vector<float> lp;
+    int s = 0;
+    while (!m.Done()) {
+      twin.eigen->LogProbs(m, &enc, &lp);
+      const infer::ActionSet& a = enc.Actions();
+      narrowed += a.size() < m.FeasibleNodes().size();
+      if (a.size() < 2) {  // forced: not recorded
+        m.Step(a.Nodes()[0]);
+        continue;
+      }
+      const size_t row = static_cast<size_t>(i) * t + s++;
+      const float* tp = logp.data_ptr<float>() + row * n;
+      for (int k = 0; k < n; ++k) {
+        ASSERT_EQ(r.feasible[row * n + k], a.Mask()[k]) << "mission " << i << " node " << k;
+        if (a.Mask()[k]) worst = std::max(worst, std::fabs(static_cast<double>(lp[k]) - tp[k]));
+      }
+      m.Step(static_cast<int>(r.actions[row]));
+    }
+  }
+  EXPECT_GT(narrowed, 10);
+  EXPECT_LT(worst, kTolerance);
 }
 
 // The trainer does not record forced decisions (one feasible node): the missions, and
@@ -382,7 +442,8 @@ TEST(PooledContext, InvariantToTheOrderOfTheOtherRobots) {
   const auto problem = std::make_shared<const sim::Problem>(sim::Generate(spec)[0], sim::RuleSet::kPaper);
   sim::Mission m(problem);
   for (int i = 0; i < 7; ++i) m.Step(m.FeasibleNodes()[m.FeasibleNodes().size() / 2]);
-  const train::Precomputed pre = net->Precompute(net->Encode(NodesTensor(*problem), NeighboursTensor(*problem, 5)));
+  const torch::Tensor nodes = NodesTensor(*problem);
+  const train::Precomputed pre = net->Precompute(net->Encode(nodes, NeighboursTensor(*problem, 5)), nodes);
   train::DecisionBatch d = Decision(m, config);
   const torch::Tensor base = net->LogProbs(pre, d);
   d.others = d.others.flip(2);  // reverse the other robots

@@ -1,6 +1,7 @@
 // The trainer on tiny runs: metrics, checkpoints, exact resumption, interruption, config errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <chrono>
 #include <fstream>
@@ -143,6 +144,48 @@ TEST(Trainer, ConfigErrorsAndExistingRuns) {
   { Trainer t(tiny, dir); }
   EXPECT_THROW(Trainer(tiny, dir), std::invalid_argument);
   EXPECT_THROW(Trainer::Resume(Dir("missing")), std::exception);
+}
+
+TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
+  const TrainConfig rules = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  const std::string first = Dir("init_from");
+  { Trainer t(rules, first); t.Run(nullptr); }
+  const infer::WeightFile from = infer::WeightFile::Read(first + "/policy-last.bin");
+  TrainConfig c = rules;
+  c.model.actions = infer::ActionKind::kTimely;
+  c.init = first + "/policy-last.bin";
+  c.seed = 99;  // the random initialisation it replaces would differ
+  TrainConfig back;
+  ASSERT_EQ(back.Apply(c.ToText()), "");
+  EXPECT_EQ(back.init, c.init);
+  EXPECT_EQ(back.model.actions, infer::ActionKind::kTimely);
+  const std::string dir = Dir("init_to");
+  Trainer t(c, dir);
+  const infer::WeightFile start = t.CurrentWeights();
+  EXPECT_EQ(start.config.actions, infer::ActionKind::kTimely);
+  for (const auto& [name, tensor] : from.tensors) EXPECT_EQ(start.tensors.at(name).data, tensor.data) << name;
+  t.Run(nullptr);
+  EXPECT_EQ(infer::WeightFile::Read(dir + "/policy-best.bin").config.actions, infer::ActionKind::kTimely);
+
+  // Gaining dynamic features: the file's tensors, the new maps at zero, the same decisions.
+  TrainConfig dyn = c;
+  dyn.model.dynamic = infer::DynamicKind::kSlack;
+  Trainer withDynamic(dyn, Dir("init_dynamic"));
+  const infer::WeightFile dw = withDynamic.CurrentWeights();
+  for (const auto& [name, tensor] : from.tensors) EXPECT_EQ(dw.tensors.at(name).data, tensor.data) << name;
+  for (const char* name : {"dec.dyn_glimpse.weight", "dec.dyn_logit.weight"}) {
+    const std::vector<float>& v = dw.tensors.at(name).data;
+    EXPECT_TRUE(std::all_of(v.begin(), v.end(), [](float x) { return x == 0.0f; })) << name;
+  }
+
+  TrainConfig other = c;
+  other.model.embed = 64;
+  try {
+    Trainer bad(other, Dir("init_bad"));
+    ADD_FAILURE() << "an init file of another architecture was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("has another architecture"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

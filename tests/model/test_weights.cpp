@@ -11,6 +11,7 @@
 #include "mrta/infer/policy.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/generators.h"
+#include "mrta/sim/policy.h"
 
 namespace mrta::infer {
 namespace {
@@ -153,6 +154,95 @@ TEST(Network, LogProbsAreADistributionOverFeasibleNodes) {
   }
 }
 
+TEST(Config, ActionsRoundTripAndDefaultToRules) {
+  ModelConfig c;
+  EXPECT_EQ(c.ToText().find("actions"), std::string::npos);  // rules: files stay as they were
+  c.actions = ActionKind::kTimely;
+  ModelConfig back;
+  ASSERT_EQ(back.FromText(c.ToText()), "");
+  EXPECT_EQ(back.actions, ActionKind::kTimely);
+  ModelConfig old;
+  ASSERT_EQ(old.FromText(ModelConfig().ToText()), "");
+  EXPECT_EQ(old.actions, ActionKind::kRules);
+  EXPECT_EQ(ModelConfig().FromText(ModelConfig().ToText() + "actions=soon\n"), "config actions=soon is not rules or timely");
+
+  WeightFile w = RandomWeights(ModelKind::kCam, ContextKind::kPooled);
+  w.config.actions = ActionKind::kTimely;
+  const std::string path = ::testing::TempDir() + "/mrta_timely.bin";
+  w.Write(path);
+  EXPECT_EQ(WeightFile::Read(path).config.actions, ActionKind::kTimely);
+}
+
+// A mission of few UAVs on many tasks, flown by always taking the highest-numbered
+// feasible node (so that robots often stand where some active tasks are out of reach in time).
+TEST(Actions, TimelyKeepsTheTasksReachedBeforeTheirDeadlineAndTheDepot) {
+  const auto problem = SmallProblem(80, 2);
+  sim::Mission m(problem);
+  ActionSet rules, timely;
+  int lateDropped = 0, fallbacks = 0;
+  while (!m.Done()) {
+    rules.Compute(m, ActionKind::kRules);
+    timely.Compute(m, ActionKind::kTimely);
+    ASSERT_EQ(rules.Mask(), m.Mask());
+    ASSERT_EQ(rules.size(), m.FeasibleNodes().size());
+    bool anyTimely = false;
+    for (int k = 1; k < problem->NumNodes(); ++k) anyTimely |= sim::ReachableInTime(m, k);
+    if (!anyTimely && !m.IsFeasible(0)) {
+      ++fallbacks;  // at the depot with only late tasks: the rules' set
+      ASSERT_EQ(timely.size(), m.FeasibleNodes().size());
+    } else {
+      size_t count = 0;
+      for (int k = 0; k < problem->NumNodes(); ++k) {
+        const bool want = k == 0 ? m.IsFeasible(0) : sim::ReachableInTime(m, k);
+        ASSERT_EQ(timely.Mask()[k] != 0, want) << "node " << k;
+        count += want;
+        lateDropped += m.IsFeasible(k) && !want;
+      }
+      ASSERT_EQ(timely.size(), count);
+      for (size_t i = 1; i < timely.size(); ++i) ASSERT_LT(timely.Nodes()[i - 1], timely.Nodes()[i]);
+    }
+    const sim::NodeSpan f = m.FeasibleNodes();
+    m.Step(f[f.size() - 1]);
+  }
+  EXPECT_GT(lateDropped, 0);  // the mission did put late tasks in reach
+  (void)fallbacks;
+}
+
+TEST(Actions, ATimelyPolicyNeverFliesLateWhenItHasAChoice) {
+  WeightFile w = RandomWeights(ModelKind::kCam, ContextKind::kPooled);
+  w.config.actions = ActionKind::kTimely;
+  const Network net(w);
+  const Network rulesNet(RandomWeights(ModelKind::kCam, ContextKind::kPooled));
+  for (const Network* n : {&net, &rulesNet}) {
+    const auto problem = SmallProblem(80, 2);
+    sim::Mission m(problem);
+    Encoding enc;
+    n->Encode(*problem, &enc);
+    std::vector<float> logp;
+    int late = 0;
+    while (!m.Done()) {
+      n->LogProbs(m, &enc, &logp);
+      const ActionSet& a = enc.Actions();
+      double total = 0;
+      for (int k = 0; k < problem->NumNodes(); ++k) {
+        if (a.Mask()[k]) {
+          ASSERT_TRUE(m.IsFeasible(k));
+          total += std::exp(logp[k]);
+        } else {
+          ASSERT_TRUE(std::isinf(logp[k]));
+        }
+      }
+      ASSERT_NEAR(total, 1.0, 1e-5);
+      int best = a.Nodes()[0];
+      for (int k : a.Nodes()) best = logp[k] > logp[best] ? k : best;
+      const bool choice = m.IsFeasible(0) || a.size() < m.FeasibleNodes().size();
+      if (best > 0 && !sim::ReachableInTime(m, best) && choice) ++late;
+      m.Step(best);
+    }
+    if (n == &net) { EXPECT_EQ(late, 0); }
+  }
+}
+
 TEST(Features, DecisionFeaturesByHand) {
   // Depot (0, 0) in a 2 x 2 km area (s = 2 km, tau = 10 * 2 / 10 = 2 h); range 8, payload 4.
   sim::Scenario s;
@@ -223,6 +313,7 @@ TEST(Policy, SpecsDecodingModesAndErrors) {
   EXPECT_THROW(MakeNetworkPolicyFromSpec("cam:" + path + ",fast"), std::invalid_argument);
   EXPECT_THROW(MakeNetworkPolicyFromSpec("cam:" + path + ",t=0"), std::invalid_argument);
   EXPECT_THROW(MakeNetworkPolicyFromSpec("cam:/no/such.bin"), WeightError);
+  EXPECT_THROW(MakeNetworkPolicyFromSpec("cam:" + path + ",actions=soon"), std::invalid_argument);
 
   sim::GeneratorSpec spec;
   spec.tasks = 50;
@@ -239,6 +330,20 @@ TEST(Policy, SpecsDecodingModesAndErrors) {
   const auto s1 = sim::EvaluatePolicy(problems, *sample, 1, 1), s2 = sim::EvaluatePolicy(problems, *sample, 1, 2);
   const auto b1 = sim::EvaluatePolicy(problems, *best, 1, 1), b2 = sim::EvaluatePolicy(problems, *best, 1, 2);
   const auto bo = sim::EvaluatePolicy(problems, *bestOne, 1, 1);
+  // The actions override changes what the same weights fly: no late visits with timely.
+  auto timely = MakeNetworkPolicyFromSpec("cam:" + path + ",actions=timely");
+  spec.tasks = 80;
+  spec.fleet.robots = 2;
+  const auto hard = std::make_shared<const sim::Problem>(sim::Generate(spec)[0], sim::RuleSet::kPaper);
+  auto lateVisits = [&](sim::Policy& policy) {
+    sim::Mission m(hard);
+    sim::Rng rng(1);
+    sim::FlyMission(m, policy, rng);
+    int late = 0;
+    for (const sim::Decision& d : m.Decisions()) late += d.node > 0 && d.arrivalH >= hard->DeadlineH(d.node);
+    return late;
+  };
+  EXPECT_GT(lateVisits(*greedy), lateVisits(*timely));
   for (size_t i = 0; i < problems.size(); ++i) {
     EXPECT_EQ(g1[i].outcome.distanceKm, g2[i].outcome.distanceKm);  // greedy ignores the seed
     EXPECT_EQ(s1[i].outcome.distanceKm, s2[i].outcome.distanceKm);  // sampling is reproducible

@@ -11,6 +11,22 @@ const char* ContextKindName(ContextKind kind) {
   return kind == ContextKind::kPaper ? "paper" : "pooled";
 }
 
+const char* ActionKindName(ActionKind kind) { return kind == ActionKind::kRules ? "rules" : "timely"; }
+
+bool ParseActionKind(const std::string& text, ActionKind* out) {
+  if (text == "rules") return *out = ActionKind::kRules, true;
+  if (text == "timely") return *out = ActionKind::kTimely, true;
+  return false;
+}
+
+const char* DynamicKindName(DynamicKind kind) { return kind == DynamicKind::kNone ? "none" : "slack"; }
+
+bool ParseDynamicKind(const std::string& text, DynamicKind* out) {
+  if (text == "none") return *out = DynamicKind::kNone, true;
+  if (text == "slack") return *out = DynamicKind::kSlack, true;
+  return false;
+}
+
 bool ParseModelKind(const std::string& text, ModelKind* out) {
   if (text == "cam") return *out = ModelKind::kCam, true;
   if (text == "am") return *out = ModelKind::kAm, true;
@@ -61,6 +77,9 @@ std::string ModelConfig::ToText() const {
     << "feed_forward=" << feedForward << "\n"
     << "robots=" << robots << "\n"
     << "tanh_clip=" << tanhClip << "\n";
+  // Written only when not the default, so that rules-action files stay as they were.
+  if (actions != ActionKind::kRules) o << "actions=" << ActionKindName(actions) << "\n";
+  if (dynamic != DynamicKind::kNone) o << "dynamic=" << DynamicKindName(dynamic) << "\n";
   return o.str();
 }
 
@@ -105,6 +124,10 @@ std::string ModelConfig::FromText(const std::string& text) {
       tanhClip = std::strtod(value.c_str(), &end);
       if (value.empty() || *end != '\0') return "config tanh_clip=" + value + " is not a number";
       seen[8] = true;
+    } else if (key == "actions") {  // optional: weight files before it fly the rules' actions
+      if (!ParseActionKind(value, &actions)) return "config actions=" + value + " is not rules or timely";
+    } else if (key == "dynamic") {  // optional, as actions
+      if (!ParseDynamicKind(value, &dynamic)) return "config dynamic=" + value + " is not none or slack";
     } else {
       return "unknown config key '" + key + "'";
     }
@@ -150,6 +173,10 @@ std::vector<TensorSpec> ArchitectureTensors(const ModelConfig& c) {
   linear("dec.out", d, d, false, "decoder");
   linear("dec.ctx", c.ContextSize(), d, false, "context");
   if (c.context == ContextKind::kPooled) linear("dec.other", kOtherFeatures, d, true, "context");
+  if (c.dynamic == DynamicKind::kSlack) {
+    linear("dec.dyn_glimpse", kDynamicFeatures, d, false, "decoder");
+    linear("dec.dyn_logit", kDynamicFeatures, d, false, "decoder");
+  }
   return t;
 }
 

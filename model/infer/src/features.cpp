@@ -1,6 +1,9 @@
 #include "mrta/infer/features.h"
 
+#include "mrta/sim/policy.h"
+
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -92,6 +95,32 @@ void ComputeDecisionFeatures(const sim::Mission& m, const ModelConfig& config, D
     f[4] = static_cast<float>((rs.arrivalH - now) / sc.timeH);
     o += kOtherFeatures;
   }
+}
+
+void DynamicFeatures(const float* f, int nodes, int current, float timeFeature, float* distance, float* slack) {
+  const float cx = f[3 * current], cy = f[3 * current + 1];
+  for (int j = 0; j < nodes; ++j) {
+    const float dx = f[3 * j] - cx, dy = f[3 * j + 1] - cy;
+    const float dist = std::sqrt(dx * dx + dy * dy);
+    distance[j] = dist;
+    slack[j] = j == 0 ? 0.0f : f[3 * j + 2] - timeFeature - dist * kTravelPerLength;
+  }
+}
+
+void ActionSet::Compute(const sim::Mission& m, ActionKind kind) {
+  const sim::NodeSpan feasible = m.FeasibleNodes();
+  m_mask = m.Mask();
+  m_nodes = feasible;
+  if (kind == ActionKind::kRules) return;
+  m_ownNodes.clear();
+  for (int k : feasible) {
+    if (k == 0 || sim::ReachableInTime(m, k)) m_ownNodes.push_back(k);
+  }
+  if (m_ownNodes.empty() || m_ownNodes.size() == feasible.size()) return;  // nothing timely, or nothing late
+  m_ownMask.assign(static_cast<size_t>(m.problem().NumNodes()), 0);
+  for (int k : m_ownNodes) m_ownMask[k] = 1;
+  m_mask = m_ownMask.data();
+  m_nodes = sim::NodeSpan{m_ownNodes.data(), m_ownNodes.size()};
 }
 
 }  // namespace mrta::infer

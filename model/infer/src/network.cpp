@@ -231,6 +231,9 @@ struct Encoding::Impl {
   Vec fixedQuery;        // W_fixed mean(h)
   // Scratch for decisions.
   DecisionFeatures features;
+  ActionSet actions;
+  std::vector<float> nodeFeatures;     // `slack`: NodeFeatures of the problem
+  std::vector<float> distance, slack;  // `slack`: this decision's, padded to stride with 0
   Vec query, glimpse, heads, pooled;
   std::vector<float> penalty, logits, expScratch;  // stride
   std::vector<float> compat;           // H x stride
@@ -241,6 +244,8 @@ Encoding::Encoding() : m_impl(std::make_unique<Impl>()) {}
 Encoding::~Encoding() = default;
 Encoding::Encoding(Encoding&&) noexcept = default;
 Encoding& Encoding::operator=(Encoding&&) noexcept = default;
+
+const ActionSet& Encoding::Actions() const { return m_impl->actions; }
 
 std::vector<float> Encoding::NodeEmbeddings() const {
   const Mat& h = m_impl->h;
@@ -255,6 +260,7 @@ struct Network::Impl {
   std::vector<AttentionLayer> layers;
   // Decoder.
   Linear fixed, node, out, other;
+  Mat dynGlimpse, dynLogit;   // `slack`: D x 2
   Mat ctxOwn, ctxH, ctxRest;  // column blocks of W_ctx: [own 3 | h D | rest]
 
   Mat EncodeNodes(const sim::Problem& p) const;
@@ -292,6 +298,10 @@ Network::Network(WeightFile weights) : m_impl(std::make_unique<Impl>()) {
   m.ctxH = ctx.middleCols(kOwnFeatures, d);
   m.ctxRest = ctx.rightCols(ctx.cols() - kOwnFeatures - d);
   if (m.cfg.context == ContextKind::kPooled) m.other = GetLinear(w, "dec.other", true);
+  if (m.cfg.dynamic == DynamicKind::kSlack) {
+    m.dynGlimpse = GetLinear(w, "dec.dyn_glimpse", false).w;
+    m.dynLogit = GetLinear(w, "dec.dyn_logit", false).w;
+  }
 }
 
 Network::~Network() = default;
@@ -363,6 +373,7 @@ void Network::EncodeFrom(const sim::Problem& p, const float* embeddings, Encodin
   Encoding::Impl& e = *encoding->m_impl;
   const int d = m.cfg.embed;
   e.h = ConstMap(embeddings, p.NumNodes(), d);
+  if (m.cfg.dynamic == DynamicKind::kSlack) e.nodeFeatures = NodeFeatures(p);
   // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
   // and logit keys from one projection of every node.
   const Vec mean = e.h.colwise().mean().transpose();
@@ -392,6 +403,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   }
   DecisionFeatures& f = e.features;
   ComputeDecisionFeatures(mission, c, &f);
+  e.actions.Compute(mission, c.actions);
 
   // Query: fixed part + W_ctx [own | h[current] | rest]. Every product goes into a
   // preallocated vector (noalias), so a decision allocates nothing once warmed up.
@@ -422,11 +434,17 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over the feasible nodes, then
   // W_out. Infeasible (and padding) nodes get -inf through `penalty`.
   const int nodes = e.nodes, stride = e.stride;
-  const uint8_t* mask = mission.Mask();
+  const uint8_t* mask = e.actions.Mask();
   constexpr float kInf = std::numeric_limits<float>::infinity();
   e.penalty.assign(static_cast<size_t>(stride), -kInf);
   for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
+  const bool dynamic = c.dynamic == DynamicKind::kSlack;
+  if (dynamic) {
+    e.distance.assign(static_cast<size_t>(stride), 0.0f);
+    e.slack.assign(static_cast<size_t>(stride), 0.0f);
+    DynamicFeatures(e.nodeFeatures.data(), nodes, f.current, f.own[0], e.distance.data(), e.slack.data());
+  }
   e.compat.resize(static_cast<size_t>(heads) * stride);
 #if defined(__wasm_simd128__)
   const bool fixedShape = false;  // the SIMD128 ProjectBlocks per head
@@ -443,12 +461,18 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
                     glimpseNorm, e.penalty.data(), row);
     }
     Eigen::Map<Eigen::ArrayXf> a(row, stride);
+    if (dynamic) {
+      // Keys K_j + A [distance_j, slack_j]: q_h . A_h [distance, slack] / sqrt(dk) more.
+      const Eigen::Vector2f cq = glimpseNorm * (m.dynGlimpse.middleRows(hd * dk, dk).transpose() * q.segment(hd * dk, dk));
+      a += cq[0] * Eigen::Map<const Eigen::ArrayXf>(e.distance.data(), stride) +
+           cq[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
+    }
     a -= a.maxCoeff();
     Exp(row, stride);
     a /= a.sum();
   }
   // heads_h = sum over feasible j of a_h[j] V_h[j]
-  const sim::NodeSpan feasible = mission.FeasibleNodes();
+  const sim::NodeSpan feasible = e.actions.Nodes();
   e.heads.resize(d);
   if (fixedShape) {
     WeightedValuesFixed<8, 16>(e.values.data(), e.compat.data(), stride, feasible, e.heads.data());
@@ -491,6 +515,11 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   ProjectBlocks(e.logitKeys.data(), stride, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr,
                 e.logits.data());
   Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), stride);
+  if (dynamic) {
+    const Eigen::Vector2f cg = (m.dynLogit.transpose() * e.glimpse) / std::sqrt(static_cast<float>(d));
+    u += cg[0] * Eigen::Map<const Eigen::ArrayXf>(e.distance.data(), stride) +
+         cg[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
+  }
   Tanh(e.logits.data(), stride);
   u = static_cast<float>(c.tanhClip) * u + Eigen::Map<const Eigen::ArrayXf>(e.penalty.data(), stride);
   const float maxLogit = u.maxCoeff();

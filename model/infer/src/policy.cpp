@@ -25,7 +25,7 @@ class StepPolicy final : public sim::Policy {
   void Begin(const sim::Mission& mission, sim::Rng&) override { m_network->Encode(mission.problem(), &m_encoding); }
   int Choose(const sim::Mission& mission, sim::Rng& rng) override {
     m_network->LogProbs(mission, &m_encoding, &m_logp);
-    return SelectNode(m_logp, mission.FeasibleNodes(), m_options, rng);
+    return SelectNode(m_logp, m_encoding.Actions().Nodes(), m_options, rng);
   }
   std::unique_ptr<sim::Policy> Clone() const override {
     return std::make_unique<StepPolicy>(m_network, m_options, m_name);
@@ -155,7 +155,7 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> ne
 }
 
 std::string NetworkPolicyHelp() {
-  return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N";
+  return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N ,actions=rules|timely (override the file's action set)";
 }
 
 std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) {
@@ -168,6 +168,8 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) 
   const std::string path = rest.substr(0, comma);
   if (path.empty()) throw std::invalid_argument("policy '" + spec + "': no weight file given");
   DecodeOptions options;
+  bool overrideActions = false;
+  ActionKind actions = ActionKind::kRules;
   for (size_t at = comma; at != std::string::npos;) {
     const size_t end = rest.find(',', at + 1);
     const std::string opt = rest.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
@@ -190,11 +192,18 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) 
       const double n = ParseNumber(value, "threads");
       if (n < 0 || n > 1024 || n != std::floor(n)) throw std::invalid_argument("policy option threads=N needs an integer in 0..1024");
       options.threads = static_cast<int>(n);
+    } else if (key == "actions") {
+      if (!ParseActionKind(value, &actions)) {
+        throw std::invalid_argument("policy option actions=" + value + " is not rules or timely");
+      }
+      overrideActions = true;
     } else {
       throw std::invalid_argument("policy '" + spec + "': unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
     }
   }
-  std::shared_ptr<const Network> network = Network::Load(path);
+  WeightFile weights = WeightFile::Read(path);
+  if (overrideActions) weights.config.actions = actions;
+  auto network = std::make_shared<const Network>(std::move(weights));
   if (network->config().kind != kind) {
     throw WeightError(path + ": holds a " + std::string(ModelKindName(network->config().kind)) + " policy, not " +
                       ModelKindName(kind));

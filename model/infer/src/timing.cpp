@@ -29,8 +29,9 @@ InferTiming TimeInference(const Network& network, const std::vector<std::shared_
       while (!m.Done()) {
         const auto a = Clock::now();
         network.LogProbs(m, &enc, &logp);
-        int best = m.FeasibleNodes()[0];
-        for (int k : m.FeasibleNodes()) {
+        const sim::NodeSpan allowed = enc.Actions().Nodes();
+        int best = allowed[0];
+        for (int k : allowed) {
           if (logp[k] > logp[best]) best = k;
         }
         decideSum += Us(a, Clock::now());

@@ -71,18 +71,19 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
       int decisions = 0;
       while (!m.Done()) {
         ++decisions;
-        // A forced decision (one feasible node) has log-probability 0 and no gradient.
-        const bool recorded = r && (!skipForced || m.FeasibleNodes().size() > 1);
+        network.LogProbs(m, &encoding, &logp);
+        const infer::ActionSet& actions = encoding.Actions();
+        // A forced decision (one allowed node) has log-probability 0 and no gradient.
+        const bool recorded = r && (!skipForced || actions.size() > 1);
         if (recorded) {
           infer::ComputeDecisionFeatures(m, cfg, &f);
           r->current.push_back(f.current);
           r->own.insert(r->own.end(), f.own, f.own + infer::kOwnFeatures);
           r->robots.insert(r->robots.end(), f.robots.begin(), f.robots.end());
           r->others.insert(r->others.end(), f.others.begin(), f.others.end());
-          r->feasible.insert(r->feasible.end(), m.Mask(), m.Mask() + m.problem().NumNodes());
+          r->feasible.insert(r->feasible.end(), actions.Mask(), actions.Mask() + m.problem().NumNodes());
         }
-        network.LogProbs(m, &encoding, &logp);
-        const int node = infer::SelectNode(logp, m.FeasibleNodes(), options, rng);
+        const int node = infer::SelectNode(logp, actions.Nodes(), options, rng);
         if (recorded) r->actions.push_back(node);
         m.Step(node);
       }

@@ -45,6 +45,7 @@ std::string TrainConfig::ToText() const {
     << "\ngrad_clip=" << gradClip << "\nbaseline_instances=" << baselineInstances
     << "\nbaseline_p_value=" << baselinePValue << "\nwarmup=" << (warmup ? 1 : 0) << "\nwarmup_beta=" << warmupBeta
     << "\nvalidation_instances=" << validationInstances << "\nseed=" << seed << "\nthreads=" << threads << "\n";
+  if (!init.empty()) o << "init=" << init << "\n";
   return o.str();
 }
 
@@ -92,6 +93,7 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "validation_instances") err = integer(&validationInstances);
     else if (key == "seed") err = isNum && num >= 0 ? (seed = static_cast<uint64_t>(num), "") : "config seed=" + value + " is not a seed";
     else if (key == "threads") err = integer(&threads);
+    else if (key == "init") init = value;
     else return "unknown config key '" + key + "'";
     if (!err.empty()) return err;
   }
@@ -308,7 +310,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   d.feasible = BoolTensor(r.feasible, {b, t, nodes});
   const torch::Tensor actions = LongTensor(r.actions, {b, t});
   const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
-  const Precomputed pre = net->Precompute(h);
+  const Precomputed pre = net->Precompute(h, nodesT);
   const torch::Tensor logp = net->LogProbs(pre, d);                         // [B, T, N+1]
   const torch::Tensor chosen = logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid;
   const torch::Tensor likelihood = chosen.sum(1);                           // [B]
@@ -450,6 +452,29 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
   m.Setup();
   torch::manual_seed(config.seed);
   KoolInit(*m.net);
+  if (!config.init.empty()) {
+    // Fine-tuning: the file's tensors; a decoder gaining dynamic features starts with
+    // their maps at zero, so that it first decides exactly as the file's policy.
+    const infer::WeightFile from = infer::WeightFile::Read(config.init);
+    infer::ModelConfig same = from.config;
+    same.actions = config.model.actions;
+    same.dynamic = config.model.dynamic;
+    if (same.ToText() != config.model.ToText() ||
+        (from.config.dynamic != infer::DynamicKind::kNone && from.config.dynamic != config.model.dynamic)) {
+      throw std::invalid_argument("train config: init=" + config.init + " has another architecture:\n" +
+                                  from.config.ToText() + "the run's model.* is:\n" + config.model.ToText());
+    }
+    infer::WeightFile w = m.net->ToWeights();
+    for (auto& [name, tensor] : w.tensors) {
+      const auto it = from.tensors.find(name);
+      if (it != from.tensors.end()) {
+        tensor = it->second;
+      } else {
+        std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
+      }
+    }
+    m.net->LoadWeights(w);
+  }
   m.baseline = m.net->ToWeights();
   sim::WriteFileAtomic(dir + "/config.txt", config.ToText());
   std::ofstream(dir + "/metrics.jsonl", std::ios::trunc);

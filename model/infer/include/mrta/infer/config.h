@@ -15,16 +15,32 @@ enum class ModelKind { kCam, kAm };
 /// Which decoder context: the paper's seven features for a fixed fleet size, or ours,
 /// pooled over the other robots so that one policy flies any fleet size.
 enum class ContextKind { kPaper, kPooled };
+/// Which nodes the policy may choose: every node the rules allow, or (`timely`) only the
+/// tasks it reaches before their deadline. A late visit completes nothing and only burns
+/// range and time, so `timely` drops it unless nothing else is allowed (then the rules'
+/// set is kept). docs/model.md has the details.
+enum class ActionKind { kRules, kTimely };
+/// Dynamic node features of the decoder: none (the paper's), or (`slack`) at every
+/// decision each node's distance from the deciding robot and its slack (deadline - now -
+/// travel time), added to the glimpse and logit keys through learned D x 2 maps
+/// (tensors dec.dyn_glimpse, dec.dyn_logit). docs/model.md has the details.
+enum class DynamicKind { kNone, kSlack };
 
 const char* ModelKindName(ModelKind kind);      ///< "cam" / "am"
 const char* ContextKindName(ContextKind kind);  ///< "paper" / "pooled"
+const char* ActionKindName(ActionKind kind);    ///< "rules" / "timely"
+const char* DynamicKindName(DynamicKind kind);  ///< "none" / "slack"
 bool ParseModelKind(const std::string& text, ModelKind* out);
 bool ParseContextKind(const std::string& text, ContextKind* out);
+bool ParseActionKind(const std::string& text, ActionKind* out);
+bool ParseDynamicKind(const std::string& text, DynamicKind* out);
 
 /// Per-robot features of the `pooled` context (see features.h).
 constexpr int kOtherFeatures = 5;
 /// Numeric features of the deciding robot: time, range fraction, payload fraction.
 constexpr int kOwnFeatures = 3;
+/// Dynamic features per node (`slack`): distance / s, slack / tau.
+constexpr int kDynamicFeatures = 2;
 
 /// Everything that fixes the shapes of the network. "Def + Default" style: a default
 /// constructed config is the paper's CAM.
@@ -38,6 +54,8 @@ struct ModelConfig {
   int feedForward = 512;///< AM: feed-forward hidden size
   int robots = 20;      ///< `paper` context: the fleet size it is built for (0 for `pooled`)
   double tanhClip = 10.0;
+  ActionKind actions = ActionKind::kRules;  ///< no tensors; optional in weight files (default rules)
+  DynamicKind dynamic = DynamicKind::kNone; ///< optional in weight files (default none)
 
   /// Size of the decoder context vector.
   int ContextSize() const;

@@ -46,4 +46,35 @@ struct DecisionFeatures {
 /// mission's fleet must have config.robots robots (std::invalid_argument otherwise).
 void ComputeDecisionFeatures(const sim::Mission& mission, const ModelConfig& config, DecisionFeatures* out);
 
+/// Dynamic node features (`slack` decoders), from the float node features (NodeFeatures,
+/// row-major nodes x 3) and the decision's time feature own[0]: for every node j, the
+/// distance from node `current` in units of s, and for tasks the slack deadline - now -
+/// travel time in units of tau (travel time = distance * kTravelPerLength, since tau =
+/// 10 s / speed); the depot's slack is 0. LibTorch computes the same on tensors.
+constexpr float kTravelPerLength = 0.1f;
+void DynamicFeatures(const float* nodeFeatures, int nodes, int current, float timeFeature, float* distance,
+                     float* slack);
+
+/// The nodes the policy may choose at the current decision (config.actions): for
+/// `rules` the mission's own feasible set; for `timely` the depot if feasible and the
+/// feasible tasks sim::ReachableInTime, or, when that leaves nothing (a robot at the
+/// depot whose every feasible task would be late), the rules' set. Reusable buffers;
+/// valid until the mission's next Step().
+class ActionSet {
+ public:
+  /// 1 for every node 0..N the policy may choose.
+  const uint8_t* Mask() const { return m_mask; }
+  /// Those nodes in ascending order.
+  sim::NodeSpan Nodes() const { return m_nodes; }
+  size_t size() const { return m_nodes.size(); }
+
+  void Compute(const sim::Mission& mission, ActionKind kind);
+
+ private:
+  const uint8_t* m_mask = nullptr;
+  sim::NodeSpan m_nodes;
+  std::vector<uint8_t> m_ownMask;
+  std::vector<int> m_ownNodes;
+};
+
 }  // namespace mrta::infer

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "mrta/infer/features.h"
 #include "mrta/infer/weights.h"
 #include "mrta/sim/mission.h"
 
@@ -24,6 +25,9 @@ class Encoding {
   Encoding& operator=(Encoding&&) noexcept;
   /// The encoder's node embeddings, row-major (N + 1) x D (node 0 = depot).
   std::vector<float> NodeEmbeddings() const;
+  /// The nodes the last Network::LogProbs() let the policy choose (its config's
+  /// actions): the ones with a finite log-probability. Valid until the mission's next Step().
+  const ActionSet& Actions() const;
 
  private:
   friend class Network;
@@ -50,7 +54,7 @@ class Network {
   /// decodes here, so that rollouts sample from the distribution it differentiates.
   void EncodeFrom(const sim::Problem& problem, const float* embeddings, Encoding* encoding) const;
   /// Log-probabilities over nodes 0..N of the decision `mission` is at (its Robot() at
-  /// NowH()); -infinity for infeasible nodes. `encoding` must come from Encode() of the
+  /// NowH()); -infinity for the nodes it may not choose (encoding->Actions()). `encoding` must come from Encode() of the
   /// mission's problem. Throws std::invalid_argument for a `paper` policy flown by a
   /// fleet of another size.
   void LogProbs(const sim::Mission& mission, Encoding* encoding, std::vector<float>* logProbs) const;

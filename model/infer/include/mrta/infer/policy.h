@@ -33,7 +33,7 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> ne
                                                std::string name);
 
 /// Parses a policy spec "cam:FILE" or "am:FILE" with optional ",sample", ",best=K",
-/// ",t=T", ",threads=N" (e.g. "cam:assets/policies/cam.bin,best=32,t=1.5"); nullptr if
+/// ",t=T", ",threads=N", ",actions=timely" (e.g. "cam:assets/policies/cam.bin,best=32,t=1.5"); nullptr if
 /// the spec does not start with "cam:" or "am:". Throws std::invalid_argument for a bad
 /// option and WeightError for a bad file or a file of the other model kind.
 std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec);

@@ -42,6 +42,9 @@ struct TrainConfig {
   int validationInstances = 1000;  ///< fixed validation set (seeded), greedy
   uint64_t seed = 1234;
   int threads = 0;                 ///< 0 = all cores
+  /// A weight file to start from instead of the random initialisation (fine-tuning). It
+  /// must have the model.* architecture; only its `actions` may differ (the run's win).
+  std::string init;
 
   std::string ToText() const;
   /// Applies key=value lines (unknown keys and bad values are errors: returns the problem).
