@@ -254,6 +254,8 @@ std::vector<NetworkFile> FindNetworks(const std::string& dir) {
 std::string Describe(const infer::ModelConfig& c) {
   std::string s = std::string(infer::ModelKindName(c.kind)) + ", " + infer::ContextKindName(c.context) + " context";
   if (c.context == infer::ContextKind::kPaper) s += Fmt(" (%d UAVs)", c.robots);
+  if (c.actions == infer::ActionKind::kTimely) s += ", timely actions";
+  if (c.dynamic == infer::DynamicKind::kSlack) s += ", dynamic slack features";
   return s;
 }
 
@@ -267,7 +269,7 @@ struct Candidate {
 };
 
 /// The classical policies, then each present network greedily and, with `bestOf`, the
-/// CAM networks best-of-K.
+/// CAM networks best-of-K and the rules-action networks flown with timely actions.
 std::vector<Candidate> Candidates(const std::vector<NetworkFile>& networks, const ReportOptions& opt, bool bestOf,
                                   int bestThreads) {
   std::vector<Candidate> out;
@@ -279,6 +281,10 @@ std::vector<Candidate> Candidates(const std::vector<NetworkFile>& networks, cons
     if (bestOf && n.config.kind == infer::ModelKind::kCam) {
       out.push_back({n.label + Fmt(" best-of-%d", opt.best),
                      MakePolicy(spec + Fmt(",best=%d,threads=%d", opt.best, bestThreads)), &n});
+    }
+    if (bestOf && n.config.actions == infer::ActionKind::kRules) {
+      // Ablation: the same weights choosing only timely actions (docs/model.md), untrained for it.
+      out.push_back({n.label + ", timely actions", MakePolicy(spec + ",actions=timely"), &n});
     }
   }
   return out;
@@ -693,7 +699,8 @@ void ReportWriter::Learning() {
                    "minutes per epoch"},
                   rows);
   m_md += "\nValidation: greedy missions on the trainer's fixed validation set (its own training distribution: "
-          "CAM-pooled's mixes 50-300 tasks and 5-30 UAVs, so its curve is not comparable with the others). "
+          "CAM-pooled's mixes task counts and fleet sizes, assets/policies/README.md, so its curve is not "
+          "comparable with the others). "
           "Training cost: the mean over an epoch's steps of the sampled missions' cost. The paper (200 epochs "
           "logged, authors' code) reports converged greedy costs J* of 0.0286 (CAM) and 0.0933 (AM) on its "
           "baseline set, where J > 0 is the fraction of tasks missed; CAM reached AM's best cost after 7 epochs "

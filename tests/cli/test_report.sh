@@ -56,6 +56,7 @@ check_report "$work/report"
 md=$work/report/README.md
 [ "$(grep -o '!\[[^]]*\]([^)]*\.png)' "$md" | wc -l)" -eq 3 ] && ok || fail "expected 3 figures: $(grep png "$md")"
 grep -q "| CAM-pooled best-of-2 |" "$md" && ok || fail "no best-of-K row: $(cat "$md")"
+grep -q "| CAM, timely actions |" "$md" && ok || fail "no timely-actions ablation row: $(cat "$md")"
 grep -qE '^\| AM \| [^|]+ \| n/a \| n/a \| [^|]+ \|$' "$md" && ok || fail "AM (paper context, 20 UAVs) should be n/a with 10 and 5 UAVs"
 grep -q '\*\*' "$md" && ok || fail "no best setting marked"
 # 2 epochs per log in the learning curves' data.
