@@ -127,6 +127,8 @@ std::string TrainingPanel::StartNew() {
   text += std::string("model.context=") + (m_context == 0 ? "paper" : "pooled") + "\n";
   std::snprintf(buf, sizeof buf, "model.robots=%d\n", m_context == 0 ? m_robots[0] : 0);
   text += buf;
+  text += std::string("model.actions=") + (m_actions == 0 ? "rules" : "timely") + "\n";
+  text += std::string("model.dynamic=") + (m_dynamic == 0 ? "none" : "slack") + "\n";
   std::snprintf(buf, sizeof buf, "tasks_min=%d\ntasks_max=%d\nrobots_min=%d\nrobots_max=%d\n", m_tasks[0],
                 std::max(m_tasks[0], m_tasks[1]), m_robots[0], m_context == 0 ? m_robots[0] : std::max(m_robots[0], m_robots[1]));
   text += buf;
@@ -235,6 +237,19 @@ void TrainingPanel::Draw() {
       ImGui::SetTooltip("paper: the decoder context of the paper, tied to one fleet size\n"
                         "pooled: robot features pooled, any fleet size");
     }
+    ImGui::SetNextItemWidth(120);
+    ImGui::Combo("actions", &m_actions, "rules\0timely\0");
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("rules: every node the rules allow (the paper)\n"
+                        "timely: only tasks reached before their deadline, and the depot");
+    }
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(120);
+    ImGui::Combo("dynamic features", &m_dynamic, "none\0slack\0");
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("none: static node embeddings only (the paper)\n"
+                        "slack: each node's distance and slack at every decision");
+    }
     ImGui::SetNextItemWidth(200);
     ImGui::DragInt2("tasks (min, max)", m_tasks, 1, 2, 2000);
     ImGui::SetNextItemWidth(200);
@@ -264,7 +279,7 @@ void TrainingPanel::Draw() {
     ImGui::DragInt("seed", &m_seed, 1, 0, 1 << 30);
     ImGui::Checkbox("exponential-baseline warm-up epoch", &m_warmup);
     if (ImGui::Button("Paper settings")) {
-      m_model = 0, m_context = 0, m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
+      m_model = 0, m_context = 0, m_actions = 0, m_dynamic = 0, m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
       m_batch = 100, m_instances = 10000, m_validation = 1000, m_baselineInstances = 1000, m_lr = 1e-4f, m_epochs = 100;
     }
     ImGui::SameLine();
