@@ -17,6 +17,12 @@ namespace {
 
 double Now() { return ImGui::GetTime(); }
 
+/// A combo box whose options are explained when the mouse rests on it.
+void ComboWithTooltip(const char* label, int* value, const char* items, const char* tooltip) {
+  ImGui::Combo(label, value, items);
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", tooltip);
+}
+
 const char* StateName(train::TrainerThread::State s) {
   switch (s) {
     case train::TrainerThread::State::kIdle: return "starting";
@@ -232,24 +238,18 @@ void TrainingPanel::Draw() {
     ImGui::Combo("model", &m_model, "CAM\0AM\0");
     ImGui::SameLine();
     ImGui::SetNextItemWidth(120);
-    ImGui::Combo("context", &m_context, "paper\0pooled\0");
-    if (ImGui::IsItemHovered()) {
-      ImGui::SetTooltip("paper: the decoder context of the paper, tied to one fleet size\n"
-                        "pooled: robot features pooled, any fleet size");
-    }
+    ComboWithTooltip("context", &m_context, "paper\0pooled\0",
+                     "paper: the decoder context of the paper, tied to one fleet size\n"
+                     "pooled: robot features pooled, any fleet size");
     ImGui::SetNextItemWidth(120);
-    ImGui::Combo("actions", &m_actions, "rules\0timely\0");
-    if (ImGui::IsItemHovered()) {
-      ImGui::SetTooltip("rules: every node the rules allow (the paper)\n"
-                        "timely: only tasks reached before their deadline, and the depot");
-    }
+    ComboWithTooltip("actions", &m_actions, "rules\0timely\0",
+                     "rules: every node the rules allow (the paper)\n"
+                     "timely: only tasks reached before their deadline, and the depot");
     ImGui::SameLine();
     ImGui::SetNextItemWidth(120);
-    ImGui::Combo("dynamic features", &m_dynamic, "none\0slack\0");
-    if (ImGui::IsItemHovered()) {
-      ImGui::SetTooltip("none: static node embeddings only (the paper)\n"
-                        "slack: each node's distance and slack at every decision");
-    }
+    ComboWithTooltip("dynamic features", &m_dynamic, "none\0slack\0",
+                     "none: static node embeddings only (the paper)\n"
+                     "slack: each node's distance and slack at every decision");
     ImGui::SetNextItemWidth(200);
     ImGui::DragInt2("tasks (min, max)", m_tasks, 1, 2, 2000);
     ImGui::SetNextItemWidth(200);

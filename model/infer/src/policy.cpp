@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "mrta/sim/evaluate.h"
@@ -168,8 +169,7 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) 
   const std::string path = rest.substr(0, comma);
   if (path.empty()) throw std::invalid_argument("policy '" + spec + "': no weight file given");
   DecodeOptions options;
-  bool overrideActions = false;
-  ActionKind actions = ActionKind::kRules;
+  std::optional<ActionKind> actions;  // overrides the file's
   for (size_t at = comma; at != std::string::npos;) {
     const size_t end = rest.find(',', at + 1);
     const std::string opt = rest.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
@@ -193,16 +193,17 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) 
       if (n < 0 || n > 1024 || n != std::floor(n)) throw std::invalid_argument("policy option threads=N needs an integer in 0..1024");
       options.threads = static_cast<int>(n);
     } else if (key == "actions") {
-      if (!ParseActionKind(value, &actions)) {
+      ActionKind kind;
+      if (!ParseActionKind(value, &kind)) {
         throw std::invalid_argument("policy option actions=" + value + " is not rules or timely");
       }
-      overrideActions = true;
+      actions = kind;
     } else {
       throw std::invalid_argument("policy '" + spec + "': unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
     }
   }
   WeightFile weights = WeightFile::Read(path);
-  if (overrideActions) weights.config.actions = actions;
+  if (actions) weights.config.actions = *actions;
   auto network = std::make_shared<const Network>(std::move(weights));
   if (network->config().kind != kind) {
     throw WeightError(path + ": holds a " + std::string(ModelKindName(network->config().kind)) + " policy, not " +

@@ -156,10 +156,9 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});        // [B, H, dk, N+1]
   const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});      // [B, H, N+1, dk]
   torch::Tensor compat = torch::matmul(qh, kh);                                               // [B, H, T, N+1]
-  torch::Tensor distance, slack;  // `slack`: [B, T, N+1], as infer::DynamicFeatures
+  torch::Tensor distance, slack;  // `slack`: [B, T, N+1], as infer::DynamicFeatures (inputs: no gradient)
   const bool dynamic = m_config.dynamic == infer::DynamicKind::kSlack;
   if (dynamic) {
-    torch::NoGradGuard noGrad;  // inputs only
     const torch::Tensor cur = pre.nodes.gather(1, d.current.unsqueeze(-1).expand({b, t, 3}));  // [B, T, 3]
     const torch::Tensor delta = pre.nodes.index({Slice(), None, Slice(), Slice(0, 2)}) -
                                 cur.index({Slice(), Slice(), None, Slice(0, 2)});            // [B, T, N+1, 2]
@@ -168,8 +167,6 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
             distance * infer::kTravelPerLength;
     slack.index_put_({Slice(), Slice(), 0}, 0.0);
     // Keys K_j + A [distance_j, slack_j]: q_h . A_h [distance, slack] more (q_h already scaled).
-  }
-  if (dynamic) {
     const torch::Tensor ah = dynGlimpse->weight.view({heads, dk, infer::kDynamicFeatures});       // [H, dk, 2]
     const torch::Tensor cq = torch::matmul(qh, ah);                                             // [B, H, T, 2]
     compat = compat + cq.index({"...", Slice(0, 1)}) * distance.unsqueeze(1) +

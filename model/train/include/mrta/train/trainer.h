@@ -43,7 +43,8 @@ struct TrainConfig {
   uint64_t seed = 1234;
   int threads = 0;                 ///< 0 = all cores
   /// A weight file to start from instead of the random initialisation (fine-tuning). It
-  /// must have the model.* architecture; only its `actions` may differ (the run's win).
+  /// must have the model.* architecture, except that its `actions` may differ (the run's
+  /// win) and a file without dynamic features may seed a `slack` run (their maps start at 0).
   std::string init;
 
   std::string ToText() const;
