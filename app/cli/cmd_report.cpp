@@ -256,6 +256,7 @@ std::string Describe(const infer::ModelConfig& c) {
   if (c.context == infer::ContextKind::kPaper) s += Fmt(" (%d UAVs)", c.robots);
   if (c.actions == infer::ActionKind::kTimely) s += ", timely actions";
   if (c.dynamic == infer::DynamicKind::kSlack) s += ", dynamic slack features";
+  if (c.dynamic == infer::DynamicKind::kRivals) s += ", dynamic slack and rival features";
   return s;
 }
 

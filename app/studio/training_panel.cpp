@@ -134,7 +134,7 @@ std::string TrainingPanel::StartNew() {
   std::snprintf(buf, sizeof buf, "model.robots=%d\n", m_context == 0 ? m_robots[0] : 0);
   text += buf;
   text += std::string("model.actions=") + (m_actions == 0 ? "rules" : "timely") + "\n";
-  text += std::string("model.dynamic=") + (m_dynamic == 0 ? "none" : "slack") + "\n";
+  text += std::string("model.dynamic=") + infer::DynamicKindName(static_cast<infer::DynamicKind>(m_dynamic)) + "\n";
   std::snprintf(buf, sizeof buf, "tasks_min=%d\ntasks_max=%d\nrobots_min=%d\nrobots_max=%d\n", m_tasks[0],
                 std::max(m_tasks[0], m_tasks[1]), m_robots[0], m_context == 0 ? m_robots[0] : std::max(m_robots[0], m_robots[1]));
   text += buf;
@@ -247,9 +247,10 @@ void TrainingPanel::Draw() {
                      "timely: only tasks reached before their deadline, and the depot");
     ImGui::SameLine();
     ImGui::SetNextItemWidth(120);
-    ComboWithTooltip("dynamic features", &m_dynamic, "none\0slack\0",
+    ComboWithTooltip("dynamic features", &m_dynamic, "none\0slack\0rivals\0",
                      "none: static node embeddings only (the paper)\n"
-                     "slack: each node's distance and slack at every decision");
+                     "slack: each node's distance and slack at every decision\n"
+                     "rivals: also whether another UAV would get there sooner, in time");
     ImGui::SetNextItemWidth(200);
     ImGui::DragInt2("tasks (min, max)", m_tasks, 1, 2, 2000);
     ImGui::SetNextItemWidth(200);

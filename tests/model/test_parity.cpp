@@ -10,6 +10,7 @@
 #include "mrta/infer/features.h"
 #include "mrta/infer/network.h"
 #include "mrta/sim/generators.h"
+#include "mrta/sim/policy.h"
 #include "mrta/sim/rng.h"
 #include "mrta/train/init.h"
 #include "nets.h"
@@ -130,6 +131,12 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
       db.feasible = torch::from_blob(const_cast<uint8_t*>(allowed), {1, 1, problem->NumNodes()}, torch::kUInt8)
                         .clone()
                         .to(torch::kBool);
+      if (config.dynamic == infer::DynamicKind::kRivals) {
+        // Recomputed here, not taken from the Eigen encoding: the rollout records these.
+        std::vector<float> rivals(problem->NumNodes());
+        infer::RivalFeatures(m, allowed, rivals.data());
+        db.rivals = torch::from_blob(rivals.data(), {1, 1, problem->NumNodes()}, torch::kFloat32).clone();
+      }
       const torch::Tensor lt = torchNet->LogProbs(pre, db).view({-1});
       const float* tp = lt.data_ptr<float>();
       int bestE = -1, bestT = -1;
@@ -179,12 +186,18 @@ INSTANTIATE_TEST_SUITE_P(Model, Parity,
                                            Variant{ModelKind::kCam, ContextKind::kPooled, 6, 128, 8,
                                                    infer::DynamicKind::kSlack, infer::ActionKind::kTimely},
                                            Variant{ModelKind::kCam, ContextKind::kPaper, 20, 48, 4,
-                                                   infer::DynamicKind::kSlack}),
+                                                   infer::DynamicKind::kSlack},
+                                           Variant{ModelKind::kCam, ContextKind::kPooled, 5, 128, 8,
+                                                   infer::DynamicKind::kRivals, infer::ActionKind::kTimely},
+                                           Variant{ModelKind::kAm, ContextKind::kPooled, 8, 48, 4,
+                                                   infer::DynamicKind::kRivals}),
                          [](const auto& info) {
                            return std::string(infer::ModelKindName(info.param.kind)) + "_" +
                                   infer::ContextKindName(info.param.context) + "_" + std::to_string(info.param.robots) +
                                   "_d" + std::to_string(info.param.embed) +
-                                  (info.param.dynamic == infer::DynamicKind::kSlack ? "_slack" : "") +
+                                  (info.param.dynamic != infer::DynamicKind::kNone
+                                       ? std::string("_") + infer::DynamicKindName(info.param.dynamic)
+                                       : std::string()) +
                                   (info.param.actions == infer::ActionKind::kTimely ? "_timely" : "");
                          });
 
@@ -248,11 +261,13 @@ struct Twin {
   train::PolicyNet net{nullptr};
 };
 Twin MakeTwin(ModelKind kind, ContextKind context, uint64_t seed, int sharpen,
-              infer::ActionKind actions = infer::ActionKind::kRules) {
+              infer::ActionKind actions = infer::ActionKind::kRules,
+              infer::DynamicKind dynamic = infer::DynamicKind::kNone) {
   Twin t;
   t.config.kind = kind;
   t.config.context = context;
   t.config.actions = actions;
+  t.config.dynamic = dynamic;
   t.config.robots = context == ContextKind::kPaper ? 6 : 0;
   infer::WeightFile weights = train::InitialWeights(t.config, seed);
   Sharpen(&weights, sharpen);
@@ -289,6 +304,9 @@ torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& con
                                 torch::kFloat32);
   }
   d.feasible = torch::from_blob(const_cast<uint8_t*>(r.feasible.data()), {b, t, n}, torch::kUInt8).to(torch::kBool);
+  if (config.dynamic == infer::DynamicKind::kRivals) {
+    d.rivals = torch::from_blob(const_cast<uint8_t*>(r.rivals.data()), {b, t, n}, torch::kUInt8).to(torch::kFloat32);
+  }
   const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
   const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
   const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),
@@ -333,9 +351,12 @@ TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
 
 // With `timely` actions the recorded masks are the policy's action sets (not the rules'),
 // and the teacher-forced pass reproduces Eigen's distribution over them.
+// Also with rival flags: the recorded flags are the Eigen decoder's, and they matter.
 TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
+  for (infer::DynamicKind dynamic : {infer::DynamicKind::kNone, infer::DynamicKind::kRivals}) {
+  SCOPED_TRACE(infer::DynamicKindName(dynamic));
   torch::NoGradGuard noGrad;
-  Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 11, 4, infer::ActionKind::kTimely);
+  Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 11, 4, infer::ActionKind::kTimely, dynamic);
   sim::GeneratorSpec spec;
   spec.tasks = 60;
   spec.count = 3;
@@ -346,7 +367,7 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
   const int t = r.steps, n = r.nodes;
   const torch::Tensor logp = TeacherForced(twin.net, twin.config, problems, r);
   double worst = 0;
-  int narrowed = 0;
+  int narrowed = 0, flagged = 0;
   for (int i = 0; i < r.missions; ++i) {
     sim::Mission m(problems[i]);
     infer::Encoding enc;
@@ -366,12 +387,61 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
       for (int k = 0; k < n; ++k) {
         ASSERT_EQ(r.feasible[row * n + k], a.Mask()[k]) << "mission " << i << " node " << k;
         if (a.Mask()[k]) worst = std::max(worst, std::fabs(static_cast<double>(lp[k]) - tp[k]));
+        if (dynamic == infer::DynamicKind::kRivals) {
+          ASSERT_EQ(r.rivals[row * n + k], enc.Rivals()[k]) << "mission " << i << " node " << k;
+          flagged += r.rivals[row * n + k];
+        }
       }
       m.Step(static_cast<int>(r.actions[row]));
     }
   }
   EXPECT_GT(narrowed, 10);
   EXPECT_LT(worst, kTolerance);
+  if (dynamic == infer::DynamicKind::kRivals) {
+    EXPECT_GT(flagged, 10);
+  }
+  }
+}
+
+// Imitation: the teacher flies (behaviour cloning) and labels every recorded decision
+// with its own choice; or the network flies (DAgger) and the teacher only labels.
+TEST(Imitation, TheTeacherFliesAndLabelsOrOnlyLabels) {
+  Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 12, 2, infer::ActionKind::kTimely,
+                       infer::DynamicKind::kRivals);
+  const auto problems = Problems(3, 4);
+  const std::unique_ptr<sim::Policy> slack = sim::MakeClassicalPolicy("slack");
+  const train::RolloutBatch bc = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
+                                                train::Teacher{slack.get(), true});
+  const int t = bc.steps;
+  int64_t labelled = 0;
+  for (int i = 0; i < bc.missions; ++i) {
+    // Slack's own mission: the same cost, and its choice at every recorded decision.
+    sim::Mission m(problems[i]);
+    sim::Rng rng(1);
+    infer::ActionSet a;
+    int s = 0;
+    while (!m.Done()) {
+      const int choice = slack->Choose(m, rng);
+      a.Compute(m, infer::ActionKind::kTimely);
+      if (a.size() > 1) {
+        ASSERT_EQ(bc.actions[static_cast<size_t>(i) * t + s++], choice) << "mission " << i;
+        ++labelled;
+      }
+      m.Step(choice);
+    }
+    EXPECT_EQ(bc.cost[i], m.Result().cost);
+    EXPECT_EQ(bc.valid[static_cast<size_t>(i) * t + s - 1], 1);
+  }
+  EXPECT_EQ(bc.taught, labelled);
+  EXPECT_GT(bc.taught, 50);
+  EXPECT_LT(bc.agreed, bc.taught);  // random weights do not already agree everywhere
+
+  const train::RolloutBatch dagger = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
+                                                    train::Teacher{slack.get(), false});
+  const train::RolloutBatch own = train::Rollout(*twin.eigen, problems, true, 5, 2, false);
+  EXPECT_EQ(dagger.cost, own.cost);  // the network flew, sampling as without a teacher
+  EXPECT_NE(dagger.cost, bc.cost);
+  EXPECT_GT(dagger.taught, 50);
 }
 
 // The trainer does not record forced decisions (one feasible node): the missions, and

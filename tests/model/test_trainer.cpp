@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <chrono>
 #include <fstream>
@@ -130,10 +131,62 @@ TEST(Trainer, ResumeMayLowerTheLearningRateAndAddEpochs) {
   fs::remove_all(dir);
 }
 
+// imitate=slack: the network learns to choose as the teacher (accuracy rises, the loss
+// falls); resuming with imitate= cleared goes on with REINFORCE against the baseline.
+TEST(Trainer, ImitationThenReinforce) {
+  TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  c.model.actions = infer::ActionKind::kTimely;
+  c.model.dynamic = infer::DynamicKind::kRivals;
+  c.imitate = "slack";
+  c.epochs = 4;
+  c.learningRate = 3e-3;
+  TrainConfig back;
+  ASSERT_EQ(back.Apply(c.ToText()), "");
+  EXPECT_EQ(back.ToText(), c.ToText());
+  const std::string dir = Dir("imitate");
+  Trainer(c, dir).Run(nullptr);
+  auto field = [](const std::string& line, const std::string& key) {
+    const size_t at = line.find("\"" + key + "\":");
+    return at == std::string::npos ? std::nan("") : std::strtod(line.c_str() + at + key.size() + 3, nullptr);
+  };
+  std::vector<double> accuracy, loss;
+  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
+    if (line.find("\"type\":\"step\"") == std::string::npos) continue;
+    accuracy.push_back(field(line, "imitation_accuracy"));
+    loss.push_back(field(line, "loss"));
+    EXPECT_NE(line.find("\"baseline_cost\":null"), std::string::npos) << "no baseline rollouts: " << line;
+  }
+  ASSERT_EQ(accuracy.size(), 12u);
+  const double firstAcc = (accuracy[0] + accuracy[1] + accuracy[2]) / 3, lastAcc = (accuracy[9] + accuracy[10] + accuracy[11]) / 3;
+  const double firstLoss = (loss[0] + loss[1] + loss[2]) / 3, lastLoss = (loss[9] + loss[10] + loss[11]) / 3;
+  std::printf("imitation accuracy %.3f -> %.3f, loss %.3f -> %.3f\n", firstAcc, lastAcc, firstLoss, lastLoss);
+  EXPECT_GT(lastAcc, firstAcc + 0.1);
+  EXPECT_LT(lastLoss, 0.8 * firstLoss);
+
+  EXPECT_THROW(Trainer::Resume(dir, "imitate=nobody\n"), std::invalid_argument);
+  auto t = Trainer::Resume(dir, "imitate=\nepochs=5\n");
+  EXPECT_TRUE(t->config().imitate.empty());
+  t->Run(nullptr);
+  const std::vector<std::string> lines = Lines(dir + "/metrics.jsonl");
+  int reinforce = 0;
+  for (const std::string& line : lines) {
+    if (line.find("\"epoch\":4,") == std::string::npos || line.find("\"type\":\"step\"") == std::string::npos) continue;
+    EXPECT_NE(line.find("\"imitation_accuracy\":null"), std::string::npos) << line;
+    EXPECT_TRUE(std::isfinite(field(line, "baseline_cost"))) << line;
+    ++reinforce;
+  }
+  EXPECT_EQ(reinforce, 3);
+  fs::remove_all(dir);
+}
+
 TEST(Trainer, ConfigErrorsAndExistingRuns) {
   TrainConfig c;
   EXPECT_NE(c.Apply("epochs=x").find("not an integer"), std::string::npos);
   EXPECT_NE(c.Apply("nonsense=1").find("unknown config key"), std::string::npos);
+  EXPECT_NE(c.Apply("imitate=oracle").find("is not a classical policy (random, feas-rnd, edf, nearest, slack)"),
+            std::string::npos);
+  EXPECT_NE(c.Apply("imitate_fly=both").find("imitate_fly=both is not teacher or policy"), std::string::npos);
+  c = TrainConfig();
   EXPECT_NE(c.Apply("robots_min=10\nrobots_max=10").find("paper-context model flies exactly"), std::string::npos);
   EXPECT_EQ(c.Apply("model.context=pooled\nmodel.robots=0\nrobots_min=5\nrobots_max=30\ntasks_min=50\ntasks_max=300"), "");
   TrainConfig back;
@@ -177,6 +230,33 @@ TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
     const std::vector<float>& v = dw.tensors.at(name).data;
     EXPECT_TRUE(std::all_of(v.begin(), v.end(), [](float x) { return x == 0.0f; })) << name;
   }
+
+  // slack -> rivals: the two columns of each map kept, the rival column at zero; never back.
+  const std::string slackDir = Dir("init_slack");
+  { Trainer t(dyn, slackDir); t.Run(nullptr); }
+  const infer::WeightFile slackW = infer::WeightFile::Read(slackDir + "/policy-last.bin");
+  TrainConfig riv = dyn;
+  riv.model.dynamic = infer::DynamicKind::kRivals;
+  riv.init = slackDir + "/policy-last.bin";
+  const infer::WeightFile rw = Trainer(riv, Dir("init_rivals")).CurrentWeights();
+  for (const char* name : {"dec.dyn_glimpse.weight", "dec.dyn_logit.weight"}) {
+    const infer::Tensor& to = rw.tensors.at(name);
+    const infer::Tensor& from2 = slackW.tensors.at(name);
+    ASSERT_EQ(to.shape, (std::vector<int64_t>{from2.shape[0], 3}));
+    for (int64_t i = 0; i < to.shape[0]; ++i) {
+      EXPECT_EQ(to.data[i * 3], from2.data[i * 2]) << name;
+      EXPECT_EQ(to.data[i * 3 + 1], from2.data[i * 2 + 1]) << name;
+      EXPECT_EQ(to.data[i * 3 + 2], 0.0f) << name;
+    }
+  }
+  const std::string rivalsFile = ::testing::TempDir() + "/mrta_train_rivals.bin";
+  rw.Write(rivalsFile);
+  TrainConfig fewer = dyn;  // rivals -> slack, slack -> none: features lost
+  fewer.init = rivalsFile;
+  EXPECT_THROW(Trainer(fewer, Dir("init_lose")), std::invalid_argument);
+  fewer.model.dynamic = infer::DynamicKind::kNone;
+  fewer.init = slackDir + "/policy-last.bin";
+  EXPECT_THROW(Trainer(fewer, Dir("init_lose")), std::invalid_argument);
 
   TrainConfig other = c;
   other.model.embed = 64;

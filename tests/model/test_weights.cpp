@@ -286,6 +286,49 @@ TEST(Features, DecisionFeaturesByHand) {
   EXPECT_FLOAT_EQ(f.robots[0], 2.0f / 20.0f);       // two others / 20
 }
 
+TEST(Features, RivalFlagsByHand) {
+  // Depot (0, 0), 2 x 2 km, 10 km/h. Robots 0, 1, 2 fly to A, B, C; robot 0 then decides
+  // at A at 0.1 h while robot 1 arrives at B at 0.18 h and robot 2 at C at 0.172 h.
+  sim::Scenario s;
+  s.widthKm = s.heightKm = 2.0;
+  s.depotX = s.depotY = 0.0;
+  s.fleet = sim::Fleet{3, 8.0, 4, 10.0};
+  s.tasks = {{1.0, 0.0, 1.0}, {0.0, 1.8, 1.5}, {1.4, 1.0, 1.8},
+             {0.0, 1.9, 1.0},     // D: robot 1 gets there at 0.19 h, robot 0 at 0.31 h, robot 2 at 0.34 h
+             {1.1, 0.1, 1.0},     // E: robot 0 is nearest
+             {0.0, 1.9, 0.185}};  // F: as D, but robot 1 would be late too
+  // Flags for the mission's feasible nodes, or (`every`) for every node: the robots flying
+  // to B and C are then rivals for them.
+  auto flags = [](const sim::Scenario& scenario, bool every) {
+    const auto problem = std::make_shared<const sim::Problem>(scenario, sim::RuleSet::kPaper);
+    sim::Mission m(problem);
+    m.Step(1), m.Step(2), m.Step(3);
+    EXPECT_EQ(m.Robot(), 0);
+    EXPECT_NEAR(m.NowH(), 0.1, 1e-9);
+    std::vector<float> out(problem->NumNodes(), -1.0f);
+    const std::vector<uint8_t> all(problem->NumNodes(), 1);
+    RivalFeatures(m, every ? all.data() : m.Mask(), out.data());
+    return out;
+  };
+  using Flags = std::vector<float>;
+  EXPECT_EQ(flags(s, false), (Flags{0, 0, 0, 0, 1, 0, 0}));  // feasible: depot, D, E, F
+  EXPECT_EQ(flags(s, true), (Flags{0, 0, 1, 1, 1, 0, 0}));
+  sim::Scenario oneKit = s;  // robots 1 and 2 have no kit left after B and C: no rivals
+  oneKit.fleet.capacity = 1;
+  EXPECT_EQ(flags(oneKit, true), (Flags{0, 0, 0, 0, 0, 0, 0}));
+  sim::Scenario shortRange = s;  // range 3.7: robot 1 (1.9 left) cannot serve D and fly home
+  shortRange.fleet.rangeKm = 3.7;
+  EXPECT_EQ(flags(shortRange, true), (Flags{0, 0, 1, 1, 0, 0, 0}));
+  // Unmasked nodes are 0.
+  const auto problem = std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
+  sim::Mission m(problem);
+  m.Step(1), m.Step(2), m.Step(3);
+  std::vector<float> out(problem->NumNodes(), -1.0f);
+  const std::vector<uint8_t> none(problem->NumNodes(), 0);
+  RivalFeatures(m, none.data(), out.data());
+  EXPECT_EQ(out, Flags(problem->NumNodes(), 0.0f));
+}
+
 TEST(Network, PaperContextRefusesAnotherFleetSize) {
   const Network net(RandomWeights(ModelKind::kCam, ContextKind::kPaper));  // 3 robots
   const auto problem = SmallProblem(10, 4);

@@ -19,11 +19,18 @@ bool ParseActionKind(const std::string& text, ActionKind* out) {
   return false;
 }
 
-const char* DynamicKindName(DynamicKind kind) { return kind == DynamicKind::kNone ? "none" : "slack"; }
+const char* DynamicKindName(DynamicKind kind) {
+  return kind == DynamicKind::kNone ? "none" : kind == DynamicKind::kSlack ? "slack" : "rivals";
+}
+
+int DynamicFeatureCount(DynamicKind kind) {
+  return kind == DynamicKind::kNone ? 0 : kind == DynamicKind::kSlack ? 2 : 3;
+}
 
 bool ParseDynamicKind(const std::string& text, DynamicKind* out) {
   if (text == "none") return *out = DynamicKind::kNone, true;
   if (text == "slack") return *out = DynamicKind::kSlack, true;
+  if (text == "rivals") return *out = DynamicKind::kRivals, true;
   return false;
 }
 
@@ -127,7 +134,7 @@ std::string ModelConfig::FromText(const std::string& text) {
     } else if (key == "actions") {  // optional: weight files before it fly the rules' actions
       if (!ParseActionKind(value, &actions)) return "config actions=" + value + " is not rules or timely";
     } else if (key == "dynamic") {  // optional, as actions
-      if (!ParseDynamicKind(value, &dynamic)) return "config dynamic=" + value + " is not none or slack";
+      if (!ParseDynamicKind(value, &dynamic)) return "config dynamic=" + value + " is not none, slack or rivals";
     } else {
       return "unknown config key '" + key + "'";
     }
@@ -173,9 +180,9 @@ std::vector<TensorSpec> ArchitectureTensors(const ModelConfig& c) {
   linear("dec.out", d, d, false, "decoder");
   linear("dec.ctx", c.ContextSize(), d, false, "context");
   if (c.context == ContextKind::kPooled) linear("dec.other", kOtherFeatures, d, true, "context");
-  if (c.dynamic == DynamicKind::kSlack) {
-    linear("dec.dyn_glimpse", kDynamicFeatures, d, false, "decoder");
-    linear("dec.dyn_logit", kDynamicFeatures, d, false, "decoder");
+  if (c.dynamic != DynamicKind::kNone) {
+    linear("dec.dyn_glimpse", DynamicFeatureCount(c.dynamic), d, false, "decoder");
+    linear("dec.dyn_logit", DynamicFeatureCount(c.dynamic), d, false, "decoder");
   }
   return t;
 }

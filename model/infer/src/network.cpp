@@ -232,8 +232,9 @@ struct Encoding::Impl {
   // Scratch for decisions.
   DecisionFeatures features;
   ActionSet actions;
-  std::vector<float> nodeFeatures;     // `slack`: NodeFeatures of the problem
-  std::vector<float> distance, slack;  // `slack`: this decision's, padded to stride with 0
+  std::vector<float> nodeFeatures;     // `slack`, `rivals`: NodeFeatures of the problem
+  std::vector<float> distance, slack;  // `slack`, `rivals`: this decision's, padded to stride with 0
+  std::vector<float> rival;            // `rivals`: this decision's RivalFeatures, padded with 0
   Vec query, glimpse, heads, pooled;
   std::vector<float> penalty, logits, expScratch;  // stride
   std::vector<float> compat;           // H x stride
@@ -246,6 +247,7 @@ Encoding::Encoding(Encoding&&) noexcept = default;
 Encoding& Encoding::operator=(Encoding&&) noexcept = default;
 
 const ActionSet& Encoding::Actions() const { return m_impl->actions; }
+const float* Encoding::Rivals() const { return m_impl->rival.empty() ? nullptr : m_impl->rival.data(); }
 
 std::vector<float> Encoding::NodeEmbeddings() const {
   const Mat& h = m_impl->h;
@@ -260,7 +262,7 @@ struct Network::Impl {
   std::vector<AttentionLayer> layers;
   // Decoder.
   Linear fixed, node, out, other;
-  Mat dynGlimpse, dynLogit;   // `slack`: D x 2
+  Mat dynGlimpse, dynLogit;   // `slack`: D x 2, `rivals`: D x 3
   Mat ctxOwn, ctxH, ctxRest;  // column blocks of W_ctx: [own 3 | h D | rest]
 
   Mat EncodeNodes(const sim::Problem& p) const;
@@ -298,7 +300,7 @@ Network::Network(WeightFile weights) : m_impl(std::make_unique<Impl>()) {
   m.ctxH = ctx.middleCols(kOwnFeatures, d);
   m.ctxRest = ctx.rightCols(ctx.cols() - kOwnFeatures - d);
   if (m.cfg.context == ContextKind::kPooled) m.other = GetLinear(w, "dec.other", true);
-  if (m.cfg.dynamic == DynamicKind::kSlack) {
+  if (m.cfg.dynamic != DynamicKind::kNone) {
     m.dynGlimpse = GetLinear(w, "dec.dyn_glimpse", false).w;
     m.dynLogit = GetLinear(w, "dec.dyn_logit", false).w;
   }
@@ -373,7 +375,7 @@ void Network::EncodeFrom(const sim::Problem& p, const float* embeddings, Encodin
   Encoding::Impl& e = *encoding->m_impl;
   const int d = m.cfg.embed;
   e.h = ConstMap(embeddings, p.NumNodes(), d);
-  if (m.cfg.dynamic == DynamicKind::kSlack) e.nodeFeatures = NodeFeatures(p);
+  if (m.cfg.dynamic != DynamicKind::kNone) e.nodeFeatures = NodeFeatures(p);
   // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
   // and logit keys from one projection of every node.
   const Vec mean = e.h.colwise().mean().transpose();
@@ -439,12 +441,23 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   e.penalty.assign(static_cast<size_t>(stride), -kInf);
   for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
-  const bool dynamic = c.dynamic == DynamicKind::kSlack;
+  const bool dynamic = c.dynamic != DynamicKind::kNone, rivals = c.dynamic == DynamicKind::kRivals;
   if (dynamic) {
     e.distance.assign(static_cast<size_t>(stride), 0.0f);
     e.slack.assign(static_cast<size_t>(stride), 0.0f);
     DynamicFeatures(e.nodeFeatures.data(), nodes, f.current, f.own[0], e.distance.data(), e.slack.data());
   }
+  if (rivals) {
+    e.rival.assign(static_cast<size_t>(stride), 0.0f);
+    RivalFeatures(mission, mask, e.rival.data());
+  }
+  // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
+  using DynCoeffs = Eigen::Matrix<float, Eigen::Dynamic, 1, 0, kMaxDynamicFeatures, 1>;
+  auto addDynamic = [&](const DynCoeffs& cf, Eigen::Map<Eigen::ArrayXf>& row) {
+    row += cf[0] * Eigen::Map<const Eigen::ArrayXf>(e.distance.data(), stride) +
+           cf[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
+    if (rivals) row += cf[2] * Eigen::Map<const Eigen::ArrayXf>(e.rival.data(), stride);
+  };
   e.compat.resize(static_cast<size_t>(heads) * stride);
 #if defined(__wasm_simd128__)
   const bool fixedShape = false;  // the SIMD128 ProjectBlocks per head
@@ -462,10 +475,9 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     }
     Eigen::Map<Eigen::ArrayXf> a(row, stride);
     if (dynamic) {
-      // Keys K_j + A [distance_j, slack_j]: q_h . A_h [distance, slack] / sqrt(dk) more.
-      const Eigen::Vector2f cq = glimpseNorm * (m.dynGlimpse.middleRows(hd * dk, dk).transpose() * q.segment(hd * dk, dk));
-      a += cq[0] * Eigen::Map<const Eigen::ArrayXf>(e.distance.data(), stride) +
-           cq[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
+      // Keys K_j + A [distance_j, slack_j(, rival_j)]: q_h . A_h [...] / sqrt(dk) more.
+      const DynCoeffs cq = glimpseNorm * (m.dynGlimpse.middleRows(hd * dk, dk).transpose() * q.segment(hd * dk, dk));
+      addDynamic(cq, a);
     }
     a -= a.maxCoeff();
     Exp(row, stride);
@@ -516,9 +528,8 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
                 e.logits.data());
   Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), stride);
   if (dynamic) {
-    const Eigen::Vector2f cg = (m.dynLogit.transpose() * e.glimpse) / std::sqrt(static_cast<float>(d));
-    u += cg[0] * Eigen::Map<const Eigen::ArrayXf>(e.distance.data(), stride) +
-         cg[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
+    const DynCoeffs cg = (m.dynLogit.transpose() * e.glimpse) / std::sqrt(static_cast<float>(d));
+    addDynamic(cg, u);
   }
   Tanh(e.logits.data(), stride);
   u = static_cast<float>(c.tanhClip) * u + Eigen::Map<const Eigen::ArrayXf>(e.penalty.data(), stride);

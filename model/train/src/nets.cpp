@@ -65,9 +65,10 @@ PolicyNetImpl::PolicyNetImpl(const infer::ModelConfig& config) : m_config(config
   out = MakeLinear(*dec, "out", d, d, false);
   ctx = MakeLinear(*dec, "ctx", config.ContextSize(), d, false);
   if (config.context == infer::ContextKind::kPooled) other = MakeLinear(*dec, "other", infer::kOtherFeatures, d, true);
-  if (config.dynamic == infer::DynamicKind::kSlack) {
-    dynGlimpse = MakeLinear(*dec, "dyn_glimpse", infer::kDynamicFeatures, d, false);
-    dynLogit = MakeLinear(*dec, "dyn_logit", infer::kDynamicFeatures, d, false);
+  if (config.dynamic != infer::DynamicKind::kNone) {
+    const int f = infer::DynamicFeatureCount(config.dynamic);
+    dynGlimpse = MakeLinear(*dec, "dyn_glimpse", f, d, false);
+    dynLogit = MakeLinear(*dec, "dyn_logit", f, d, false);
   }
 }
 
@@ -109,8 +110,8 @@ torch::Tensor CamEncodeLiteral(PolicyNetImpl& net, const torch::Tensor& nodes, c
 }
 
 Precomputed PolicyNetImpl::Precompute(const torch::Tensor& h, const torch::Tensor& nodes) {
-  if (m_config.dynamic == infer::DynamicKind::kSlack && !nodes.defined()) {
-    throw std::invalid_argument("PolicyNet::Precompute: a slack decoder needs the node features");
+  if (m_config.dynamic != infer::DynamicKind::kNone && !nodes.defined()) {
+    throw std::invalid_argument("PolicyNet::Precompute: a dynamic decoder needs the node features");
   }
   Precomputed p;
   p.h = h;
@@ -156,21 +157,30 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});        // [B, H, dk, N+1]
   const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});      // [B, H, N+1, dk]
   torch::Tensor compat = torch::matmul(qh, kh);                                               // [B, H, T, N+1]
-  torch::Tensor distance, slack;  // `slack`: [B, T, N+1], as infer::DynamicFeatures (inputs: no gradient)
-  const bool dynamic = m_config.dynamic == infer::DynamicKind::kSlack;
+  // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures and RivalFeatures
+  // (inputs: no gradient).
+  std::vector<torch::Tensor> dyn;
+  const bool dynamic = m_config.dynamic != infer::DynamicKind::kNone;
   if (dynamic) {
     const torch::Tensor cur = pre.nodes.gather(1, d.current.unsqueeze(-1).expand({b, t, 3}));  // [B, T, 3]
     const torch::Tensor delta = pre.nodes.index({Slice(), None, Slice(), Slice(0, 2)}) -
                                 cur.index({Slice(), Slice(), None, Slice(0, 2)});            // [B, T, N+1, 2]
-    distance = delta.pow(2).sum(-1).sqrt();
-    slack = pre.nodes.index({Slice(), None, Slice(), 2}) - d.own.index({Slice(), Slice(), Slice(0, 1)}) -
-            distance * infer::kTravelPerLength;
+    const torch::Tensor distance = delta.pow(2).sum(-1).sqrt();
+    torch::Tensor slack = pre.nodes.index({Slice(), None, Slice(), 2}) - d.own.index({Slice(), Slice(), Slice(0, 1)}) -
+                          distance * infer::kTravelPerLength;
     slack.index_put_({Slice(), Slice(), 0}, 0.0);
-    // Keys K_j + A [distance_j, slack_j]: q_h . A_h [distance, slack] more (q_h already scaled).
-    const torch::Tensor ah = dynGlimpse->weight.view({heads, dk, infer::kDynamicFeatures});       // [H, dk, 2]
-    const torch::Tensor cq = torch::matmul(qh, ah);                                             // [B, H, T, 2]
-    compat = compat + cq.index({"...", Slice(0, 1)}) * distance.unsqueeze(1) +
-             cq.index({"...", Slice(1, 2)}) * slack.unsqueeze(1);
+    dyn = {distance, slack};
+    if (m_config.dynamic == infer::DynamicKind::kRivals) {
+      if (!d.rivals.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a rivals decoder needs DecisionBatch::rivals");
+      dyn.push_back(d.rivals);
+    }
+    // Keys K_j + A [features_j]: q_h . A_h [features] more (q_h already scaled).
+    const torch::Tensor ah = dynGlimpse->weight.view({heads, dk, static_cast<int64_t>(dyn.size())});  // [H, dk, F]
+    const torch::Tensor cq = torch::matmul(qh, ah);                                                  // [B, H, T, F]
+    for (size_t i = 0; i < dyn.size(); ++i) {
+      const int64_t f = static_cast<int64_t>(i);
+      compat = compat + cq.index({"...", Slice(f, f + 1)}) * dyn[i].unsqueeze(1);
+    }
   }
   compat.add_(maskAdd);
   const torch::Tensor att = torch::softmax(compat, -1);
@@ -179,8 +189,11 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   // Logits: C tanh(g . K_logit / sqrt(D)), infeasible -inf, log-softmax.
   torch::Tensor logits = torch::matmul(glimpse, pre.logitKeys.transpose(1, 2));
   if (dynamic) {
-    const torch::Tensor cg = torch::matmul(glimpse, dynLogit->weight);  // [B, T, 2]
-    logits = logits + cg.index({"...", Slice(0, 1)}) * distance + cg.index({"...", Slice(1, 2)}) * slack;
+    const torch::Tensor cg = torch::matmul(glimpse, dynLogit->weight);  // [B, T, F]
+    for (size_t i = 0; i < dyn.size(); ++i) {
+      const int64_t f = static_cast<int64_t>(i);
+      logits = logits + cg.index({"...", Slice(f, f + 1)}) * dyn[i];
+    }
   }
   logits = logits / std::sqrt(static_cast<double>(dim));
   logits = m_config.tanhClip * torch::tanh(logits);

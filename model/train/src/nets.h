@@ -30,6 +30,7 @@ struct DecisionBatch {
   torch::Tensor others;   ///< pooled: [B, T, R - 1, 5]; undefined for paper
   torch::Tensor othersMask; ///< pooled: [B, T, R - 1] bool, true = a robot (fleets of several sizes)
   torch::Tensor feasible; ///< [B, T, N + 1] bool
+  torch::Tensor rivals;   ///< `rivals` decoders: [B, T, N + 1] float, infer::RivalFeatures
 };
 
 /// What the decoder precomputes once per mission.
@@ -37,7 +38,7 @@ struct Precomputed {
   torch::Tensor h;           ///< [B, N+1, D]
   torch::Tensor fixedQuery;  ///< [B, D]
   torch::Tensor keys, values, logitKeys;  ///< [B, N+1, D]
-  torch::Tensor nodes;       ///< [B, N+1, 3] node features (`slack` decoders)
+  torch::Tensor nodes;       ///< [B, N+1, 3] node features (`slack` and `rivals` decoders)
 };
 
 class PolicyNetImpl : public torch::nn::Module {
@@ -48,7 +49,7 @@ class PolicyNetImpl : public torch::nn::Module {
   /// nodes [B, N+1, 3] (depot row: x, y, 0); neighbours [B, N, k] int64 node indices
   /// (CAM only; may be undefined for AM) -> embeddings [B, N+1, D].
   torch::Tensor Encode(const torch::Tensor& nodes, const torch::Tensor& neighbours);
-  /// `nodes` are Encode()'s node features (needed by `slack` decoders, else may be undefined).
+  /// `nodes` are Encode()'s node features (needed by dynamic decoders, else may be undefined).
   Precomputed Precompute(const torch::Tensor& h, const torch::Tensor& nodes);
   /// Log-probabilities [B, T, N+1] (-inf where infeasible).
   torch::Tensor LogProbs(const Precomputed& pre, const DecisionBatch& d);
@@ -66,7 +67,7 @@ class PolicyNetImpl : public torch::nn::Module {
   torch::nn::Linear depot{nullptr}, camD{nullptr}, camNb{nullptr}, camF{nullptr}, amInit{nullptr};
   torch::nn::ModuleList layers{nullptr};
   torch::nn::Linear fixed{nullptr}, node{nullptr}, out{nullptr}, ctx{nullptr}, other{nullptr};
-  torch::nn::Linear dynGlimpse{nullptr}, dynLogit{nullptr};  // `slack`: Linear(2 -> D), no bias
+  torch::nn::Linear dynGlimpse{nullptr}, dynLogit{nullptr};  // dynamic: Linear(F -> D), no bias
 };
 TORCH_MODULE(PolicyNet);
 

@@ -15,7 +15,7 @@ namespace {
 struct Record {
   std::vector<int64_t> current, actions;
   std::vector<float> own, robots, others;
-  std::vector<uint8_t> feasible;
+  std::vector<uint8_t> feasible, rivals;
 };
 
 }  // namespace
@@ -40,7 +40,7 @@ EncoderInputs MakeEncoderInputs(const infer::ModelConfig& cfg,
 
 RolloutBatch Rollout(const infer::Network& network, const std::vector<std::shared_ptr<const sim::Problem>>& problems,
                      bool sample, uint64_t seed, int threads, bool record, const float* embeddings,
-                     bool skipForced) {
+                     bool skipForced, const Teacher& teacher) {
   const infer::ModelConfig& cfg = network.config();
   const int b = static_cast<int>(problems.size());
   RolloutBatch out;
@@ -51,8 +51,12 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   out.decisions.resize(b);
   std::vector<Record> records(record ? b : 0);
 
+  const bool rivals = cfg.dynamic == infer::DynamicKind::kRivals;
   std::atomic<int> next{0};
+  std::atomic<int64_t> taught{0}, agreed{0};
   auto work = [&]() {
+    const std::unique_ptr<sim::Policy> labeller = teacher.policy ? teacher.policy->Clone() : nullptr;
+    int64_t myTaught = 0, myAgreed = 0;
     infer::DecodeOptions options;
     options.mode = sample ? infer::DecodeOptions::Mode::kSample : infer::DecodeOptions::Mode::kGreedy;
     infer::Encoding encoding;
@@ -68,13 +72,16 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
         network.Encode(*problems[i], &encoding);
       }
       Record* r = record ? &records[i] : nullptr;
+      sim::Rng teacherRng = sim::Rng::ForStream(seed ^ 0x7eac4e7ULL, static_cast<uint64_t>(i));
+      if (labeller) labeller->Begin(m, teacherRng);
       int decisions = 0;
       while (!m.Done()) {
         ++decisions;
         network.LogProbs(m, &encoding, &logp);
         const infer::ActionSet& actions = encoding.Actions();
+        const int label = labeller ? labeller->Choose(m, teacherRng) : -1;
         // A forced decision (one allowed node) has log-probability 0 and no gradient.
-        const bool recorded = r && (!skipForced || actions.size() > 1);
+        const bool recorded = r && (!skipForced || actions.size() > 1) && (!labeller || actions.Mask()[label]);
         if (recorded) {
           infer::ComputeDecisionFeatures(m, cfg, &f);
           r->current.push_back(f.current);
@@ -82,15 +89,28 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           r->robots.insert(r->robots.end(), f.robots.begin(), f.robots.end());
           r->others.insert(r->others.end(), f.others.begin(), f.others.end());
           r->feasible.insert(r->feasible.end(), actions.Mask(), actions.Mask() + m.problem().NumNodes());
+          if (rivals) {
+            const float* flags = encoding.Rivals();
+            for (int j = 0; j < m.problem().NumNodes(); ++j) r->rivals.push_back(flags[j] != 0.0f);
+          }
         }
-        const int node = infer::SelectNode(logp, actions.Nodes(), options, rng);
-        if (recorded) r->actions.push_back(node);
+        if (labeller && recorded) {
+          int best = label;
+          for (int j : actions.Nodes()) best = logp[j] > logp[best] ? j : best;
+          ++myTaught;
+          myAgreed += best == label;
+        }
+        const int node =
+            labeller && teacher.flyTeacher ? label : infer::SelectNode(logp, actions.Nodes(), options, rng);
+        if (recorded) r->actions.push_back(labeller ? label : node);
         m.Step(node);
       }
       out.decisions[i] = decisions;
       out.cost[i] = m.Result().cost;
       out.completed[i] = m.Result().completed;
     }
+    taught += myTaught;
+    agreed += myAgreed;
   };
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::max(1, std::min(threads, b));
@@ -98,6 +118,8 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   for (int t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
+  out.taught = taught;
+  out.agreed = agreed;
   if (!record) return out;
 
   // Pad to the longest mission.
@@ -114,6 +136,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   out.robots.assign(bt * out.robotsWidth, 0.0f);
   out.otherFeatures.assign(bt * out.others * infer::kOtherFeatures, 0.0f);
   out.feasible.assign(bt * n, 0);
+  if (rivals) out.rivals.assign(bt * n, 0);
   for (int i = 0; i < b; ++i) {
     const Record& r = records[i];
     const size_t steps = r.actions.size();
@@ -125,6 +148,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
     std::copy(r.robots.begin(), r.robots.end(), out.robots.begin() + base * out.robotsWidth);
     std::copy(r.others.begin(), r.others.end(), out.otherFeatures.begin() + base * out.others * infer::kOtherFeatures);
     std::copy(r.feasible.begin(), r.feasible.end(), out.feasible.begin() + base * n);
+    std::copy(r.rivals.begin(), r.rivals.end(), out.rivals.begin() + base * n);
     for (size_t t = steps; t < static_cast<size_t>(out.steps); ++t) out.feasible[(base + t) * n] = 1;  // padding: depot
   }
   return out;

@@ -8,6 +8,7 @@
 
 #include "mrta/infer/network.h"
 #include "mrta/sim/mission.h"
+#include "mrta/sim/policy.h"
 
 namespace mrta::train {
 
@@ -21,11 +22,24 @@ struct RolloutBatch {
   std::vector<float> robots;         ///< B x T x robotsWidth
   std::vector<float> otherFeatures;  ///< B x T x others x 5 (pooled)
   std::vector<uint8_t> feasible;     ///< B x T x (N+1)
+  std::vector<uint8_t> rivals;       ///< `rivals` decoders: B x T x (N+1), infer::RivalFeatures
   std::vector<int64_t> actions;      ///< B x T
   std::vector<uint8_t> valid;        ///< B x T
   std::vector<double> cost;          ///< B
   std::vector<int> completed;        ///< B
   std::vector<int> decisions;        ///< B: every decision of the mission, recorded or not
+  /// With a teacher: recorded decisions, and those where the network's most probable
+  /// node is the teacher's.
+  int64_t taught = 0, agreed = 0;
+};
+
+/// Imitation: a classical policy labels every decision with its own choice, recorded as
+/// the action; the missions are flown by the teacher (`flyTeacher`, behaviour cloning)
+/// or by the network (DAgger: the network's states, the teacher's labels). A label
+/// outside the network's action set is not recorded.
+struct Teacher {
+  const sim::Policy* policy = nullptr;
+  bool flyTeacher = true;
 };
 
 /// The encoder's inputs for a batch (same N tasks): node features B x (N+1) x 3 and, for
@@ -43,8 +57,9 @@ EncoderInputs MakeEncoderInputs(const infer::ModelConfig& config,
 /// `embeddings` (B x (N+1) x D, optional) replaces the network's own encoder.
 /// `skipForced`: do not record decisions with a single feasible node (their
 /// log-probability is exactly 0 and they carry no gradient); the missions are the same.
+/// `teacher` (optional): labels the recorded decisions (see Teacher).
 RolloutBatch Rollout(const infer::Network& network, const std::vector<std::shared_ptr<const sim::Problem>>& problems,
                      bool sample, uint64_t seed, int threads, bool record, const float* embeddings = nullptr,
-                     bool skipForced = false);
+                     bool skipForced = false, const Teacher& teacher = {});
 
 }  // namespace mrta::train

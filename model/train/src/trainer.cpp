@@ -23,6 +23,7 @@
 #include "mrta/infer/network.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
+#include "mrta/sim/policy.h"
 #include "mrta/sim/rng.h"
 #include "nets.h"
 #include "rollout.h"
@@ -46,6 +47,7 @@ std::string TrainConfig::ToText() const {
     << "\nbaseline_p_value=" << baselinePValue << "\nwarmup=" << (warmup ? 1 : 0) << "\nwarmup_beta=" << warmupBeta
     << "\nvalidation_instances=" << validationInstances << "\nseed=" << seed << "\nthreads=" << threads << "\n";
   if (!init.empty()) o << "init=" << init << "\n";
+  if (!imitate.empty()) o << "imitate=" << imitate << "\nimitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
   return o.str();
 }
 
@@ -94,6 +96,11 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "seed") err = isNum && num >= 0 ? (seed = static_cast<uint64_t>(num), "") : "config seed=" + value + " is not a seed";
     else if (key == "threads") err = integer(&threads);
     else if (key == "init") init = value;
+    else if (key == "imitate") imitate = value;
+    else if (key == "imitate_fly") {
+      if (value != "teacher" && value != "policy") return "config imitate_fly=" + value + " is not teacher or policy";
+      imitateFlyTeacher = value == "teacher";
+    }
     else return "unknown config key '" + key + "'";
     if (!err.empty()) return err;
   }
@@ -114,6 +121,11 @@ std::string TrainConfig::Check() const {
   if (baselineInstances < 2 || validationInstances < 1) return "need baseline_instances >= 2 and validation_instances >= 1";
   if (!(baselinePValue > 0 && baselinePValue < 1)) return "baseline_p_value must be in (0, 1)";
   if (!(warmupBeta >= 0 && warmupBeta < 1)) return "warmup_beta must be in [0, 1)";
+  if (!imitate.empty() && !sim::MakeClassicalPolicy(imitate)) {
+    std::string names;
+    for (const std::string& n : sim::ClassicalPolicyNames()) names += (names.empty() ? "" : ", ") + n;
+    return "imitate=" + imitate + " is not a classical policy (" + names + ")";
+  }
   return model.Check();
 }
 
@@ -279,14 +291,18 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     embeddings.assign(hc.data_ptr<float>(), hc.data_ptr<float>() + hc.numel());
   }
   const uint64_t sampleSeed = sim::Rng::ForStream(cfg.seed, BatchStream(epoch, batchInEpoch)).Bits();
-  const RolloutBatch r =
-      Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true);
+  const std::unique_ptr<sim::Policy> teacher = cfg.imitate.empty() ? nullptr : sim::MakeClassicalPolicy(cfg.imitate);
+  const bool imitating = teacher != nullptr;
+  const RolloutBatch r = Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(),
+                                 /*skipForced=*/true, Teacher{teacher.get(), cfg.imitateFlyTeacher});
   const auto t1 = Clock::now();
 
-  // Baseline: the frozen policy's greedy cost, or during warm-up an exponential average.
-  std::vector<double> base(b);
+  // Baseline: the frozen policy's greedy cost, or during warm-up an exponential average
+  // (none when imitating).
+  std::vector<double> base(b, std::numeric_limits<double>::quiet_NaN());
   const bool warm = cfg.warmup && epoch == 0;
-  if (warm) {
+  if (imitating) {
+  } else if (warm) {
     const double mean = Mean(r.cost);
     ema = emaReady ? cfg.warmupBeta * ema + (1 - cfg.warmupBeta) * mean : mean;
     emaReady = true;
@@ -308,16 +324,25 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     d.othersMask = torch::ones({b, t, r.others}, torch::kBool);
   }
   d.feasible = BoolTensor(r.feasible, {b, t, nodes});
+  if (cfg.model.dynamic == infer::DynamicKind::kRivals) {
+    d.rivals = torch::from_blob(const_cast<uint8_t*>(r.rivals.data()), {b, t, nodes}, torch::kUInt8).to(torch::kFloat32);
+  }
   const torch::Tensor actions = LongTensor(r.actions, {b, t});
   const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
   const Precomputed pre = net->Precompute(h, nodesT);
   const torch::Tensor logp = net->LogProbs(pre, d);                         // [B, T, N+1]
   const torch::Tensor chosen = logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid;
   const torch::Tensor likelihood = chosen.sum(1);                           // [B]
-  std::vector<double> advantageV(b);
-  for (int i = 0; i < b; ++i) advantageV[i] = r.cost[i] - base[i];
-  const torch::Tensor advantage = torch::tensor(advantageV, torch::kFloat64).to(torch::kFloat32);
-  const torch::Tensor loss = (advantage * likelihood).mean();
+  torch::Tensor loss;
+  if (imitating) {
+    // Mean negative log-likelihood of the teacher's choices over the recorded decisions.
+    loss = -chosen.sum() / std::max<int64_t>(1, r.taught);
+  } else {
+    std::vector<double> advantageV(b);
+    for (int i = 0; i < b; ++i) advantageV[i] = r.cost[i] - base[i];
+    const torch::Tensor advantage = torch::tensor(advantageV, torch::kFloat64).to(torch::kFloat32);
+    loss = (advantage * likelihood).mean();
+  }
   optimizer->zero_grad();
   loss.backward();
   const auto t3 = Clock::now();
@@ -346,7 +371,9 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
        Json({{"epoch", epoch}, {"step", static_cast<double>(step)}, {"batch", batchInEpoch}, {"tasks", nodes - 1},
              {"robots", problems[0]->NumRobots()}, {"cost", Mean(r.cost)}, {"baseline_cost", Mean(base)},
              {"loss", loss.item<double>()}, {"grad_norm", gradNorm}, {"grad_norm_clipped", std::min(gradNorm, cfg.gradClip)},
-             {"lr", cfg.learningRate}, {"entropy", entropy}, {"instances_per_s", b / stepTime}},
+             {"lr", cfg.learningRate}, {"entropy", entropy}, {"instances_per_s", b / stepTime},
+             {"imitation_accuracy", imitating ? static_cast<double>(r.agreed) / std::max<int64_t>(1, r.taught)
+                                              : std::numeric_limits<double>::quiet_NaN()}},
             "step"));
 }
 
@@ -459,18 +486,26 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
     infer::ModelConfig same = from.config;
     same.actions = config.model.actions;
     same.dynamic = config.model.dynamic;
+    // Dynamic features may be gained (none -> slack -> rivals), never lost.
     if (same.ToText() != config.model.ToText() ||
-        (from.config.dynamic != infer::DynamicKind::kNone && from.config.dynamic != config.model.dynamic)) {
+        infer::DynamicFeatureCount(from.config.dynamic) > infer::DynamicFeatureCount(config.model.dynamic)) {
       throw std::invalid_argument("train config: init=" + config.init + " has another architecture:\n" +
                                   from.config.ToText() + "the run's model.* is:\n" + config.model.ToText());
     }
     infer::WeightFile w = m.net->ToWeights();
     for (auto& [name, tensor] : w.tensors) {
       const auto it = from.tensors.find(name);
-      if (it != from.tensors.end()) {
+      if (it == from.tensors.end()) {
+        std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
+      } else if (it->second.shape == tensor.shape) {
         tensor = it->second;
       } else {
+        // A dynamic map [D, F] gaining features: the file's columns, the new ones 0.
+        const int64_t rows = tensor.shape[0], cols = tensor.shape[1], fromCols = it->second.shape[1];
         std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
+        for (int64_t i = 0; i < rows; ++i) {
+          std::copy_n(it->second.data.begin() + i * fromCols, fromCols, tensor.data.begin() + i * cols);
+        }
       }
     }
     m.net->LoadWeights(w);
@@ -493,8 +528,9 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
     for (std::string line; std::getline(in, line);) {
       if (line.empty()) continue;
       const std::string key = line.substr(0, line.find('='));
-      if (key != "learning_rate" && key != "epochs" && key != "threads") {
-        throw std::invalid_argument("--set " + key + ": a resumed run can change only learning_rate, epochs and threads");
+      if (key != "learning_rate" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly") {
+        throw std::invalid_argument("--set " + key +
+                                    ": a resumed run can change only learning_rate, epochs, threads, imitate and imitate_fly");
       }
     }
     const std::string bad = m.cfg.Apply(overrides);

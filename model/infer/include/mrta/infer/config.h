@@ -22,14 +22,16 @@ enum class ContextKind { kPaper, kPooled };
 enum class ActionKind { kRules, kTimely };
 /// Dynamic node features of the decoder: none (the paper's), or (`slack`) at every
 /// decision each node's distance from the deciding robot and its slack (deadline - now -
-/// travel time), added to the glimpse and logit keys through learned D x 2 maps
-/// (tensors dec.dyn_glimpse, dec.dyn_logit). docs/model.md has the details.
-enum class DynamicKind { kNone, kSlack };
+/// travel time), added to the glimpse and logit keys through learned D x F maps
+/// (tensors dec.dyn_glimpse, dec.dyn_logit); `rivals` adds a third feature, 1 where
+/// another robot would reach the task sooner and in time (RivalFeatures in features.h).
+/// docs/model.md has the details.
+enum class DynamicKind { kNone, kSlack, kRivals };
 
 const char* ModelKindName(ModelKind kind);      ///< "cam" / "am"
 const char* ContextKindName(ContextKind kind);  ///< "paper" / "pooled"
 const char* ActionKindName(ActionKind kind);    ///< "rules" / "timely"
-const char* DynamicKindName(DynamicKind kind);  ///< "none" / "slack"
+const char* DynamicKindName(DynamicKind kind);  ///< "none" / "slack" / "rivals"
 bool ParseModelKind(const std::string& text, ModelKind* out);
 bool ParseContextKind(const std::string& text, ContextKind* out);
 bool ParseActionKind(const std::string& text, ActionKind* out);
@@ -39,8 +41,11 @@ bool ParseDynamicKind(const std::string& text, DynamicKind* out);
 constexpr int kOtherFeatures = 5;
 /// Numeric features of the deciding robot: time, range fraction, payload fraction.
 constexpr int kOwnFeatures = 3;
-/// Dynamic features per node (`slack`): distance / s, slack / tau.
-constexpr int kDynamicFeatures = 2;
+/// Dynamic features per node: none; `slack`: distance / s, slack / tau; `rivals`: those
+/// and the rival flag. The width F of the dec.dyn_* maps.
+int DynamicFeatureCount(DynamicKind kind);
+/// The most of any kind.
+constexpr int kMaxDynamicFeatures = 3;
 
 /// Everything that fixes the shapes of the network. "Def + Default" style: a default
 /// constructed config is the paper's CAM.

@@ -46,6 +46,14 @@ struct TrainConfig {
   /// must have the model.* architecture, except that its `actions` may differ (the run's
   /// win) and a file without dynamic features may seed a `slack` run (their maps start at 0).
   std::string init;
+  /// Imitation instead of REINFORCE when set: a classical policy's name (e.g. "slack");
+  /// the loss is the mean negative log-likelihood of its choices (see `imitate_fly`), no
+  /// baseline rollouts. The end-of-epoch baseline test and validation run as usual, so a
+  /// resumed run with imitate= cleared goes on with REINFORCE from the imitating policy.
+  std::string imitate;
+  /// Who flies the imitation missions: the teacher (behaviour cloning) or the network,
+  /// sampling (DAgger: the teacher labels the states the network reaches).
+  bool imitateFlyTeacher = true;
 
   std::string ToText() const;
   /// Applies key=value lines (unknown keys and bad values are errors: returns the problem).
@@ -68,7 +76,8 @@ class Trainer {
   Trainer(const TrainConfig& config, const std::string& dir);
   /// Continues the run in `dir` exactly where its last checkpoint left it. `overrides`
   /// (key=value lines) may change learning_rate (e.g. to decay it past a plateau),
-  /// epochs and threads, and are written back to DIR/config.txt; other keys are errors.
+  /// epochs, threads, imitate and imitate_fly, and are written back to DIR/config.txt;
+  /// other keys are errors.
   static std::unique_ptr<Trainer> Resume(const std::string& dir, const std::string& overrides = "");
   ~Trainer();
 
