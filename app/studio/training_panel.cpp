@@ -135,6 +135,8 @@ std::string TrainingPanel::StartNew() {
   text += buf;
   text += std::string("model.actions=") + (m_actions == 0 ? "rules" : "timely") + "\n";
   text += std::string("model.dynamic=") + infer::DynamicKindName(static_cast<infer::DynamicKind>(m_dynamic)) + "\n";
+  static const char* const kTeachers[] = {"", "slack", "edf", "nearest"};
+  if (m_imitate > 0) text += std::string("imitate=") + kTeachers[m_imitate] + "\nimitate_fly=policy\n";
   std::snprintf(buf, sizeof buf, "tasks_min=%d\ntasks_max=%d\nrobots_min=%d\nrobots_max=%d\n", m_tasks[0],
                 std::max(m_tasks[0], m_tasks[1]), m_robots[0], m_context == 0 ? m_robots[0] : std::max(m_robots[0], m_robots[1]));
   text += buf;
@@ -279,8 +281,14 @@ void TrainingPanel::Draw() {
     ImGui::SetNextItemWidth(100);
     ImGui::DragInt("seed", &m_seed, 1, 0, 1 << 30);
     ImGui::Checkbox("exponential-baseline warm-up epoch", &m_warmup);
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(120);
+    ComboWithTooltip("imitate", &m_imitate, "no (REINFORCE)\0slack\0edf\0nearest\0",
+                     "no: REINFORCE with the greedy-rollout baseline (the paper)\n"
+                     "a classical policy: learn its choices at the states the network\n"
+                     "reaches (DAgger); resume with imitate= cleared for REINFORCE");
     if (ImGui::Button("Paper settings")) {
-      m_model = 0, m_context = 0, m_actions = 0, m_dynamic = 0, m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
+      m_model = 0, m_context = 0, m_actions = 0, m_dynamic = 0, m_imitate = 0, m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
       m_batch = 100, m_instances = 10000, m_validation = 1000, m_baselineInstances = 1000, m_lr = 1e-4f, m_epochs = 100;
     }
     ImGui::SameLine();

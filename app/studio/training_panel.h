@@ -74,6 +74,7 @@ class TrainingPanel {
   // Configuration fields.
   int m_model = 0, m_context = 0;  // cam/am, paper/pooled
   int m_actions = 0, m_dynamic = 0;  // rules/timely, none/slack/rivals (DynamicKind order)
+  int m_imitate = 0;                 // no, slack, edf, nearest
   int m_tasks[2] = {50, 50}, m_robots[2] = {5, 5};
   int m_epochs = 20, m_batch = 50, m_instances = 2000, m_threads = 1, m_seed = 1234;
   int m_validation = 200, m_baselineInstances = 200;
