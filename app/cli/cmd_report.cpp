@@ -45,6 +45,8 @@ struct ReportOptions {
   std::string policies = "assets/policies";
   int scenarios = 100;
   int best = 16;
+  /// Sampling temperatures of best-of-K: one row per temperature.
+  std::vector<double> temperatures = {1.0, 0.5};
   int threads = 0;
 };
 
@@ -280,8 +282,10 @@ std::vector<Candidate> Candidates(const std::vector<NetworkFile>& networks, cons
     const std::string spec = std::string(infer::ModelKindName(n.config.kind)) + ":" + n.path;
     out.push_back({n.label, MakePolicy(spec), &n});
     if (bestOf && n.config.kind == infer::ModelKind::kCam) {
-      out.push_back({n.label + Fmt(" best-of-%d", opt.best),
-                     MakePolicy(spec + Fmt(",best=%d,threads=%d", opt.best, bestThreads)), &n});
+      for (double t : opt.temperatures) {
+        out.push_back({n.label + Fmt(" best-of-%d", opt.best) + (t == 1.0 ? std::string() : Fmt(", t=%g", t)),
+                       MakePolicy(spec + Fmt(",best=%d,t=%g,threads=%d", opt.best, t, bestThreads)), &n});
+      }
     }
     if (bestOf && n.config.actions == infer::ActionKind::kRules) {
       // Ablation: the same weights choosing only timely actions (docs/model.md), untrained for it.
@@ -628,9 +632,11 @@ class ReportWriter {
 };
 
 void ReportWriter::Header() {
-  const std::string canonical = Fmt("mrta report --out %s --policies %s --scenarios %d --best %d --threads %d",
-                                    m_opt.out.c_str(), m_opt.policies.c_str(), m_opt.scenarios, m_opt.best,
-                                    m_opt.threads);
+  std::string temperatures;
+  for (double t : m_opt.temperatures) temperatures += (temperatures.empty() ? "" : ",") + Fmt("%g", t);
+  const std::string canonical =
+      Fmt("mrta report --out %s --policies %s --scenarios %d --best %d --temperatures %s --threads %d",
+          m_opt.out.c_str(), m_opt.policies.c_str(), m_opt.scenarios, m_opt.best, temperatures.c_str(), m_opt.threads);
   char date[64];
   const std::time_t now = std::time(nullptr);
   std::tm utc{};
@@ -653,7 +659,8 @@ void ReportWriter::Header() {
   }
   m_md += "Test data: " + data + "; paper rules; the default fleet (range 4 km, payload 10 kits, 10 km/h) with 20 " +
           Fmt("UAVs unless stated. Stochastic policies draw from the stream (seed %llu, scenario); best-of-K keeps "
-              "the cheapest of K = %d sampled missions.\n\n",
+              "the cheapest of K = %d sampled missions, drawn at temperature 1 unless its row names another "
+              "(softmax(log p / t)).\n\n",
               static_cast<unsigned long long>(kSeed), m_opt.best);
 
   std::vector<std::vector<std::string>> rows;
@@ -876,6 +883,10 @@ void RegisterReport(CLI::App& app) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--best,-k", opt->best, "K of best-of-K sampling")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--temperatures", opt->temperatures, "sampling temperatures of best-of-K (a row each)")
+      ->delimiter(',')
+      ->check(CLI::Range(0.01, 100.0))
+      ->capture_default_str();
   cmd->add_option("--threads,-j", opt->threads, "worker threads (0 = all cores; timing is single-thread)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();

@@ -56,6 +56,7 @@ check_report "$work/report"
 md=$work/report/README.md
 [ "$(grep -o '!\[[^]]*\]([^)]*\.png)' "$md" | wc -l)" -eq 3 ] && ok || fail "expected 3 figures: $(grep png "$md")"
 grep -q "| CAM-pooled best-of-2 |" "$md" && ok || fail "no best-of-K row: $(cat "$md")"
+grep -q "| CAM-pooled best-of-2, t=0.5 |" "$md" && ok || fail "no best-of-K row at t=0.5: $(cat "$md")"
 grep -q "| CAM, timely actions |" "$md" && ok || fail "no timely-actions ablation row: $(cat "$md")"
 grep -qE '^\| AM \| [^|]+ \| n/a \| n/a \| [^|]+ \|$' "$md" && ok || fail "AM (paper context, 20 UAVs) should be n/a with 10 and 5 UAVs"
 grep -q '\*\*' "$md" && ok || fail "no best setting marked"
@@ -81,5 +82,6 @@ expect_error1 "gnuplot missing" "needs gnuplot" \
   env PATH=/nonexistent "$mrta" report --policies "$pol" --out "$work/r5" --scenarios 1
 printf 'not a weight file' > "$work/empty/cam.bin"
 expect_error1 "bad weight file" "cam.bin" $mrta report --policies "$work/empty" --out "$work/r6" --scenarios 1
+expect_error "temperature 0" "--temperatures" $mrta report --policies "$pol" --out "$work/r7" --temperatures 1,0
 
 finish
