@@ -438,10 +438,31 @@ TEST(Imitation, TheTeacherFliesAndLabelsOrOnlyLabels) {
 
   const train::RolloutBatch dagger = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
                                                     train::Teacher{slack.get(), false});
-  const train::RolloutBatch own = train::Rollout(*twin.eigen, problems, true, 5, 2, false);
+  const train::RolloutBatch own = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true);
   EXPECT_EQ(dagger.cost, own.cost);  // the network flew, sampling as without a teacher
   EXPECT_NE(dagger.cost, bc.cost);
   EXPECT_GT(dagger.taught, 50);
+  // Replay the network's missions: at every recorded decision the label is slack's choice.
+  int differ = 0;
+  for (int i = 0; i < own.missions; ++i) {
+    sim::Mission m(problems[i]);
+    sim::Rng rng(1);
+    infer::ActionSet a;
+    int s = 0;
+    while (!m.Done()) {
+      a.Compute(m, infer::ActionKind::kTimely);
+      if (a.size() < 2) {
+        m.Step(a.Nodes()[0]);
+        continue;
+      }
+      const size_t row = static_cast<size_t>(i) * own.steps + s;
+      ASSERT_EQ(dagger.actions[static_cast<size_t>(i) * dagger.steps + s], slack->Choose(m, rng)) << "mission " << i;
+      differ += dagger.actions[static_cast<size_t>(i) * dagger.steps + s] != own.actions[row];
+      m.Step(static_cast<int>(own.actions[row]));
+      ++s;
+    }
+  }
+  EXPECT_GT(differ, 10);  // the network did not fly slack's choices
 }
 
 // The trainer does not record forced decisions (one feasible node): the missions, and
