@@ -282,7 +282,9 @@ std::vector<Candidate> Candidates(const std::vector<NetworkFile>& networks, cons
     const std::string spec = std::string(infer::ModelKindName(n.config.kind)) + ":" + n.path;
     out.push_back({n.label, MakePolicy(spec), &n});
     if (bestOf && n.config.kind == infer::ModelKind::kCam) {
-      for (double t : opt.temperatures) {
+      for (size_t i = 0; i < opt.temperatures.size(); ++i) {
+        const double t = opt.temperatures[i];
+        if (std::find(opt.temperatures.begin(), opt.temperatures.begin() + i, t) != opt.temperatures.begin() + i) continue;
         out.push_back({n.label + Fmt(" best-of-%d", opt.best) + (t == 1.0 ? std::string() : Fmt(", t=%g", t)),
                        MakePolicy(spec + Fmt(",best=%d,t=%g,threads=%d", opt.best, t, bestThreads)), &n});
       }
@@ -361,7 +363,7 @@ class Evaluator {
       const auto& [tasks, robots, label] = key;
       for (size_t i = 0; i < r.records.size(); ++i) {
         const sim::Outcome& o = r.records[i].outcome;
-        out += Fmt("%d,%d,%s,%zu,%.6f,%d,%.4f,%.4f,%d,%.4f\n", tasks, robots, label.c_str(), i, o.cost, o.completed,
+        out += Fmt("%d,%d,\"%s\",%zu,%.6f,%d,%.4f,%.4f,%d,%.4f\n", tasks, robots, label.c_str(), i, o.cost, o.completed,
                    100.0 * o.completed / o.tasks, o.distanceKm, o.decisions, r.records[i].wallMs);
       }
     }

@@ -41,7 +41,8 @@ void RegisterTrain(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("train", "Train a CAM or AM policy (REINFORCE, greedy-rollout baseline)");
   cmd->add_option("--config,-c", opt->config, "config file (key=value lines; see docs/training.md)");
   cmd->add_option("--set", opt->set,
-                  "override a config key: --set epochs=5 (repeatable; with --resume only learning_rate, epochs, threads)");
+                  "override a config key: --set epochs=5 (repeatable; with --resume only learning_rate, epochs, threads, "
+                  "imitate, imitate_fly)");
   cmd->add_option("--out,-o", opt->out, "run directory for a new run");
   cmd->add_option("--resume", opt->resume, "continue the run in this directory");
   cmd->callback([opt]() {

@@ -286,7 +286,8 @@ void TrainingPanel::Draw() {
     ComboWithTooltip("imitate", &m_imitate, "no (REINFORCE)\0slack\0edf\0nearest\0",
                      "no: REINFORCE with the greedy-rollout baseline (the paper)\n"
                      "a classical policy: learn its choices at the states the network\n"
-                     "reaches (DAgger); resume with imitate= cleared for REINFORCE");
+                     "reaches (DAgger); then, from the command line,\n"
+                     "mrta train --resume DIR --set imitate= for REINFORCE");
     if (ImGui::Button("Paper settings")) {
       m_model = 0, m_context = 0, m_actions = 0, m_dynamic = 0, m_imitate = 0, m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
       m_batch = 100, m_instances = 10000, m_validation = 1000, m_baselineInstances = 1000, m_lr = 1e-4f, m_epochs = 100;

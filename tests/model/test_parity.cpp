@@ -111,7 +111,7 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   spec.count = 3;
   spec.fleet.robots = v.robots;
   double worst = 0.0, peak = 0.0;
-  int decisions = 0, nearTies = 0;
+  int decisions = 0, nearTies = 0, flags = 0;
   for (const sim::Scenario& s : sim::Generate(spec)) {
     auto problem = std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
     sim::Mission m(problem);
@@ -132,10 +132,11 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
                         .clone()
                         .to(torch::kBool);
       if (config.dynamic == infer::DynamicKind::kRivals) {
-        // Recomputed here, not taken from the Eigen encoding: the rollout records these.
+        // Recomputed here from the mission (the rollout records the Eigen encoding's).
         std::vector<float> rivals(problem->NumNodes());
         infer::RivalFeatures(m, allowed, rivals.data());
         db.rivals = torch::from_blob(rivals.data(), {1, 1, problem->NumNodes()}, torch::kFloat32).clone();
+        for (float x : rivals) flags += x != 0.0f;
       }
       const torch::Tensor lt = torchNet->LogProbs(pre, db).view({-1});
       const float* tp = lt.data_ptr<float>();
@@ -174,6 +175,9 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   std::printf("max |logp difference| %.3g, mean probability of the chosen node %.3f, %d decisions, %d near-ties\n",
               worst, peak / decisions, decisions, nearTies);
   EXPECT_LT(nearTies, decisions / 20);
+  if (v.dynamic == infer::DynamicKind::kRivals) {
+    EXPECT_GT(flags, decisions);  // the rival flags were in play
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Model, Parity,

@@ -239,6 +239,8 @@ TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
   riv.model.dynamic = infer::DynamicKind::kRivals;
   riv.init = slackDir + "/policy-last.bin";
   const infer::WeightFile rw = Trainer(riv, Dir("init_rivals")).CurrentWeights();
+  const std::vector<float>& trained = slackW.tensors.at("dec.dyn_logit.weight").data;
+  ASSERT_TRUE(std::any_of(trained.begin(), trained.end(), [](float x) { return x != 0.0f; }));  // something to copy
   for (const char* name : {"dec.dyn_glimpse.weight", "dec.dyn_logit.weight"}) {
     const infer::Tensor& to = rw.tensors.at(name);
     const infer::Tensor& from2 = slackW.tensors.at(name);

@@ -4,6 +4,7 @@
 #include "mrta/infer/network.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -450,9 +451,18 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   if (rivals) {
     e.rival.assign(static_cast<size_t>(stride), 0.0f);
     RivalFeatures(mission, mask, e.rival.data());
+  } else {
+    e.rival.clear();  // Rivals() is nullptr for this network
   }
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
-  using DynCoeffs = Eigen::Matrix<float, Eigen::Dynamic, 1, 0, kMaxDynamicFeatures, 1>;
+  // The coefficients c = W^T x of a D x F map W, one dot product per feature.
+  using DynCoeffs = std::array<float, kMaxDynamicFeatures>;
+  const int features = DynamicFeatureCount(c.dynamic);
+  auto coefficients = [&](const Mat& w, Eigen::Index row0, Eigen::Index rows, const Vec& x, Eigen::Index x0, float scale) {
+    DynCoeffs cf{};
+    for (int i = 0; i < features; ++i) cf[i] = scale * w.col(i).segment(row0, rows).dot(x.segment(x0, rows));
+    return cf;
+  };
   auto addDynamic = [&](const DynCoeffs& cf, Eigen::Map<Eigen::ArrayXf>& row) {
     row += cf[0] * Eigen::Map<const Eigen::ArrayXf>(e.distance.data(), stride) +
            cf[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
@@ -476,7 +486,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     Eigen::Map<Eigen::ArrayXf> a(row, stride);
     if (dynamic) {
       // Keys K_j + A [distance_j, slack_j(, rival_j)]: q_h . A_h [...] / sqrt(dk) more.
-      const DynCoeffs cq = glimpseNorm * (m.dynGlimpse.middleRows(hd * dk, dk).transpose() * q.segment(hd * dk, dk));
+      const DynCoeffs cq = coefficients(m.dynGlimpse, hd * dk, dk, q, hd * dk, glimpseNorm);
       addDynamic(cq, a);
     }
     a -= a.maxCoeff();
@@ -528,7 +538,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
                 e.logits.data());
   Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), stride);
   if (dynamic) {
-    const DynCoeffs cg = (m.dynLogit.transpose() * e.glimpse) / std::sqrt(static_cast<float>(d));
+    const DynCoeffs cg = coefficients(m.dynLogit, 0, d, e.glimpse, 0, 1.0f / std::sqrt(static_cast<float>(d)));
     addDynamic(cg, u);
   }
   Tanh(e.logits.data(), stride);

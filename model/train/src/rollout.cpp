@@ -95,7 +95,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           }
         }
         if (labeller && recorded) {
-          int best = label;
+          int best = actions.Nodes()[0];  // greedy's choice: the most probable, ties to the lower index
           for (int j : actions.Nodes()) best = logp[j] > logp[best] ? j : best;
           ++myTaught;
           myAgreed += best == label;
@@ -148,7 +148,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
     std::copy(r.robots.begin(), r.robots.end(), out.robots.begin() + base * out.robotsWidth);
     std::copy(r.others.begin(), r.others.end(), out.otherFeatures.begin() + base * out.others * infer::kOtherFeatures);
     std::copy(r.feasible.begin(), r.feasible.end(), out.feasible.begin() + base * n);
-    std::copy(r.rivals.begin(), r.rivals.end(), out.rivals.begin() + base * n);
+    if (rivals) std::copy(r.rivals.begin(), r.rivals.end(), out.rivals.begin() + base * n);
     for (size_t t = steps; t < static_cast<size_t>(out.steps); ++t) out.feasible[(base + t) * n] = 1;  // padding: depot
   }
   return out;

@@ -47,7 +47,8 @@ std::string TrainConfig::ToText() const {
     << "\nbaseline_p_value=" << baselinePValue << "\nwarmup=" << (warmup ? 1 : 0) << "\nwarmup_beta=" << warmupBeta
     << "\nvalidation_instances=" << validationInstances << "\nseed=" << seed << "\nthreads=" << threads << "\n";
   if (!init.empty()) o << "init=" << init << "\n";
-  if (!imitate.empty()) o << "imitate=" << imitate << "\nimitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
+  if (!imitate.empty()) o << "imitate=" << imitate << "\n";
+  if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
   return o.str();
 }
 
