@@ -15,6 +15,25 @@ bool ReachableInTime(const Mission& m, int node) {
   return arrival < p.DeadlineH(node);
 }
 
+bool AnotherRobotSooner(const Mission& m, int node, double mine) {
+  const Problem& p = m.problem();
+  const Fleet& fleet = p.scenario().fleet;
+  const int me = m.Robot();
+  const double deadline = p.DeadlineH(node), home = p.HomeKm(node);
+  for (int r = 0; r < m.NumRobots(); ++r) {
+    if (r == me) continue;
+    const RobotState& o = m.robot(r);
+    const bool atDepot = o.node == 0;
+    if (!atDepot && o.load < 1) continue;
+    const double there = p.Dist(o.node, node);
+    const double range = atDepot ? fleet.rangeKm : o.rangeKm;
+    if (range < there + home) continue;
+    const double theirs = o.arrivalH + there / fleet.speedKmh;
+    if (theirs < mine && theirs < deadline) return true;
+  }
+  return false;
+}
+
 namespace {
 
 /// Picks the feasible task minimising `score` among those reachable in time; else the
@@ -101,26 +120,8 @@ class Slack final : public Policy {
   std::string Name() const override { return "slack"; }
   int Choose(const Mission& m, Rng&) override {
     const Problem& p = m.problem();
-    const Fleet& fleet = p.scenario().fleet;
-    const int me = m.Robot();
     return ChooseByScore(m, [&](int k, double travelH) {
-      double s = p.DeadlineH(k) + m_alpha * travelH;
-      const double mine = m.NowH() + travelH;
-      for (int r = 0; r < m.NumRobots(); ++r) {
-        if (r == me) continue;
-        const RobotState& o = m.robot(r);
-        const bool atDepot = o.node == 0;
-        if (!atDepot && o.load < 1) continue;
-        const double there = p.Dist(o.node, k);
-        const double range = atDepot ? fleet.rangeKm : o.rangeKm;
-        if (range < there + p.HomeKm(k)) continue;
-        const double theirs = o.arrivalH + there / fleet.speedKmh;
-        if (theirs < mine && theirs < p.DeadlineH(k)) {
-          s += m_penaltyH;
-          break;
-        }
-      }
-      return s;
+      return p.DeadlineH(k) + m_alpha * travelH + (AnotherRobotSooner(m, k, m.NowH() + travelH) ? m_penaltyH : 0.0);
     });
   }
   std::unique_ptr<Policy> Clone() const override { return std::make_unique<Slack>(*this); }

@@ -109,39 +109,11 @@ void DynamicFeatures(const float* f, int nodes, int current, float timeFeature, 
 
 void RivalFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
   const sim::Problem& p = m.problem();
-  const sim::Fleet& fleet = p.scenario().fleet;
-  const int me = m.Robot(), nodes = p.NumNodes();
-  const double speed = fleet.speedKmh;
-  // The robots that could take a task over: their node, arrival and range for it.
-  struct Rival {
-    int node;
-    double arrivalH, rangeKm;
-  };
-  thread_local std::vector<Rival> list;  // no allocation per decision once warmed up
-  list.clear();
-  for (int r = 0; r < m.NumRobots(); ++r) {
-    if (r == me) continue;
-    const sim::RobotState& o = m.robot(r);
-    const bool atDepot = o.node == 0;
-    if (!atDepot && o.load < 1) continue;
-    list.push_back({o.node, o.arrivalH, atDepot ? fleet.rangeKm : o.rangeKm});
-  }
-  const int here = m.robot(me).node;
+  const int here = m.robot(m.Robot()).node;
+  const double speed = p.scenario().fleet.speedKmh;
   out[0] = 0.0f;
-  for (int j = 1; j < nodes; ++j) {
-    out[j] = 0.0f;
-    if (!mask[j]) continue;
-    const double deadline = p.DeadlineH(j), home = p.HomeKm(j);
-    const double mine = m.NowH() + p.Dist(here, j) / speed;
-    for (const Rival& o : list) {
-      const double there = p.Dist(o.node, j);
-      if (o.rangeKm < there + home) continue;
-      const double theirs = o.arrivalH + there / speed;
-      if (theirs < mine && theirs < deadline) {
-        out[j] = 1.0f;
-        break;
-      }
-    }
+  for (int j = 1; j < p.NumNodes(); ++j) {
+    out[j] = mask[j] && sim::AnotherRobotSooner(m, j, m.NowH() + p.Dist(here, j) / speed) ? 1.0f : 0.0f;
   }
 }
 

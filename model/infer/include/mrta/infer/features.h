@@ -55,11 +55,9 @@ constexpr float kTravelPerLength = 0.1f;
 void DynamicFeatures(const float* nodeFeatures, int nodes, int current, float timeFeature, float* distance,
                      float* slack);
 
-/// The rival flag of `rivals` decoders: for every node j with mask[j], 1 if another robot
-/// would reach task j sooner than the deciding robot and before j's deadline, else 0
-/// (the depot and unmasked nodes: 0). "Another robot" is one at the depot, or with payload
-/// left, whose range covers flying to j and home after its current leg: the test of the
-/// `slack` policy's penalty. O(N R) per decision; `out` has NumNodes() entries.
+/// The rival flag of `rivals` decoders: for every node j with mask[j], 1 if
+/// sim::AnotherRobotSooner (the `slack` policy's penalty test), else 0 (the depot and
+/// unmasked nodes: 0). O(N R) per decision; `out` has NumNodes() entries.
 void RivalFeatures(const sim::Mission& mission, const uint8_t* mask, float* out);
 
 /// The nodes the policy may choose at the current decision (config.actions): for
