@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 
 #include "mrta/infer/features.h"
@@ -414,58 +415,61 @@ TEST(Imitation, TheTeacherFliesAndLabelsOrOnlyLabels) {
                        infer::DynamicKind::kRivals);
   const auto problems = Problems(3, 4);
   const std::unique_ptr<sim::Policy> slack = sim::MakeClassicalPolicy("slack");
-  const train::RolloutBatch bc = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
-                                                train::Teacher{slack.get(), true});
-  const int t = bc.steps;
+  // Replays every mission: at each decision with a choice, the recorded label must be
+  // slack's choice there, and `next(i, s, choice)` is the node flown at recorded decision
+  // s (a forced decision flies its only node). The missions' costs go to `costs`.
   int64_t labelled = 0;
-  for (int i = 0; i < bc.missions; ++i) {
-    // Slack's own mission: the same cost, and its choice at every recorded decision.
-    sim::Mission m(problems[i]);
-    sim::Rng rng(1);
-    infer::ActionSet a;
-    int s = 0;
-    while (!m.Done()) {
-      const int choice = slack->Choose(m, rng);
-      a.Compute(m, infer::ActionKind::kTimely);
-      if (a.size() > 1) {
-        ASSERT_EQ(bc.actions[static_cast<size_t>(i) * t + s++], choice) << "mission " << i;
+  auto replay = [&](const train::RolloutBatch& labels, const std::function<int(int, int, int)>& next,
+                    std::vector<double>* costs) {
+    for (int i = 0; i < labels.missions; ++i) {
+      sim::Mission m(problems[i]);
+      sim::Rng rng(1);
+      infer::ActionSet a;
+      int s = 0;
+      while (!m.Done()) {
+        a.Compute(m, infer::ActionKind::kTimely);
+        const int choice = slack->Choose(m, rng);
+        if (a.size() < 2) {
+          m.Step(a.Nodes()[0]);
+          continue;
+        }
+        const size_t row = static_cast<size_t>(i) * labels.steps + s;
+        ASSERT_EQ(labels.valid[row], 1) << "mission " << i;
+        ASSERT_EQ(labels.actions[row], choice) << "mission " << i;
+        m.Step(next(i, s++, choice));
         ++labelled;
       }
-      m.Step(choice);
+      costs->push_back(m.Result().cost);
     }
-    EXPECT_EQ(bc.cost[i], m.Result().cost);
-    EXPECT_EQ(bc.valid[static_cast<size_t>(i) * t + s - 1], 1);
-  }
+  };
+
+  // Behaviour cloning: slack's own missions (the same costs), labelled with its choices.
+  const train::RolloutBatch bc = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
+                                                train::Teacher{slack.get(), true});
+  std::vector<double> slackCosts;
+  replay(bc, [](int, int, int choice) { return choice; }, &slackCosts);
+  if (HasFatalFailure()) return;
+  EXPECT_EQ(bc.cost, slackCosts);
   EXPECT_EQ(bc.taught, labelled);
   EXPECT_GT(bc.taught, 50);
   EXPECT_LT(bc.agreed, bc.taught);  // random weights do not already agree everywhere
 
+  // DAgger: the network's sampled missions, labelled with slack's choices at its states.
   const train::RolloutBatch dagger = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
                                                     train::Teacher{slack.get(), false});
   const train::RolloutBatch own = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true);
   EXPECT_EQ(dagger.cost, own.cost);  // the network flew, sampling as without a teacher
   EXPECT_NE(dagger.cost, bc.cost);
   EXPECT_GT(dagger.taught, 50);
-  // Replay the network's missions: at every recorded decision the label is slack's choice.
   int differ = 0;
-  for (int i = 0; i < own.missions; ++i) {
-    sim::Mission m(problems[i]);
-    sim::Rng rng(1);
-    infer::ActionSet a;
-    int s = 0;
-    while (!m.Done()) {
-      a.Compute(m, infer::ActionKind::kTimely);
-      if (a.size() < 2) {
-        m.Step(a.Nodes()[0]);
-        continue;
-      }
-      const size_t row = static_cast<size_t>(i) * own.steps + s;
-      ASSERT_EQ(dagger.actions[static_cast<size_t>(i) * dagger.steps + s], slack->Choose(m, rng)) << "mission " << i;
-      differ += dagger.actions[static_cast<size_t>(i) * dagger.steps + s] != own.actions[row];
-      m.Step(static_cast<int>(own.actions[row]));
-      ++s;
-    }
-  }
+  std::vector<double> ownCosts;
+  replay(dagger, [&](int i, int s, int choice) {
+    const int flown = static_cast<int>(own.actions[static_cast<size_t>(i) * own.steps + s]);
+    differ += flown != choice;
+    return flown;
+  }, &ownCosts);
+  if (HasFatalFailure()) return;
+  EXPECT_EQ(ownCosts, own.cost);
   EXPECT_GT(differ, 10);  // the network did not fly slack's choices
 }
 

@@ -199,14 +199,20 @@ TEST(Trainer, ConfigErrorsAndExistingRuns) {
   EXPECT_THROW(Trainer::Resume(Dir("missing")), std::exception);
 }
 
+/// Trains `c` to the end in a fresh Dir(name); returns the path of its policy-last.bin.
+std::string TrainedPolicy(const TrainConfig& c, const std::string& name) {
+  const std::string dir = Dir(name);
+  Trainer(c, dir).Run(nullptr);
+  return dir + "/policy-last.bin";
+}
+
 TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
   const TrainConfig rules = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
-  const std::string first = Dir("init_from");
-  { Trainer t(rules, first); t.Run(nullptr); }
-  const infer::WeightFile from = infer::WeightFile::Read(first + "/policy-last.bin");
+  const std::string first = TrainedPolicy(rules, "init_from");
+  const infer::WeightFile from = infer::WeightFile::Read(first);
   TrainConfig c = rules;
   c.model.actions = infer::ActionKind::kTimely;
-  c.init = first + "/policy-last.bin";
+  c.init = first;
   c.seed = 99;  // the random initialisation it replaces would differ
   TrainConfig back;
   ASSERT_EQ(back.Apply(c.ToText()), "");
@@ -232,12 +238,11 @@ TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
   }
 
   // slack -> rivals: the two columns of each map kept, the rival column at zero; never back.
-  const std::string slackDir = Dir("init_slack");
-  { Trainer t(dyn, slackDir); t.Run(nullptr); }
-  const infer::WeightFile slackW = infer::WeightFile::Read(slackDir + "/policy-last.bin");
+  const std::string slackFile = TrainedPolicy(dyn, "init_slack");
+  const infer::WeightFile slackW = infer::WeightFile::Read(slackFile);
   TrainConfig riv = dyn;
   riv.model.dynamic = infer::DynamicKind::kRivals;
-  riv.init = slackDir + "/policy-last.bin";
+  riv.init = slackFile;
   const infer::WeightFile rw = Trainer(riv, Dir("init_rivals")).CurrentWeights();
   const std::vector<float>& trained = slackW.tensors.at("dec.dyn_logit.weight").data;
   ASSERT_TRUE(std::any_of(trained.begin(), trained.end(), [](float x) { return x != 0.0f; }));  // something to copy
@@ -257,7 +262,7 @@ TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
   fewer.init = rivalsFile;
   EXPECT_THROW(Trainer(fewer, Dir("init_lose")), std::invalid_argument);
   fewer.model.dynamic = infer::DynamicKind::kNone;
-  fewer.init = slackDir + "/policy-last.bin";
+  fewer.init = slackFile;
   EXPECT_THROW(Trainer(fewer, Dir("init_lose")), std::invalid_argument);
 
   TrainConfig other = c;

@@ -303,6 +303,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   std::vector<double> base(b, std::numeric_limits<double>::quiet_NaN());
   const bool warm = cfg.warmup && epoch == 0;
   if (imitating) {
+    // none: the loss is the labels' likelihood
   } else if (warm) {
     const double mean = Mean(r.cost);
     ema = emaReady ? cfg.warmupBeta * ema + (1 - cfg.warmupBeta) * mean : mean;
