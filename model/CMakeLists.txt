@@ -33,11 +33,21 @@ endif()
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
   find_package(Boost 1.70 REQUIRED)  # header-only: Boost.Math's Student t distribution
-  add_library(mrta_train train/src/nets.cpp train/src/trainer.cpp train/src/rollout.cpp)
+  find_package(OpenMP REQUIRED)
+  add_library(mrta_train train/src/nets.cpp train/src/bmm.cpp train/src/trainer.cpp train/src/rollout.cpp)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)
   target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE ${TORCH_LIBRARIES} Boost::headers)
   # LibTorch's headers warn a lot under -Wextra; they are not ours.
   target_compile_options(mrta_train PRIVATE -Wno-unused-parameter)
+  # The batched products (bmm.cpp): at::parallel_for is inlined from LibTorch's headers
+  # and needs OpenMP (LibTorch's own backend) to run on more than one thread; Eigen's
+  # kernels there are serial and, like mrta_infer's, vectorised for this machine.
+  target_link_libraries(mrta_train PRIVATE ${OpenMP_CXX_LIBRARIES} Eigen3::Eigen)
+  set(bmm_options ${OpenMP_CXX_FLAGS})
+  if(MRTA_NATIVE_ARCH)
+    list(APPEND bmm_options -march=native -Wno-maybe-uninitialized)
+  endif()
+  set_source_files_properties(train/src/bmm.cpp PROPERTIES COMPILE_OPTIONS "${bmm_options}")
 endif()

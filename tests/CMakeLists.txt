@@ -58,6 +58,9 @@ if(MRTA_WITH_TORCH)
   target_include_directories(test_parity PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
   target_compile_options(test_parity PRIVATE -Wno-unused-parameter)
   mrta_add_test(test_trainer SOURCES model/test_trainer.cpp LABELS unit LIBS mrta::infer mrta::train)
+  mrta_add_test(test_nets SOURCES model/test_nets.cpp LABELS unit LIBS mrta::train ${TORCH_LIBRARIES})
+  target_include_directories(test_nets PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
+  target_compile_options(test_nets PRIVATE -Wno-unused-parameter)
 endif()
 
 # The studio: its model (document, planner, settings) in GoogleTest, and the app itself

@@ -1,5 +1,7 @@
 #include "nets.h"
 
+#include "bmm.h"
+
 #include "mrta/infer/features.h"
 
 #include "mrta/train/init.h"
@@ -37,8 +39,8 @@ torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& h) {
   // [B, H, n, n] scores: one pass less over the largest tensor, forward and backward.
   const torch::Tensor wqScaled = wq->weight * (1.0 / std::sqrt(static_cast<double>(dk)));
   const torch::Tensor q = split(torch::nn::functional::linear(h, wqScaled)), k = split(wk(h)), v = split(wv(h));
-  const torch::Tensor att = torch::softmax(torch::matmul(q, k.transpose(-2, -1)), -1);
-  const torch::Tensor mha = wo(torch::matmul(att, v).transpose(1, 2).reshape({b, n, d}));
+  const torch::Tensor att = torch::softmax(BatchedMatmul(q, k.transpose(-2, -1)), -1);
+  const torch::Tensor mha = wo(BatchedMatmul(att, v).transpose(1, 2).reshape({b, n, d}));
   const torch::Tensor x = bn1((h + mha).view({-1, d})).view({b, n, d});
   const torch::Tensor ff = ff2(torch::relu(ff1(x)));
   return bn2((x + ff).view({-1, d})).view({b, n, d});
@@ -156,7 +158,7 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
       (q / std::sqrt(static_cast<double>(dk))).view({b, t, heads, dk}).permute({0, 2, 1, 3});  // [B, H, T, dk]
   const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});        // [B, H, dk, N+1]
   const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});      // [B, H, N+1, dk]
-  torch::Tensor compat = torch::matmul(qh, kh);                                               // [B, H, T, N+1]
+  torch::Tensor compat = BatchedMatmul(qh, kh);                                               // [B, H, T, N+1]
   // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures and RivalFeatures
   // (inputs: no gradient).
   std::vector<torch::Tensor> dyn;
@@ -184,10 +186,10 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   }
   compat.add_(maskAdd);
   const torch::Tensor att = torch::softmax(compat, -1);
-  const torch::Tensor glimpse = out(torch::matmul(att, vh).permute({0, 2, 1, 3}).reshape({b, t, dim}));
+  const torch::Tensor glimpse = out(BatchedMatmul(att, vh).permute({0, 2, 1, 3}).reshape({b, t, dim}));
 
   // Logits: C tanh(g . K_logit / sqrt(D)), infeasible -inf, log-softmax.
-  torch::Tensor logits = torch::matmul(glimpse, pre.logitKeys.transpose(1, 2));
+  torch::Tensor logits = BatchedMatmul(glimpse, pre.logitKeys.transpose(1, 2));
   if (dynamic) {
     const torch::Tensor cg = torch::matmul(glimpse, dynLogit->weight);  // [B, T, F]
     for (size_t i = 0; i < dyn.size(); ++i) {
@@ -240,6 +242,16 @@ void KoolInit(torch::nn::Module& module) {
   for (auto& p : module.parameters()) {
     const double stdv = 1.0 / std::sqrt(static_cast<double>(p.size(-1)));
     p.uniform_(-stdv, stdv);
+  }
+  // Except batch normalisation: Kool's Normalization keeps PyTorch's affine defaults
+  // (its own uniform init is commented out). Gains of +-1/sqrt(128), half of them
+  // negative, shrink every AM layer's output to about a twentieth and leave the node
+  // embeddings nearly alike; a trained AM kept gains of that size.
+  for (const auto& m : module.modules()) {
+    if (auto* bn = m->as<torch::nn::BatchNorm1dImpl>()) {
+      bn->weight.fill_(1.0);
+      bn->bias.zero_();
+    }
   }
 }
 

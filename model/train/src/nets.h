@@ -71,7 +71,8 @@ class PolicyNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(PolicyNet);
 
-/// Kool's initialisation: every parameter uniform in +-1/sqrt(last dimension).
+/// Kool's initialisation: every parameter uniform in +-1/sqrt(last dimension), batch
+/// normalisation at gain 1 and shift 0 (PyTorch's defaults, which Kool's code keeps).
 void KoolInit(torch::nn::Module& module);
 
 /// The CAM encoder literally as the paper writes it (W_f applied to each of the k + 1
