@@ -1,6 +1,6 @@
-// LibTorch building blocks of the networks: the batched products of the attention layers
-// against torch::matmul (values and gradients, for every layout the networks pass them),
-// and Kool's initialisation.
+// LibTorch building blocks of the networks: the batched products and the fused attention
+// against torch::matmul and softmax (values and gradients, for every layout the networks
+// pass them), and Kool's initialisation.
 #include <gtest/gtest.h>
 
 #include <torch/torch.h>
@@ -88,6 +88,25 @@ TEST(BatchedMatmul, OtherShapesFallBackToTorchMatmul) {
   const torch::Tensor ad = torch::randn({2, 3, 4}, torch::kFloat64), bd = torch::randn({2, 4, 5}, torch::kFloat64);
   EXPECT_TRUE(torch::allclose(BatchedMatmul(ad, bd), torch::matmul(ad, bd)));
   EXPECT_THROW(BatchedMatmul(torch::randn({2, 3, 4}), torch::randn({2, 5, 4})), c10::Error);
+}
+
+TEST(Attention, FusedEqualsSoftmaxOfProductsInValueAndGradient) {
+  torch::manual_seed(9);
+  const int64_t b = 3, n = 13, heads = 4, dk = 5;
+  // As the AM encoder passes them: heads split from [B, n, H dk] projections.
+  const torch::Tensor q0 = torch::randn({b, n, heads * dk}).mul_(2).requires_grad_(true);
+  const torch::Tensor k0 = torch::randn({b, n, heads * dk}).requires_grad_(true);
+  const torch::Tensor v0 = torch::randn({b, n, heads * dk}).requires_grad_(true);
+  auto split = [&](const torch::Tensor& x) { return x.view({b, n, heads, dk}).transpose(1, 2); };
+  const torch::Tensor q = split(q0), k = split(k0), v = split(v0);
+  const torch::Tensor want = torch::matmul(torch::softmax(torch::matmul(q, k.transpose(-2, -1)), -1), v);
+  const torch::Tensor got = train::Attention(q, k, v);
+  ASSERT_EQ(got.sizes(), want.sizes());
+  EXPECT_LT(RelativeError(got, want), 1e-5);
+  const torch::Tensor weights = torch::randn(want.sizes());
+  const auto wantGrad = torch::autograd::grad({(want * weights).sum()}, {q0, k0, v0});
+  const auto gotGrad = torch::autograd::grad({(got * weights).sum()}, {q0, k0, v0});
+  for (int i = 0; i < 3; ++i) EXPECT_LT(RelativeError(gotGrad[i], wantGrad[i]), 1e-5) << "input " << i;
 }
 
 TEST(KoolInit, UniformWeightsButBatchNormAtPyTorchDefaults) {

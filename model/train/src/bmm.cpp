@@ -121,7 +121,74 @@ struct BatchedMatmulFunction : torch::autograd::Function<BatchedMatmulFunction> 
   }
 };
 
+/// softmax(q k^T) v per (instance, head), q, k, v [B, H, n, dk]; q carries the 1/sqrt(dk).
+/// Each head's n x n scores stay in the cache: the forward writes only the probabilities
+/// (kept for the backward), the backward reads them once. Unfused, the scores, the
+/// probabilities and their gradients each make a pass through memory (about 130 MB a
+/// layer for an AM batch).
+struct AttentionFunction : torch::autograd::Function<AttentionFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& q, const torch::Tensor& k,
+                               const torch::Tensor& v) {
+    const torch::Tensor qc = q.contiguous(), kc = k.contiguous(), vc = v.contiguous();
+    const int64_t heads = qc.size(0) * qc.size(1), n = qc.size(2), dk = qc.size(3), dv = vc.size(3);
+    torch::Tensor p = torch::empty({qc.size(0), qc.size(1), n, n}, qc.options());
+    torch::Tensor out = torch::empty({qc.size(0), qc.size(1), n, dv}, qc.options());
+    const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>();
+    float *pp = p.data_ptr<float>(), *po = out.data_ptr<float>();
+    at::parallel_for(0, heads, 1, [&](int64_t begin, int64_t end) {
+      for (int64_t i = begin; i < end; ++i) {
+        const Eigen::Map<const RowMat> mq(pq + i * n * dk, n, dk), mk(pk + i * n * dk, n, dk), mv(pv + i * n * dv, n, dv);
+        Eigen::Map<RowMat> mp(pp + i * n * n, n, n);
+        mp.noalias() = mq * mk.transpose();
+        for (int64_t r = 0; r < n; ++r) {
+          auto row = mp.row(r).array();
+          row = (row - row.maxCoeff()).exp();
+          row /= row.sum();
+        }
+        Eigen::Map<RowMat>(po + i * n * dv, n, dv).noalias() = mp * mv;
+      }
+    });
+    ctx->save_for_backward({qc, kc, vc, p});
+    return out;
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &qc = saved[0], &kc = saved[1], &vc = saved[2], &p = saved[3];
+    const torch::Tensor g = grads[0].contiguous();
+    const int64_t heads = qc.size(0) * qc.size(1), n = qc.size(2), dk = qc.size(3), dv = vc.size(3);
+    torch::Tensor gq = torch::empty_like(qc), gk = torch::empty_like(kc), gv = torch::empty_like(vc);
+    const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>();
+    const float *pp = p.data_ptr<float>(), *pg = g.data_ptr<float>();
+    float *gqp = gq.data_ptr<float>(), *gkp = gk.data_ptr<float>(), *gvp = gv.data_ptr<float>();
+    at::parallel_for(0, heads, 1, [&](int64_t begin, int64_t end) {
+      RowMat gs(n, n);  // per thread: the scores' gradient of one head
+      for (int64_t i = begin; i < end; ++i) {
+        const Eigen::Map<const RowMat> mq(pq + i * n * dk, n, dk), mk(pk + i * n * dk, n, dk), mv(pv + i * n * dv, n, dv);
+        const Eigen::Map<const RowMat> mp(pp + i * n * n, n, n), mg(pg + i * n * dv, n, dv);
+        Eigen::Map<RowMat>(gvp + i * n * dv, n, dv).noalias() = mp.transpose() * mg;
+        gs.noalias() = mg * mv.transpose();  // d/dp
+        for (int64_t r = 0; r < n; ++r) {
+          const float dot = gs.row(r).dot(mp.row(r));
+          gs.row(r).array() = mp.row(r).array() * (gs.row(r).array() - dot);
+        }
+        Eigen::Map<RowMat>(gqp + i * n * dk, n, dk).noalias() = gs * mk;
+        Eigen::Map<RowMat>(gkp + i * n * dk, n, dk).noalias() = gs.transpose() * mq;
+      }
+    });
+    return {gq, gk, gv};
+  }
+};
+
 }  // namespace
+
+torch::Tensor Attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v) {
+  const bool supported = q.dim() == 4 && k.dim() == 4 && v.dim() == 4 && q.sizes() == k.sizes() &&
+                         v.sizes().slice(0, 3) == q.sizes().slice(0, 3) && q.scalar_type() == torch::kFloat32 &&
+                         k.scalar_type() == torch::kFloat32 && v.scalar_type() == torch::kFloat32 && q.device().is_cpu();
+  if (!supported) return torch::matmul(torch::softmax(torch::matmul(q, k.transpose(-2, -1)), -1), v);
+  return AttentionFunction::apply(q, k, v);
+}
 
 torch::Tensor BatchedMatmul(const torch::Tensor& a, const torch::Tensor& b) {
   const bool supported = a.dim() >= 3 && a.dim() == b.dim() && a.scalar_type() == torch::kFloat32 &&

@@ -39,8 +39,7 @@ torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& h) {
   // [B, H, n, n] scores: one pass less over the largest tensor, forward and backward.
   const torch::Tensor wqScaled = wq->weight * (1.0 / std::sqrt(static_cast<double>(dk)));
   const torch::Tensor q = split(torch::nn::functional::linear(h, wqScaled)), k = split(wk(h)), v = split(wv(h));
-  const torch::Tensor att = torch::softmax(BatchedMatmul(q, k.transpose(-2, -1)), -1);
-  const torch::Tensor mha = wo(BatchedMatmul(att, v).transpose(1, 2).reshape({b, n, d}));
+  const torch::Tensor mha = wo(Attention(q, k, v).transpose(1, 2).reshape({b, n, d}));
   const torch::Tensor x = bn1((h + mha).view({-1, d})).view({b, n, d});
   const torch::Tensor ff = ff2(torch::relu(ff1(x)));
   return bn2((x + ff).view({-1, d})).view({b, n, d});
