@@ -65,6 +65,8 @@ bool TrainingHistory::Add(const std::string& line) {
     gradClipped.x.push_back(step), gradClipped.y.push_back(num("grad_norm_clipped"));
     rate.x.push_back(step), rate.y.push_back(num("instances_per_s"));
     entropy.x.push_back(step), entropy.y.push_back(num("entropy"));
+    const double accuracy = num("imitation_accuracy");
+    if (std::isfinite(accuracy)) imitation.x.push_back(step), imitation.y.push_back(accuracy);
     lastEpoch = static_cast<int>(num("epoch", lastEpoch));
     lastStep = static_cast<int>(step);
     lastRate = num("instances_per_s", lastRate);
@@ -170,11 +172,19 @@ std::string TrainingPanel::ResumeDir(const std::string& dir) {
     return m_error = dir + "/checkpoint.bin: no checkpoint to resume";
   }
   m_runDirUsed = dir;
-  Launch([dir] {
-    auto trainer = train::Trainer::Resume(dir);
+  const std::string overrides = ResumeOverrides(m_resumeAs);
+  Launch([dir, overrides] {
+    auto trainer = train::Trainer::Resume(dir, overrides);
     auto t = std::make_unique<train::TrainerThread>(std::move(trainer));
     return t;
   });
+  return "";
+}
+
+std::string TrainingPanel::ResumeOverrides(int choice) {
+  static const char* const kTeachers[] = {"slack", "edf", "nearest"};
+  if (choice == 1) return "imitate=\n";
+  if (choice >= 2 && choice <= 4) return std::string("imitate=") + kTeachers[choice - 2] + "\nimitate_fly=policy\n";
   return "";
 }
 
@@ -286,8 +296,7 @@ void TrainingPanel::Draw() {
     ComboWithTooltip("imitate", &m_imitate, "no (REINFORCE)\0slack\0edf\0nearest\0",
                      "no: REINFORCE with the greedy-rollout baseline (the paper)\n"
                      "a classical policy: learn its choices at the states the network\n"
-                     "reaches (DAgger); then, from the command line,\n"
-                     "mrta train --resume DIR --set imitate= for REINFORCE");
+                     "reaches (DAgger); then resume the run as REINFORCE");
     if (ImGui::Button("Paper settings")) {
       m_model = 0, m_context = 0, m_actions = 0, m_dynamic = 0, m_imitate = 0, m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
       m_batch = 100, m_instances = 10000, m_validation = 1000, m_baselineInstances = 1000, m_lr = 1e-4f, m_epochs = 100;
@@ -307,6 +316,12 @@ void TrainingPanel::Draw() {
   if (ImGui::Button("Start new run")) StartNew();
   ImGui::SameLine();
   if (ImGui::Button("Resume run dir")) ResumeDir(m_dir);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(150);
+  ComboWithTooltip("as", &m_resumeAs, "it was\0REINFORCE\0DAgger from slack\0DAgger from edf\0DAgger from nearest\0",
+                   "what the resumed run trains with from its next step:\n"
+                   "as it was, REINFORCE with the greedy-rollout baseline, or imitation\n"
+                   "of a classical policy at the network's states (DAgger)");
   ImGui::SameLine();
   if (ImGui::Button("Browse...")) m_browse = true;
   ImGui::EndDisabled();
@@ -352,6 +367,11 @@ void TrainingPanel::Draw() {
   LineChart("valc", "validation completion % (per epoch)", {&h.valCompletion}, ImVec2(w, ch), h.replacements, "step");
   LineChart("loss", "loss", {&h.loss}, ImVec2(w, ch), h.replacements, "step");
   LineChart("grad", "gradient norm (before and after clipping)", {&h.gradNorm, &h.gradClipped}, ImVec2(w, ch), {}, "step");
+  LineChart("entropy", "policy entropy (nats per decision)", {&h.entropy}, ImVec2(w, ch), h.replacements, "step");
+  if (!h.imitation.y.empty()) {
+    LineChart("imitation", "imitation accuracy (greedy choice = the teacher's label)", {&h.imitation}, ImVec2(w, ch), {},
+              "step");
+  }
   LineChart("rate", "instances per second", {&h.rate}, ImVec2(w, ch), {}, "step");
   ImGui::TextDisabled("Orange dashes: baseline replaced (one-sided paired t-test).");
 }

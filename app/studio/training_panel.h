@@ -30,6 +30,7 @@ struct TrainingHistory {
   Series gradClipped{"clipped", IM_COL32(240, 240, 120, 255), {}, {}};
   Series rate{"instances/s", IM_COL32(100, 220, 220, 255), {}, {}};
   Series entropy{"entropy", IM_COL32(230, 130, 160, 255), {}, {}};
+  Series imitation{"imitation accuracy", IM_COL32(250, 200, 90, 255), {}, {}};  ///< imitating steps only
   Series valCost{"validation cost", IM_COL32(255, 110, 110, 255), {}, {}};
   Series valCompletion{"validation completion %", IM_COL32(120, 230, 140, 255), {}, {}};
   std::vector<double> replacements;  ///< steps at which the baseline was replaced
@@ -61,6 +62,9 @@ class TrainingPanel {
   std::string StartNew();
   std::string ResumeDir(const std::string& dir);
   void Stop();
+  /// What "Resume run dir" changes (Trainer::Resume overrides), by the "resume as" choice:
+  /// 0 the run as it was, 1 REINFORCE, 2-4 DAgger from slack, edf, nearest.
+  static std::string ResumeOverrides(int choice);
   const TrainingHistory& history() const { return m_history; }
   /// Run directory text field.
   char* runDir() { return m_dir; }
@@ -75,6 +79,7 @@ class TrainingPanel {
   int m_model = 0, m_context = 0;  // cam/am, paper/pooled
   int m_actions = 0, m_dynamic = 0;  // rules/timely, none/slack/rivals (DynamicKind order)
   int m_imitate = 0;                 // no, slack, edf, nearest
+  int m_resumeAs = 0;                // ResumeOverrides' choice
   int m_tasks[2] = {50, 50}, m_robots[2] = {5, 5};
   int m_epochs = 20, m_batch = 50, m_instances = 2000, m_threads = 1, m_seed = 1234;
   int m_validation = 200, m_baselineInstances = 200;

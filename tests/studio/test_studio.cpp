@@ -210,6 +210,21 @@ TEST(TrainingHistory, ReadsTheTrainersMetricLines) {
   EXPECT_EQ(h.lastStep, 1);
   EXPECT_EQ(h.lastRate, 42);
   EXPECT_EQ(h.epochs, 1);
+  EXPECT_EQ(h.entropy.y[1], 3);
+  EXPECT_TRUE(h.imitation.y.empty());  // REINFORCE steps carry no accuracy
+  EXPECT_TRUE(h.Add(R"({"type":"step","epoch":1,"step":3,"cost":0.4,"entropy":2.5,"imitation_accuracy":0.8})"));
+  EXPECT_TRUE(h.Add(R"({"type":"step","epoch":1,"step":4,"cost":0.4,"entropy":2.5,"imitation_accuracy":null})"));
+  ASSERT_EQ(h.imitation.y.size(), 1u);
+  EXPECT_EQ(h.imitation.x[0], 3);
+  EXPECT_EQ(h.imitation.y[0], 0.8);
+}
+
+TEST(TrainingPanel, ResumeAsChangesOnlyWhatTheRunTrainsWith) {
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(0), "");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(1), "imitate=\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(2), "imitate=slack\nimitate_fly=policy\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(4), "imitate=nearest\nimitate_fly=policy\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(9), "");
 }
 
 TEST(Settings, RoundTripAndIgnoreBadValues) {
