@@ -1,11 +1,7 @@
 // Classical constructive policies. All but `random` choose among the feasible tasks the
 // robot reaches before their deadline, else the depot; at the depot, where the rules
 // forbid idling while a task is feasible, they fall back to all feasible tasks.
-#include <algorithm>
-#include <cmath>
-#include <cstdint>
 #include <limits>
-#include <vector>
 
 #include "mrta/sim/policy.h"
 
@@ -36,39 +32,6 @@ bool AnotherRobotSooner(const Mission& m, int node, double mine) {
     if (theirs < mine && theirs < deadline) return true;
   }
   return false;
-}
-
-void AnotherRobotSoonerAll(const Mission& m, const uint8_t* mask, uint8_t* out) {
-  const Problem& p = m.problem();
-  const Fleet& fleet = p.scenario().fleet;
-  const int n = p.NumNodes(), me = m.Robot();
-  const double *x = p.Xs(), *y = p.Ys(), *home = p.HomesKm();
-  const double speed = fleet.speedKmh, now = m.NowH();
-  // The deciding robot's arrival at each node, as RivalFeatures and Slack compute it.
-  thread_local std::vector<double> mine, deadline;
-  mine.resize(static_cast<size_t>(n));
-  deadline.resize(static_cast<size_t>(n));
-  const int here = m.robot(me).node;
-  for (int j = 0; j < n; ++j) {
-    mine[j] = now + p.Dist(here, j) / speed;
-    deadline[j] = j > 0 ? p.DeadlineH(j) : 0.0;
-  }
-  std::fill(out, out + n, uint8_t{0});
-  for (int r = 0; r < m.NumRobots(); ++r) {
-    if (r == me) continue;
-    const RobotState& o = m.robot(r);
-    const bool atDepot = o.node == 0;
-    if (!atDepot && o.load < 1) continue;
-    const double range = atDepot ? fleet.rangeKm : o.rangeKm;
-    const double ox = x[o.node], oy = y[o.node], arrival = o.arrivalH;
-    for (int j = 1; j < n; ++j) {  // AnotherRobotSooner's clauses, term for term
-      const double dx = ox - x[j], dy = oy - y[j];
-      const double there = std::sqrt(dx * dx + dy * dy);
-      const double theirs = arrival + there / speed;
-      out[j] |= static_cast<uint8_t>(!(range < there + home[j]) & (theirs < mine[j]) & (theirs < deadline[j]));
-    }
-  }
-  for (int j = 1; j < n; ++j) out[j] &= static_cast<uint8_t>(mask[j] != 0);
 }
 
 namespace {

@@ -104,39 +104,6 @@ TEST(Policies, AtTheDepotWithNothingReachableInTimeTheyStillFly) {
   }
 }
 
-TEST(Policies, RivalTestForEveryNodeEqualsThePerNodeTest) {
-  // At every decision of slack's missions (5 and 12 UAVs, paper generator): the batched
-  // test agrees with AnotherRobotSooner at every node, under the mission's mask and
-  // under an all-ones one.
-  int positives = 0, negatives = 0;
-  for (int robots : {5, 12}) {
-    for (const auto& problem : Problems(Generated("paper", 3, 80, robots), RuleSet::kPaper)) {
-      Mission m(problem);
-      Rng rng(3);
-      const auto slack = MakeClassicalPolicy("slack");
-      const int n = problem->NumNodes();
-      std::vector<uint8_t> all(static_cast<size_t>(n), 1), got(static_cast<size_t>(n));
-      while (!m.Done()) {
-        const Problem& p = m.problem();
-        const double speed = p.scenario().fleet.speedKmh;
-        const int here = m.robot(m.Robot()).node;
-        for (const uint8_t* mask : {m.Mask(), static_cast<const uint8_t*>(all.data())}) {
-          AnotherRobotSoonerAll(m, mask, got.data());
-          ASSERT_EQ(got[0], 0);
-          for (int j = 1; j < n; ++j) {
-            const bool want = mask[j] && AnotherRobotSooner(m, j, m.NowH() + p.Dist(here, j) / speed);
-            ASSERT_EQ(got[j] != 0, want) << "node " << j << " at t=" << m.NowH();
-            (want ? positives : negatives) += 1;
-          }
-        }
-        m.Step(slack->Choose(m, rng));
-      }
-    }
-  }
-  EXPECT_GT(positives, 1000);
-  EXPECT_GT(negatives, 1000);
-}
-
 struct Baseline {
   double completion;
   int full;

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <vector>
 
 namespace mrta::infer {
 
@@ -109,11 +108,13 @@ void DynamicFeatures(const float* f, int nodes, int current, float timeFeature, 
 }
 
 void RivalFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
-  const int n = m.problem().NumNodes();
-  thread_local std::vector<uint8_t> flags;
-  flags.resize(static_cast<size_t>(n));
-  sim::AnotherRobotSoonerAll(m, mask, flags.data());
-  for (int j = 0; j < n; ++j) out[j] = flags[j] ? 1.0f : 0.0f;
+  const sim::Problem& p = m.problem();
+  const int here = m.robot(m.Robot()).node;
+  const double speed = p.scenario().fleet.speedKmh;
+  out[0] = 0.0f;
+  for (int j = 1; j < p.NumNodes(); ++j) {
+    out[j] = mask[j] && sim::AnotherRobotSooner(m, j, m.NowH() + p.Dist(here, j) / speed) ? 1.0f : 0.0f;
+  }
 }
 
 void ActionSet::Compute(const sim::Mission& m, ActionKind kind) {

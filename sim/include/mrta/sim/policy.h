@@ -50,11 +50,5 @@ bool ReachableInTime(const Mission& mission, int node);
 /// leg (full at the depot) covers flying from its destination to `node` and home; its
 /// time there is its arrival at its destination plus that flight. O(R).
 bool AnotherRobotSooner(const Mission& mission, int node, double arrivalH);
-/// AnotherRobotSooner for every node at once, with the deciding robot flying straight
-/// there now: out[j] = 1 if mask[j] and AnotherRobotSooner(mission, j, NowH() + its
-/// flight to j), else 0 (out[0], the depot, is 0). The same arithmetic, robot by robot
-/// over contiguous node arrays (vectorised): about N R tests per decision otherwise
-/// dominate a `rivals` network's decision on 500 tasks.
-void AnotherRobotSoonerAll(const Mission& mission, const uint8_t* mask, uint8_t* out);
 
 }  // namespace mrta::sim
