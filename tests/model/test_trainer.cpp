@@ -265,6 +265,42 @@ TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
   fewer.init = slackFile;
   EXPECT_THROW(Trainer(fewer, Dir("init_lose")), std::invalid_argument);
 
+  // A paper context to a pooled one: the encoder and the decoder's node maps kept, the
+  // context map's own-state and current-node columns kept and the rest at zero, the
+  // other robots' map left at its random start; pooled back to paper is refused.
+  TrainConfig paper = Tiny(infer::ModelKind::kAm, infer::ContextKind::kPaper);
+  const std::string paperFile = TrainedPolicy(paper, "init_paper");
+  const infer::WeightFile pw = infer::WeightFile::Read(paperFile);
+  TrainConfig pooled = Tiny(infer::ModelKind::kAm, infer::ContextKind::kPooled);
+  pooled.model.dynamic = infer::DynamicKind::kRivals;
+  pooled.init = paperFile;
+  const std::string pooledDir = Dir("init_pooled");
+  Trainer toPooled(pooled, pooledDir);
+  const infer::WeightFile tw = toPooled.CurrentWeights();
+  EXPECT_EQ(tw.config.context, infer::ContextKind::kPooled);
+  for (const auto& [name, tensor] : pw.tensors) {
+    if (name == "dec.ctx.weight") continue;
+    EXPECT_EQ(tw.tensors.at(name).data, tensor.data) << name;
+  }
+  const infer::Tensor& ctxFrom = pw.tensors.at("dec.ctx.weight");
+  const infer::Tensor& ctxTo = tw.tensors.at("dec.ctx.weight");
+  const int64_t keep = infer::kOwnFeatures + pooled.model.embed;
+  ASSERT_EQ(ctxTo.shape[1], pooled.model.ContextSize());
+  ASSERT_GT(ctxFrom.shape[1], keep);
+  for (int64_t i = 0; i < ctxTo.shape[0]; ++i) {
+    for (int64_t j = 0; j < ctxTo.shape[1]; ++j) {
+      const float want = j < keep ? ctxFrom.data[i * ctxFrom.shape[1] + j] : 0.0f;
+      ASSERT_EQ(ctxTo.data[i * ctxTo.shape[1] + j], want) << i << ", " << j;
+    }
+  }
+  const std::vector<float>& otherW = tw.tensors.at("dec.other.weight").data;
+  EXPECT_TRUE(std::any_of(otherW.begin(), otherW.end(), [](float x) { return x != 0.0f; }));
+  toPooled.Run(nullptr);  // and it trains
+  const std::string pooledFile = pooledDir + "/policy-last.bin";
+  TrainConfig toPaper = paper;
+  toPaper.init = pooledFile;
+  EXPECT_THROW(Trainer(toPaper, Dir("init_back")), std::invalid_argument);
+
   TrainConfig other = c;
   other.model.embed = 64;
   try {

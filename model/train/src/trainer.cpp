@@ -488,6 +488,13 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
     infer::ModelConfig same = from.config;
     same.actions = config.model.actions;
     same.dynamic = config.model.dynamic;
+    // A paper context (one fleet size) may become a pooled one (any fleet size), not back.
+    const bool toPooled =
+        from.config.context == infer::ContextKind::kPaper && config.model.context == infer::ContextKind::kPooled;
+    if (toPooled) {
+      same.context = config.model.context;
+      same.robots = config.model.robots;
+    }
     // Dynamic features may be gained (none -> slack -> rivals), never lost.
     if (same.ToText() != config.model.ToText() ||
         infer::DynamicFeatureCount(from.config.dynamic) > infer::DynamicFeatureCount(config.model.dynamic)) {
@@ -498,7 +505,19 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
     for (auto& [name, tensor] : w.tensors) {
       const auto it = from.tensors.find(name);
       if (it == from.tensors.end()) {
+        // The pooled context's map of the other robots keeps its random start: after a
+        // ReLU, zero weights and bias would never receive a gradient. Its output enters
+        // through dec.ctx's new columns, which start at zero instead.
+        if (!(toPooled && name.rfind("dec.other.", 0) == 0)) std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
+      } else if (toPooled && name == "dec.ctx.weight") {
+        // [D, own | h[current] | ...]: the own state and the current node's embedding
+        // kept; the paper context's fixed-fleet columns dropped, the pooled ones at zero.
+        const int64_t rows = tensor.shape[0], cols = tensor.shape[1], fromCols = it->second.shape[1];
+        const int64_t keep = infer::kOwnFeatures + config.model.embed;
         std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
+        for (int64_t i = 0; i < rows; ++i) {
+          std::copy_n(it->second.data.begin() + i * fromCols, keep, tensor.data.begin() + i * cols);
+        }
       } else if (it->second.shape == tensor.shape) {
         tensor = it->second;
       } else {
