@@ -160,8 +160,8 @@ std::string InvokedCommand(const std::string& fallback) {
 
 /// One of the three network policy files the report looks for, and its training log.
 struct NetworkFile {
-  std::string role;   ///< "cam", "am", "cam-pooled": the file's base name
-  std::string label;  ///< "CAM", "AM", "CAM-pooled"
+  std::string role;   ///< "cam", "am", "cam-pooled", "am-pooled": the file's base name
+  std::string label;  ///< "CAM", "AM", "CAM-pooled", "AM-pooled"
   std::string path;
   bool present = false;
   infer::ModelConfig config;
@@ -230,13 +230,14 @@ std::vector<EpochRow> ReadMetrics(const std::string& path) {
   return out;
 }
 
-/// Looks for cam.bin, am.bin and cam-pooled.bin (and their .metrics.jsonl) in `dir`.
-/// Throws if `dir` is not a directory or holds none of the three; a file that exists but
+/// Looks for cam.bin, am.bin, cam-pooled.bin and am-pooled.bin (and their .metrics.jsonl)
+/// in `dir`. Throws if `dir` is not a directory or holds none of them; a file that exists but
 /// is not a valid weight file is an error (WeightError names it).
 std::vector<NetworkFile> FindNetworks(const std::string& dir) {
   if (!fs::is_directory(dir)) throw std::runtime_error("--policies " + dir + ": not a directory");
   std::vector<NetworkFile> out;
-  for (const auto& [role, label] : {std::pair{"cam", "CAM"}, {"am", "AM"}, {"cam-pooled", "CAM-pooled"}}) {
+  for (const auto& [role, label] :
+       {std::pair{"cam", "CAM"}, {"am", "AM"}, {"cam-pooled", "CAM-pooled"}, {"am-pooled", "AM-pooled"}}) {
     NetworkFile n;
     n.role = role;
     n.label = label;
@@ -248,7 +249,7 @@ std::vector<NetworkFile> FindNetworks(const std::string& dir) {
     out.push_back(n);
   }
   if (std::none_of(out.begin(), out.end(), [](const NetworkFile& n) { return n.present; })) {
-    throw std::runtime_error("--policies " + dir + ": none of cam.bin, am.bin, cam-pooled.bin is there");
+    throw std::runtime_error("--policies " + dir + ": none of cam.bin, am.bin, cam-pooled.bin, am-pooled.bin is there");
   }
   return out;
 }
@@ -472,7 +473,8 @@ Look LookOf(const std::string& label) {
       {"slack", {"#9467bd", ""}},
       {"CAM", {"#1f77b4", "paper: converged J* 0.0286 (about 2.9 % missed)"}},
       {"AM", {"#d62728", "paper: converged J* 0.0933 (about 9.3 % missed)"}},
-      {"CAM-pooled", {"#17becf", ""}}};
+      {"CAM-pooled", {"#17becf", ""}},
+      {"AM-pooled", {"#e377c2", ""}}};
   const auto it = kLooks.find(label);
   return it == kLooks.end() ? Look{"#8c564b", ""} : it->second;
 }
@@ -709,7 +711,7 @@ void ReportWriter::Learning() {
                    "minutes per epoch"},
                   rows);
   m_md += "\nValidation: greedy missions on the trainer's fixed validation set (its own training distribution: "
-          "CAM-pooled's mixes task counts and fleet sizes, assets/policies/README.md, so its curve is not "
+          "the pooled networks' mix task counts and fleet sizes, assets/policies/README.md, so their curves are not "
           "comparable with the others). "
           "Training cost: the mean over an epoch's steps of the sampled missions' cost. The paper (200 epochs "
           "logged, authors' code) reports converged greedy costs J* of 0.0286 (CAM) and 0.0933 (AM) on its "
@@ -879,7 +881,8 @@ void RegisterReport(CLI::App& app) {
   auto opt = std::make_shared<ReportOptions>();
   CLI::App* cmd = app.add_subcommand("report", "Regenerate the results report (Markdown + gnuplot figures)");
   cmd->add_option("--out,-o", opt->out, "report folder to write (README.md, figures, data, report.gp)")->required();
-  cmd->add_option("--policies", opt->policies, "folder with cam.bin, am.bin, cam-pooled.bin and their .metrics.jsonl")
+  cmd->add_option("--policies", opt->policies,
+                  "folder with cam.bin, am.bin, cam-pooled.bin, am-pooled.bin and their .metrics.jsonl")
       ->capture_default_str();
   cmd->add_option("--scenarios,-n", opt->scenarios, "scenarios per setting (100 = the authors' whole test sets)")
       ->check(CLI::Range(1, 100000))

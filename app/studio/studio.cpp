@@ -175,7 +175,8 @@ void Studio::LoadPolicyList() {
     const char* label;
   };
   for (const Shipped& s : {Shipped{"cam.bin", "CAM (shipped)"}, Shipped{"am.bin", "AM (shipped)"},
-                           Shipped{"cam-pooled.bin", "CAM pooled, any fleet (shipped)"}}) {
+                           Shipped{"cam-pooled.bin", "CAM pooled, any fleet (shipped)"},
+                           Shipped{"am-pooled.bin", "AM pooled, any fleet (shipped)"}}) {
     if (fs::exists(dir + s.file)) m_policies.push_back({s.label, NetworkSpecFor(dir + s.file), true});
   }
   for (const std::string& name : sim::ClassicalPolicyNames()) m_policies.push_back({name, name, false});

@@ -22,6 +22,7 @@ mkdir -p "$pol"
 expect_ok "init cam" $mrta init --model cam --context paper --robots 20 --seed 1 -o "$pol/cam.bin"
 expect_ok "init am" $mrta init --model am --context paper --robots 20 --seed 2 -o "$pol/am.bin"
 expect_ok "init cam-pooled" $mrta init --model cam --context pooled --seed 3 -o "$pol/cam-pooled.bin"
+expect_ok "init am-pooled" $mrta init --model am --context pooled --seed 4 -o "$pol/am-pooled.bin"
 # Training logs from two-epoch runs on tiny instances (about a second each).
 tiny=(--set epochs=2 --set instances_per_epoch=20 --set batch=10 --set baseline_instances=10
       --set validation_instances=10 --set tasks_min=20 --set tasks_max=20)
@@ -59,6 +60,9 @@ grep -q "| CAM-pooled best-of-2 |" "$md" && ok || fail "no best-of-K row: $(cat 
 grep -q "| CAM-pooled best-of-2, t=0.5 |" "$md" && ok || fail "no best-of-K row at t=0.5: $(cat "$md")"
 grep -q "| CAM, timely actions |" "$md" && ok || fail "no timely-actions ablation row: $(cat "$md")"
 grep -qE '^\| AM \| [^|]+ \| n/a \| n/a \| [^|]+ \|$' "$md" && ok || fail "AM (paper context, 20 UAVs) should be n/a with 10 and 5 UAVs"
+row=$(grep -E '^\| AM-pooled \|.*%\)' "$md")
+[ -n "$row" ] && ! grep -q "n/a" <<<"$row" && [ "$(tr -cd '%' <<<"$row" | wc -c)" -eq 4 ] \
+  && ok || fail "AM-pooled should fly every harder setting: $row"
 grep -q '\*\*' "$md" && ok || fail "no best setting marked"
 # 2 epochs per log in the learning curves' data.
 [ "$(grep -vc '^#' "$work/report/learning_cam.dat")" -eq 2 ] && ok || fail "learning_cam.dat: $(cat "$work/report/learning_cam.dat")"
