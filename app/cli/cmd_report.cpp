@@ -249,7 +249,9 @@ std::vector<NetworkFile> FindNetworks(const std::string& dir) {
     out.push_back(n);
   }
   if (std::none_of(out.begin(), out.end(), [](const NetworkFile& n) { return n.present; })) {
-    throw std::runtime_error("--policies " + dir + ": none of cam.bin, am.bin, cam-pooled.bin, am-pooled.bin is there");
+    std::string names;
+    for (const NetworkFile& n : out) names += (names.empty() ? "" : ", ") + n.role + ".bin";
+    throw std::runtime_error("--policies " + dir + ": none of " + names + " is there");
   }
   return out;
 }

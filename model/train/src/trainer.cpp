@@ -501,6 +501,12 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
       throw std::invalid_argument("train config: init=" + config.init + " has another architecture:\n" +
                                   from.config.ToText() + "the run's model.* is:\n" + config.model.ToText());
     }
+    // Each row of `to` [D, C] takes the first `keep` columns of the same row of `src`; the rest 0.
+    auto leadingColumns = [](infer::Tensor& to, const infer::Tensor& src, int64_t keep) {
+      const int64_t rows = to.shape[0], cols = to.shape[1], srcCols = src.shape[1];
+      std::fill(to.data.begin(), to.data.end(), 0.0f);
+      for (int64_t i = 0; i < rows; ++i) std::copy_n(src.data.begin() + i * srcCols, keep, to.data.begin() + i * cols);
+    };
     infer::WeightFile w = m.net->ToWeights();
     for (auto& [name, tensor] : w.tensors) {
       const auto it = from.tensors.find(name);
@@ -512,21 +518,12 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
       } else if (toPooled && name == "dec.ctx.weight") {
         // [D, own | h[current] | ...]: the own state and the current node's embedding
         // kept; the paper context's fixed-fleet columns dropped, the pooled ones at zero.
-        const int64_t rows = tensor.shape[0], cols = tensor.shape[1], fromCols = it->second.shape[1];
-        const int64_t keep = infer::kOwnFeatures + config.model.embed;
-        std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
-        for (int64_t i = 0; i < rows; ++i) {
-          std::copy_n(it->second.data.begin() + i * fromCols, keep, tensor.data.begin() + i * cols);
-        }
+        leadingColumns(tensor, it->second, infer::kOwnFeatures + config.model.embed);
       } else if (it->second.shape == tensor.shape) {
         tensor = it->second;
       } else {
         // A dynamic map [D, F] gaining features: the file's columns, the new ones 0.
-        const int64_t rows = tensor.shape[0], cols = tensor.shape[1], fromCols = it->second.shape[1];
-        std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
-        for (int64_t i = 0; i < rows; ++i) {
-          std::copy_n(it->second.data.begin() + i * fromCols, fromCols, tensor.data.begin() + i * cols);
-        }
+        leadingColumns(tensor, it->second, it->second.shape[1]);
       }
     }
     m.net->LoadWeights(w);
