@@ -262,6 +262,7 @@ std::string Describe(const infer::ModelConfig& c) {
   if (c.actions == infer::ActionKind::kTimely) s += ", timely actions";
   if (c.dynamic == infer::DynamicKind::kSlack) s += ", dynamic slack features";
   if (c.dynamic == infer::DynamicKind::kRivals) s += ", dynamic slack and rival features";
+  if (c.dynamic == infer::DynamicKind::kLast) s += ", dynamic slack, rival and last-chance features";
   return s;
 }
 

@@ -266,10 +266,11 @@ void TrainingPanel::Draw() {
                      "timely: only tasks reached before their deadline, and the depot");
     ImGui::SameLine();
     ImGui::SetNextItemWidth(120);
-    ComboWithTooltip("dynamic features", &m_dynamic, "none\0slack\0rivals\0",
+    ComboWithTooltip("dynamic features", &m_dynamic, "none\0slack\0rivals\0last\0",
                      "none: static node embeddings only (the paper)\n"
                      "slack: each node's distance and slack at every decision\n"
-                     "rivals: also whether another UAV would get there sooner, in time");
+                     "rivals: also whether another UAV would get there sooner, in time\n"
+                     "last: also whether no other UAV can get there in time at all");
     ImGui::SetNextItemWidth(200);
     ImGui::DragInt2("tasks (min, max)", m_tasks, 1, 2, 2000);
     ImGui::SetNextItemWidth(200);

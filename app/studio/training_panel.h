@@ -77,7 +77,7 @@ class TrainingPanel {
 
   // Configuration fields.
   int m_model = 0, m_context = 0;  // cam/am, paper/pooled
-  int m_actions = 0, m_dynamic = 0;  // rules/timely, none/slack/rivals (DynamicKind order)
+  int m_actions = 0, m_dynamic = 0;  // rules/timely, none/slack/rivals/last (DynamicKind order)
   int m_imitate = 0;                 // no, slack, edf, nearest, self
   int m_resumeAs = 0;                // ResumeOverrides' choice
   int m_tasks[2] = {50, 50}, m_robots[2] = {5, 5};

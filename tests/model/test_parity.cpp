@@ -112,7 +112,7 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   spec.count = 3;
   spec.fleet.robots = v.robots;
   double worst = 0.0, peak = 0.0;
-  int decisions = 0, nearTies = 0, flags = 0;
+  int decisions = 0, nearTies = 0, flags = 0, lastFlags = 0;
   for (const sim::Scenario& s : sim::Generate(spec)) {
     auto problem = std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
     sim::Mission m(problem);
@@ -132,12 +132,19 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
       db.feasible = torch::from_blob(const_cast<uint8_t*>(allowed), {1, 1, problem->NumNodes()}, torch::kUInt8)
                         .clone()
                         .to(torch::kBool);
-      if (config.dynamic == infer::DynamicKind::kRivals) {
+      const bool last = config.dynamic == infer::DynamicKind::kLast;
+      if (config.dynamic == infer::DynamicKind::kRivals || last) {
         // Recomputed here from the mission (the rollout records the Eigen encoding's).
         std::vector<float> rivals(problem->NumNodes());
         infer::RivalFeatures(m, allowed, rivals.data());
         db.rivals = torch::from_blob(rivals.data(), {1, 1, problem->NumNodes()}, torch::kFloat32).clone();
         for (float x : rivals) flags += x != 0.0f;
+      }
+      if (last) {
+        std::vector<float> lastChance(problem->NumNodes());
+        infer::LastChanceFeatures(m, allowed, lastChance.data());
+        db.last = torch::from_blob(lastChance.data(), {1, 1, problem->NumNodes()}, torch::kFloat32).clone();
+        for (float x : lastChance) lastFlags += x != 0.0f;
       }
       const torch::Tensor lt = torchNet->LogProbs(pre, db).view({-1});
       const float* tp = lt.data_ptr<float>();
@@ -176,8 +183,11 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   std::printf("max |logp difference| %.3g, mean probability of the chosen node %.3f, %d decisions, %d near-ties\n",
               worst, peak / decisions, decisions, nearTies);
   EXPECT_LT(nearTies, decisions / 20);
-  if (v.dynamic == infer::DynamicKind::kRivals) {
+  if (v.dynamic == infer::DynamicKind::kRivals || v.dynamic == infer::DynamicKind::kLast) {
     EXPECT_GT(flags, decisions);  // the rival flags were in play
+  }
+  if (v.dynamic == infer::DynamicKind::kLast) {
+    EXPECT_GT(lastFlags, decisions / 10);  // and the last-chance flags
   }
 }
 
@@ -195,7 +205,11 @@ INSTANTIATE_TEST_SUITE_P(Model, Parity,
                                            Variant{ModelKind::kCam, ContextKind::kPooled, 5, 128, 8,
                                                    infer::DynamicKind::kRivals, infer::ActionKind::kTimely},
                                            Variant{ModelKind::kAm, ContextKind::kPooled, 8, 48, 4,
-                                                   infer::DynamicKind::kRivals}),
+                                                   infer::DynamicKind::kRivals},
+                                           Variant{ModelKind::kCam, ContextKind::kPooled, 10, 128, 8,
+                                                   infer::DynamicKind::kLast, infer::ActionKind::kTimely},
+                                           Variant{ModelKind::kAm, ContextKind::kPooled, 6, 48, 4,
+                                                   infer::DynamicKind::kLast}),
                          [](const auto& info) {
                            return std::string(infer::ModelKindName(info.param.kind)) + "_" +
                                   infer::ContextKindName(info.param.context) + "_" + std::to_string(info.param.robots) +
@@ -309,9 +323,11 @@ torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& con
                                 torch::kFloat32);
   }
   d.feasible = torch::from_blob(const_cast<uint8_t*>(r.feasible.data()), {b, t, n}, torch::kUInt8).to(torch::kBool);
-  if (config.dynamic == infer::DynamicKind::kRivals) {
-    d.rivals = torch::from_blob(const_cast<uint8_t*>(r.rivals.data()), {b, t, n}, torch::kUInt8).to(torch::kFloat32);
-  }
+  auto flags = [&](const std::vector<uint8_t>& v) {
+    return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, n}, torch::kUInt8).to(torch::kFloat32);
+  };
+  if (config.dynamic == infer::DynamicKind::kRivals || config.dynamic == infer::DynamicKind::kLast) d.rivals = flags(r.rivals);
+  if (config.dynamic == infer::DynamicKind::kLast) d.last = flags(r.last);
   const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
   const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
   const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),
@@ -356,9 +372,9 @@ TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
 
 // With `timely` actions the recorded masks are the policy's action sets (not the rules'),
 // and the teacher-forced pass reproduces Eigen's distribution over them.
-// Also with rival flags: the recorded flags are the Eigen decoder's, and they matter.
+// Also with rival and last-chance flags: the recorded flags are the Eigen decoder's, and they matter.
 TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
-  for (infer::DynamicKind dynamic : {infer::DynamicKind::kNone, infer::DynamicKind::kRivals}) {
+  for (infer::DynamicKind dynamic : {infer::DynamicKind::kNone, infer::DynamicKind::kRivals, infer::DynamicKind::kLast}) {
   SCOPED_TRACE(infer::DynamicKindName(dynamic));
   torch::NoGradGuard noGrad;
   Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 11, 4, infer::ActionKind::kTimely, dynamic);
@@ -372,7 +388,7 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
   const int t = r.steps, n = r.nodes;
   const torch::Tensor logp = TeacherForced(twin.net, twin.config, problems, r);
   double worst = 0;
-  int narrowed = 0, flagged = 0;
+  int narrowed = 0, flagged = 0, lastFlagged = 0;
   for (int i = 0; i < r.missions; ++i) {
     sim::Mission m(problems[i]);
     infer::Encoding enc;
@@ -392,9 +408,13 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
       for (int k = 0; k < n; ++k) {
         ASSERT_EQ(r.feasible[row * n + k], a.Mask()[k]) << "mission " << i << " node " << k;
         if (a.Mask()[k]) worst = std::max(worst, std::fabs(static_cast<double>(lp[k]) - tp[k]));
-        if (dynamic == infer::DynamicKind::kRivals) {
+        if (dynamic != infer::DynamicKind::kNone) {
           ASSERT_EQ(r.rivals[row * n + k], enc.Rivals()[k]) << "mission " << i << " node " << k;
           flagged += r.rivals[row * n + k];
+        }
+        if (dynamic == infer::DynamicKind::kLast) {
+          ASSERT_EQ(r.last[row * n + k], enc.LastChance()[k]) << "mission " << i << " node " << k;
+          lastFlagged += r.last[row * n + k];
         }
       }
       m.Step(static_cast<int>(r.actions[row]));
@@ -402,8 +422,11 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
   }
   EXPECT_GT(narrowed, 10);
   EXPECT_LT(worst, kTolerance);
-  if (dynamic == infer::DynamicKind::kRivals) {
+  if (dynamic != infer::DynamicKind::kNone) {
     EXPECT_GT(flagged, 10);
+  }
+  if (dynamic == infer::DynamicKind::kLast) {
+    EXPECT_GT(lastFlagged, 10);
   }
   }
 }

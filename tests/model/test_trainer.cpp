@@ -389,6 +389,31 @@ TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
       EXPECT_EQ(to.data[i * 3 + 2], 0.0f) << name;
     }
   }
+  // rivals -> last (trained first, so there is something to copy): three columns kept,
+  // the last-chance column at zero; and a `last` run trains (its rollouts record the flags).
+  const std::string rivalsTrained = TrainedPolicy(riv, "init_rivals_trained");
+  const infer::WeightFile rivalsW = infer::WeightFile::Read(rivalsTrained);
+  TrainConfig lastC = riv;
+  lastC.model.dynamic = infer::DynamicKind::kLast;
+  lastC.init = rivalsTrained;
+  const infer::WeightFile lw = infer::WeightFile::Read(TrainedPolicy(lastC, "init_last"));
+  const infer::WeightFile lw0 = Trainer(lastC, Dir("init_last0")).CurrentWeights();
+  for (const char* name : {"dec.dyn_glimpse.weight", "dec.dyn_logit.weight"}) {
+    const infer::Tensor& to = lw0.tensors.at(name);
+    const infer::Tensor& from3 = rivalsW.tensors.at(name);
+    ASSERT_EQ(to.shape, (std::vector<int64_t>{from3.shape[0], 4}));
+    bool rivalColumn = false;
+    for (int64_t i = 0; i < to.shape[0]; ++i) {
+      for (int f = 0; f < 3; ++f) EXPECT_EQ(to.data[i * 4 + f], from3.data[i * 3 + f]) << name;
+      rivalColumn = rivalColumn || from3.data[i * 3 + 2] != 0.0f;
+      EXPECT_EQ(to.data[i * 4 + 3], 0.0f) << name;
+    }
+    EXPECT_TRUE(rivalColumn) << name;  // the rival column was trained, and copied
+    const std::vector<float>& after = lw.tensors.at(name).data;
+    bool learned = false;
+    for (int64_t i = 0; i < to.shape[0]; ++i) learned = learned || after[i * 4 + 3] != 0.0f;
+    EXPECT_TRUE(learned) << name;  // the last-chance column received gradients
+  }
   const std::string rivalsFile = ::testing::TempDir() + "/mrta_train_rivals.bin";
   rw.Write(rivalsFile);
   TrainConfig fewer = dyn;  // rivals -> slack, slack -> none: features lost

@@ -329,6 +329,41 @@ TEST(Features, RivalFlagsByHand) {
   EXPECT_EQ(out, Flags(problem->NumNodes(), 0.0f));
 }
 
+TEST(Features, LastChanceFlagsByHand) {
+  // Depot (0, 0), 2 x 2 km, 10 km/h, two UAVs. Robot 0 flies to A, robot 1 to B; robot 0
+  // then decides at A at 0.05 h (range 1.4 left) while robot 1 arrives at B at 0.09 h (range - 0.9 left).
+  sim::Scenario s;
+  s.widthKm = s.heightKm = 2.0;
+  s.depotX = s.depotY = 0.0;
+  s.fleet = sim::Fleet{2, 1.9, 4, 10.0};
+  s.tasks = {{0.5, 0.0, 1.0}, {0.0, 0.9, 1.0},
+             {0.6, 0.0, 0.07},   // G: robot 0 there at 0.06 h; robot 1 at 0.24 h at the earliest
+             {0.4, 0.3, 0.2}};   // H: robot 0 at 0.082 h; robot 1 only through the depot, at 0.23 h
+  auto flags = [](const sim::Scenario& scenario, bool none = false) {
+    const auto problem = std::make_shared<const sim::Problem>(scenario, sim::RuleSet::kPaper);
+    sim::Mission m(problem);
+    m.Step(1), m.Step(2);
+    EXPECT_EQ(m.Robot(), 0);
+    EXPECT_NEAR(m.NowH(), 0.05, 1e-9);
+    std::vector<float> out(problem->NumNodes(), -1.0f);
+    const std::vector<uint8_t> zero(problem->NumNodes(), 0);
+    LastChanceFeatures(m, none ? zero.data() : m.Mask(), out.data());
+    return out;
+  };
+  using Flags = std::vector<float>;
+  EXPECT_EQ(flags(s), (Flags{0, 0, 0, 1, 1}));
+  sim::Scenario later = s;  // H due at 0.25 h: robot 1 makes it through the depot (refilled)
+  later.tasks[3].deadlineH = 0.25;
+  EXPECT_EQ(flags(later), (Flags{0, 0, 0, 1, 0}));
+  sim::Scenario longRange = s;  // range 3: robot 1 flies straight from B to H, there at 0.162 h
+  longRange.fleet.rangeKm = 3.0;
+  EXPECT_EQ(flags(longRange), (Flags{0, 0, 0, 1, 0}));
+  sim::Scenario tooLate = s;  // G due at 0.055 h: robot 0 itself is late, so not its chance
+  tooLate.tasks[2].deadlineH = 0.055;
+  EXPECT_EQ(flags(tooLate), (Flags{0, 0, 0, 0, 1}));
+  EXPECT_EQ(flags(s, true), Flags(5, 0.0f));  // unmasked nodes are 0
+}
+
 TEST(Network, PaperContextRefusesAnotherFleetSize) {
   const Network net(RandomWeights(ModelKind::kCam, ContextKind::kPaper));  // 3 robots
   const auto problem = SmallProblem(10, 4);

@@ -20,17 +20,30 @@ bool ParseActionKind(const std::string& text, ActionKind* out) {
 }
 
 const char* DynamicKindName(DynamicKind kind) {
-  return kind == DynamicKind::kNone ? "none" : kind == DynamicKind::kSlack ? "slack" : "rivals";
+  switch (kind) {
+    case DynamicKind::kNone: return "none";
+    case DynamicKind::kSlack: return "slack";
+    case DynamicKind::kRivals: return "rivals";
+    case DynamicKind::kLast: return "last";
+  }
+  return "?";
 }
 
 int DynamicFeatureCount(DynamicKind kind) {
-  return kind == DynamicKind::kNone ? 0 : kind == DynamicKind::kSlack ? 2 : 3;
+  switch (kind) {
+    case DynamicKind::kNone: return 0;
+    case DynamicKind::kSlack: return 2;
+    case DynamicKind::kRivals: return 3;
+    case DynamicKind::kLast: return 4;
+  }
+  return 0;
 }
 
 bool ParseDynamicKind(const std::string& text, DynamicKind* out) {
   if (text == "none") return *out = DynamicKind::kNone, true;
   if (text == "slack") return *out = DynamicKind::kSlack, true;
   if (text == "rivals") return *out = DynamicKind::kRivals, true;
+  if (text == "last") return *out = DynamicKind::kLast, true;
   return false;
 }
 
@@ -134,7 +147,7 @@ std::string ModelConfig::FromText(const std::string& text) {
     } else if (key == "actions") {  // optional: weight files before it fly the rules' actions
       if (!ParseActionKind(value, &actions)) return "config actions=" + value + " is not rules or timely";
     } else if (key == "dynamic") {  // optional, as actions
-      if (!ParseDynamicKind(value, &dynamic)) return "config dynamic=" + value + " is not none, slack or rivals";
+      if (!ParseDynamicKind(value, &dynamic)) return "config dynamic=" + value + " is not none, slack, rivals or last";
     } else {
       return "unknown config key '" + key + "'";
     }

@@ -117,6 +117,32 @@ void RivalFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
   }
 }
 
+void LastChanceFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
+  const sim::Problem& p = m.problem();
+  const sim::Fleet& fleet = p.scenario().fleet;
+  const int me = m.Robot(), robots = m.NumRobots();
+  out[0] = 0.0f;
+  for (int j = 1; j < p.NumNodes(); ++j) {
+    bool someone = true;  // until shown otherwise
+    if (mask[j] && sim::ReachableInTime(m, j)) {
+      someone = false;
+      const double deadline = p.DeadlineH(j), home = p.HomeKm(j);
+      const bool servable = p.Servable(j);
+      for (int r = 0; r < robots && !someone; ++r) {
+        if (r == me) continue;
+        const sim::RobotState& o = m.robot(r);
+        const bool atDepot = o.node == 0;
+        const double there = p.Dist(o.node, j);
+        const bool straight = (atDepot || o.load >= 1) && (atDepot ? fleet.rangeKm : o.rangeKm) >= there + home &&
+                              o.arrivalH + there / fleet.speedKmh < deadline;
+        const bool viaDepot = !atDepot && servable && o.arrivalH + (p.HomeKm(o.node) + home) / fleet.speedKmh < deadline;
+        someone = straight || viaDepot;
+      }
+    }
+    out[j] = someone ? 0.0f : 1.0f;
+  }
+}
+
 void ActionSet::Compute(const sim::Mission& m, ActionKind kind) {
   const sim::NodeSpan feasible = m.FeasibleNodes();
   m_mask = m.Mask();

@@ -233,9 +233,10 @@ struct Encoding::Impl {
   // Scratch for decisions.
   DecisionFeatures features;
   ActionSet actions;
-  std::vector<float> nodeFeatures;     // `slack`, `rivals`: NodeFeatures of the problem
-  std::vector<float> distance, slack;  // `slack`, `rivals`: this decision's, padded to stride with 0
-  std::vector<float> rival;            // `rivals`: this decision's RivalFeatures, padded with 0
+  std::vector<float> nodeFeatures;     // dynamic decoders: NodeFeatures of the problem
+  std::vector<float> distance, slack;  // dynamic decoders: this decision's, padded to stride with 0
+  std::vector<float> rival;            // `rivals`, `last`: this decision's RivalFeatures, padded with 0
+  std::vector<float> last;             // `last`: this decision's LastChanceFeatures, padded with 0
   Vec query, glimpse, heads, pooled;
   std::vector<float> penalty, logits, expScratch;  // stride
   std::vector<float> compat;           // H x stride
@@ -249,6 +250,7 @@ Encoding& Encoding::operator=(Encoding&&) noexcept = default;
 
 const ActionSet& Encoding::Actions() const { return m_impl->actions; }
 const float* Encoding::Rivals() const { return m_impl->rival.empty() ? nullptr : m_impl->rival.data(); }
+const float* Encoding::LastChance() const { return m_impl->last.empty() ? nullptr : m_impl->last.data(); }
 
 std::vector<float> Encoding::NodeEmbeddings() const {
   const Mat& h = m_impl->h;
@@ -263,7 +265,7 @@ struct Network::Impl {
   std::vector<AttentionLayer> layers;
   // Decoder.
   Linear fixed, node, out, other;
-  Mat dynGlimpse, dynLogit;   // `slack`: D x 2, `rivals`: D x 3
+  Mat dynGlimpse, dynLogit;   // D x F: `slack` 2, `rivals` 3, `last` 4
   Mat ctxOwn, ctxH, ctxRest;  // column blocks of W_ctx: [own 3 | h D | rest]
 
   Mat EncodeNodes(const sim::Problem& p) const;
@@ -442,7 +444,8 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   e.penalty.assign(static_cast<size_t>(stride), -kInf);
   for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
-  const bool dynamic = c.dynamic != DynamicKind::kNone, rivals = c.dynamic == DynamicKind::kRivals;
+  const bool dynamic = c.dynamic != DynamicKind::kNone, last = c.dynamic == DynamicKind::kLast,
+             rivals = c.dynamic == DynamicKind::kRivals || last;
   if (dynamic) {
     e.distance.assign(static_cast<size_t>(stride), 0.0f);
     e.slack.assign(static_cast<size_t>(stride), 0.0f);
@@ -453,6 +456,12 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     RivalFeatures(mission, mask, e.rival.data());
   } else {
     e.rival.clear();  // Rivals() is nullptr for this network
+  }
+  if (last) {
+    e.last.assign(static_cast<size_t>(stride), 0.0f);
+    LastChanceFeatures(mission, mask, e.last.data());
+  } else {
+    e.last.clear();
   }
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
   // The coefficients c = W^T x of a D x F map W, one dot product per feature.
@@ -467,6 +476,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     row += cf[0] * Eigen::Map<const Eigen::ArrayXf>(e.distance.data(), stride) +
            cf[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
     if (rivals) row += cf[2] * Eigen::Map<const Eigen::ArrayXf>(e.rival.data(), stride);
+    if (last) row += cf[3] * Eigen::Map<const Eigen::ArrayXf>(e.last.data(), stride);
   };
   e.compat.resize(static_cast<size_t>(heads) * stride);
 #if defined(__wasm_simd128__)
@@ -485,7 +495,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     }
     Eigen::Map<Eigen::ArrayXf> a(row, stride);
     if (dynamic) {
-      // Keys K_j + A [distance_j, slack_j(, rival_j)]: q_h . A_h [...] / sqrt(dk) more.
+      // Keys K_j + A [distance_j, slack_j(, rival_j(, last_j))]: q_h . A_h [...] / sqrt(dk) more.
       const DynCoeffs cq = coefficients(m.dynGlimpse, hd * dk, dk, q, hd * dk, glimpseNorm);
       addDynamic(cq, a);
     }

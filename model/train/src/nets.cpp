@@ -158,7 +158,7 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});        // [B, H, dk, N+1]
   const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});      // [B, H, N+1, dk]
   torch::Tensor compat = BatchedMatmul(qh, kh);                                               // [B, H, T, N+1]
-  // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures and RivalFeatures
+  // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures, RivalFeatures and LastChanceFeatures
   // (inputs: no gradient).
   std::vector<torch::Tensor> dyn;
   const bool dynamic = m_config.dynamic != infer::DynamicKind::kNone;
@@ -171,9 +171,14 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
                           distance * infer::kTravelPerLength;
     slack.index_put_({Slice(), Slice(), 0}, 0.0);
     dyn = {distance, slack};
-    if (m_config.dynamic == infer::DynamicKind::kRivals) {
-      if (!d.rivals.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a rivals decoder needs DecisionBatch::rivals");
+    const bool last = m_config.dynamic == infer::DynamicKind::kLast;
+    if (m_config.dynamic == infer::DynamicKind::kRivals || last) {
+      if (!d.rivals.defined()) throw std::invalid_argument("PolicyNet::LogProbs: this decoder needs DecisionBatch::rivals");
       dyn.push_back(d.rivals);
+    }
+    if (last) {
+      if (!d.last.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a last decoder needs DecisionBatch::last");
+      dyn.push_back(d.last);
     }
     // Keys K_j + A [features_j]: q_h . A_h [features] more (q_h already scaled).
     const torch::Tensor ah = dynGlimpse->weight.view({heads, dk, static_cast<int64_t>(dyn.size())});  // [H, dk, F]

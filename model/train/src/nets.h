@@ -30,7 +30,8 @@ struct DecisionBatch {
   torch::Tensor others;   ///< pooled: [B, T, R - 1, 5]; undefined for paper
   torch::Tensor othersMask; ///< pooled: [B, T, R - 1] bool, true = a robot (fleets of several sizes)
   torch::Tensor feasible; ///< [B, T, N + 1] bool
-  torch::Tensor rivals;   ///< `rivals` decoders: [B, T, N + 1] float, infer::RivalFeatures
+  torch::Tensor rivals;   ///< `rivals`, `last` decoders: [B, T, N + 1] float, infer::RivalFeatures
+  torch::Tensor last;     ///< `last` decoders: [B, T, N + 1] float, infer::LastChanceFeatures
 };
 
 /// What the decoder precomputes once per mission.
@@ -38,7 +39,7 @@ struct Precomputed {
   torch::Tensor h;           ///< [B, N+1, D]
   torch::Tensor fixedQuery;  ///< [B, D]
   torch::Tensor keys, values, logitKeys;  ///< [B, N+1, D]
-  torch::Tensor nodes;       ///< [B, N+1, 3] node features (`slack` and `rivals` decoders)
+  torch::Tensor nodes;       ///< [B, N+1, 3] node features (dynamic decoders)
 };
 
 class PolicyNetImpl : public torch::nn::Module {

@@ -16,7 +16,7 @@ namespace {
 struct Record {
   std::vector<int64_t> current, actions;
   std::vector<float> own, robots, others;
-  std::vector<uint8_t> feasible, rivals;
+  std::vector<uint8_t> feasible, rivals, last;
 };
 
 }  // namespace
@@ -52,7 +52,8 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   out.decisions.resize(b);
   std::vector<Record> records(record ? b : 0);
 
-  const bool rivals = cfg.dynamic == infer::DynamicKind::kRivals;
+  const bool last = cfg.dynamic == infer::DynamicKind::kLast;
+  const bool rivals = cfg.dynamic == infer::DynamicKind::kRivals || last;
   std::atomic<int> next{0};
   std::atomic<int64_t> taught{0}, agreed{0};
   auto work = [&]() {
@@ -118,6 +119,10 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
             const float* flags = encoding.Rivals();
             for (int j = 0; j < m.problem().NumNodes(); ++j) r->rivals.push_back(flags[j] != 0.0f);
           }
+          if (last) {
+            const float* flags = encoding.LastChance();
+            for (int j = 0; j < m.problem().NumNodes(); ++j) r->last.push_back(flags[j] != 0.0f);
+          }
         }
         if (labelled && recorded) {
           int best = actions.Nodes()[0];  // greedy's choice: the most probable, ties to the lower index
@@ -163,6 +168,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   out.otherFeatures.assign(bt * out.others * infer::kOtherFeatures, 0.0f);
   out.feasible.assign(bt * n, 0);
   if (rivals) out.rivals.assign(bt * n, 0);
+  if (last) out.last.assign(bt * n, 0);
   for (int i = 0; i < b; ++i) {
     const Record& r = records[i];
     const size_t steps = r.actions.size();
@@ -175,6 +181,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
     std::copy(r.others.begin(), r.others.end(), out.otherFeatures.begin() + base * out.others * infer::kOtherFeatures);
     std::copy(r.feasible.begin(), r.feasible.end(), out.feasible.begin() + base * n);
     if (rivals) std::copy(r.rivals.begin(), r.rivals.end(), out.rivals.begin() + base * n);
+    if (last) std::copy(r.last.begin(), r.last.end(), out.last.begin() + base * n);
     for (size_t t = steps; t < static_cast<size_t>(out.steps); ++t) out.feasible[(base + t) * n] = 1;  // padding: depot
   }
   return out;

@@ -428,9 +428,12 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     d.othersMask = torch::ones({b, t, r.others}, torch::kBool);
   }
   d.feasible = BoolTensor(r.feasible, {b, t, nodes});
-  if (cfg.model.dynamic == infer::DynamicKind::kRivals) {
-    d.rivals = torch::from_blob(const_cast<uint8_t*>(r.rivals.data()), {b, t, nodes}, torch::kUInt8).to(torch::kFloat32);
-  }
+  auto flags = [&](const std::vector<uint8_t>& v) {
+    return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, nodes}, torch::kUInt8).to(torch::kFloat32);
+  };
+  const infer::DynamicKind dk = cfg.model.dynamic;
+  if (dk == infer::DynamicKind::kRivals || dk == infer::DynamicKind::kLast) d.rivals = flags(r.rivals);
+  if (dk == infer::DynamicKind::kLast) d.last = flags(r.last);
   const torch::Tensor actions = LongTensor(r.actions, {b, t});
   const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
   const Precomputed pre = net->Precompute(h, nodesT);
@@ -612,7 +615,7 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
         same.context = config.model.context;
         same.robots = config.model.robots;
       }
-      // Dynamic features may be gained (none -> slack -> rivals), never lost.
+      // Dynamic features may be gained (none -> slack -> rivals -> last), never lost.
       if (same.ToText() != config.model.ToText() ||
           infer::DynamicFeatureCount(from.config.dynamic) > infer::DynamicFeatureCount(config.model.dynamic)) {
         throw std::invalid_argument("train config: init=" + config.init + " has another architecture:\n" +

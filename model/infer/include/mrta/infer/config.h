@@ -24,14 +24,15 @@ enum class ActionKind { kRules, kTimely };
 /// decision each node's distance from the deciding robot and its slack (deadline - now -
 /// travel time), added to the glimpse and logit keys through learned D x F maps
 /// (tensors dec.dyn_glimpse, dec.dyn_logit); `rivals` adds a third feature, 1 where
-/// another robot would reach the task sooner and in time (RivalFeatures in features.h).
-/// docs/model.md has the details.
-enum class DynamicKind { kNone, kSlack, kRivals };
+/// another robot would reach the task sooner and in time (RivalFeatures in features.h);
+/// `last` adds a fourth, 1 where no other robot can reach the task in time at all, so
+/// that the deciding robot is its last chance (LastChanceFeatures). docs/model.md has the details.
+enum class DynamicKind { kNone, kSlack, kRivals, kLast };
 
 const char* ModelKindName(ModelKind kind);      ///< "cam" / "am"
 const char* ContextKindName(ContextKind kind);  ///< "paper" / "pooled"
 const char* ActionKindName(ActionKind kind);    ///< "rules" / "timely"
-const char* DynamicKindName(DynamicKind kind);  ///< "none" / "slack" / "rivals"
+const char* DynamicKindName(DynamicKind kind);  ///< "none" / "slack" / "rivals" / "last"
 bool ParseModelKind(const std::string& text, ModelKind* out);
 bool ParseContextKind(const std::string& text, ContextKind* out);
 bool ParseActionKind(const std::string& text, ActionKind* out);
@@ -42,10 +43,10 @@ constexpr int kOtherFeatures = 5;
 /// Numeric features of the deciding robot: time, range fraction, payload fraction.
 constexpr int kOwnFeatures = 3;
 /// Dynamic features per node: none; `slack`: distance / s, slack / tau; `rivals`: those
-/// and the rival flag. The width F of the dec.dyn_* maps.
+/// and the rival flag; `last`: those and the last-chance flag. The width F of the dec.dyn_* maps.
 int DynamicFeatureCount(DynamicKind kind);
 /// The most of any kind.
-constexpr int kMaxDynamicFeatures = 3;
+constexpr int kMaxDynamicFeatures = 4;
 
 /// Everything that fixes the shapes of the network. "Def + Default" style: a default
 /// constructed config is the paper's CAM.

@@ -60,6 +60,16 @@ void DynamicFeatures(const float* nodeFeatures, int nodes, int current, float ti
 /// unmasked nodes: 0). O(N R) per decision; `out` has NumNodes() entries.
 void RivalFeatures(const sim::Mission& mission, const uint8_t* mask, float* out);
 
+/// The last-chance flag of `last` decoders: for every task j with mask[j] that the
+/// deciding robot reaches in time (sim::ReachableInTime), 1 if no other robot can reach
+/// j before its deadline, leaving when it arrives at its destination
+/// (its current node once arrived): neither straight (with a kit left, or at the depot,
+/// and range for the leg and home) nor through the depot (refilled there, and the task's
+/// round trip within the full range). The deciding robot is then the task's last
+/// chance: if it flies elsewhere now, only its own later visit could still make it.
+/// The depot and unmasked nodes: 0. O(N R) per decision; `out` has NumNodes() entries.
+void LastChanceFeatures(const sim::Mission& mission, const uint8_t* mask, float* out);
+
 /// The nodes the policy may choose at the current decision (config.actions): for
 /// `rules` the mission's own feasible set; for `timely` the depot if feasible and the
 /// feasible tasks sim::ReachableInTime, or, when that leaves nothing (a robot at the

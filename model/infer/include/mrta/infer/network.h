@@ -28,9 +28,12 @@ class Encoding {
   /// The nodes the last Network::LogProbs() let the policy choose (its config's
   /// actions): the ones with a finite log-probability. Valid until the mission's next Step().
   const ActionSet& Actions() const;
-  /// `rivals` decoders: the rival flags (RivalFeatures, NumNodes() entries) of the last
-  /// LogProbs(); nullptr for other decoders.
+  /// `rivals` and `last` decoders: the rival flags (RivalFeatures, NumNodes() entries) of
+  /// the last LogProbs(); nullptr for other decoders.
   const float* Rivals() const;
+  /// `last` decoders: the last-chance flags (LastChanceFeatures) of the last LogProbs();
+  /// nullptr for other decoders.
+  const float* LastChance() const;
 
  private:
   friend class Network;

@@ -49,7 +49,7 @@ struct TrainConfig {
   int threads = 0;                 ///< 0 = all cores
   /// A weight file to start from instead of the random initialisation (fine-tuning). It
   /// must have the model.* architecture, except that its `actions` may differ (the run's
-  /// win) and dynamic features may be gained, none -> slack -> rivals (the new map columns
+  /// win) and dynamic features may be gained, none -> slack -> rivals -> last (the new map columns
   /// start at 0).
   std::string init;
   /// Imitation instead of REINFORCE when set: a classical policy's name (e.g. "slack"),
