@@ -18,6 +18,16 @@ namespace {
 /// The studio's self-imitation setting (docs/training.md): best of greedy + 8 samples at t = 0.5.
 constexpr const char* kSelfImitation = "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n";
 
+/// The config lines of the panels' imitation choices, in the order of their combo boxes
+/// after "no": DAgger from slack, edf or nearest (the network flies), then self-imitation.
+/// `choice` 1..4; anything else is REINFORCE ("").
+std::string ImitationText(int choice) {
+  static const char* const kTeachers[] = {"slack", "edf", "nearest"};
+  if (choice >= 1 && choice <= 3) return std::string("imitate=") + kTeachers[choice - 1] + "\nimitate_fly=policy\n";
+  if (choice == 4) return kSelfImitation;
+  return "";
+}
+
 double Now() { return ImGui::GetTime(); }
 
 /// A combo box whose options are explained when the mouse rests on it.
@@ -130,8 +140,7 @@ void TrainingPanel::Launch(std::function<std::unique_ptr<train::TrainerThread>()
   });
 }
 
-std::string TrainingPanel::StartNew() {
-  train::TrainConfig c;
+std::string TrainingPanel::ConfigText() const {
   std::string text;
   char buf[128];
   text += std::string("model.model=") + (m_model == 0 ? "cam" : "am") + "\n";
@@ -140,9 +149,7 @@ std::string TrainingPanel::StartNew() {
   text += buf;
   text += std::string("model.actions=") + (m_actions == 0 ? "rules" : "timely") + "\n";
   text += std::string("model.dynamic=") + infer::DynamicKindName(static_cast<infer::DynamicKind>(m_dynamic)) + "\n";
-  static const char* const kTeachers[] = {"", "slack", "edf", "nearest"};
-  if (m_imitate > 0 && m_imitate <= 3) text += std::string("imitate=") + kTeachers[m_imitate] + "\nimitate_fly=policy\n";
-  if (m_imitate == 4) text += kSelfImitation;
+  text += ImitationText(m_imitate);
   std::snprintf(buf, sizeof buf, "tasks_min=%d\ntasks_max=%d\nrobots_min=%d\nrobots_max=%d\n", m_tasks[0],
                 std::max(m_tasks[0], m_tasks[1]), m_robots[0], m_context == 0 ? m_robots[0] : std::max(m_robots[0], m_robots[1]));
   text += buf;
@@ -154,7 +161,12 @@ std::string TrainingPanel::StartNew() {
   text += buf;
   if (m_samples > 1) text += "samples=" + std::to_string(m_samples) + "\n";
   if (m_selection[0] != '\0') text += std::string("selection=") + m_selection + "\n";
-  std::string problem = c.Apply(text);
+  return text;
+}
+
+std::string TrainingPanel::StartNew() {
+  train::TrainConfig c;
+  std::string problem = c.Apply(ConfigText());
   if (problem.empty()) problem = c.Check();
   if (!problem.empty()) return m_error = problem;
   const std::string dir = m_dir;
@@ -188,11 +200,8 @@ std::string TrainingPanel::ResumeDir(const std::string& dir) {
 }
 
 std::string TrainingPanel::ResumeOverrides(int choice) {
-  static const char* const kTeachers[] = {"slack", "edf", "nearest"};
   if (choice == 1) return "imitate=\n";
-  if (choice >= 2 && choice <= 4) return std::string("imitate=") + kTeachers[choice - 2] + "\nimitate_fly=policy\n";
-  if (choice == 5) return kSelfImitation;
-  return "";
+  return ImitationText(choice - 1);  // choice 0 (as it was) gives ""
 }
 
 void TrainingPanel::Stop() {

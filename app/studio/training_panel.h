@@ -60,6 +60,8 @@ class TrainingPanel {
   bool running() const;
   /// Starts a new run / resumes one (what the buttons do). Returns "" or the problem.
   std::string StartNew();
+  /// The new run's config text (TrainConfig::Apply input) from the panel's fields.
+  std::string ConfigText() const;
   std::string ResumeDir(const std::string& dir);
   void Stop();
   /// What "Resume run dir" changes (Trainer::Resume overrides), by the "resume as" choice:

@@ -15,6 +15,7 @@
 #include "planner.h"
 #include "settings.h"
 #include "training_panel.h"
+#include "mrta/train/trainer.h"
 
 namespace mrta::studio {
 namespace {
@@ -226,6 +227,20 @@ TEST(TrainingPanel, ResumeAsChangesOnlyWhatTheRunTrainsWith) {
   EXPECT_EQ(TrainingPanel::ResumeOverrides(4), "imitate=nearest\nimitate_fly=policy\n");
   EXPECT_EQ(TrainingPanel::ResumeOverrides(5), "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n");
   EXPECT_EQ(TrainingPanel::ResumeOverrides(9), "");
+}
+
+TEST(TrainingPanel, DefaultFieldsMakeAValidConfig) {
+  const TrainingPanel panel;
+  const std::string text = panel.ConfigText();
+  train::TrainConfig c;
+  EXPECT_EQ(c.Apply(text), "") << text;
+  EXPECT_EQ(c.Check(), "") << text;
+  EXPECT_EQ(c.model.kind, infer::ModelKind::kCam);
+  EXPECT_EQ(c.model.dynamic, infer::DynamicKind::kNone);
+  EXPECT_TRUE(c.imitate.empty());
+  EXPECT_EQ(c.samples, 1);
+  EXPECT_TRUE(c.selection.empty());
+  EXPECT_EQ(text.find("imitate"), std::string::npos);  // REINFORCE unless chosen
 }
 
 TEST(Settings, RoundTripAndIgnoreBadValues) {
