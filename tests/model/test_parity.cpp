@@ -539,6 +539,38 @@ TEST(Imitation, SelfImitationLabelsTheCheapestOwnMission) {
   EXPECT_GT(self.agreed, 0);
 }
 
+// Rescues only: an instance is labelled iff its cheapest mission completes more tasks
+// than the greedy one; the others record nothing and report the greedy mission.
+TEST(Imitation, RescuesOnlyLabelsTheMissionsThatCompleteMore) {
+  Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 12, 2, infer::ActionKind::kTimely,
+                       infer::DynamicKind::kLast);
+  const auto problems = Problems(8, 2);
+  const train::RolloutBatch greedy = train::Rollout(*twin.eigen, problems, false, 0, 2, false);
+  const train::RolloutBatch all = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
+                                                 train::Teacher{nullptr, true, 8, 1.0});
+  const train::RolloutBatch rescues = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
+                                                     train::Teacher{nullptr, true, 8, 1.0, true});
+  EXPECT_EQ(all.labelledMissions, all.missions);
+  int rescued = 0;
+  for (int i = 0; i < rescues.missions; ++i) {
+    int rows = 0;
+    for (int s = 0; s < rescues.steps; ++s) rows += rescues.valid[static_cast<size_t>(i) * rescues.steps + s];
+    if (all.completed[i] > greedy.completed[i]) {
+      ++rescued;
+      EXPECT_EQ(rescues.cost[i], all.cost[i]) << "mission " << i;  // the same label as without the filter
+      EXPECT_GT(rows, 0) << "mission " << i;
+    } else {
+      EXPECT_EQ(rescues.cost[i], greedy.cost[i]) << "mission " << i;
+      EXPECT_EQ(rescues.decisions[i], greedy.decisions[i]) << "mission " << i;
+      EXPECT_EQ(rows, 0) << "mission " << i;
+    }
+  }
+  EXPECT_GT(rescued, 0);
+  EXPECT_LT(rescued, rescues.missions);
+  EXPECT_EQ(rescues.labelledMissions, rescued);
+  EXPECT_LT(rescues.taught, all.taught);
+}
+
 // The trainer does not record forced decisions (one feasible node): the missions, and
 // every mission's log-likelihood, must be what they are with every decision recorded.
 TEST(BatchedParity, SkippingForcedDecisionsKeepsTheLikelihood) {

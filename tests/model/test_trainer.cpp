@@ -196,6 +196,21 @@ TEST(Trainer, ImitationThenReinforce) {
     ++self;
   }
   EXPECT_EQ(self, 3);
+
+  // Rescues only: steps whose batch holds no rescue change nothing; the count is logged.
+  const std::string before = sim::ReadWholeFile(dir + "/policy-last.bin");
+  Trainer::Resume(dir, "imitate_rescues=1\nepochs=7\n")->Run(nullptr);
+  double rescued = 0;
+  int rescueSteps = 0;
+  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
+    if (line.find("\"epoch\":6,") == std::string::npos || line.find("\"type\":\"step\"") == std::string::npos) continue;
+    const double missions = Field(line, "imitation_missions");
+    EXPECT_GE(missions, 0) << line;
+    rescued += missions;
+    ++rescueSteps;
+  }
+  EXPECT_EQ(rescueSteps, 3);
+  EXPECT_EQ(sim::ReadWholeFile(dir + "/policy-last.bin") == before, rescued == 0);
   fs::remove_all(dir);
 }
 
@@ -317,6 +332,15 @@ TEST(Trainer, ConfigErrorsAndExistingRuns) {
     EXPECT_EQ(back.imitateSamples, 4);
     EXPECT_EQ(back.imitateTemperature, 0.5);
     EXPECT_EQ(back.ToText(), c.ToText());
+  }
+  {
+    TrainConfig r = c;
+    EXPECT_EQ(r.Apply("imitate_rescues=1"), "");
+    TrainConfig back;
+    EXPECT_EQ(back.Apply(r.ToText()), "");
+    EXPECT_TRUE(back.imitateRescues);
+    TrainConfig plain;
+    EXPECT_NE(plain.Apply("imitate_rescues=1").find("imitate_rescues=1 needs imitate=self"), std::string::npos);
   }
   EXPECT_NE(c.Apply("imitate_fly=both").find("imitate_fly=both is not teacher or policy"), std::string::npos);
   c = TrainConfig();

@@ -56,6 +56,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   const bool rivals = cfg.dynamic == infer::DynamicKind::kRivals || last;
   std::atomic<int> next{0};
   std::atomic<int64_t> taught{0}, agreed{0};
+  std::atomic<int> labelledMissions{0};
   auto work = [&]() {
     const std::unique_ptr<sim::Policy> labeller = teacher.policy ? teacher.policy->Clone() : nullptr;
     int64_t myTaught = 0, myAgreed = 0;
@@ -75,12 +76,15 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
       };
       // Self-imitation: the cheapest of the greedy and K sampled missions, as a script.
       std::vector<sim::Decision> script;
+      bool rescued = false;
       if (teacher.selfSamples > 0) {
         infer::DecodeOptions trialOptions;
         trialOptions.temperature = teacher.selfTemperature;
         const uint64_t trialSeed = seed ^ 0x5e1f5a3b1e5ULL;
         const uint64_t k1 = static_cast<uint64_t>(teacher.selfSamples) + 1;
         double bestCost = std::numeric_limits<double>::infinity();
+        sim::Outcome greedy;
+        int greedyDecisions = 0;
         for (int k = 0; k <= teacher.selfSamples; ++k) {
           trialOptions.mode = k == 0 ? infer::DecodeOptions::Mode::kGreedy : infer::DecodeOptions::Mode::kSample;
           sim::Rng trialRng = sim::Rng::ForStream(trialSeed, static_cast<uint64_t>(i) * k1 + k);
@@ -90,7 +94,17 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
             network.LogProbs(trial, &encoding, &logp);
             trial.Step(infer::SelectNode(logp, encoding.Actions().Nodes(), trialOptions, trialRng));
           }
-          if (trial.Result().cost < bestCost) bestCost = trial.Result().cost, script = trial.Decisions();
+          if (k == 0) greedy = trial.Result(), greedyDecisions = static_cast<int>(trial.Decisions().size());
+          if (trial.Result().cost < bestCost) {
+            bestCost = trial.Result().cost, script = trial.Decisions();
+            rescued = trial.Result().completed > greedy.completed;
+          }
+        }
+        if (teacher.rescuesOnly && !rescued) {
+          out.cost[i] = greedy.cost;
+          out.completed[i] = greedy.completed;
+          out.decisions[i] = greedyDecisions;
+          continue;
         }
       }
       sim::Mission m(problems[i]);
@@ -139,6 +153,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
       out.decisions[i] = decisions;
       out.cost[i] = m.Result().cost;
       out.completed[i] = m.Result().completed;
+      if (labeller || !script.empty()) ++labelledMissions;
     }
     taught += myTaught;
     agreed += myAgreed;
@@ -150,6 +165,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   work();
   for (std::thread& t : pool) t.join();
   out.taught = taught;
+  out.labelledMissions = labelledMissions;
   out.agreed = agreed;
   if (!record) return out;
 

@@ -32,6 +32,9 @@ struct RolloutBatch {
   /// With a teacher: recorded decisions, and those where the network's most probable
   /// node is the teacher's.
   int64_t taught = 0, agreed = 0;
+  /// With a teacher: missions with recorded labels (all but the unrescued ones of
+  /// Teacher::rescuesOnly).
+  int labelledMissions = 0;
 };
 
 /// Imitation: a classical policy labels every decision with its own choice, recorded as
@@ -42,11 +45,15 @@ struct RolloutBatch {
 /// greedily and K times sampling at `selfTemperature` (streams of `seed` of their own);
 /// the cheapest of these missions (the greedy one on a tie) is flown again and its
 /// choices are the labels. The batch's costs are those of the labelled missions.
+/// `rescuesOnly`: a problem is labelled only when that cheapest mission completes more
+/// tasks than the greedy one; the others are not flown again or recorded (their cost is
+/// the greedy one's).
 struct Teacher {
   const sim::Policy* policy = nullptr;
   bool flyTeacher = true;
   int selfSamples = 0;
   double selfTemperature = 1.0;
+  bool rescuesOnly = false;
 };
 
 /// The encoder's inputs for a batch (same N tasks): node features B x (N+1) x 3 and, for

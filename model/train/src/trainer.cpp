@@ -85,6 +85,7 @@ std::string TrainConfig::ToText() const {
   if (!imitate.empty()) o << "imitate=" << imitate << "\n";
   if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
   if (imitate == "self") o << "imitate_samples=" << imitateSamples << "\nimitate_temperature=" << imitateTemperature << "\n";
+  if (imitateRescues) o << "imitate_rescues=1\n";
   return o.str();
 }
 
@@ -142,6 +143,7 @@ std::string TrainConfig::Apply(const std::string& text) {
     }
     else if (key == "imitate_samples") err = integer(&imitateSamples);
     else if (key == "imitate_temperature") err = real(&imitateTemperature);
+    else if (key == "imitate_rescues") err = integer(&flag), imitateRescues = flag != 0;
     else return "unknown config key '" + key + "'";
     if (!err.empty()) return err;
   }
@@ -175,6 +177,7 @@ std::string TrainConfig::Check() const {
   }
   if (imitateSamples < 1 || imitateSamples > 1024) return "imitate_samples must be within 1..1024";
   if (!(imitateTemperature > 0) || !std::isfinite(imitateTemperature)) return "imitate_temperature must be > 0";
+  if (imitateRescues && imitate != "self") return "imitate_rescues=1 needs imitate=self";
   return model.Check();
 }
 
@@ -390,7 +393,8 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const bool imitating = !cfg.imitate.empty();
   const RolloutBatch r =
       Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true,
-              Teacher{teacher.get(), cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature});
+              Teacher{teacher.get(), cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature,
+                      self && cfg.imitateRescues});
   const auto t1 = Clock::now();
 
   // Baseline: the frozen policy's greedy cost, the instance's other samples (samples > 1),
@@ -417,54 +421,61 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   }
   const auto t2 = Clock::now();
 
-  // Teacher-forced pass: every sampled decision's log-probability, with autograd.
-  const int t = r.steps;
-  DecisionBatch d;
-  d.current = LongTensor(r.current, {b, t});
-  d.own = FloatTensor(r.own, {b, t, infer::kOwnFeatures});
-  d.robots = FloatTensor(r.robots, {b, t, r.robotsWidth});
-  if (cfg.model.context == infer::ContextKind::kPooled) {
-    d.others = FloatTensor(r.otherFeatures, {b, t, r.others, infer::kOtherFeatures});
-    d.othersMask = torch::ones({b, t, r.others}, torch::kBool);
-  }
-  d.feasible = BoolTensor(r.feasible, {b, t, nodes});
-  auto flags = [&](const std::vector<uint8_t>& v) {
-    return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, nodes}, torch::kUInt8).to(torch::kFloat32);
-  };
-  const infer::DynamicKind dk = cfg.model.dynamic;
-  if (dk == infer::DynamicKind::kRivals || dk == infer::DynamicKind::kLast) d.rivals = flags(r.rivals);
-  if (dk == infer::DynamicKind::kLast) d.last = flags(r.last);
-  const torch::Tensor actions = LongTensor(r.actions, {b, t});
-  const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
-  const Precomputed pre = net->Precompute(h, nodesT);
-  const torch::Tensor logp = net->LogProbs(pre, d);                         // [B, T, N+1]
-  const torch::Tensor chosen = logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid;
-  const torch::Tensor likelihood = chosen.sum(1);                           // [B]
-  torch::Tensor loss;
-  if (imitating) {
-    // Mean negative log-likelihood of the teacher's choices over the recorded decisions.
-    loss = -chosen.sum() / std::max<int64_t>(1, r.taught);
-  } else {
-    std::vector<double> advantageV(b);
-    for (int i = 0; i < b; ++i) advantageV[i] = r.cost[i] - base[i];
-    const torch::Tensor advantage = torch::tensor(advantageV, torch::kFloat64).to(torch::kFloat32);
-    loss = (advantage * likelihood).mean();
-  }
-  optimizer->zero_grad();
-  loss.backward();
-  const auto t3 = Clock::now();
-  const double gradNorm = torch::nn::utils::clip_grad_norm_(net->parameters(), cfg.gradClip);
-  optimizer->step();
-  const auto t4 = Clock::now();
+  // Nothing to learn (imitating with no recorded label, e.g. no rescue in the batch): no
+  // pass and no step, so that Adam's moments do not carry the weights on with stale gradients.
+  const bool learn = !imitating || r.taught > 0;
+  auto t3 = t2, t4 = t2;
+  double loss = 0.0, gradNorm = 0.0, entropy = std::numeric_limits<double>::quiet_NaN();
+  if (learn) {
+    // Teacher-forced pass: every sampled decision's log-probability, with autograd.
+    const int t = r.steps;
+    DecisionBatch d;
+    d.current = LongTensor(r.current, {b, t});
+    d.own = FloatTensor(r.own, {b, t, infer::kOwnFeatures});
+    d.robots = FloatTensor(r.robots, {b, t, r.robotsWidth});
+    if (cfg.model.context == infer::ContextKind::kPooled) {
+      d.others = FloatTensor(r.otherFeatures, {b, t, r.others, infer::kOtherFeatures});
+      d.othersMask = torch::ones({b, t, r.others}, torch::kBool);
+    }
+    d.feasible = BoolTensor(r.feasible, {b, t, nodes});
+    auto flags = [&](const std::vector<uint8_t>& v) {
+      return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, nodes}, torch::kUInt8).to(torch::kFloat32);
+    };
+    const infer::DynamicKind dk = cfg.model.dynamic;
+    if (dk == infer::DynamicKind::kRivals || dk == infer::DynamicKind::kLast) d.rivals = flags(r.rivals);
+    if (dk == infer::DynamicKind::kLast) d.last = flags(r.last);
+    const torch::Tensor actions = LongTensor(r.actions, {b, t});
+    const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
+    const Precomputed pre = net->Precompute(h, nodesT);
+    const torch::Tensor logp = net->LogProbs(pre, d);                         // [B, T, N+1]
+    const torch::Tensor chosen = logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid;
+    const torch::Tensor likelihood = chosen.sum(1);                           // [B]
+    torch::Tensor lossT;
+    if (imitating) {
+      // Mean negative log-likelihood of the teacher's choices over the recorded decisions.
+      lossT = -chosen.sum() / std::max<int64_t>(1, r.taught);
+    } else {
+      std::vector<double> advantageV(b);
+      for (int i = 0; i < b; ++i) advantageV[i] = r.cost[i] - base[i];
+      const torch::Tensor advantage = torch::tensor(advantageV, torch::kFloat64).to(torch::kFloat32);
+      lossT = (advantage * likelihood).mean();
+    }
+    optimizer->zero_grad();
+    lossT.backward();
+    loss = lossT.item<double>();
+    t3 = Clock::now();
+    gradNorm = torch::nn::utils::clip_grad_norm_(net->parameters(), cfg.gradClip);
+    optimizer->step();
+    t4 = Clock::now();
 
-  double entropy;
-  {
-    torch::NoGradGuard noGrad;
-    const torch::Tensor p = logp.exp();
-    const torch::Tensor plogp = torch::where(d.feasible, p * logp, torch::zeros_like(p)).sum(-1);  // [B, T]
-    // Mean over every decision; the forced ones (not recorded) have entropy 0.
-    const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0);
-    entropy = -(plogp * valid).sum().item<double>() / std::max(1.0, all);
+    {
+      torch::NoGradGuard noGrad;
+      const torch::Tensor p = logp.exp();
+      const torch::Tensor plogp = torch::where(d.feasible, p * logp, torch::zeros_like(p)).sum(-1);  // [B, T]
+      // Mean over every decision; the forced ones (not recorded) have entropy 0.
+      const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0);
+      entropy = -(plogp * valid).sum().item<double>() / std::max(1.0, all);
+    }
   }
   auto secs = [](Clock::time_point a, Clock::time_point z) { return std::chrono::duration<double>(z - a).count(); };
   tSample += secs(t0, t1);
@@ -477,9 +488,11 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   Emit(metrics, onMetric,
        Json({{"epoch", epoch}, {"step", static_cast<double>(step)}, {"batch", batchInEpoch}, {"tasks", nodes - 1},
              {"robots", problems[0]->NumRobots()}, {"cost", Mean(r.cost)}, {"baseline_cost", Mean(base)},
-             {"loss", loss.item<double>()}, {"grad_norm", gradNorm}, {"grad_norm_clipped", std::min(gradNorm, cfg.gradClip)},
+             {"loss", loss}, {"grad_norm", gradNorm}, {"grad_norm_clipped", std::min(gradNorm, cfg.gradClip)},
              {"lr", cfg.learningRate}, {"entropy", entropy}, {"instances_per_s", b / stepTime},
-             {"imitation_accuracy", imitating ? static_cast<double>(r.agreed) / std::max<int64_t>(1, r.taught)
+             {"imitation_accuracy", imitating && r.taught > 0 ? static_cast<double>(r.agreed) / r.taught
+                                                              : std::numeric_limits<double>::quiet_NaN()},
+             {"imitation_missions", imitating ? static_cast<double>(r.labelledMissions)
                                               : std::numeric_limits<double>::quiet_NaN()}},
             "step"));
 }
@@ -674,7 +687,7 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
       const std::string key = line.substr(0, line.find('='));
       newSelection = newSelection || key == "selection";
       if (key != "learning_rate" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
-          key != "imitate_samples" && key != "imitate_temperature" && key != "selection") {
+          key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" && key != "selection") {
         throw std::invalid_argument(
             "--set " + key +
             ": a resumed run can change only learning_rate, epochs, threads, selection and the imitate_* keys");

@@ -71,6 +71,10 @@ struct TrainConfig {
   std::string selection;
   int imitateSamples = 16;          ///< imitate=self: sampled missions per instance (K)
   double imitateTemperature = 1.0;  ///< imitate=self: their softmax temperature
+  /// imitate=self: label only the instances where the best mission completes more tasks
+  /// than the greedy one (a rescue); the others teach nothing, and a step without a
+  /// rescue leaves the weights (and the optimiser's moments) as they are.
+  bool imitateRescues = false;
 
   std::string ToText() const;
   /// Applies key=value lines (unknown keys and bad values are errors: returns the problem).
