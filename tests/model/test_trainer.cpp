@@ -211,6 +211,17 @@ TEST(Trainer, ImitationThenReinforce) {
   }
   EXPECT_EQ(rescueSteps, 3);
   EXPECT_EQ(sim::ReadWholeFile(dir + "/policy-last.bin") == before, rescued == 0);
+  // A new imitate= on resume ends rescue-only labelling: back to REINFORCE.
+  Trainer::Resume(dir, "imitate=\nepochs=8\n")->Run(nullptr);
+  EXPECT_EQ(sim::ReadWholeFile(dir + "/config.txt").find("imitate_rescues"), std::string::npos);
+  int after = 0;
+  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
+    if (line.find("\"epoch\":7,") == std::string::npos || line.find("\"type\":\"step\"") == std::string::npos) continue;
+    EXPECT_EQ(line.find("\"baseline_cost\":null"), std::string::npos) << line;  // the greedy-rollout baseline
+    EXPECT_NE(line.find("\"imitation_missions\":null"), std::string::npos) << line;
+    ++after;
+  }
+  EXPECT_EQ(after, 3);
   fs::remove_all(dir);
 }
 

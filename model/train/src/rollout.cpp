@@ -57,6 +57,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   std::atomic<int> next{0};
   std::atomic<int64_t> taught{0}, agreed{0};
   std::atomic<int> labelledMissions{0};
+  std::atomic<int64_t> unlabelledDecisions{0};
   auto work = [&]() {
     const std::unique_ptr<sim::Policy> labeller = teacher.policy ? teacher.policy->Clone() : nullptr;
     int64_t myTaught = 0, myAgreed = 0;
@@ -104,6 +105,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           out.cost[i] = greedy.cost;
           out.completed[i] = greedy.completed;
           out.decisions[i] = greedyDecisions;
+          unlabelledDecisions += greedyDecisions;
           continue;
         }
       }
@@ -166,6 +168,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   for (std::thread& t : pool) t.join();
   out.taught = taught;
   out.labelledMissions = labelledMissions;
+  out.unlabelledDecisions = unlabelledDecisions;
   out.agreed = agreed;
   if (!record) return out;
 

@@ -35,6 +35,9 @@ struct RolloutBatch {
   /// With a teacher: missions with recorded labels (all but the unrescued ones of
   /// Teacher::rescuesOnly).
   int labelledMissions = 0;
+  /// Teacher::rescuesOnly: the decisions of the unlabelled (unrescued) missions, which
+  /// `decisions` counts but nothing records.
+  int64_t unlabelledDecisions = 0;
 };
 
 /// Imitation: a classical policy labels every decision with its own choice, recorded as

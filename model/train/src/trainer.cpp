@@ -380,6 +380,12 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   // One encoder pass per step, with autograd: the rollouts fly on its values and the
   // teacher-forced pass below differentiates through the same graph (batch
   // normalisation sees the batch once, as in the authors' code).
+  // Rescue-only steps may teach nothing; then batch normalisation's running statistics
+  // (buffers, saved with the weights) are put back as well, so that such a step changes nothing.
+  std::vector<torch::Tensor> savedBuffers;
+  if (cfg.imitateRescues) {
+    for (const torch::Tensor& buffer : net->buffers()) savedBuffers.push_back(buffer.detach().clone());
+  }
   const torch::Tensor h = net->Encode(nodesT, nbT);
   std::vector<float> embeddings;
   {
@@ -424,8 +430,14 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   // Nothing to learn (imitating with no recorded label, e.g. no rescue in the batch): no
   // pass and no step, so that Adam's moments do not carry the weights on with stale gradients.
   const bool learn = !imitating || r.taught > 0;
+  if (!learn && !savedBuffers.empty()) {
+    torch::NoGradGuard noGrad;
+    const std::vector<torch::Tensor> buffers = net->buffers();
+    for (size_t i = 0; i < buffers.size(); ++i) buffers[i].copy_(savedBuffers[i]);
+  }
   auto t3 = t2, t4 = t2;
-  double loss = 0.0, gradNorm = 0.0, entropy = std::numeric_limits<double>::quiet_NaN();
+  constexpr double kNone = std::numeric_limits<double>::quiet_NaN();  // logged as null
+  double loss = kNone, gradNorm = kNone, entropy = kNone;
   if (learn) {
     // Teacher-forced pass: every sampled decision's log-probability, with autograd.
     const int t = r.steps;
@@ -473,7 +485,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
       const torch::Tensor p = logp.exp();
       const torch::Tensor plogp = torch::where(d.feasible, p * logp, torch::zeros_like(p)).sum(-1);  // [B, T]
       // Mean over every decision; the forced ones (not recorded) have entropy 0.
-      const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0);
+      const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0) - r.unlabelledDecisions;
       entropy = -(plogp * valid).sum().item<double>() / std::max(1.0, all);
     }
   }
@@ -680,12 +692,15 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
   if (!problem.empty()) throw std::invalid_argument(dir + "/config.txt: " + problem);
   bool newSelection = false;  // a selection set given now starts its own record
   if (!overrides.empty()) {
+    bool newImitate = false, newRescues = false;
     // Only what does not change the run's instances or architecture may change.
     std::istringstream in(overrides);
     for (std::string line; std::getline(in, line);) {
       if (line.empty()) continue;
       const std::string key = line.substr(0, line.find('='));
       newSelection = newSelection || key == "selection";
+      newImitate = newImitate || key == "imitate";
+      newRescues = newRescues || key == "imitate_rescues";
       if (key != "learning_rate" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
           key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" && key != "selection") {
         throw std::invalid_argument(
@@ -693,7 +708,8 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
             ": a resumed run can change only learning_rate, epochs, threads, selection and the imitate_* keys");
       }
     }
-    const std::string bad = m.cfg.Apply(overrides);
+    // A new imitate= ends rescue-only labelling unless imitate_rescues is given too.
+    const std::string bad = m.cfg.Apply((newImitate && !newRescues ? "imitate_rescues=0\n" : "") + overrides);
     if (!bad.empty()) throw std::invalid_argument("--set: " + bad);
     const std::string inconsistent = m.cfg.Check();
     if (!inconsistent.empty()) throw std::invalid_argument("--set: " + inconsistent);

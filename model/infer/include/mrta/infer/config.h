@@ -25,8 +25,8 @@ enum class ActionKind { kRules, kTimely };
 /// travel time), added to the glimpse and logit keys through learned D x F maps
 /// (tensors dec.dyn_glimpse, dec.dyn_logit); `rivals` adds a third feature, 1 where
 /// another robot would reach the task sooner and in time (RivalFeatures in features.h);
-/// `last` adds a fourth, 1 where no other robot can reach the task in time at all, so
-/// that the deciding robot is its last chance (LastChanceFeatures). docs/model.md has the details.
+/// `last` adds a fourth, 1 where the deciding robot reaches the task in time and no other
+/// robot can at all, so that the deciding robot is its last chance (LastChanceFeatures). docs/model.md has the details.
 enum class DynamicKind { kNone, kSlack, kRivals, kLast };
 
 const char* ModelKindName(ModelKind kind);      ///< "cam" / "am"
