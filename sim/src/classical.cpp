@@ -15,20 +15,23 @@ bool ReachableInTime(const Mission& m, int node) {
   return arrival < p.DeadlineH(node);
 }
 
-bool AnotherRobotSooner(const Mission& m, int node, double mine) {
+double StraightArrivalH(const Mission& m, int robot, int node) {
   const Problem& p = m.problem();
   const Fleet& fleet = p.scenario().fleet;
+  const RobotState& o = m.robot(robot);
+  const bool atDepot = o.node == 0;
+  const double there = p.Dist(o.node, node);
+  const double range = atDepot ? fleet.rangeKm : o.rangeKm;
+  if ((!atDepot && o.load < 1) || range < there + p.HomeKm(node)) return std::numeric_limits<double>::infinity();
+  return o.arrivalH + there / fleet.speedKmh;
+}
+
+bool AnotherRobotSooner(const Mission& m, int node, double mine) {
   const int me = m.Robot();
-  const double deadline = p.DeadlineH(node), home = p.HomeKm(node);
+  const double deadline = m.problem().DeadlineH(node);
   for (int r = 0; r < m.NumRobots(); ++r) {
     if (r == me) continue;
-    const RobotState& o = m.robot(r);
-    const bool atDepot = o.node == 0;
-    if (!atDepot && o.load < 1) continue;
-    const double there = p.Dist(o.node, node);
-    const double range = atDepot ? fleet.rangeKm : o.rangeKm;
-    if (range < there + home) continue;
-    const double theirs = o.arrivalH + there / fleet.speedKmh;
+    const double theirs = StraightArrivalH(m, r, node);
     if (theirs < mine && theirs < deadline) return true;
   }
   return false;

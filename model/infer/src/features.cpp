@@ -117,29 +117,28 @@ void RivalFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
   }
 }
 
-void LastChanceFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
+namespace {
+
+/// True if a robot other than the deciding one can reach task j before its deadline:
+/// straight (sim::StraightArrivalH) or through the depot (refilled there).
+bool AnotherRobotInTime(const sim::Mission& m, int j) {
   const sim::Problem& p = m.problem();
-  const sim::Fleet& fleet = p.scenario().fleet;
-  const int me = m.Robot(), robots = m.NumRobots();
+  const double deadline = p.DeadlineH(j), speed = p.scenario().fleet.speedKmh;
+  for (int r = 0; r < m.NumRobots(); ++r) {
+    if (r == m.Robot()) continue;
+    if (sim::StraightArrivalH(m, r, j) < deadline) return true;
+    const sim::RobotState& o = m.robot(r);
+    if (o.node != 0 && p.Servable(j) && o.arrivalH + (p.HomeKm(o.node) + p.HomeKm(j)) / speed < deadline) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+void LastChanceFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
   out[0] = 0.0f;
-  for (int j = 1; j < p.NumNodes(); ++j) {
-    bool someone = true;  // until shown otherwise
-    if (mask[j] && sim::ReachableInTime(m, j)) {
-      someone = false;
-      const double deadline = p.DeadlineH(j), home = p.HomeKm(j);
-      const bool servable = p.Servable(j);
-      for (int r = 0; r < robots && !someone; ++r) {
-        if (r == me) continue;
-        const sim::RobotState& o = m.robot(r);
-        const bool atDepot = o.node == 0;
-        const double there = p.Dist(o.node, j);
-        const bool straight = (atDepot || o.load >= 1) && (atDepot ? fleet.rangeKm : o.rangeKm) >= there + home &&
-                              o.arrivalH + there / fleet.speedKmh < deadline;
-        const bool viaDepot = !atDepot && servable && o.arrivalH + (p.HomeKm(o.node) + home) / fleet.speedKmh < deadline;
-        someone = straight || viaDepot;
-      }
-    }
-    out[j] = someone ? 0.0f : 1.0f;
+  for (int j = 1; j < m.problem().NumNodes(); ++j) {
+    out[j] = mask[j] && sim::ReachableInTime(m, j) && !AnotherRobotInTime(m, j) ? 1.0f : 0.0f;
   }
 }
 

@@ -451,18 +451,15 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     e.slack.assign(static_cast<size_t>(stride), 0.0f);
     DynamicFeatures(e.nodeFeatures.data(), nodes, f.current, f.own[0], e.distance.data(), e.slack.data());
   }
-  if (rivals) {
-    e.rival.assign(static_cast<size_t>(stride), 0.0f);
-    RivalFeatures(mission, mask, e.rival.data());
-  } else {
-    e.rival.clear();  // Rivals() is nullptr for this network
-  }
-  if (last) {
-    e.last.assign(static_cast<size_t>(stride), 0.0f);
-    LastChanceFeatures(mission, mask, e.last.data());
-  } else {
-    e.last.clear();
-  }
+  // Flag features, padded to stride with 0; left empty (Rivals(), LastChance() nullptr)
+  // when the decoder has none.
+  auto flags = [&](bool wanted, void (*compute)(const sim::Mission&, const uint8_t*, float*), std::vector<float>* v) {
+    if (!wanted) return v->clear();
+    v->assign(static_cast<size_t>(stride), 0.0f);
+    compute(mission, mask, v->data());
+  };
+  flags(rivals, RivalFeatures, &e.rival);
+  flags(last, LastChanceFeatures, &e.last);
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
   // The coefficients c = W^T x of a D x F map W, one dot product per feature.
   using DynCoeffs = std::array<float, kMaxDynamicFeatures>;

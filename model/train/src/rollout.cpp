@@ -131,14 +131,11 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           r->robots.insert(r->robots.end(), f.robots.begin(), f.robots.end());
           r->others.insert(r->others.end(), f.others.begin(), f.others.end());
           r->feasible.insert(r->feasible.end(), actions.Mask(), actions.Mask() + m.problem().NumNodes());
-          if (rivals) {
-            const float* flags = encoding.Rivals();
-            for (int j = 0; j < m.problem().NumNodes(); ++j) r->rivals.push_back(flags[j] != 0.0f);
-          }
-          if (last) {
-            const float* flags = encoding.LastChance();
-            for (int j = 0; j < m.problem().NumNodes(); ++j) r->last.push_back(flags[j] != 0.0f);
-          }
+          auto keep = [&](const float* flags, std::vector<uint8_t>* to) {
+            for (int j = 0; j < m.problem().NumNodes(); ++j) to->push_back(flags[j] != 0.0f);
+          };
+          if (rivals) keep(encoding.Rivals(), &r->rivals);
+          if (last) keep(encoding.LastChance(), &r->last);
         }
         if (labelled && recorded) {
           int best = actions.Nodes()[0];  // greedy's choice: the most probable, ties to the lower index

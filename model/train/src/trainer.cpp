@@ -377,15 +377,15 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const int k = inputs.neighbours;
   const torch::Tensor nodesT = FloatTensor(inputs.nodeFeatures, {b, nodes, 3});
   const torch::Tensor nbT = k > 0 ? LongTensor(inputs.neighbourIds, {b, nodes - 1, k}) : torch::Tensor();
-  // One encoder pass per step, with autograd: the rollouts fly on its values and the
-  // teacher-forced pass below differentiates through the same graph (batch
-  // normalisation sees the batch once, as in the authors' code).
   // Rescue-only steps may teach nothing; then batch normalisation's running statistics
   // (buffers, saved with the weights) are put back as well, so that such a step changes nothing.
   std::vector<torch::Tensor> savedBuffers;
   if (cfg.imitateRescues) {
     for (const torch::Tensor& buffer : net->buffers()) savedBuffers.push_back(buffer.detach().clone());
   }
+  // One encoder pass per step, with autograd: the rollouts fly on its values and the
+  // teacher-forced pass below differentiates through the same graph (batch
+  // normalisation sees the batch once, as in the authors' code).
   const torch::Tensor h = net->Encode(nodesT, nbT);
   std::vector<float> embeddings;
   {
@@ -400,7 +400,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const RolloutBatch r =
       Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true,
               Teacher{teacher.get(), cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature,
-                      self && cfg.imitateRescues});
+                      cfg.imitateRescues});  // Check(): rescues only with imitate=self
   const auto t1 = Clock::now();
 
   // Baseline: the frozen policy's greedy cost, the instance's other samples (samples > 1),

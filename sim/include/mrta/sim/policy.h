@@ -43,12 +43,16 @@ std::unique_ptr<Policy> MakeClassicalPolicy(const std::string& name);
 /// true if task `node` is feasible and the deciding robot would arrive before t_k.
 bool ReachableInTime(const Mission& mission, int node);
 
+/// When robot `robot` would reach task `node` flying straight from its destination (its
+/// current node once arrived) when it arrives there: its arrival plus that flight, if it
+/// is at the depot or has a kit left and its range after its current leg (full at the
+/// depot) covers the flight and home; +infinity if not. O(1).
+double StraightArrivalH(const Mission& mission, int robot, int node);
+
 /// The `slack` policy's rival test (also the `rivals` network feature): true if another
-/// robot would reach task `node` before `arrivalH` (the deciding robot's arrival there,
-/// NowH() plus its flight, which the caller has at hand) and before the task's deadline.
-/// "Another robot" is one at the depot, or with a kit left, whose range after its current
-/// leg (full at the depot) covers flying from its destination to `node` and home; its
-/// time there is its arrival at its destination plus that flight. O(R).
+/// robot would reach task `node` straight (StraightArrivalH) before `arrivalH` (the
+/// deciding robot's arrival there, NowH() plus its flight, which the caller has at hand)
+/// and before the task's deadline. O(R).
 bool AnotherRobotSooner(const Mission& mission, int node, double arrivalH);
 
 }  // namespace mrta::sim
