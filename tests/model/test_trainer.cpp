@@ -254,6 +254,54 @@ TEST(Trainer, LeaveOneOutBaselineOverSamplesOfOneInstance) {
   EXPECT_NE(c.Check().find("no warmup, no imitate"), std::string::npos);
 }
 
+// imitate_robots_min=N: steps with at least N robots imitate (labels, no baseline), the
+// others learn with REINFORCE (here the leave-one-out baseline of samples=2); a new
+// imitate= on resume ends the split.
+TEST(Trainer, ImitationOnLargeFleetsOnly) {
+  TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  c.model.actions = infer::ActionKind::kTimely;
+  c.imitate = "slack";
+  c.imitateFlyTeacher = false;
+  c.samples = 2;
+  EXPECT_NE(c.Check().find("no warmup, no imitate"), std::string::npos);
+  c.imitateRobotsMin = 4;
+  ASSERT_EQ(c.Check(), "");
+  c.epochs = 3;
+  TrainConfig back;
+  ASSERT_EQ(back.Apply(c.ToText()), "");
+  EXPECT_EQ(back.imitateRobotsMin, 4);
+  EXPECT_EQ(back.ToText(), c.ToText());
+  const std::string dir = Dir("split");
+  Trainer(c, dir).Run(nullptr);
+  int imitated = 0, reinforced = 0;
+  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
+    if (line.find("\"type\":\"step\"") == std::string::npos) continue;
+    if (Field(line, "robots") >= 4) {
+      const double accuracy = Field(line, "imitation_accuracy");
+      EXPECT_TRUE(accuracy >= 0 && accuracy <= 1) << line;
+      EXPECT_NE(line.find("\"baseline_cost\":null"), std::string::npos) << line;
+      ++imitated;
+    } else {
+      EXPECT_NE(line.find("\"imitation_accuracy\":null"), std::string::npos) << line;
+      EXPECT_NEAR(Field(line, "baseline_cost"), Field(line, "cost"), 1e-9) << line;  // leave-one-out
+      ++reinforced;
+    }
+  }
+  EXPECT_EQ(imitated + reinforced, 9);
+  EXPECT_GT(imitated, 0);
+  EXPECT_GT(reinforced, 0);
+  // Clearing imitate= on resume clears the split too (else the config would be inconsistent).
+  auto t = Trainer::Resume(dir, "imitate=\nepochs=4\n");
+  EXPECT_EQ(t->config().imitateRobotsMin, 0);
+  EXPECT_EQ(sim::ReadWholeFile(dir + "/config.txt").find("imitate_robots_min"), std::string::npos);
+  fs::remove_all(dir);
+
+  TrainConfig plain = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  EXPECT_NE(plain.Apply("imitate_robots_min=4").find("imitate_robots_min needs imitate="), std::string::npos);
+  EXPECT_NE(plain.Apply("imitate=slack\nimitate_robots_min=-1").find("imitate_robots_min must be within 0..1000"),
+            std::string::npos);
+}
+
 // selection=FILE:R,...: every epoch flies the files greedily; their mean cost decides
 // policy-best.bin (the validation set still runs); bad entries and files are errors that
 // name them; a resumed run may set another selection.

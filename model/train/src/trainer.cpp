@@ -86,6 +86,7 @@ std::string TrainConfig::ToText() const {
   if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
   if (imitate == "self") o << "imitate_samples=" << imitateSamples << "\nimitate_temperature=" << imitateTemperature << "\n";
   if (imitateRescues) o << "imitate_rescues=1\n";
+  if (imitateRobotsMin > 0) o << "imitate_robots_min=" << imitateRobotsMin << "\n";
   return o.str();
 }
 
@@ -144,6 +145,7 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "imitate_samples") err = integer(&imitateSamples);
     else if (key == "imitate_temperature") err = real(&imitateTemperature);
     else if (key == "imitate_rescues") err = integer(&flag), imitateRescues = flag != 0;
+    else if (key == "imitate_robots_min") err = integer(&imitateRobotsMin);
     else return "unknown config key '" + key + "'";
     if (!err.empty()) return err;
   }
@@ -166,7 +168,9 @@ std::string TrainConfig::Check() const {
     if (e.path.empty()) return "selection=" + selection + ": an entry has no file";
     if (e.robots < 0) return "selection=" + selection + ": robots after ':' must be a whole number >= 1";
   }
-  if (samples > 1 && (warmup || !imitate.empty())) return "samples > 1 replaces the baseline: no warmup, no imitate";
+  if (samples > 1 && (warmup || (!imitate.empty() && imitateRobotsMin == 0))) {
+    return "samples > 1 replaces the baseline: no warmup, no imitate (unless imitate_robots_min leaves REINFORCE steps)";
+  }
   if (baselineInstances < 2 || validationInstances < 1) return "need baseline_instances >= 2 and validation_instances >= 1";
   if (!(baselinePValue > 0 && baselinePValue < 1)) return "baseline_p_value must be in (0, 1)";
   if (!(warmupBeta >= 0 && warmupBeta < 1)) return "warmup_beta must be in [0, 1)";
@@ -178,6 +182,8 @@ std::string TrainConfig::Check() const {
   if (imitateSamples < 1 || imitateSamples > 1024) return "imitate_samples must be within 1..1024";
   if (!(imitateTemperature > 0) || !std::isfinite(imitateTemperature)) return "imitate_temperature must be > 0";
   if (imitateRescues && imitate != "self") return "imitate_rescues=1 needs imitate=self";
+  if (imitateRobotsMin < 0 || imitateRobotsMin > 1000) return "imitate_robots_min must be within 0..1000";
+  if (imitateRobotsMin > 0 && imitate.empty()) return "imitate_robots_min needs imitate=";
   return model.Check();
 }
 
@@ -379,8 +385,12 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const torch::Tensor nbT = k > 0 ? LongTensor(inputs.neighbourIds, {b, nodes - 1, k}) : torch::Tensor();
   // Rescue-only steps may teach nothing; then batch normalisation's running statistics
   // (buffers, saved with the weights) are put back as well, so that such a step changes nothing.
+  // Imitation (with imitate_robots_min, on the larger fleets only) or REINFORCE.
+  const bool imitating = !cfg.imitate.empty() && problems[0]->NumRobots() >= cfg.imitateRobotsMin;
+  const bool self = imitating && cfg.imitate == "self";
+  const bool rescues = imitating && cfg.imitateRescues;
   std::vector<torch::Tensor> savedBuffers;
-  if (cfg.imitateRescues) {
+  if (rescues) {
     for (const torch::Tensor& buffer : net->buffers()) savedBuffers.push_back(buffer.detach().clone());
   }
   // One encoder pass per step, with autograd: the rollouts fly on its values and the
@@ -393,14 +403,11 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     embeddings.assign(hc.data_ptr<float>(), hc.data_ptr<float>() + hc.numel());
   }
   const uint64_t sampleSeed = sim::Rng::ForStream(cfg.seed, BatchStream(epoch, batchInEpoch)).Bits();
-  const bool self = cfg.imitate == "self";
-  const std::unique_ptr<sim::Policy> teacher =
-      cfg.imitate.empty() || self ? nullptr : sim::MakeClassicalPolicy(cfg.imitate);
-  const bool imitating = !cfg.imitate.empty();
+  const std::unique_ptr<sim::Policy> teacher = imitating && !self ? sim::MakeClassicalPolicy(cfg.imitate) : nullptr;
   const RolloutBatch r =
       Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true,
               Teacher{teacher.get(), cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature,
-                      cfg.imitateRescues});  // Check(): rescues only with imitate=self
+                      rescues});  // Check(): rescues only with imitate=self
   const auto t1 = Clock::now();
 
   // Baseline: the frozen policy's greedy cost, the instance's other samples (samples > 1),
@@ -692,7 +699,7 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
   if (!problem.empty()) throw std::invalid_argument(dir + "/config.txt: " + problem);
   bool newSelection = false;  // a selection set given now starts its own record
   if (!overrides.empty()) {
-    bool newImitate = false, newRescues = false;
+    bool newImitate = false, newRescues = false, newRobotsMin = false;
     // Only what does not change the run's instances or architecture may change.
     std::istringstream in(overrides);
     for (std::string line; std::getline(in, line);) {
@@ -701,15 +708,19 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
       newSelection = newSelection || key == "selection";
       newImitate = newImitate || key == "imitate";
       newRescues = newRescues || key == "imitate_rescues";
+      newRobotsMin = newRobotsMin || key == "imitate_robots_min";
       if (key != "learning_rate" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
-          key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" && key != "selection") {
+          key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" &&
+          key != "imitate_robots_min" && key != "selection") {
         throw std::invalid_argument(
             "--set " + key +
             ": a resumed run can change only learning_rate, epochs, threads, selection and the imitate_* keys");
       }
     }
-    // A new imitate= ends rescue-only labelling unless imitate_rescues is given too.
-    const std::string bad = m.cfg.Apply((newImitate && !newRescues ? "imitate_rescues=0\n" : "") + overrides);
+    // A new imitate= ends rescue-only labelling and the fleet split unless they are given too.
+    const std::string reset = std::string(newImitate && !newRescues ? "imitate_rescues=0\n" : "") +
+                              (newImitate && !newRobotsMin ? "imitate_robots_min=0\n" : "");
+    const std::string bad = m.cfg.Apply(reset + overrides);
     if (!bad.empty()) throw std::invalid_argument("--set: " + bad);
     const std::string inconsistent = m.cfg.Check();
     if (!inconsistent.empty()) throw std::invalid_argument("--set: " + inconsistent);

@@ -75,6 +75,11 @@ struct TrainConfig {
   /// than the greedy one (a rescue); the others teach nothing, and a step without a
   /// rescue leaves the weights (and the optimiser's moments) as they are.
   bool imitateRescues = false;
+  /// Imitation on the larger fleets only: a step whose fleet has fewer robots than this
+  /// learns with REINFORCE instead (its baseline as `samples` and `warmup` say), so that
+  /// one run can imitate where the teacher is strong and improve on it elsewhere. 0: every
+  /// step imitates. Needs imitate=.
+  int imitateRobotsMin = 0;
 
   std::string ToText() const;
   /// Applies key=value lines (unknown keys and bad values are errors: returns the problem).
