@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <numeric>
 
 #include "mrta/infer/features.h"
 #include "mrta/infer/network.h"
@@ -569,6 +570,43 @@ TEST(Imitation, RescuesOnlyLabelsTheMissionsThatCompleteMore) {
   EXPECT_LT(rescued, rescues.missions);
   EXPECT_EQ(rescues.labelledMissions, rescued);
   EXPECT_LT(rescues.taught, all.taught);
+}
+
+// Deviations: a greedy mission that misses a task is repaired by one runner-up choice at
+// an uncertain decision (greedy after it); exactly that decision is recorded, labelled
+// with a node greedy would not choose, and only when the repair completes more tasks.
+TEST(Imitation, DeviationsLabelTheOneDecisionThatCompletesMore) {
+  Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 12, 2, infer::ActionKind::kTimely,
+                       infer::DynamicKind::kLast);
+  const auto problems = Problems(8, 2);
+  const train::RolloutBatch greedy = train::Rollout(*twin.eigen, problems, false, 0, 2, false);
+  train::Teacher deviate;
+  deviate.deviations = 64;
+  const train::RolloutBatch r = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true, deviate);
+  int rescued = 0;
+  for (int i = 0; i < r.missions; ++i) {
+    int rows = 0;
+    for (int s = 0; s < r.steps; ++s) rows += r.valid[static_cast<size_t>(i) * r.steps + s];
+    if (rows > 0) {
+      ++rescued;
+      EXPECT_EQ(rows, 1) << "mission " << i;
+      EXPECT_GT(r.completed[i], greedy.completed[i]) << "mission " << i;
+    } else {
+      EXPECT_EQ(r.cost[i], greedy.cost[i]) << "mission " << i;
+      EXPECT_EQ(r.decisions[i], greedy.decisions[i]) << "mission " << i;
+    }
+  }
+  EXPECT_GT(rescued, 0);
+  EXPECT_EQ(r.labelledMissions, rescued);
+  EXPECT_EQ(r.taught, rescued);
+  EXPECT_EQ(r.agreed, 0);  // the label is never greedy's own choice
+  // Every decision but the recorded ones is accounted as unlabelled (the entropy's denominator).
+  const int64_t all = std::accumulate(r.decisions.begin(), r.decisions.end(), int64_t{0});
+  EXPECT_EQ(all - r.unlabelledDecisions, rescued);
+  // One deviation tried is a subset of 64: never more rescues.
+  deviate.deviations = 1;
+  const train::RolloutBatch one = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true, deviate);
+  EXPECT_LE(one.labelledMissions, rescued);
 }
 
 // The trainer does not record forced decisions (one feasible node): the missions, and

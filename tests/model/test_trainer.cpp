@@ -296,6 +296,28 @@ TEST(Trainer, ImitationOnLargeFleetsOnly) {
   EXPECT_EQ(sim::ReadWholeFile(dir + "/config.txt").find("imitate_robots_min"), std::string::npos);
   fs::remove_all(dir);
 
+  // imitate=deviate with the split: one label per repaired mission, so accuracy is 0 when
+  // anything was labelled (the label is never greedy's choice) and the step is skipped otherwise.
+  TrainConfig d = c;
+  ASSERT_EQ(d.Apply("imitate=deviate\nimitate_samples=8\nepochs=2"), "");
+  EXPECT_NE(d.ToText().find("imitate=deviate\nimitate_fly=policy\nimitate_samples=8\n"), std::string::npos) << d.ToText();
+  const std::string deviateDir = Dir("deviate");
+  Trainer(d, deviateDir).Run(nullptr);
+  int deviateSteps = 0, repaired = 0;
+  for (const std::string& line : Lines(deviateDir + "/metrics.jsonl")) {
+    if (line.find("\"type\":\"step\"") == std::string::npos || Field(line, "robots") < 4) continue;
+    const double missions = Field(line, "imitation_missions");
+    EXPECT_GE(missions, 0) << line;
+    EXPECT_LE(missions, d.batch / d.samples) << line;  // each instance once: the search is deterministic
+    repaired += missions > 0;
+    if (missions > 0) EXPECT_EQ(Field(line, "imitation_accuracy"), 0) << line;
+    else EXPECT_NE(line.find("\"loss\":null"), std::string::npos) << line;
+    ++deviateSteps;
+  }
+  std::printf("deviate: %d of %d imitating steps repaired a mission\n", repaired, deviateSteps);
+  EXPECT_GT(deviateSteps, 0);
+  fs::remove_all(deviateDir);
+
   TrainConfig plain = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   EXPECT_NE(plain.Apply("imitate_robots_min=4").find("imitate_robots_min needs imitate="), std::string::npos);
   EXPECT_NE(plain.Apply("imitate=slack\nimitate_robots_min=-1").find("imitate_robots_min must be within 0..1000"),
@@ -378,7 +400,7 @@ TEST(Trainer, ConfigErrorsAndExistingRuns) {
   TrainConfig c;
   EXPECT_NE(c.Apply("epochs=x").find("not an integer"), std::string::npos);
   EXPECT_NE(c.Apply("nonsense=1").find("unknown config key"), std::string::npos);
-  EXPECT_NE(c.Apply("imitate=oracle").find("is not self or a classical policy (random, feas-rnd, edf, nearest, slack)"),
+  EXPECT_NE(c.Apply("imitate=oracle").find("is not self, deviate or a classical policy (random, feas-rnd, edf, nearest, slack)"),
             std::string::npos);
   EXPECT_NE(c.Apply("imitate=self\nimitate_samples=0").find("imitate_samples must be within 1..1024"), std::string::npos);
   c = TrainConfig();

@@ -78,6 +78,54 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
       // Self-imitation: the cheapest of the greedy and K sampled missions, as a script.
       std::vector<sim::Decision> script;
       bool rescued = false;
+      int onlyDecision = -1;  // deviations: the one decision recorded
+      if (teacher.deviations > 0) {
+        encode();
+        infer::DecodeOptions greedyOptions;
+        sim::Rng unused(0);
+        // The greedy mission, with each decision's runner-up node and its margin.
+        sim::Mission g(problems[i]);
+        std::vector<int> runnerUp;
+        std::vector<std::pair<float, int>> margins;  // (log-probability margin, decision)
+        while (!g.Done()) {
+          network.LogProbs(g, &encoding, &logp);
+          const sim::NodeSpan nodes = encoding.Actions().Nodes();
+          const int best = infer::SelectNode(logp, nodes, greedyOptions, unused);
+          int second = -1;
+          for (int j : nodes) second = j != best && (second < 0 || logp[j] > logp[second]) ? j : second;
+          if (second >= 0) margins.emplace_back(logp[best] - logp[second], static_cast<int>(runnerUp.size()));
+          runnerUp.push_back(second);
+          g.Step(best);
+        }
+        const sim::Outcome greedy = g.Result();
+        const std::vector<sim::Decision> greedyScript = g.Decisions();
+        sim::Outcome bestOutcome = greedy;
+        if (greedy.completed < greedy.tasks) {
+          const size_t k = std::min(margins.size(), static_cast<size_t>(teacher.deviations));
+          std::partial_sort(margins.begin(), margins.begin() + static_cast<std::ptrdiff_t>(k), margins.end());
+          for (size_t c = 0; c < k; ++c) {
+            const int at = margins[c].second;
+            sim::Mission trial(problems[i]);
+            for (int j = 0; j < at; ++j) trial.Step(greedyScript[j].node);
+            trial.Step(runnerUp[at]);
+            while (!trial.Done()) {
+              network.LogProbs(trial, &encoding, &logp);
+              trial.Step(infer::SelectNode(logp, encoding.Actions().Nodes(), greedyOptions, unused));
+            }
+            const sim::Outcome o = trial.Result();
+            if (o.completed > bestOutcome.completed || (o.completed == bestOutcome.completed && o.completed > greedy.completed && o.cost < bestOutcome.cost)) {
+              bestOutcome = o, script = trial.Decisions(), onlyDecision = at;
+            }
+          }
+        }
+        if (onlyDecision < 0) {
+          out.cost[i] = greedy.cost;
+          out.completed[i] = greedy.completed;
+          out.decisions[i] = static_cast<int>(greedyScript.size());
+          unlabelledDecisions += static_cast<int64_t>(greedyScript.size());
+          continue;
+        }
+      }
       if (teacher.selfSamples > 0) {
         infer::DecodeOptions trialOptions;
         trialOptions.temperature = teacher.selfTemperature;
@@ -123,7 +171,8 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
         const bool labelled = labeller || !script.empty();
         const int label = labeller ? labeller->Choose(m, teacherRng) : labelled ? script.at(decisions - 1).node : -1;
         // A forced decision (one allowed node) has log-probability 0 and no gradient.
-        const bool recorded = r && (!skipForced || actions.size() > 1) && (!labelled || actions.Mask()[label]);
+        const bool recorded = r && (!skipForced || actions.size() > 1) && (!labelled || actions.Mask()[label]) &&
+                              (onlyDecision < 0 || decisions - 1 == onlyDecision);
         if (recorded) {
           infer::ComputeDecisionFeatures(m, cfg, &f);
           r->current.push_back(f.current);
@@ -153,6 +202,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
       out.cost[i] = m.Result().cost;
       out.completed[i] = m.Result().completed;
       if (labeller || !script.empty()) ++labelledMissions;
+      if (onlyDecision >= 0) unlabelledDecisions += decisions - 1;  // only the deviation is recorded
     }
     taught += myTaught;
     agreed += myAgreed;

@@ -51,12 +51,20 @@ struct RolloutBatch {
 /// `rescuesOnly`: a problem is labelled only when that cheapest mission completes more
 /// tasks than the greedy one; the others are not flown again or recorded (their cost is
 /// the greedy one's).
+/// Deviations (`deviations` K > 0, no policy, no self samples): each problem is flown by
+/// the network greedily; when that mission misses a task, K other missions are flown, each
+/// the greedy one except at one decision, where it takes the runner-up node (the K
+/// decisions with the smallest log-probability margin between the two), and greedy after
+/// it. The best of them (most tasks, then cost) is a rescue when it completes more tasks
+/// than greedy: it is flown again and only its deviating decision is recorded, labelled
+/// with the runner-up. Problems without a rescue are not flown again or recorded.
 struct Teacher {
   const sim::Policy* policy = nullptr;
   bool flyTeacher = true;
   int selfSamples = 0;
   double selfTemperature = 1.0;
   bool rescuesOnly = false;
+  int deviations = 0;
 };
 
 /// The encoder's inputs for a batch (same N tasks): node features B x (N+1) x 3 and, for

@@ -85,6 +85,7 @@ std::string TrainConfig::ToText() const {
   if (!imitate.empty()) o << "imitate=" << imitate << "\n";
   if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
   if (imitate == "self") o << "imitate_samples=" << imitateSamples << "\nimitate_temperature=" << imitateTemperature << "\n";
+  if (imitate == "deviate") o << "imitate_samples=" << imitateSamples << "\n";
   if (imitateRescues) o << "imitate_rescues=1\n";
   if (imitateRobotsMin > 0) o << "imitate_robots_min=" << imitateRobotsMin << "\n";
   return o.str();
@@ -174,10 +175,10 @@ std::string TrainConfig::Check() const {
   if (baselineInstances < 2 || validationInstances < 1) return "need baseline_instances >= 2 and validation_instances >= 1";
   if (!(baselinePValue > 0 && baselinePValue < 1)) return "baseline_p_value must be in (0, 1)";
   if (!(warmupBeta >= 0 && warmupBeta < 1)) return "warmup_beta must be in [0, 1)";
-  if (!imitate.empty() && imitate != "self" && !sim::MakeClassicalPolicy(imitate)) {
+  if (!imitate.empty() && imitate != "self" && imitate != "deviate" && !sim::MakeClassicalPolicy(imitate)) {
     std::string names;
     for (const std::string& n : sim::ClassicalPolicyNames()) names += (names.empty() ? "" : ", ") + n;
-    return "imitate=" + imitate + " is not self or a classical policy (" + names + ")";
+    return "imitate=" + imitate + " is not self, deviate or a classical policy (" + names + ")";
   }
   if (imitateSamples < 1 || imitateSamples > 1024) return "imitate_samples must be within 1..1024";
   if (!(imitateTemperature > 0) || !std::isfinite(imitateTemperature)) return "imitate_temperature must be > 0";
@@ -367,7 +368,13 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   // batch / samples instances, each flown `samples` times (consecutive missions).
   const int per = cfg.samples;
   ProblemList problems = MakeProblems(cfg, BatchStream(epoch, batchInEpoch), cfg.batch / per);
-  if (per > 1) {
+  // Imitation (with imitate_robots_min, on the larger fleets only) or REINFORCE.
+  const bool imitating = !cfg.imitate.empty() && problems[0]->NumRobots() >= cfg.imitateRobotsMin;
+  const bool self = imitating && cfg.imitate == "self";
+  const bool deviate = imitating && cfg.imitate == "deviate";
+  const bool rescues = imitating && cfg.imitateRescues;
+  // Deviations are a deterministic search: copies of an instance would repeat it.
+  if (per > 1 && !deviate) {
     ProblemList copies;
     for (const auto& p : problems) copies.insert(copies.end(), per, p);
     problems.swap(copies);
@@ -383,14 +390,11 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const int k = inputs.neighbours;
   const torch::Tensor nodesT = FloatTensor(inputs.nodeFeatures, {b, nodes, 3});
   const torch::Tensor nbT = k > 0 ? LongTensor(inputs.neighbourIds, {b, nodes - 1, k}) : torch::Tensor();
-  // Rescue-only steps may teach nothing; then batch normalisation's running statistics
-  // (buffers, saved with the weights) are put back as well, so that such a step changes nothing.
-  // Imitation (with imitate_robots_min, on the larger fleets only) or REINFORCE.
-  const bool imitating = !cfg.imitate.empty() && problems[0]->NumRobots() >= cfg.imitateRobotsMin;
-  const bool self = imitating && cfg.imitate == "self";
-  const bool rescues = imitating && cfg.imitateRescues;
+  // Rescue-only and deviation steps may teach nothing; then batch normalisation's running
+  // statistics (buffers, saved with the weights) are put back as well, so that such a step
+  // changes nothing.
   std::vector<torch::Tensor> savedBuffers;
-  if (rescues) {
+  if (rescues || deviate) {
     for (const torch::Tensor& buffer : net->buffers()) savedBuffers.push_back(buffer.detach().clone());
   }
   // One encoder pass per step, with autograd: the rollouts fly on its values and the
@@ -403,11 +407,12 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     embeddings.assign(hc.data_ptr<float>(), hc.data_ptr<float>() + hc.numel());
   }
   const uint64_t sampleSeed = sim::Rng::ForStream(cfg.seed, BatchStream(epoch, batchInEpoch)).Bits();
-  const std::unique_ptr<sim::Policy> teacher = imitating && !self ? sim::MakeClassicalPolicy(cfg.imitate) : nullptr;
+  const std::unique_ptr<sim::Policy> teacher =
+      imitating && !self && !deviate ? sim::MakeClassicalPolicy(cfg.imitate) : nullptr;
   const RolloutBatch r =
       Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true,
               Teacher{teacher.get(), cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature,
-                      rescues});  // Check(): rescues only with imitate=self
+                      rescues, deviate ? cfg.imitateSamples : 0});  // Check(): rescues only with imitate=self
   const auto t1 = Clock::now();
 
   // Baseline: the frozen policy's greedy cost, the instance's other samples (samples > 1),

@@ -56,7 +56,10 @@ struct TrainConfig {
   /// or "self" (self-imitation: the network's own cheapest mission of its greedy one and
   /// `imitate_samples` sampled ones, at `imitate_temperature`, is the label); the loss is
   /// the mean negative log-likelihood of the labels (see `imitate_fly`), no baseline
-  /// rollouts. The end-of-epoch baseline test and validation run as usual, so a resumed
+  /// rollouts. "deviate": the network's greedy missions that miss a task are repaired by
+  /// one deviation (the runner-up node at one of `imitate_samples` uncertain decisions,
+  /// greedy after it) and only that decision is learnt, where it completes more tasks.
+  /// The end-of-epoch baseline test and validation run as usual, so a resumed
   /// run with imitate= cleared goes on with REINFORCE from the imitating policy.
   std::string imitate;
   /// Who flies the imitation missions: the teacher (behaviour cloning) or the network,
@@ -69,7 +72,7 @@ struct TrainConfig {
   /// gains selection_cost_I per entry and their mean, selection_cost, which decides the
   /// best policy. May be set or changed on resume (the best so far is then forgotten).
   std::string selection;
-  int imitateSamples = 16;          ///< imitate=self: sampled missions per instance (K)
+  int imitateSamples = 16;          ///< imitate=self: sampled missions per instance (K); deviate: deviations tried
   double imitateTemperature = 1.0;  ///< imitate=self: their softmax temperature
   /// imitate=self: label only the instances where the best mission completes more tasks
   /// than the greedy one (a rescue); the others teach nothing, and a step without a
