@@ -572,9 +572,10 @@ TEST(Imitation, RescuesOnlyLabelsTheMissionsThatCompleteMore) {
   EXPECT_LT(rescues.taught, all.taught);
 }
 
-// Deviations: a greedy mission that misses a task is repaired by one runner-up choice at
-// an uncertain decision (greedy after it); exactly that decision is recorded, labelled
-// with a node greedy would not choose, and only when the repair completes more tasks.
+// Deviations: a greedy mission that misses a task is repaired by one other choice (a
+// missed task or the runner-up) at a decision before the missed deadlines, greedy after
+// it; exactly that decision is recorded, labelled with a node greedy would not choose,
+// and only when the repair completes more tasks.
 TEST(Imitation, DeviationsLabelTheOneDecisionThatCompletesMore) {
   Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 12, 2, infer::ActionKind::kTimely,
                        infer::DynamicKind::kLast);

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <limits>
 #include <thread>
+#include <tuple>
 
 #include "mrta/infer/features.h"
 #include "mrta/infer/policy.h"
@@ -81,41 +82,69 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
       int onlyDecision = -1;  // deviations: the one decision recorded
       if (teacher.deviations > 0) {
         encode();
-        infer::DecodeOptions greedyOptions;
+        const infer::DecodeOptions greedyOptions;
         sim::Rng unused(0);
         // The greedy mission, with each decision's runner-up node and its margin.
         sim::Mission g(problems[i]);
         std::vector<int> runnerUp;
-        std::vector<std::pair<float, int>> margins;  // (log-probability margin, decision)
+        std::vector<float> margin;
         while (!g.Done()) {
           network.LogProbs(g, &encoding, &logp);
           const sim::NodeSpan nodes = encoding.Actions().Nodes();
           const int best = infer::SelectNode(logp, nodes, greedyOptions, unused);
           int second = -1;
           for (int j : nodes) second = j != best && (second < 0 || logp[j] > logp[second]) ? j : second;
-          if (second >= 0) margins.emplace_back(logp[best] - logp[second], static_cast<int>(runnerUp.size()));
           runnerUp.push_back(second);
+          margin.push_back(second >= 0 ? logp[best] - logp[second] : 0.0f);
           g.Step(best);
         }
         const sim::Outcome greedy = g.Result();
         const std::vector<sim::Decision> greedyScript = g.Decisions();
+        // The tasks greedy misses that some tour could reach, and the latest of their
+        // deadlines: only a decision before it can save one of them.
+        std::vector<int> missed;
+        double horizon = 0;
+        for (int k = 1; k < problems[i]->NumNodes(); ++k) {
+          if (g.TaskOutcome(k) == sim::TaskState::kMissed && g.TaskTimeH(k) > 0) {
+            missed.push_back(k);
+            horizon = std::max(horizon, problems[i]->DeadlineH(k));
+          }
+        }
+        // Candidates (log-probability margin to greedy's choice, decision, node): at each
+        // decision before the horizon, a missed task the network may choose there, and the
+        // runner-up.
+        std::vector<std::tuple<float, int, int>> candidates;
+        if (!missed.empty()) {
+          sim::Mission w(problems[i]);
+          for (int d = 0; !w.Done() && w.NowH() < horizon; ++d) {
+            const int chosen = greedyScript[static_cast<size_t>(d)].node;
+            bool runnerUpMissed = false;
+            network.LogProbs(w, &encoding, &logp);
+            for (int k : missed) {
+              if (k == chosen || !encoding.Actions().Mask()[k]) continue;
+              candidates.emplace_back(logp[chosen] - logp[k], d, k);
+              runnerUpMissed = runnerUpMissed || k == runnerUp[d];
+            }
+            if (runnerUp[d] >= 0 && !runnerUpMissed) candidates.emplace_back(margin[d], d, runnerUp[d]);
+            w.Step(chosen);
+          }
+        }
+        const size_t k = std::min(candidates.size(), static_cast<size_t>(teacher.deviations));
+        std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k), candidates.end());
         sim::Outcome bestOutcome = greedy;
-        if (greedy.completed < greedy.tasks) {
-          const size_t k = std::min(margins.size(), static_cast<size_t>(teacher.deviations));
-          std::partial_sort(margins.begin(), margins.begin() + static_cast<std::ptrdiff_t>(k), margins.end());
-          for (size_t c = 0; c < k; ++c) {
-            const int at = margins[c].second;
-            sim::Mission trial(problems[i]);
-            for (int j = 0; j < at; ++j) trial.Step(greedyScript[j].node);
-            trial.Step(runnerUp[at]);
-            while (!trial.Done()) {
-              network.LogProbs(trial, &encoding, &logp);
-              trial.Step(infer::SelectNode(logp, encoding.Actions().Nodes(), greedyOptions, unused));
-            }
-            const sim::Outcome o = trial.Result();
-            if (o.completed > bestOutcome.completed || (o.completed == bestOutcome.completed && o.completed > greedy.completed && o.cost < bestOutcome.cost)) {
-              bestOutcome = o, script = trial.Decisions(), onlyDecision = at;
-            }
+        for (size_t c = 0; c < k; ++c) {
+          const auto [gap, at, node] = candidates[c];
+          sim::Mission trial(problems[i]);
+          for (int j = 0; j < at; ++j) trial.Step(greedyScript[static_cast<size_t>(j)].node);
+          trial.Step(node);
+          while (!trial.Done()) {
+            network.LogProbs(trial, &encoding, &logp);
+            trial.Step(infer::SelectNode(logp, encoding.Actions().Nodes(), greedyOptions, unused));
+          }
+          const sim::Outcome o = trial.Result();
+          if (o.completed > bestOutcome.completed ||
+              (o.completed == bestOutcome.completed && o.completed > greedy.completed && o.cost < bestOutcome.cost)) {
+            bestOutcome = o, script = trial.Decisions(), onlyDecision = at;
           }
         }
         if (onlyDecision < 0) {

@@ -52,12 +52,14 @@ struct RolloutBatch {
 /// tasks than the greedy one; the others are not flown again or recorded (their cost is
 /// the greedy one's).
 /// Deviations (`deviations` K > 0, no policy, no self samples): each problem is flown by
-/// the network greedily; when that mission misses a task, K other missions are flown, each
-/// the greedy one except at one decision, where it takes the runner-up node (the K
-/// decisions with the smallest log-probability margin between the two), and greedy after
-/// it. The best of them (most tasks, then cost) is a rescue when it completes more tasks
-/// than greedy: it is flown again and only its deviating decision is recorded, labelled
-/// with the runner-up. Problems without a rescue are not flown again or recorded.
+/// the network greedily; when that mission misses tasks that some tour could reach, other
+/// missions are flown, each the greedy one except at one decision before the latest of
+/// those tasks' deadlines, where it takes a missed task (when the network may choose it
+/// there) or the runner-up node, and greedy after it: the K such deviations of the
+/// smallest log-probability margin to greedy's choice. The best of them (most tasks, then
+/// cost) is a rescue when it completes more tasks than greedy: it is flown again and only
+/// its deviating decision is recorded, labelled with the deviation's node. Problems
+/// without a rescue are not flown again or recorded.
 struct Teacher {
   const sim::Policy* policy = nullptr;
   bool flyTeacher = true;
