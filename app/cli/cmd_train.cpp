@@ -42,7 +42,7 @@ void RegisterTrain(CLI::App& app) {
   cmd->add_option("--config,-c", opt->config, "config file (key=value lines; see docs/training.md)");
   cmd->add_option("--set", opt->set,
                   "override a config key: --set epochs=5 (repeatable; with --resume only learning_rate, epochs, threads, "
-                  "selection and the imitate_* keys)");
+                  "selection, selection_reference and the imitate_* keys)");
   cmd->add_option("--out,-o", opt->out, "run directory for a new run");
   cmd->add_option("--resume", opt->resume, "continue the run in this directory");
   cmd->callback([opt]() {

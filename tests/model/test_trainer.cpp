@@ -373,6 +373,38 @@ TEST(Trainer, SelectionSetPicksTheBestPolicy) {
   EXPECT_TRUE(std::isnan(Field(last, "selection_cost_1"))) << last;
   fs::remove_all(dir);
 
+  // selection_reference: flown once per entry; only an epoch that beats it on every entry
+  // may become policy-best.bin. The tiny untrained network never beats slack; it beats
+  // random on neither or both, and is then picked as before.
+  for (const std::string reference : {"slack", "random"}) {
+    TrainConfig r = c;
+    r.epochs = 2;
+    r.selectionReference = reference;
+    TrainConfig again;
+    ASSERT_EQ(again.Apply(r.ToText()), "");
+    EXPECT_EQ(again.selectionReference, reference);
+    const std::string refDir = Dir("selection-ref-" + reference);
+    Trainer(r, refDir).Run(nullptr);
+    int beats = 0;
+    for (const std::string& line : Lines(refDir + "/metrics.jsonl")) {
+      if (line.find("\"type\":\"epoch\"") == std::string::npos) continue;
+      const bool beat = Field(line, "selection_cost_0") < Field(line, "reference_cost_0") &&
+                        Field(line, "selection_cost_1") < Field(line, "reference_cost_1");
+      EXPECT_EQ(Field(line, "selection_beats_reference"), beat ? 1 : 0) << line;
+      EXPECT_GE(Field(line, "reference_missions_0"), 0) << line;
+      EXPECT_GE(Field(line, "selection_missions_1"), 0) << line;
+      beats += beat;
+    }
+    std::printf("selection_reference=%s: beaten in %d of 2 epochs\n", reference.c_str(), beats);
+    if (reference == "slack") EXPECT_EQ(beats, 0);
+    EXPECT_EQ(fs::exists(refDir + "/policy-best.bin"), beats > 0) << reference;
+    fs::remove_all(refDir);
+  }
+  TrainConfig noSelection = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  EXPECT_NE(noSelection.Apply("selection_reference=slack").find("needs selection="), std::string::npos);
+  TrainConfig withSelection = c;
+  EXPECT_NE(withSelection.Apply("selection_reference=oracle").find("is not a classical policy"), std::string::npos);
+
   TrainConfig bad = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   EXPECT_NE(bad.Apply("selection=" + a + ":x").find("robots after ':' must be a whole number"), std::string::npos);
   bad.selection = ::testing::TempDir() + "/no_such_selection.jsonl";

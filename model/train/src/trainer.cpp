@@ -4,6 +4,7 @@
 #include <malloc.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <boost/math/distributions/students_t.hpp>
 #include <chrono>
 #include <condition_variable>
@@ -22,6 +23,7 @@
 #include "mrta/infer/features.h"
 #include "mrta/infer/network.h"
 #include "mrta/io/scenario_io.h"
+#include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
 #include "mrta/sim/policy.h"
@@ -82,6 +84,7 @@ std::string TrainConfig::ToText() const {
   if (samples != 1) o << "samples=" << samples << "\n";
   if (!init.empty()) o << "init=" << init << "\n";
   if (!selection.empty()) o << "selection=" << selection << "\n";
+  if (!selectionReference.empty()) o << "selection_reference=" << selectionReference << "\n";
   if (!imitate.empty()) o << "imitate=" << imitate << "\n";
   if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
   if (imitate == "self") o << "imitate_samples=" << imitateSamples << "\nimitate_temperature=" << imitateTemperature << "\n";
@@ -138,6 +141,7 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "threads") err = integer(&threads);
     else if (key == "init") init = value;
     else if (key == "selection") selection = value;
+    else if (key == "selection_reference") selectionReference = value;
     else if (key == "imitate") imitate = value;
     else if (key == "imitate_fly") {
       if (value != "teacher" && value != "policy") return "config imitate_fly=" + value + " is not teacher or policy";
@@ -168,6 +172,12 @@ std::string TrainConfig::Check() const {
   for (const SelectionEntry& e : ParseSelection(selection)) {
     if (e.path.empty()) return "selection=" + selection + ": an entry has no file";
     if (e.robots < 0) return "selection=" + selection + ": robots after ':' must be a whole number >= 1";
+  }
+  if (!selectionReference.empty()) {
+    if (selection.empty()) return "selection_reference=" + selectionReference + " needs selection=";
+    if (!sim::MakeClassicalPolicy(selectionReference)) {
+      return "selection_reference=" + selectionReference + " is not a classical policy";
+    }
   }
   if (samples > 1 && (warmup || (!imitate.empty() && imitateRobotsMin == 0))) {
     return "samples > 1 replaces the baseline: no warmup, no imitate (unless imitate_robots_min leaves REINFORCE steps)";
@@ -246,6 +256,11 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : s / v.size();
 }
 
+/// Missions with every task completed: J < 0 exactly then (spec/mrta-rules.md).
+int CompleteMissions(const std::vector<double>& costs) {
+  return static_cast<int>(std::count_if(costs.begin(), costs.end(), [](double c) { return c < 0; }));
+}
+
 /// One-sided paired t-test of "candidate < baseline": the p-value.
 double PairedPValue(const std::vector<double>& candidate, const std::vector<double>& baseline) {
   const size_t n = candidate.size();
@@ -301,6 +316,9 @@ struct Trainer::Impl {
   double bestValidation = std::numeric_limits<double>::infinity();
   double bestSelection = std::numeric_limits<double>::infinity();
   std::vector<std::vector<ProblemList>> selectionSets;  // per `selection` entry, batch-sized parts
+  // selection_reference: its mean cost and complete missions per entry (flown once).
+  std::vector<double> referenceCosts;
+  std::vector<int> referenceMissions;
   double ema = 0.0;
   bool emaReady = false;
   // Timing of the current epoch (seconds), for the epoch metric and BenchEpoch.
@@ -360,6 +378,20 @@ void Trainer::Impl::LoadSelection() {
       parts.back().push_back(std::move(p));
     }
     selectionSets.push_back(std::move(parts));
+  }
+  referenceCosts.clear();
+  referenceMissions.clear();
+  if (cfg.selectionReference.empty()) return;
+  const std::unique_ptr<sim::Policy> reference = sim::MakeClassicalPolicy(cfg.selectionReference);
+  for (const std::vector<ProblemList>& set : selectionSets) {
+    ProblemList all;
+    for (const ProblemList& part : set) all.insert(all.end(), part.begin(), part.end());
+    std::vector<double> costs;
+    for (const sim::MissionRecord& m : sim::EvaluatePolicy(all, *reference, 1, Threads(), false)) {
+      costs.push_back(m.outcome.cost);
+    }
+    referenceCosts.push_back(Mean(costs));
+    referenceMissions.push_back(CompleteMissions(costs));
   }
 }
 
@@ -552,10 +584,18 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   const bool improved = valCost < bestValidation;
   if (improved) bestValidation = valCost;
   // With a selection set, its mean cost decides the best policy instead.
+  // With selection_reference, only an epoch that beats the reference on every entry.
   std::vector<double> selection;
-  for (const std::vector<ProblemList>& set : selectionSets) selection.push_back(Mean(GreedyCosts(current, set, Threads())));
+  std::vector<int> missions;
+  for (const std::vector<ProblemList>& set : selectionSets) {
+    const std::vector<double> costs = GreedyCosts(current, set, Threads());
+    selection.push_back(Mean(costs));
+    missions.push_back(CompleteMissions(costs));
+  }
+  bool beatsReference = true;
+  for (size_t i = 0; i < referenceCosts.size(); ++i) beatsReference = beatsReference && selection[i] < referenceCosts[i];
   const double selectionCost = selection.empty() ? std::numeric_limits<double>::quiet_NaN() : Mean(selection);
-  const bool best = selection.empty() ? improved : selectionCost < bestSelection;
+  const bool best = selection.empty() ? improved : beatsReference && selectionCost < bestSelection;
   if (!selection.empty() && best) bestSelection = selectionCost;
   if (best) current.weights().Write(dir + "/policy-best.bin");
   current.weights().Write(dir + "/policy-last.bin");
@@ -568,7 +608,17 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   if (!selection.empty()) {
     fields.push_back({"selection_cost", selectionCost});
     fields.push_back({"best_selection_cost", bestSelection});
-    for (size_t i = 0; i < selection.size(); ++i) fields.push_back({"selection_cost_" + std::to_string(i), selection[i]});
+    for (size_t i = 0; i < selection.size(); ++i) {
+      fields.push_back({"selection_cost_" + std::to_string(i), selection[i]});
+      fields.push_back({"selection_missions_" + std::to_string(i), static_cast<double>(missions[i])});
+    }
+    if (!referenceCosts.empty()) {
+      fields.push_back({"selection_beats_reference", beatsReference ? 1.0 : 0.0});
+      for (size_t i = 0; i < referenceCosts.size(); ++i) {
+        fields.push_back({"reference_cost_" + std::to_string(i), referenceCosts[i]});
+        fields.push_back({"reference_missions_" + std::to_string(i), static_cast<double>(referenceMissions[i])});
+      }
+    }
   }
   Emit(metrics, onMetric, Json(fields, "epoch"));
   ++epoch;
@@ -710,16 +760,16 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
     for (std::string line; std::getline(in, line);) {
       if (line.empty()) continue;
       const std::string key = line.substr(0, line.find('='));
-      newSelection = newSelection || key == "selection";
+      newSelection = newSelection || key == "selection" || key == "selection_reference";
       newImitate = newImitate || key == "imitate";
       newRescues = newRescues || key == "imitate_rescues";
       newRobotsMin = newRobotsMin || key == "imitate_robots_min";
       if (key != "learning_rate" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
           key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" &&
-          key != "imitate_robots_min" && key != "selection") {
+          key != "imitate_robots_min" && key != "selection" && key != "selection_reference") {
         throw std::invalid_argument(
             "--set " + key +
-            ": a resumed run can change only learning_rate, epochs, threads, selection and the imitate_* keys");
+            ": a resumed run can change only learning_rate, epochs, threads, the selection keys and the imitate_* keys");
       }
     }
     // A new imitate= ends rescue-only labelling and the fleet split unless they are given too.

@@ -72,6 +72,10 @@ struct TrainConfig {
   /// gains selection_cost_I per entry and their mean, selection_cost, which decides the
   /// best policy. May be set or changed on resume (the best so far is then forgotten).
   std::string selection;
+  /// A classical policy (e.g. "slack") that a selection epoch must beat: it is flown once
+  /// on every selection entry, and only an epoch whose mean cost is lower on every entry
+  /// may become policy-best.bin (then the lowest mean of those). Needs `selection`.
+  std::string selectionReference;
   int imitateSamples = 16;          ///< imitate=self: sampled missions per instance (K); deviate: deviations tried
   double imitateTemperature = 1.0;  ///< imitate=self: their softmax temperature
   /// imitate=self: label only the instances where the best mission completes more tasks
