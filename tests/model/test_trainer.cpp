@@ -374,7 +374,7 @@ TEST(Trainer, SelectionSetPicksTheBestPolicy) {
   fs::remove_all(dir);
 
   // selection_reference: flown once per entry; only an epoch that beats it on every entry
-  // may become policy-best.bin. The tiny untrained network never beats slack; it beats
+  // (lower mean cost, no fewer complete missions) may become policy-best.bin. The tiny untrained network never beats slack; it beats
   // random on neither or both, and is then picked as before.
   for (const std::string reference : {"slack", "random"}) {
     TrainConfig r = c;
@@ -388,8 +388,11 @@ TEST(Trainer, SelectionSetPicksTheBestPolicy) {
     int beats = 0;
     for (const std::string& line : Lines(refDir + "/metrics.jsonl")) {
       if (line.find("\"type\":\"epoch\"") == std::string::npos) continue;
-      const bool beat = Field(line, "selection_cost_0") < Field(line, "reference_cost_0") &&
-                        Field(line, "selection_cost_1") < Field(line, "reference_cost_1");
+      bool beat = true;
+      for (const std::string i : {"0", "1"}) {
+        beat = beat && Field(line, "selection_cost_" + i) < Field(line, "reference_cost_" + i) &&
+               Field(line, "selection_missions_" + i) >= Field(line, "reference_missions_" + i);
+      }
       EXPECT_EQ(Field(line, "selection_beats_reference"), beat ? 1 : 0) << line;
       EXPECT_GE(Field(line, "reference_missions_0"), 0) << line;
       EXPECT_GE(Field(line, "selection_missions_1"), 0) << line;

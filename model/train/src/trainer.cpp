@@ -584,7 +584,8 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   const bool improved = valCost < bestValidation;
   if (improved) bestValidation = valCost;
   // With a selection set, its mean cost decides the best policy instead.
-  // With selection_reference, only an epoch that beats the reference on every entry.
+  // With selection_reference, only an epoch that beats the reference on every entry: a
+  // lower mean cost and no fewer complete missions.
   std::vector<double> selection;
   std::vector<int> missions;
   for (const std::vector<ProblemList>& set : selectionSets) {
@@ -593,7 +594,9 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
     missions.push_back(CompleteMissions(costs));
   }
   bool beatsReference = true;
-  for (size_t i = 0; i < referenceCosts.size(); ++i) beatsReference = beatsReference && selection[i] < referenceCosts[i];
+  for (size_t i = 0; i < referenceCosts.size(); ++i) {
+    beatsReference = beatsReference && selection[i] < referenceCosts[i] && missions[i] >= referenceMissions[i];
+  }
   const double selectionCost = selection.empty() ? std::numeric_limits<double>::quiet_NaN() : Mean(selection);
   const bool best = selection.empty() ? improved : beatsReference && selectionCost < bestSelection;
   if (!selection.empty() && best) bestSelection = selectionCost;

@@ -73,8 +73,9 @@ struct TrainConfig {
   /// best policy. May be set or changed on resume (the best so far is then forgotten).
   std::string selection;
   /// A classical policy (e.g. "slack") that a selection epoch must beat: it is flown once
-  /// on every selection entry, and only an epoch whose mean cost is lower on every entry
-  /// may become policy-best.bin (then the lowest mean of those). Needs `selection`.
+  /// on every selection entry, and only an epoch whose mean cost is lower on every entry,
+  /// with no fewer complete missions, may become policy-best.bin (then the lowest mean of
+  /// those). Needs `selection`.
   std::string selectionReference;
   int imitateSamples = 16;          ///< imitate=self: sampled missions per instance (K); deviate: deviations tried
   double imitateTemperature = 1.0;  ///< imitate=self: their softmax temperature
