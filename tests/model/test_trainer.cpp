@@ -322,6 +322,13 @@ TEST(Trainer, ImitationOnLargeFleetsOnly) {
   EXPECT_NE(plain.Apply("imitate_robots_min=4").find("imitate_robots_min needs imitate="), std::string::npos);
   EXPECT_NE(plain.Apply("imitate=slack\nimitate_robots_min=-1").find("imitate_robots_min must be within 0..1000"),
             std::string::npos);
+  // Fleets of 2..6: a split must leave both kinds of step.
+  for (const char* n : {"2", "7"}) {
+    TrainConfig split = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+    const std::string problem = split.Apply(std::string("imitate=slack\nimitate_robots_min=") + n);
+    EXPECT_NE(problem.find("must split the fleets: within robots_min + 1 = 3 .. robots_max = 6"), std::string::npos)
+        << problem;
+  }
 }
 
 // selection=FILE:R,...: every epoch flies the files greedily; their mean cost decides

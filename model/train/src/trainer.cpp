@@ -194,6 +194,10 @@ std::string TrainConfig::Check() const {
   if (!(imitateTemperature > 0) || !std::isfinite(imitateTemperature)) return "imitate_temperature must be > 0";
   if (imitateRescues && imitate != "self") return "imitate_rescues=1 needs imitate=self";
   if (imitateRobotsMin < 0 || imitateRobotsMin > 1000) return "imitate_robots_min must be within 0..1000";
+  if (imitateRobotsMin > 0 && (imitateRobotsMin <= robotsMin || imitateRobotsMin > robotsMax)) {
+    return "imitate_robots_min=" + std::to_string(imitateRobotsMin) + " must split the fleets: within robots_min + 1 = " +
+           std::to_string(robotsMin + 1) + " .. robots_max = " + std::to_string(robotsMax) + " (0: every step imitates)";
+  }
   if (imitateRobotsMin > 0 && imitate.empty()) return "imitate_robots_min needs imitate=";
   return model.Check();
 }
@@ -405,8 +409,10 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const bool self = imitating && cfg.imitate == "self";
   const bool deviate = imitating && cfg.imitate == "deviate";
   const bool rescues = imitating && cfg.imitateRescues;
-  // Deviations are a deterministic search: copies of an instance would repeat it.
-  if (per > 1 && !deviate) {
+  // Copies of an instance fly differently only when sampled: not for deviations (a
+  // deterministic search) nor for a classical teacher that flies its own missions.
+  const bool sameCopies = deviate || (imitating && !self && cfg.imitateFlyTeacher);
+  if (per > 1 && !sameCopies) {
     ProblemList copies;
     for (const auto& p : problems) copies.insert(copies.end(), per, p);
     problems.swap(copies);
@@ -422,11 +428,11 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const int k = inputs.neighbours;
   const torch::Tensor nodesT = FloatTensor(inputs.nodeFeatures, {b, nodes, 3});
   const torch::Tensor nbT = k > 0 ? LongTensor(inputs.neighbourIds, {b, nodes - 1, k}) : torch::Tensor();
-  // Rescue-only and deviation steps may teach nothing; then batch normalisation's running
-  // statistics (buffers, saved with the weights) are put back as well, so that such a step
-  // changes nothing.
+  // An imitating step may teach nothing (no rescue, no repair, no label inside the action
+  // set); then batch normalisation's running statistics (buffers, saved with the weights)
+  // are put back as well, so that such a step changes nothing.
   std::vector<torch::Tensor> savedBuffers;
-  if (rescues || deviate) {
+  if (imitating) {
     for (const torch::Tensor& buffer : net->buffers()) savedBuffers.push_back(buffer.detach().clone());
   }
   // One encoder pass per step, with autograd: the rollouts fly on its values and the

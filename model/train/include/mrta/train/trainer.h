@@ -56,15 +56,16 @@ struct TrainConfig {
   /// or "self" (self-imitation: the network's own cheapest mission of its greedy one and
   /// `imitate_samples` sampled ones, at `imitate_temperature`, is the label); the loss is
   /// the mean negative log-likelihood of the labels (see `imitate_fly`), no baseline
-  /// rollouts. "deviate": the network's greedy missions that miss a task are repaired by
-  /// one deviation (the runner-up node at one of `imitate_samples` uncertain decisions,
-  /// greedy after it) and only that decision is learnt, where it completes more tasks.
+  /// rollouts. "deviate": the network's greedy missions that miss a reachable task are
+  /// repaired by one changed decision before the missed deadlines (to a missed task or the
+  /// runner-up, the `imitate_samples` of smallest margin, greedy after it) and only that
+  /// decision is learnt, where it completes more tasks.
   /// The end-of-epoch baseline test and validation run as usual, so a resumed
   /// run with imitate= cleared goes on with REINFORCE from the imitating policy.
   std::string imitate;
   /// Who flies the imitation missions: the teacher (behaviour cloning) or the network,
   /// sampling (DAgger: the teacher labels the states the network reaches). Ignored by
-  /// imitate=self, whose label is always a whole mission of its own.
+  /// imitate=self and imitate=deviate, whose labels come from the network's own missions.
   bool imitateFlyTeacher = true;
   /// A selection set that picks policy-best.bin instead of the validation set: scenario
   /// files, comma-separated, each optionally ":R" to fly it with R robots (e.g.
