@@ -194,11 +194,11 @@ std::string TrainConfig::Check() const {
   if (!(imitateTemperature > 0) || !std::isfinite(imitateTemperature)) return "imitate_temperature must be > 0";
   if (imitateRescues && imitate != "self") return "imitate_rescues=1 needs imitate=self";
   if (imitateRobotsMin < 0 || imitateRobotsMin > 1000) return "imitate_robots_min must be within 0..1000";
+  if (imitateRobotsMin > 0 && imitate.empty()) return "imitate_robots_min needs imitate=";
   if (imitateRobotsMin > 0 && (imitateRobotsMin <= robotsMin || imitateRobotsMin > robotsMax)) {
     return "imitate_robots_min=" + std::to_string(imitateRobotsMin) + " must split the fleets: within robots_min + 1 = " +
            std::to_string(robotsMin + 1) + " .. robots_max = " + std::to_string(robotsMax) + " (0: every step imitates)";
   }
-  if (imitateRobotsMin > 0 && imitate.empty()) return "imitate_robots_min needs imitate=";
   return model.Check();
 }
 
