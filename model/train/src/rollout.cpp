@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <limits>
 #include <thread>
 #include <tuple>
@@ -76,6 +77,20 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           network.Encode(*problems[i], &encoding);
         }
       };
+      // Flies `mission` to its end with the network, choosing as `options` say.
+      auto fly = [&](sim::Mission& mission, const infer::DecodeOptions& how, sim::Rng& howRng) {
+        while (!mission.Done()) {
+          network.LogProbs(mission, &encoding, &logp);
+          mission.Step(infer::SelectNode(logp, encoding.Actions().Nodes(), how, howRng));
+        }
+      };
+      // A teacher that labels nothing here: the batch reports the greedy mission.
+      auto leaveUnlabelled = [&](const sim::Outcome& greedy, int greedyDecisions) {
+        out.cost[i] = greedy.cost;
+        out.completed[i] = greedy.completed;
+        out.decisions[i] = greedyDecisions;
+        unlabelledDecisions += greedyDecisions;
+      };
       // Self-imitation: the cheapest of the greedy and K sampled missions, as a script.
       std::vector<sim::Decision> script;
       bool rescued = false;
@@ -84,19 +99,17 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
         encode();
         const infer::DecodeOptions greedyOptions;
         sim::Rng unused(0);
-        // The greedy mission, with each decision's runner-up node and its margin.
+        // The greedy mission, keeping every decision's time and log-probabilities (the
+        // nodes the network may choose there are the finite ones).
+        const int n = problems[i]->NumNodes();
         sim::Mission g(problems[i]);
-        std::vector<int> runnerUp;
-        std::vector<float> margin;
+        std::vector<double> when;
+        std::vector<float> history;  // decisions x n
         while (!g.Done()) {
           network.LogProbs(g, &encoding, &logp);
-          const sim::NodeSpan nodes = encoding.Actions().Nodes();
-          const int best = infer::SelectNode(logp, nodes, greedyOptions, unused);
-          int second = -1;
-          for (int j : nodes) second = j != best && (second < 0 || logp[j] > logp[second]) ? j : second;
-          runnerUp.push_back(second);
-          margin.push_back(second >= 0 ? logp[best] - logp[second] : 0.0f);
-          g.Step(best);
+          when.push_back(g.NowH());
+          history.insert(history.end(), logp.begin(), logp.begin() + n);
+          g.Step(infer::SelectNode(logp, encoding.Actions().Nodes(), greedyOptions, unused));
         }
         const sim::Outcome greedy = g.Result();
         const std::vector<sim::Decision> greedyScript = g.Decisions();
@@ -104,7 +117,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
         // deadlines: only a decision before it can save one of them.
         std::vector<int> missed;
         double horizon = 0;
-        for (int k = 1; k < problems[i]->NumNodes(); ++k) {
+        for (int k = 1; k < n; ++k) {
           if (g.TaskOutcome(k) == sim::TaskState::kMissed && g.TaskTimeH(k) > 0) {
             missed.push_back(k);
             horizon = std::max(horizon, problems[i]->DeadlineH(k));
@@ -112,22 +125,19 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
         }
         // Candidates (log-probability margin to greedy's choice, decision, node): at each
         // decision before the horizon, a missed task the network may choose there, and the
-        // runner-up.
+        // runner-up (the most probable other node, ties to the lower index).
         std::vector<std::tuple<float, int, int>> candidates;
-        if (!missed.empty()) {
-          sim::Mission w(problems[i]);
-          for (int d = 0; !w.Done() && w.NowH() < horizon; ++d) {
-            const int chosen = greedyScript[static_cast<size_t>(d)].node;
-            bool runnerUpMissed = false;
-            network.LogProbs(w, &encoding, &logp);
-            for (int k : missed) {
-              if (k == chosen || !encoding.Actions().Mask()[k]) continue;
-              candidates.emplace_back(logp[chosen] - logp[k], d, k);
-              runnerUpMissed = runnerUpMissed || k == runnerUp[d];
-            }
-            if (runnerUp[d] >= 0 && !runnerUpMissed) candidates.emplace_back(margin[d], d, runnerUp[d]);
-            w.Step(chosen);
+        for (int d = 0; !missed.empty() && d < static_cast<int>(when.size()) && when[d] < horizon; ++d) {
+          const float* lp = history.data() + static_cast<size_t>(d) * n;
+          const int chosen = greedyScript[static_cast<size_t>(d)].node;
+          int second = -1;
+          for (int j = 0; j < n; ++j) {
+            if (j != chosen && std::isfinite(lp[j]) && (second < 0 || lp[j] > lp[second])) second = j;
           }
+          for (int k : missed) {
+            if (k != chosen && k != second && std::isfinite(lp[k])) candidates.emplace_back(lp[chosen] - lp[k], d, k);
+          }
+          if (second >= 0) candidates.emplace_back(lp[chosen] - lp[second], d, second);
         }
         const size_t k = std::min(candidates.size(), static_cast<size_t>(teacher.deviations));
         std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k), candidates.end());
@@ -137,10 +147,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           sim::Mission trial(problems[i]);
           for (int j = 0; j < at; ++j) trial.Step(greedyScript[static_cast<size_t>(j)].node);
           trial.Step(node);
-          while (!trial.Done()) {
-            network.LogProbs(trial, &encoding, &logp);
-            trial.Step(infer::SelectNode(logp, encoding.Actions().Nodes(), greedyOptions, unused));
-          }
+          fly(trial, greedyOptions, unused);
           const sim::Outcome o = trial.Result();
           if (o.completed > bestOutcome.completed ||
               (o.completed == bestOutcome.completed && o.completed > greedy.completed && o.cost < bestOutcome.cost)) {
@@ -148,10 +155,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           }
         }
         if (onlyDecision < 0) {
-          out.cost[i] = greedy.cost;
-          out.completed[i] = greedy.completed;
-          out.decisions[i] = static_cast<int>(greedyScript.size());
-          unlabelledDecisions += static_cast<int64_t>(greedyScript.size());
+          leaveUnlabelled(greedy, static_cast<int>(greedyScript.size()));
           continue;
         }
       }
@@ -168,10 +172,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           sim::Rng trialRng = sim::Rng::ForStream(trialSeed, static_cast<uint64_t>(i) * k1 + k);
           sim::Mission trial(problems[i]);
           encode();
-          while (!trial.Done()) {
-            network.LogProbs(trial, &encoding, &logp);
-            trial.Step(infer::SelectNode(logp, encoding.Actions().Nodes(), trialOptions, trialRng));
-          }
+          fly(trial, trialOptions, trialRng);
           if (k == 0) greedy = trial.Result(), greedyDecisions = static_cast<int>(trial.Decisions().size());
           if (trial.Result().cost < bestCost) {
             bestCost = trial.Result().cost, script = trial.Decisions();
@@ -179,10 +180,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           }
         }
         if (teacher.rescuesOnly && !rescued) {
-          out.cost[i] = greedy.cost;
-          out.completed[i] = greedy.completed;
-          out.decisions[i] = greedyDecisions;
-          unlabelledDecisions += greedyDecisions;
+          leaveUnlabelled(greedy, greedyDecisions);
           continue;
         }
       }

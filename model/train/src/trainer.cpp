@@ -390,12 +390,9 @@ void Trainer::Impl::LoadSelection() {
   for (const std::vector<ProblemList>& set : selectionSets) {
     ProblemList all;
     for (const ProblemList& part : set) all.insert(all.end(), part.begin(), part.end());
-    std::vector<double> costs;
-    for (const sim::MissionRecord& m : sim::EvaluatePolicy(all, *reference, 1, Threads(), false)) {
-      costs.push_back(m.outcome.cost);
-    }
-    referenceCosts.push_back(Mean(costs));
-    referenceMissions.push_back(CompleteMissions(costs));
+    const sim::Summary flown = sim::Summarize(sim::EvaluatePolicy(all, *reference, 1, Threads(), false));
+    referenceCosts.push_back(flown.meanCost);
+    referenceMissions.push_back(flown.fullyCompleted);
   }
 }
 
