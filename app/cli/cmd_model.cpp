@@ -1,4 +1,5 @@
-// mrta init (a randomly initialised policy, LibTorch) and mrta info (what a weight file holds).
+// mrta init (a randomly initialised policy, LibTorch), mrta info (what a weight file holds)
+// and mrta mix (weight-space interpolation of two policies).
 #include <cstdio>
 #include <memory>
 
@@ -74,6 +75,32 @@ void RegisterModel(CLI::App& app) {
         std::printf("  %-32s %-9s %s\n", s.name.c_str(), s.block.c_str(), shape.c_str());
       }
     }
+  });
+
+  struct MixOptions {
+    std::string a, b, out;
+    double t = 0.5;
+  };
+  auto mix = std::make_shared<MixOptions>();
+  CLI::App* m = app.add_subcommand(
+      "mix", "Interpolate two policies' weights: (1 - t) A + t B (a fine-tuned file and its origin)");
+  m->add_option("a", mix->a, "weight file A (t = 0)")->required()->check(CLI::ExistingFile);
+  m->add_option("b", mix->b, "weight file B (t = 1), same architecture; the dynamic features may differ")
+      ->required()
+      ->check(CLI::ExistingFile);
+  m->add_option("-t,--weight", mix->t, "share of B")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  m->add_option("-o,--out", mix->out, "weight file to write")->required();
+  m->callback([mix]() {
+    const infer::WeightFile a = infer::WeightFile::Read(mix->a), b = infer::WeightFile::Read(mix->b);
+    infer::WeightFile out;
+    try {
+      out = infer::Interpolate(a, b, mix->t);
+    } catch (const infer::WeightError& e) {
+      throw infer::WeightError(mix->a + " + " + mix->b + ": " + e.what());
+    }
+    out.Write(mix->out);
+    std::fprintf(stderr, "mrta mix: wrote %.3g x %s + %.3g x %s (dynamic=%s) to %s\n", 1.0 - mix->t, mix->a.c_str(),
+                 mix->t, mix->b.c_str(), infer::DynamicKindName(out.config.dynamic), mix->out.c_str());
   });
 }
 

@@ -63,6 +63,16 @@ expect_error "huge fleet in a trace" "robots: must be in 1..100000" $mrta replay
 # Network policies: init, info, eval with every decoding mode, traces that replay.
 expect_ok "init cam" $mrta init --model cam --context paper --robots 4 --seed 2 -o "$work/cam.bin"
 expect_ok "init am pooled" $mrta init --model am --context pooled --seed 2 -o "$work/am.bin"
+expect_ok "init cam pooled" $mrta init --model cam --context pooled --seed 3 -o "$work/cam-pooled.bin"
+expect_ok "init cam pooled 2" $mrta init --model cam --context pooled --seed 4 -o "$work/cam-pooled2.bin"
+expect_ok "mix" $mrta mix "$work/cam-pooled.bin" "$work/cam-pooled2.bin" -t 0.3 -o "$work/mixed.bin"
+expect_ok "info mixed" $mrta info "$work/mixed.bin"
+expect_ok "mix t=0" $mrta mix "$work/cam-pooled.bin" "$work/cam-pooled2.bin" -t 0 -o "$work/mixed0.bin"
+cmp -s "$work/cam-pooled.bin" "$work/mixed0.bin" && ok || fail "mix -t 0 is not A"
+expect_error "mix architectures" "cannot interpolate between architectures (context=paper vs context=pooled, robots=4 vs robots=0)" \
+  $mrta mix "$work/cam.bin" "$work/cam-pooled.bin" -o "$work/bad.bin"
+[ ! -e "$work/bad.bin" ] && ok || fail "a failed mix wrote its output"
+expect_error "mix weight" "not in range" $mrta mix "$work/cam.bin" "$work/cam.bin" -t 2 -o "$work/bad.bin"
 expect_ok "info" $mrta info "$work/cam.bin" --tensors
 grep -q "context_size=147" "$work/out" && grep -q "| encoder |      17920 |" "$work/out" && ok || fail "info: $(cat "$work/out")"
 expect_ok "eval networks" $mrta eval -p "cam:$work/cam.bin" -p "am:$work/am.bin,sample,t=1.5" -p "am:$work/am.bin,best=4" \

@@ -13,6 +13,7 @@
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
+#include "mrta/train/init.h"
 #include "mrta/train/trainer.h"
 
 namespace mrta::train {
@@ -318,6 +319,87 @@ TEST(Trainer, ImitationOnLargeFleetsOnly) {
   EXPECT_GT(deviateSteps, 0);
   fs::remove_all(deviateDir);
 
+  // imitate_others=cam:FILE: the smaller fleets imitate a network instead of REINFORCE; here
+  // the file the run starts from, with a learning rate too small to move it, so that the
+  // network's greedy choice is the teacher's (almost) everywhere, on the states it samples.
+  const std::string anchor = ::testing::TempDir() + "/mrta_anchor.bin";
+  train::InitialWeights(d.model, 5).Write(anchor);
+  TrainConfig a = d;
+  a.samples = 1;
+  ASSERT_EQ(a.Apply("imitate_others=cam:" + anchor + "\ninit=" + anchor + "\nlearning_rate=1e-9"), "");
+  TrainConfig two = a;
+  two.samples = 2;
+  EXPECT_NE(two.Check().find("no warmup, no imitate"), std::string::npos);  // no REINFORCE step is left
+  ASSERT_NE(a.ToText().find("imitate_others=cam:" + anchor + "\n"), std::string::npos);
+  const std::string anchorDir = Dir("anchor");
+  Trainer(a, anchorDir).Run(nullptr);
+  int anchored = 0, deviated = 0;
+  for (const std::string& line : Lines(anchorDir + "/metrics.jsonl")) {
+    if (line.find("\"type\":\"step\"") == std::string::npos) continue;
+    EXPECT_NE(line.find("\"baseline_cost\":null"), std::string::npos) << line;  // no step learns with REINFORCE
+    if (Field(line, "robots") >= 4) {
+      ++deviated;
+      continue;
+    }
+    EXPECT_GE(Field(line, "imitation_accuracy"), 0.95) << line;
+    EXPECT_EQ(Field(line, "imitation_missions"), a.batch) << line;  // every mission labelled
+    EXPECT_TRUE(std::isfinite(Field(line, "loss"))) << line;
+    ++anchored;
+  }
+  EXPECT_GT(anchored, 0);
+  EXPECT_GT(deviated, 0);
+  // A new imitate= without the split ends the anchor too; a bad teacher names the problem.
+  auto resumed = Trainer::Resume(anchorDir, "imitate=slack\nepochs=3\n");
+  EXPECT_EQ(resumed->config().imitateOthers, "");
+  EXPECT_EQ(sim::ReadWholeFile(anchorDir + "/config.txt").find("imitate_others"), std::string::npos);
+  resumed.reset();
+  fs::remove_all(anchorDir);
+  TrainConfig bad = d;
+  bad.samples = 1;
+  EXPECT_NE(bad.Apply("imitate_others=oracle").find("imitate_others=oracle is not a classical policy (random, feas-rnd"),
+            std::string::npos);
+  bad = d;
+  bad.samples = 1;
+  const std::string missing = bad.Apply("imitate_others=cam:/nonexistent/anchor.bin");
+  EXPECT_NE(missing.find("/nonexistent/anchor.bin"), std::string::npos) << missing;
+  bad = d;
+  bad.samples = 1;
+  bad.imitateRobotsMin = 0;
+  EXPECT_NE(bad.Apply("imitate_others=slack").find("imitate_others=slack needs imitate_robots_min="), std::string::npos);
+
+  // imitate_robots_max: a range of fleets in the middle imitates one teacher, the fleets
+  // outside it another (two networks distilled into one); bad ranges are errors.
+  TrainConfig pair = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  pair.model.actions = infer::ActionKind::kTimely;
+  ASSERT_EQ(pair.Apply("imitate=slack\nimitate_fly=policy\nimitate_robots_min=3\nimitate_robots_max=4\n"
+                      "imitate_others=cam:" + anchor + "\nepochs=3"),
+            "");
+  TrainConfig back2;
+  ASSERT_EQ(back2.Apply(pair.ToText()), "");
+  EXPECT_EQ(back2.ToText(), pair.ToText());
+  const std::string twoDir = Dir("pair-teachers");
+  Trainer(pair, twoDir).Run(nullptr);
+  int inside = 0, outside = 0;
+  for (const std::string& line : Lines(twoDir + "/metrics.jsonl")) {
+    if (line.find("\"type\":\"step\"") == std::string::npos) continue;
+    EXPECT_NE(line.find("\"baseline_cost\":null"), std::string::npos) << line;
+    const double accuracy = Field(line, "imitation_accuracy");
+    EXPECT_TRUE(accuracy >= 0 && accuracy <= 1) << line;
+    const double robots = Field(line, "robots");
+    (robots >= 3 && robots <= 4 ? inside : outside) += 1;
+  }
+  EXPECT_GT(inside, 0);
+  EXPECT_GT(outside, 0);
+  fs::remove_all(twoDir);
+  for (const char* range : {"imitate_robots_max=1", "imitate_robots_min=2\nimitate_robots_max=6", "imitate_robots_max=7"}) {
+    TrainConfig r = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+    const std::string problem = r.Apply(std::string("imitate=slack\n") + range);
+    EXPECT_NE(problem.find("must split the fleets 2 .. 6: hold some and leave some out"), std::string::npos)
+        << range << ": " << problem;
+  }
+  TrainConfig r = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  EXPECT_NE(r.Apply("imitate_robots_max=4").find("imitate_robots_max needs imitate="), std::string::npos);
+
   TrainConfig plain = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   EXPECT_NE(plain.Apply("imitate_robots_min=4").find("imitate_robots_min needs imitate="), std::string::npos);
   EXPECT_NE(plain.Apply("imitate=slack\nimitate_robots_min=-1").find("imitate_robots_min must be within 0..1000"),
@@ -406,7 +488,9 @@ TEST(Trainer, SelectionSetPicksTheBestPolicy) {
       beats += beat;
     }
     std::printf("selection_reference=%s: beaten in %d of 2 epochs\n", reference.c_str(), beats);
-    if (reference == "slack") EXPECT_EQ(beats, 0);
+    if (reference == "slack") {
+      EXPECT_EQ(beats, 0);
+    }
     EXPECT_EQ(fs::exists(refDir + "/policy-best.bin"), beats > 0) << reference;
     fs::remove_all(refDir);
   }
@@ -442,7 +526,8 @@ TEST(Trainer, ConfigErrorsAndExistingRuns) {
   TrainConfig c;
   EXPECT_NE(c.Apply("epochs=x").find("not an integer"), std::string::npos);
   EXPECT_NE(c.Apply("nonsense=1").find("unknown config key"), std::string::npos);
-  EXPECT_NE(c.Apply("imitate=oracle").find("is not self, deviate or a classical policy (random, feas-rnd, edf, nearest, slack)"),
+  EXPECT_NE(c.Apply("imitate=oracle").find(
+                "is not self, deviate, a classical policy (random, feas-rnd, edf, nearest, slack) or a network policy"),
             std::string::npos);
   EXPECT_NE(c.Apply("imitate=self\nimitate_samples=0").find("imitate_samples must be within 1..1024"), std::string::npos);
   c = TrainConfig();

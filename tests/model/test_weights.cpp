@@ -16,8 +16,10 @@
 namespace mrta::infer {
 namespace {
 
-WeightFile RandomWeights(ModelKind kind, ContextKind context, int embed = 16, int heads = 2, uint64_t seed = 1) {
+WeightFile RandomWeights(ModelKind kind, ContextKind context, int embed = 16, int heads = 2, uint64_t seed = 1,
+                         DynamicKind dynamic = DynamicKind::kNone) {
   WeightFile w;
+  w.config.dynamic = dynamic;
   w.config.kind = kind;
   w.config.context = context;
   w.config.embed = embed;
@@ -152,6 +154,49 @@ TEST(Network, LogProbsAreADistributionOverFeasibleNodes) {
       }
     }
   }
+}
+
+// WidenDynamic keeps every decision; Interpolate is (1 - t) a + t b tensor by tensor and
+// refuses other architectures, narrowing and t outside [0, 1].
+TEST(Weights, WideningAndInterpolation) {
+  const WeightFile rivals = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 3, DynamicKind::kRivals);
+  const WeightFile wide = WidenDynamic(rivals, DynamicKind::kLast);
+  ASSERT_EQ(wide.Validate(), "");
+  EXPECT_EQ(wide.config.dynamic, DynamicKind::kLast);
+  EXPECT_EQ(wide.Get("dec.dyn_logit.weight").shape, (std::vector<int64_t>{16, 4}));
+  const Network a(rivals), b(wide);
+  const auto problem = SmallProblem(30, 3);
+  sim::Mission m(problem);
+  Encoding ea, eb;
+  a.Encode(*problem, &ea);
+  b.Encode(*problem, &eb);
+  std::vector<float> la, lb;
+  int steps = 0;
+  while (!m.Done()) {
+    a.LogProbs(m, &ea, &la);
+    b.LogProbs(m, &eb, &lb);
+    for (int k = 0; k < problem->NumNodes(); ++k) {
+      if (std::isfinite(la[k])) ASSERT_NEAR(la[k], lb[k], 1e-5) << "node " << k << " decision " << steps;
+      else ASSERT_EQ(la[k], lb[k]);
+    }
+    m.Step(m.FeasibleNodes()[static_cast<size_t>(steps++) % m.FeasibleNodes().size()]);
+  }
+  EXPECT_GT(steps, 10);
+  EXPECT_THROW(WidenDynamic(wide, DynamicKind::kSlack), WeightError);
+
+  const WeightFile other = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 4, DynamicKind::kLast);
+  const WeightFile mid = Interpolate(rivals, other, 0.25);
+  ASSERT_EQ(mid.config.ToText(), other.config.ToText());
+  for (const auto& [name, t] : mid.tensors) {
+    const std::vector<float>& x = wide.Get(name).data;
+    const std::vector<float>& y = other.Get(name).data;
+    for (size_t i = 0; i < t.data.size(); ++i) ASSERT_NEAR(t.data[i], 0.75f * x[i] + 0.25f * y[i], 1e-6) << name;
+  }
+  EXPECT_EQ(Interpolate(rivals, other, 0.0).Serialize(), wide.Serialize());
+  EXPECT_EQ(Interpolate(rivals, other, 1.0).Serialize(), other.Serialize());
+  EXPECT_THROW(Interpolate(rivals, other, 1.5), WeightError);
+  EXPECT_THROW(Interpolate(rivals, RandomWeights(ModelKind::kCam, ContextKind::kPooled, 32, 2), 0.5), WeightError);
+  EXPECT_THROW(Interpolate(rivals, RandomWeights(ModelKind::kAm, ContextKind::kPooled), 0.5), WeightError);
 }
 
 TEST(Config, ActionsRoundTripAndDefaultToRules) {

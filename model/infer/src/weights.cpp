@@ -1,7 +1,9 @@
 #include "mrta/infer/weights.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <sstream>
 
 #include "mrta/sim/files.h"
 
@@ -254,6 +256,76 @@ std::vector<std::pair<std::string, int64_t>> WeightFile::ParameterCounts() const
     total += n;
   }
   out.emplace_back("total", total);
+  return out;
+}
+
+WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic) {
+  const int from = DynamicFeatureCount(w.config.dynamic), to = DynamicFeatureCount(dynamic);
+  if (to < from) {
+    throw WeightError(std::string("weights: cannot narrow the dynamic features from ") +
+                      DynamicKindName(w.config.dynamic) + " to " + DynamicKindName(dynamic));
+  }
+  const std::string problem = w.Validate();
+  if (!problem.empty()) throw WeightError("weights: " + problem);
+  WeightFile out;
+  out.config = w.config;
+  out.config.dynamic = dynamic;
+  for (const TensorSpec& s : ArchitectureTensors(out.config)) {
+    const auto it = w.tensors.find(s.name);
+    Tensor t;
+    t.shape = s.shape;
+    t.data.assign(static_cast<size_t>(t.Size()), 0.0f);
+    if (it == w.tensors.end()) {
+      // A dynamic map the file does not have (it had none): all new columns, 0.
+    } else if (it->second.shape == s.shape) {
+      t.data = it->second.data;
+    } else {
+      // A dynamic map [D, F]: each row keeps its `from` leading columns, the new ones 0.
+      const Tensor& src = it->second;
+      if (src.shape.size() != 2 || src.shape[0] != s.shape[0] || src.shape[1] != from) {
+        throw WeightError("weights: tensor '" + s.name + "' has shape " + ShapeText(src.shape) + ", needs " +
+                          ShapeText(s.shape));
+      }
+      for (int64_t r = 0; r < s.shape[0]; ++r) {
+        std::copy_n(src.data.begin() + r * from, from, t.data.begin() + r * s.shape[1]);
+      }
+    }
+    out.tensors[s.name] = std::move(t);
+  }
+  return out;
+}
+
+WeightFile Interpolate(const WeightFile& a, const WeightFile& b, double t) {
+  if (!(t >= 0.0 && t <= 1.0)) throw WeightError("weights: interpolation weight " + std::to_string(t) + " is not in [0, 1]");
+  const DynamicKind dynamic =
+      DynamicFeatureCount(a.config.dynamic) >= DynamicFeatureCount(b.config.dynamic) ? a.config.dynamic : b.config.dynamic;
+  const WeightFile wa = WidenDynamic(a, dynamic), wb = WidenDynamic(b, dynamic);
+  if (wa.config.ToText() != wb.config.ToText()) {
+    // The differing key=value lines, on one line: "model=cam vs model=am, robots=0 vs robots=20".
+    auto keys = [](const ModelConfig& c) {
+      std::map<std::string, std::string> out;
+      std::istringstream in(c.ToText());
+      for (std::string line; std::getline(in, line);) out[line.substr(0, line.find('='))] = line;
+      return out;
+    };
+    std::map<std::string, std::string> ka = keys(wa.config), kb = keys(wb.config);
+    std::string diff;
+    for (const auto& [key, line] : ka) {
+      if (kb[key] != line) diff += (diff.empty() ? "" : ", ") + line + " vs " + (kb[key].empty() ? "no " + key : kb[key]);
+    }
+    for (const auto& [key, line] : kb) {
+      if (ka.count(key) == 0 && !line.empty()) diff += (diff.empty() ? "" : ", ") + ("no " + key) + " vs " + line;
+    }
+    throw WeightError("weights: cannot interpolate between architectures (" + diff + ")");
+  }
+  WeightFile out = wa;
+  const float ta = static_cast<float>(1.0 - t), tb = static_cast<float>(t);
+  for (auto& [name, tensor] : out.tensors) {
+    const std::vector<float>& y = wb.tensors.at(name).data;
+    for (size_t i = 0; i < tensor.data.size(); ++i) tensor.data[i] = ta * tensor.data[i] + tb * y[i];
+  }
+  const std::string problem = out.Validate();
+  if (!problem.empty()) throw WeightError("weights: interpolated file: " + problem);
   return out;
 }
 

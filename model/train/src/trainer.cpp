@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -22,6 +23,7 @@
 
 #include "mrta/infer/features.h"
 #include "mrta/infer/network.h"
+#include "mrta/infer/policy.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
@@ -91,6 +93,8 @@ std::string TrainConfig::ToText() const {
   if (imitate == "deviate") o << "imitate_samples=" << imitateSamples << "\n";
   if (imitateRescues) o << "imitate_rescues=1\n";
   if (imitateRobotsMin > 0) o << "imitate_robots_min=" << imitateRobotsMin << "\n";
+  if (imitateRobotsMax > 0) o << "imitate_robots_max=" << imitateRobotsMax << "\n";
+  if (!imitateOthers.empty()) o << "imitate_others=" << imitateOthers << "\n";
   return o.str();
 }
 
@@ -151,6 +155,8 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "imitate_temperature") err = real(&imitateTemperature);
     else if (key == "imitate_rescues") err = integer(&flag), imitateRescues = flag != 0;
     else if (key == "imitate_robots_min") err = integer(&imitateRobotsMin);
+    else if (key == "imitate_robots_max") err = integer(&imitateRobotsMax);
+    else if (key == "imitate_others") imitateOthers = value;
     else return "unknown config key '" + key + "'";
     if (!err.empty()) return err;
   }
@@ -158,6 +164,32 @@ std::string TrainConfig::Apply(const std::string& text) {
   if (!problem.empty()) return problem;
   return Check();
 }
+
+namespace {
+
+/// A teacher for imitation: a classical policy by name, or a network policy spec.
+/// Throws (std::invalid_argument, infer::WeightError) for a bad spec or file.
+std::unique_ptr<sim::Policy> MakeTeacher(const std::string& spec) {
+  if (std::unique_ptr<sim::Policy> classical = sim::MakeClassicalPolicy(spec)) return classical;
+  if (std::unique_ptr<sim::Policy> network = infer::MakeNetworkPolicyFromSpec(spec)) return network;
+  throw std::invalid_argument("no teacher");
+}
+
+/// "" if `spec` makes a teacher, else what it must be (and why it is not).
+std::string TeacherProblem(const std::string& spec) {
+  std::string names;
+  for (const std::string& n : sim::ClassicalPolicyNames()) names += (names.empty() ? "" : ", ") + n;
+  const std::string what = "a classical policy (" + names + ") or a network policy (cam:FILE, am:FILE)";
+  try {
+    MakeTeacher(spec);
+    return "";
+  } catch (const std::exception& e) {
+    const std::string why = e.what();
+    return why == "no teacher" ? what : what + ": " + why;
+  }
+}
+
+}  // namespace
 
 std::string TrainConfig::Check() const {
   if (tasksMin < 2 || tasksMax < tasksMin || tasksMax > 5000) return "tasks_min..tasks_max must be within 2..5000";
@@ -179,23 +211,39 @@ std::string TrainConfig::Check() const {
       return "selection_reference=" + selectionReference + " is not a classical policy";
     }
   }
-  if (samples > 1 && (warmup || (!imitate.empty() && imitateRobotsMin == 0))) {
+  if (samples > 1 && (warmup || (!imitate.empty() && ((imitateRobotsMin == 0 && imitateRobotsMax == 0) || !imitateOthers.empty())))) {
     return "samples > 1 replaces the baseline: no warmup, no imitate (unless imitate_robots_min leaves REINFORCE steps)";
   }
   if (baselineInstances < 2 || validationInstances < 1) return "need baseline_instances >= 2 and validation_instances >= 1";
   if (!(baselinePValue > 0 && baselinePValue < 1)) return "baseline_p_value must be in (0, 1)";
   if (!(warmupBeta >= 0 && warmupBeta < 1)) return "warmup_beta must be in [0, 1)";
-  if (!imitate.empty() && imitate != "self" && imitate != "deviate" && !sim::MakeClassicalPolicy(imitate)) {
-    std::string names;
-    for (const std::string& n : sim::ClassicalPolicyNames()) names += (names.empty() ? "" : ", ") + n;
-    return "imitate=" + imitate + " is not self, deviate or a classical policy (" + names + ")";
+  if (!imitate.empty() && imitate != "self" && imitate != "deviate") {
+    const std::string problem = TeacherProblem(imitate);
+    if (!problem.empty()) return "imitate=" + imitate + " is not self, deviate, " + problem;
+  }
+  if (!imitateOthers.empty()) {
+    if (imitateRobotsMin == 0 && imitateRobotsMax == 0) {
+      return "imitate_others=" + imitateOthers + " needs imitate_robots_min= or imitate_robots_max=";
+    }
+    const std::string problem = TeacherProblem(imitateOthers);
+    if (!problem.empty()) return "imitate_others=" + imitateOthers + " is not " + problem;
   }
   if (imitateSamples < 1 || imitateSamples > 1024) return "imitate_samples must be within 1..1024";
   if (!(imitateTemperature > 0) || !std::isfinite(imitateTemperature)) return "imitate_temperature must be > 0";
   if (imitateRescues && imitate != "self") return "imitate_rescues=1 needs imitate=self";
   if (imitateRobotsMin < 0 || imitateRobotsMin > 1000) return "imitate_robots_min must be within 0..1000";
   if (imitateRobotsMin > 0 && imitate.empty()) return "imitate_robots_min needs imitate=";
-  if (imitateRobotsMin > 0 && (imitateRobotsMin <= robotsMin || imitateRobotsMin > robotsMax)) {
+  if (imitateRobotsMax < 0 || imitateRobotsMax > 1000) return "imitate_robots_max must be within 0..1000";
+  if (imitateRobotsMax > 0 && imitate.empty()) return "imitate_robots_max needs imitate=";
+  if (imitateRobotsMax > 0) {
+    // The range [min, max] must hold some of the fleets and leave some out.
+    const int lo = std::max(imitateRobotsMin, robotsMin), hi = std::min(imitateRobotsMax, robotsMax);
+    if (lo > hi || (imitateRobotsMin <= robotsMin && imitateRobotsMax >= robotsMax)) {
+      return "imitate_robots_min=" + std::to_string(imitateRobotsMin) + " .. imitate_robots_max=" +
+             std::to_string(imitateRobotsMax) + " must split the fleets " + std::to_string(robotsMin) + " .. " +
+             std::to_string(robotsMax) + ": hold some and leave some out";
+    }
+  } else if (imitateRobotsMin > 0 && (imitateRobotsMin <= robotsMin || imitateRobotsMin > robotsMax)) {
     return "imitate_robots_min=" + std::to_string(imitateRobotsMin) + " must split the fleets: within robots_min + 1 = " +
            std::to_string(robotsMin + 1) + " .. robots_max = " + std::to_string(robotsMax) + " (0: every step imitates)";
   }
@@ -322,6 +370,14 @@ struct Trainer::Impl {
   std::vector<std::vector<ProblemList>> selectionSets;  // per `selection` entry, batch-sized parts
   // selection_reference: its mean cost and complete missions per entry (flown once).
   std::vector<double> referenceCosts;
+  /// Imitation teachers by spec (imitate, imitate_others), made once: a network teacher
+  /// reads its file.
+  std::map<std::string, std::unique_ptr<sim::Policy>> teachers;
+  const sim::Policy* TeacherFor(const std::string& spec) {
+    std::unique_ptr<sim::Policy>& t = teachers[spec];
+    if (!t) t = MakeTeacher(spec);
+    return t.get();
+  }
   std::vector<int> referenceMissions;
   double ema = 0.0;
   bool emaReady = false;
@@ -401,11 +457,16 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   // batch / samples instances, each flown `samples` times (consecutive missions).
   const int per = cfg.samples;
   ProblemList problems = MakeProblems(cfg, BatchStream(epoch, batchInEpoch), cfg.batch / per);
-  // Imitation (with imitate_robots_min, on the larger fleets only) or REINFORCE.
-  const bool imitating = !cfg.imitate.empty() && problems[0]->NumRobots() >= cfg.imitateRobotsMin;
-  const bool self = imitating && cfg.imitate == "self";
-  const bool deviate = imitating && cfg.imitate == "deviate";
-  const bool rescues = imitating && cfg.imitateRescues;
+  // Imitation (with imitate_robots_min/max, on the fleets in that range only; the others
+  // imitate imitate_others when it is set) or REINFORCE.
+  const int fleet = problems[0]->NumRobots();
+  const bool inRange = fleet >= cfg.imitateRobotsMin && (cfg.imitateRobotsMax == 0 || fleet <= cfg.imitateRobotsMax);
+  const bool others = !inRange && !cfg.imitateOthers.empty();
+  const bool imitating = (!cfg.imitate.empty() && inRange) || others;
+  const std::string& teacherSpec = others ? cfg.imitateOthers : cfg.imitate;
+  const bool self = imitating && teacherSpec == "self";
+  const bool deviate = imitating && teacherSpec == "deviate";
+  const bool rescues = imitating && !others && cfg.imitateRescues;
   // Copies of an instance fly differently only when sampled: not for deviations (a
   // deterministic search) nor for a classical teacher that flies its own missions.
   const bool sameCopies = deviate || (imitating && !self && cfg.imitateFlyTeacher);
@@ -442,11 +503,10 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     embeddings.assign(hc.data_ptr<float>(), hc.data_ptr<float>() + hc.numel());
   }
   const uint64_t sampleSeed = sim::Rng::ForStream(cfg.seed, BatchStream(epoch, batchInEpoch)).Bits();
-  const std::unique_ptr<sim::Policy> teacher =
-      imitating && !self && !deviate ? sim::MakeClassicalPolicy(cfg.imitate) : nullptr;
+  const sim::Policy* teacher = imitating && !self && !deviate ? TeacherFor(teacherSpec) : nullptr;
   const RolloutBatch r =
       Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true,
-              Teacher{teacher.get(), cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature,
+              Teacher{teacher, cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature,
                       rescues, deviate ? cfg.imitateSamples : 0});  // Check(): rescues only with imitate=self
   const auto t1 = Clock::now();
 
@@ -760,7 +820,7 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
   if (!problem.empty()) throw std::invalid_argument(dir + "/config.txt: " + problem);
   bool newSelection = false;  // a selection set given now starts its own record
   if (!overrides.empty()) {
-    bool newImitate = false, newRescues = false, newRobotsMin = false;
+    bool newImitate = false, newRescues = false, newRobotsMin = false, newRobotsMax = false, newOthers = false;
     // Only what does not change the run's instances or architecture may change.
     std::istringstream in(overrides);
     for (std::string line; std::getline(in, line);) {
@@ -770,17 +830,22 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
       newImitate = newImitate || key == "imitate";
       newRescues = newRescues || key == "imitate_rescues";
       newRobotsMin = newRobotsMin || key == "imitate_robots_min";
+      newOthers = newOthers || key == "imitate_others";
+      newRobotsMax = newRobotsMax || key == "imitate_robots_max";
       if (key != "learning_rate" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
           key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" &&
-          key != "imitate_robots_min" && key != "selection" && key != "selection_reference") {
+          key != "imitate_robots_min" && key != "imitate_robots_max" && key != "imitate_others" && key != "selection" && key != "selection_reference") {
         throw std::invalid_argument(
             "--set " + key +
             ": a resumed run can change only learning_rate, epochs, threads, the selection keys and the imitate_* keys");
       }
     }
-    // A new imitate= ends rescue-only labelling and the fleet split unless they are given too.
+    // A new imitate= ends rescue-only labelling and the fleet split (with its teacher of
+    // the smaller fleets) unless they are given too.
     const std::string reset = std::string(newImitate && !newRescues ? "imitate_rescues=0\n" : "") +
-                              (newImitate && !newRobotsMin ? "imitate_robots_min=0\n" : "");
+                              (newImitate && !newRobotsMin && !newRobotsMax ? "imitate_robots_min=0\n" : "") +
+                              (newImitate && !newRobotsMin && !newRobotsMax ? "imitate_robots_max=0\n" : "") +
+                              (newImitate && !newRobotsMin && !newRobotsMax && !newOthers ? "imitate_others=\n" : "");
     const std::string bad = m.cfg.Apply(reset + overrides);
     if (!bad.empty()) throw std::invalid_argument("--set: " + bad);
     const std::string inconsistent = m.cfg.Check();

@@ -54,6 +54,19 @@ struct WeightFile {
   std::vector<std::pair<std::string, int64_t>> ParameterCounts() const;
 };
 
+/// `w` with the decoder's dynamic features widened to `dynamic` (none -> slack -> rivals ->
+/// last): the dec.dyn_* maps gain zero columns, so the policy decides exactly as before.
+/// Throws WeightError if `dynamic` has fewer features than `w` already has.
+WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic);
+
+/// Weight-space interpolation (1 - t) a + t b, tensor by tensor: between a policy and a
+/// fine-tuned descendant of it, a point that keeps the first's behaviour where the
+/// fine-tuning drifted and some of the second's gains (Wortsman et al., "Robust
+/// fine-tuning of zero-shot models", 2022). The two must share the architecture except for
+/// the dynamic features; the one with fewer is widened first (WidenDynamic). t in [0, 1].
+/// Throws WeightError naming the first difference.
+WeightFile Interpolate(const WeightFile& a, const WeightFile& b, double t);
+
 /// CRC-32 (IEEE 802.3, as zlib's crc32).
 uint32_t Crc32(const void* data, size_t size);
 

@@ -52,8 +52,8 @@ struct TrainConfig {
   /// win) and dynamic features may be gained, none -> slack -> rivals -> last (the new map columns
   /// start at 0).
   std::string init;
-  /// Imitation instead of REINFORCE when set: a classical policy's name (e.g. "slack"),
-  /// or "self" (self-imitation: the network's own cheapest mission of its greedy one and
+  /// Imitation instead of REINFORCE when set: a classical policy's name (e.g. "slack"), a
+  /// network policy spec ("cam:FILE", see infer::MakeNetworkPolicyFromSpec), or "self" (self-imitation: the network's own cheapest mission of its greedy one and
   /// `imitate_samples` sampled ones, at `imitate_temperature`, is the label); the loss is
   /// the mean negative log-likelihood of the labels (see `imitate_fly`), no baseline
   /// rollouts. "deviate": the network's greedy missions that miss a reachable task are
@@ -89,6 +89,17 @@ struct TrainConfig {
   /// one run can imitate where the teacher is strong and improve on it elsewhere. 0: every
   /// step imitates. Needs imitate=.
   int imitateRobotsMin = 0;
+  /// With it, the imitating fleets are imitate_robots_min .. this (0: no upper bound); the
+  /// range must hold some of the fleets and leave some out. Needs imitate=.
+  int imitateRobotsMax = 0;
+  /// With imitate_robots_min/max: the steps of the fleets outside that range imitate this
+  /// teacher instead of learning with REINFORCE: a classical policy's name, or a network
+  /// policy spec ("cam:FILE", greedy unless the spec says otherwise), flown as
+  /// `imitate_fly` says. With the file a run starts from, this anchors the fleets a
+  /// fine-tuning should leave alone to the starting policy (distillation on the network's
+  /// own states with imitate_fly=policy) while the others learn from `imitate`; with a
+  /// network for `imitate` too, it distils two policies into one, each on its fleets.
+  std::string imitateOthers;
 
   std::string ToText() const;
   /// Applies key=value lines (unknown keys and bad values are errors: returns the problem).
