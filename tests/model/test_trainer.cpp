@@ -360,8 +360,37 @@ TEST(Trainer, ImitationOnLargeFleetsOnly) {
             std::string::npos);
   bad = d;
   bad.samples = 1;
-  const std::string missing = bad.Apply("imitate_others=cam:/nonexistent/anchor.bin");
-  EXPECT_NE(missing.find("/nonexistent/anchor.bin"), std::string::npos) << missing;
+  // A teacher file is read when the run is set up (a config naming a moved one still loads,
+  // so that --resume can name another): the error names the key and the file, and the
+  // run directory is not left behind.
+  ASSERT_EQ(bad.Apply("imitate_others=cam:/nonexistent/anchor.bin"), "");
+  const std::string missingDir = Dir("missing-teacher");
+  try {
+    Trainer(bad, missingDir);
+    ADD_FAILURE() << "a missing teacher file started a run";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("imitate_others=cam:/nonexistent/anchor.bin: "), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(missingDir));
+  // A teacher that cannot fly a mission (a paper network for 4 robots, fleets of 2..6)
+  // stops the run with an error naming it, not std::terminate in a rollout thread.
+  TrainConfig paperTeacher = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPaper);
+  paperTeacher.model.actions = infer::ActionKind::kTimely;
+  const std::string paperFile = ::testing::TempDir() + "/mrta_paper_teacher.bin";
+  train::InitialWeights(paperTeacher.model, 6).Write(paperFile);
+  bad = d;
+  bad.samples = 1;
+  bad.threads = 2;
+  ASSERT_EQ(bad.Apply("imitate=slack\nimitate_robots_min=3\nimitate_robots_max=4\nimitate_others=cam:" + paperFile), "");
+  const std::string paperDir = Dir("paper-teacher");
+  try {
+    Trainer(bad, paperDir).Run(nullptr);
+    ADD_FAILURE() << "a paper teacher flew other fleet sizes";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("train: teacher imitate_others=cam:" + paperFile + " on "), std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(paperDir);
   bad = d;
   bad.samples = 1;
   bad.imitateRobotsMin = 0;
@@ -371,8 +400,9 @@ TEST(Trainer, ImitationOnLargeFleetsOnly) {
   // outside it another (two networks distilled into one); bad ranges are errors.
   TrainConfig pair = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   pair.model.actions = infer::ActionKind::kTimely;
+  pair.threads = 2;  // the cached teachers are cloned by each rollout thread
   ASSERT_EQ(pair.Apply("imitate=slack\nimitate_fly=policy\nimitate_robots_min=3\nimitate_robots_max=4\n"
-                      "imitate_others=cam:" + anchor + "\nepochs=3"),
+                       "imitate_others=cam:" + anchor + "\ninit=" + anchor + "\nlearning_rate=1e-9\nepochs=3"),
             "");
   TrainConfig back2;
   ASSERT_EQ(back2.Apply(pair.ToText()), "");
@@ -380,16 +410,24 @@ TEST(Trainer, ImitationOnLargeFleetsOnly) {
   const std::string twoDir = Dir("pair-teachers");
   Trainer(pair, twoDir).Run(nullptr);
   int inside = 0, outside = 0;
+  double insideAccuracy = 0;
   for (const std::string& line : Lines(twoDir + "/metrics.jsonl")) {
     if (line.find("\"type\":\"step\"") == std::string::npos) continue;
     EXPECT_NE(line.find("\"baseline_cost\":null"), std::string::npos) << line;
     const double accuracy = Field(line, "imitation_accuracy");
     EXPECT_TRUE(accuracy >= 0 && accuracy <= 1) << line;
     const double robots = Field(line, "robots");
-    (robots >= 3 && robots <= 4 ? inside : outside) += 1;
+    if (robots >= 3 && robots <= 4) {
+      ++inside;
+      insideAccuracy += accuracy;
+    } else {
+      EXPECT_GE(accuracy, 0.95) << line;  // the network itself labels its states
+      ++outside;
+    }
   }
   EXPECT_GT(inside, 0);
   EXPECT_GT(outside, 0);
+  EXPECT_LT(insideAccuracy / std::max(1, inside), 0.9);  // slack labels there, not the network
   fs::remove_all(twoDir);
   for (const char* range : {"imitate_robots_max=1", "imitate_robots_min=2\nimitate_robots_max=6", "imitate_robots_max=7"}) {
     TrainConfig r = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);

@@ -183,6 +183,12 @@ TEST(Weights, WideningAndInterpolation) {
   }
   EXPECT_GT(steps, 10);
   EXPECT_THROW(WidenDynamic(wide, DynamicKind::kSlack), WeightError);
+  // From no dynamic maps at all: they are created, all zero.
+  const WeightFile plain = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 3);
+  const WeightFile gained = WidenDynamic(plain, DynamicKind::kRivals);
+  ASSERT_EQ(gained.Validate(), "");
+  for (float v : gained.Get("dec.dyn_glimpse.weight").data) ASSERT_EQ(v, 0.0f);
+  EXPECT_EQ(gained.Get("enc.f.weight").data, plain.Get("enc.f.weight").data);
 
   const WeightFile other = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 4, DynamicKind::kLast);
   const WeightFile mid = Interpolate(rivals, other, 0.25);
@@ -197,6 +203,10 @@ TEST(Weights, WideningAndInterpolation) {
   EXPECT_THROW(Interpolate(rivals, other, 1.5), WeightError);
   EXPECT_THROW(Interpolate(rivals, RandomWeights(ModelKind::kCam, ContextKind::kPooled, 32, 2), 0.5), WeightError);
   EXPECT_THROW(Interpolate(rivals, RandomWeights(ModelKind::kAm, ContextKind::kPooled), 0.5), WeightError);
+  // `actions` has no tensors: a fine-tuning may change it, and the result takes B's.
+  WeightFile timely = other;
+  timely.config.actions = ActionKind::kTimely;
+  EXPECT_EQ(Interpolate(rivals, timely, 0.5).config.actions, ActionKind::kTimely);
 }
 
 TEST(Config, ActionsRoundTripAndDefaultToRules) {

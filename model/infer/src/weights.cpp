@@ -299,7 +299,9 @@ WeightFile Interpolate(const WeightFile& a, const WeightFile& b, double t) {
   if (!(t >= 0.0 && t <= 1.0)) throw WeightError("weights: interpolation weight " + std::to_string(t) + " is not in [0, 1]");
   const DynamicKind dynamic =
       DynamicFeatureCount(a.config.dynamic) >= DynamicFeatureCount(b.config.dynamic) ? a.config.dynamic : b.config.dynamic;
-  const WeightFile wa = WidenDynamic(a, dynamic), wb = WidenDynamic(b, dynamic);
+  WeightFile wa = WidenDynamic(a, dynamic);
+  const WeightFile wb = WidenDynamic(b, dynamic);
+  wa.config.actions = wb.config.actions;  // no tensors: B's (a fine-tuning may change it, as init= allows)
   if (wa.config.ToText() != wb.config.ToText()) {
     // The differing key=value lines, on one line: "model=cam vs model=am, robots=0 vs robots=20".
     auto keys = [](const ModelConfig& c) {

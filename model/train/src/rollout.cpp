@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <thread>
 #include <tuple>
 
@@ -237,9 +239,24 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::max(1, std::min(threads, b));
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
+  // An exception in a worker (a teacher that cannot fly a mission, e.g. a paper-context
+  // network on another fleet size) is rethrown here, the first one, after every worker
+  // has stopped: never std::terminate.
+  std::exception_ptr failure;
+  std::mutex failureMutex;
+  auto guarded = [&]() {
+    try {
+      work();
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(failureMutex);
+      if (!failure) failure = std::current_exception();
+      next = b;  // the others stop at their next mission
+    }
+  };
+  for (int t = 1; t < threads; ++t) pool.emplace_back(guarded);
+  guarded();
   for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
   out.taught = taught;
   out.labelledMissions = labelledMissions;
   out.unlabelledDecisions = unlabelledDecisions;

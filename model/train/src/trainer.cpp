@@ -175,18 +175,14 @@ std::unique_ptr<sim::Policy> MakeTeacher(const std::string& spec) {
   throw std::invalid_argument("no teacher");
 }
 
-/// "" if `spec` makes a teacher, else what it must be (and why it is not).
+/// "" if `spec` names a teacher, else what it must be. A network spec's file and options
+/// are read when the run is set up (Trainer::Impl::Setup), so that a config stays
+/// loadable (for --resume with new teachers) when a teacher file has moved.
 std::string TeacherProblem(const std::string& spec) {
+  if (sim::MakeClassicalPolicy(spec) || spec.rfind("cam:", 0) == 0 || spec.rfind("am:", 0) == 0) return "";
   std::string names;
   for (const std::string& n : sim::ClassicalPolicyNames()) names += (names.empty() ? "" : ", ") + n;
-  const std::string what = "a classical policy (" + names + ") or a network policy (cam:FILE, am:FILE)";
-  try {
-    MakeTeacher(spec);
-    return "";
-  } catch (const std::exception& e) {
-    const std::string why = e.what();
-    return why == "no teacher" ? what : what + ": " + why;
-  }
+  return "a classical policy (" + names + ") or a network policy (cam:FILE, am:FILE)";
 }
 
 }  // namespace
@@ -212,7 +208,8 @@ std::string TrainConfig::Check() const {
     }
   }
   if (samples > 1 && (warmup || (!imitate.empty() && ((imitateRobotsMin == 0 && imitateRobotsMax == 0) || !imitateOthers.empty())))) {
-    return "samples > 1 replaces the baseline: no warmup, no imitate (unless imitate_robots_min leaves REINFORCE steps)";
+    return "samples > 1 replaces the baseline: no warmup, no imitate (unless imitate_robots_min/max leave REINFORCE "
+           "steps, without imitate_others)";
   }
   if (baselineInstances < 2 || validationInstances < 1) return "need baseline_instances >= 2 and validation_instances >= 1";
   if (!(baselinePValue > 0 && baselinePValue < 1)) return "baseline_p_value must be in (0, 1)";
@@ -409,6 +406,16 @@ void Trainer::Impl::Setup() {
   net = PolicyNet(cfg.model);
   optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(cfg.learningRate));
   LoadSelection();
+  // The teachers now, so that a bad file or option stops the run before its first step.
+  teachers.clear();
+  for (const auto& [key, spec] : {std::pair{"imitate", &cfg.imitate}, std::pair{"imitate_others", &cfg.imitateOthers}}) {
+    if (spec->empty() || *spec == "self" || *spec == "deviate") continue;
+    try {
+      TeacherFor(*spec);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(std::string("train config: ") + key + "=" + *spec + ": " + e.what());
+    }
+  }
 }
 
 void Trainer::Impl::LoadSelection() {
@@ -468,7 +475,8 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const bool deviate = imitating && teacherSpec == "deviate";
   const bool rescues = imitating && !others && cfg.imitateRescues;
   // Copies of an instance fly differently only when sampled: not for deviations (a
-  // deterministic search) nor for a classical teacher that flies its own missions.
+  // deterministic search) nor for a teacher that flies its own missions (a classical
+  // policy or a network; a sampling network teacher is flown once per instance as well).
   const bool sameCopies = deviate || (imitating && !self && cfg.imitateFlyTeacher);
   if (per > 1 && !sameCopies) {
     ProblemList copies;
@@ -504,10 +512,17 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   }
   const uint64_t sampleSeed = sim::Rng::ForStream(cfg.seed, BatchStream(epoch, batchInEpoch)).Bits();
   const sim::Policy* teacher = imitating && !self && !deviate ? TeacherFor(teacherSpec) : nullptr;
-  const RolloutBatch r =
-      Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true,
-              Teacher{teacher, cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature,
-                      rescues, deviate ? cfg.imitateSamples : 0});  // Check(): rescues only with imitate=self
+  RolloutBatch r;
+  try {
+    r = Rollout(current, problems, true, sampleSeed, Threads(), true, embeddings.data(), /*skipForced=*/true,
+                Teacher{teacher, cfg.imitateFlyTeacher, self ? cfg.imitateSamples : 0, cfg.imitateTemperature, rescues,
+                        deviate ? cfg.imitateSamples : 0});  // Check(): rescues only with imitate=self
+  } catch (const std::exception& e) {
+    if (!teacher) throw;
+    throw std::invalid_argument(std::string("train: teacher ") + (others ? "imitate_others=" : "imitate=") +
+                                teacherSpec + " on " + std::to_string(nodes - 1) + " tasks, " +
+                                std::to_string(fleet) + " robots: " + e.what());
+  }
   const auto t1 = Clock::now();
 
   // Baseline: the frozen policy's greedy cost, the instance's other samples (samples > 1),
@@ -843,8 +858,8 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
     // A new imitate= ends rescue-only labelling and the fleet split (with its teacher of
     // the smaller fleets) unless they are given too.
     const std::string reset = std::string(newImitate && !newRescues ? "imitate_rescues=0\n" : "") +
-                              (newImitate && !newRobotsMin && !newRobotsMax ? "imitate_robots_min=0\n" : "") +
-                              (newImitate && !newRobotsMin && !newRobotsMax ? "imitate_robots_max=0\n" : "") +
+                              (newImitate && !newRobotsMin ? "imitate_robots_min=0\n" : "") +
+                              (newImitate && !newRobotsMax ? "imitate_robots_max=0\n" : "") +
                               (newImitate && !newRobotsMin && !newRobotsMax && !newOthers ? "imitate_others=\n" : "");
     const std::string bad = m.cfg.Apply(reset + overrides);
     if (!bad.empty()) throw std::invalid_argument("--set: " + bad);

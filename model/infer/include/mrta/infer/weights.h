@@ -63,7 +63,8 @@ WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic);
 /// fine-tuned descendant of it, a point that keeps the first's behaviour where the
 /// fine-tuning drifted and some of the second's gains (Wortsman et al., "Robust
 /// fine-tuning of zero-shot models", 2022). The two must share the architecture except for
-/// the dynamic features; the one with fewer is widened first (WidenDynamic). t in [0, 1].
+/// the dynamic features (the one with fewer is widened first, WidenDynamic) and `actions`
+/// (which has no tensors; the result takes B's). t in [0, 1].
 /// Throws WeightError naming the first difference.
 WeightFile Interpolate(const WeightFile& a, const WeightFile& b, double t);
 
