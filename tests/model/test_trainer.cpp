@@ -395,6 +395,9 @@ TEST(Trainer, ImitationOnLargeFleetsOnly) {
   bad.samples = 1;
   bad.imitateRobotsMin = 0;
   EXPECT_NE(bad.Apply("imitate_others=slack").find("imitate_others=slack needs imitate_robots_min="), std::string::npos);
+  bad = d;
+  bad.samples = 1;
+  EXPECT_NE(bad.Apply("imitate_others=slack\nwarmup=1").find("warmup=1 needs REINFORCE steps"), std::string::npos);
 
   // imitate_robots_max: a range of fleets in the middle imitates one teacher, the fleets
   // outside it another (two networks distilled into one); bad ranges are errors.

@@ -218,6 +218,7 @@ std::string TrainConfig::Check() const {
     const std::string problem = TeacherProblem(imitate);
     if (!problem.empty()) return "imitate=" + imitate + " is not self, deviate, " + problem;
   }
+  if (!imitateOthers.empty() && warmup) return "warmup=1 needs REINFORCE steps, and imitate_others leaves none";
   if (!imitateOthers.empty()) {
     if (imitateRobotsMin == 0 && imitateRobotsMax == 0) {
       return "imitate_others=" + imitateOthers + " needs imitate_robots_min= or imitate_robots_max=";
