@@ -287,16 +287,23 @@ std::vector<ProblemList> MakeSet(const TrainConfig& c, int count, const std::fun
   return out;
 }
 
+/// Greedy costs over `set`; optionally the completion (%) and the missions with every task
+/// completed (counted as sim::Summary's fullyCompleted).
 std::vector<double> GreedyCosts(const infer::Network& net, const std::vector<ProblemList>& set, int threads,
-                                double* completion = nullptr) {
+                                double* completion = nullptr, int* completeMissions = nullptr) {
   std::vector<double> costs;
   double done = 0, total = 0;
+  int complete = 0;
   for (const ProblemList& part : set) {
     const RolloutBatch r = Rollout(net, part, false, 0, threads, false);
     costs.insert(costs.end(), r.cost.begin(), r.cost.end());
-    for (size_t i = 0; i < part.size(); ++i) done += r.completed[i], total += part[i]->NumTasks();
+    for (size_t i = 0; i < part.size(); ++i) {
+      done += r.completed[i], total += part[i]->NumTasks();
+      complete += r.completed[i] == part[i]->NumTasks();
+    }
   }
   if (completion) *completion = 100.0 * done / total;
+  if (completeMissions) *completeMissions = complete;
   return costs;
 }
 
@@ -304,11 +311,6 @@ double Mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
   return v.empty() ? 0.0 : s / v.size();
-}
-
-/// Missions with every task completed: J < 0 exactly then (spec/mrta-rules.md).
-int CompleteMissions(const std::vector<double>& costs) {
-  return static_cast<int>(std::count_if(costs.begin(), costs.end(), [](double c) { return c < 0; }));
 }
 
 /// One-sided paired t-test of "candidate < baseline": the p-value.
@@ -368,6 +370,7 @@ struct Trainer::Impl {
   std::vector<std::vector<ProblemList>> selectionSets;  // per `selection` entry, batch-sized parts
   // selection_reference: its mean cost and complete missions per entry (flown once).
   std::vector<double> referenceCosts;
+  std::vector<int> referenceMissions;
   /// Imitation teachers by spec (imitate, imitate_others), made once: a network teacher
   /// reads its file.
   std::map<std::string, std::unique_ptr<sim::Policy>> teachers;
@@ -376,7 +379,6 @@ struct Trainer::Impl {
     if (!t) t = MakeTeacher(spec);
     return t.get();
   }
-  std::vector<int> referenceMissions;
   double ema = 0.0;
   bool emaReady = false;
   // Timing of the current epoch (seconds), for the epoch metric and BenchEpoch.
@@ -668,9 +670,9 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   std::vector<double> selection;
   std::vector<int> missions;
   for (const std::vector<ProblemList>& set : selectionSets) {
-    const std::vector<double> costs = GreedyCosts(current, set, Threads());
-    selection.push_back(Mean(costs));
-    missions.push_back(CompleteMissions(costs));
+    int complete = 0;
+    selection.push_back(Mean(GreedyCosts(current, set, Threads(), nullptr, &complete)));
+    missions.push_back(complete);
   }
   bool beatsReference = true;
   for (size_t i = 0; i < referenceCosts.size(); ++i) {
@@ -790,29 +792,29 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
         throw std::invalid_argument("train config: init=" + config.init + " has another architecture:\n" +
                                     from.config.ToText() + "the run's model.* is:\n" + config.model.ToText());
       }
-      // Each row of `to` [D, C] takes the first `keep` columns of the same row of `src`; the rest 0.
-      auto leadingColumns = [](infer::Tensor& to, const infer::Tensor& src, int64_t keep) {
-        const int64_t rows = to.shape[0], cols = to.shape[1], srcCols = src.shape[1];
-        std::fill(to.data.begin(), to.data.end(), 0.0f);
-        for (int64_t i = 0; i < rows; ++i) std::copy_n(src.data.begin() + i * srcCols, keep, to.data.begin() + i * cols);
-      };
+      // The dynamic maps gain their new columns at zero (infer::WidenDynamic), so that only
+      // a paper context becoming pooled still differs from the run's architecture.
+      const infer::WeightFile wide = infer::WidenDynamic(from, config.model.dynamic);
       infer::WeightFile w = m.net->ToWeights();
       for (auto& [name, tensor] : w.tensors) {
-        const auto it = from.tensors.find(name);
-        if (it == from.tensors.end()) {
-          // The pooled context's map of the other robots keeps its random start: after a
-          // ReLU, zero weights and bias would never receive a gradient. Its output enters
-          // through dec.ctx's new columns, which start at zero instead.
-          if (!(toPooled && name.rfind("dec.other.", 0) == 0)) std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
-        } else if (toPooled && name == "dec.ctx.weight") {
+        const auto it = wide.tensors.find(name);
+        if (it == wide.tensors.end()) {
+          // A pooled context's map of the other robots (toPooled) keeps its random start:
+          // after a ReLU, zero weights and bias would never receive a gradient. Its output
+          // enters through dec.ctx's new columns, which start at zero instead.
+          continue;
+        }
+        if (toPooled && name == "dec.ctx.weight") {
           // [D, own | h[current] | ...]: the own state and the current node's embedding
           // kept; the paper context's fixed-fleet columns dropped, the pooled ones at zero.
-          leadingColumns(tensor, it->second, infer::kOwnFeatures + config.model.embed);
-        } else if (it->second.shape == tensor.shape) {
-          tensor = it->second;
+          const int64_t rows = tensor.shape[0], cols = tensor.shape[1], srcCols = it->second.shape[1];
+          const int64_t keep = infer::kOwnFeatures + config.model.embed;
+          std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);
+          for (int64_t r = 0; r < rows; ++r) {
+            std::copy_n(it->second.data.begin() + r * srcCols, keep, tensor.data.begin() + r * cols);
+          }
         } else {
-          // A dynamic map [D, F] gaining features: the file's columns, the new ones 0.
-          leadingColumns(tensor, it->second, it->second.shape[1]);
+          tensor = it->second;
         }
       }
       m.net->LoadWeights(w);
