@@ -113,7 +113,7 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   spec.count = 3;
   spec.fleet.robots = v.robots;
   double worst = 0.0, peak = 0.0;
-  int decisions = 0, nearTies = 0, flags = 0, lastFlags = 0;
+  int decisions = 0, nearTies = 0, flags = 0, lastFlags = 0, graded = 0;
   for (const sim::Scenario& s : sim::Generate(spec)) {
     auto problem = std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
     sim::Mission m(problem);
@@ -133,8 +133,9 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
       db.feasible = torch::from_blob(const_cast<uint8_t*>(allowed), {1, 1, problem->NumNodes()}, torch::kUInt8)
                         .clone()
                         .to(torch::kBool);
-      const bool last = config.dynamic == infer::DynamicKind::kLast;
-      if (config.dynamic == infer::DynamicKind::kRivals || last) {
+      const int features = infer::DynamicFeatureCount(config.dynamic);
+      const bool last = features >= 4, cover = features >= 5;
+      if (features >= 3) {
         // Recomputed here from the mission (the rollout records the Eigen encoding's).
         std::vector<float> rivals(problem->NumNodes());
         infer::RivalFeatures(m, allowed, rivals.data());
@@ -146,6 +147,12 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
         infer::LastChanceFeatures(m, allowed, lastChance.data());
         db.last = torch::from_blob(lastChance.data(), {1, 1, problem->NumNodes()}, torch::kFloat32).clone();
         for (float x : lastChance) lastFlags += x != 0.0f;
+      }
+      if (cover) {
+        std::vector<float> fractions(problem->NumNodes());
+        infer::CoverFeatures(m, allowed, fractions.data());
+        db.cover = torch::from_blob(fractions.data(), {1, 1, problem->NumNodes()}, torch::kFloat32).clone();
+        for (float x : fractions) graded += x != 0.0f && x != 1.0f;
       }
       const torch::Tensor lt = torchNet->LogProbs(pre, db).view({-1});
       const float* tp = lt.data_ptr<float>();
@@ -184,11 +191,15 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   std::printf("max |logp difference| %.3g, mean probability of the chosen node %.3f, %d decisions, %d near-ties\n",
               worst, peak / decisions, decisions, nearTies);
   EXPECT_LT(nearTies, decisions / 20);
-  if (v.dynamic == infer::DynamicKind::kRivals || v.dynamic == infer::DynamicKind::kLast) {
+  const int features = infer::DynamicFeatureCount(v.dynamic);
+  if (features >= 3) {
     EXPECT_GT(flags, decisions);  // the rival flags were in play
   }
-  if (v.dynamic == infer::DynamicKind::kLast) {
+  if (features >= 4) {
     EXPECT_GT(lastFlags, decisions / 10);  // and the last-chance flags
+  }
+  if (features >= 5) {
+    EXPECT_GT(graded, decisions);  // and cover fractions other than the last chance's
   }
 }
 
@@ -210,7 +221,11 @@ INSTANTIATE_TEST_SUITE_P(Model, Parity,
                                            Variant{ModelKind::kCam, ContextKind::kPooled, 10, 128, 8,
                                                    infer::DynamicKind::kLast, infer::ActionKind::kTimely},
                                            Variant{ModelKind::kAm, ContextKind::kPooled, 6, 48, 4,
-                                                   infer::DynamicKind::kLast}),
+                                                   infer::DynamicKind::kLast},
+                                           Variant{ModelKind::kCam, ContextKind::kPooled, 10, 128, 8,
+                                                   infer::DynamicKind::kCover, infer::ActionKind::kTimely},
+                                           Variant{ModelKind::kAm, ContextKind::kPooled, 6, 48, 4,
+                                                   infer::DynamicKind::kCover}),
                          [](const auto& info) {
                            return std::string(infer::ModelKindName(info.param.kind)) + "_" +
                                   infer::ContextKindName(info.param.context) + "_" + std::to_string(info.param.robots) +
@@ -327,8 +342,10 @@ torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& con
   auto flags = [&](const std::vector<uint8_t>& v) {
     return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, n}, torch::kUInt8).to(torch::kFloat32);
   };
-  if (config.dynamic == infer::DynamicKind::kRivals || config.dynamic == infer::DynamicKind::kLast) d.rivals = flags(r.rivals);
-  if (config.dynamic == infer::DynamicKind::kLast) d.last = flags(r.last);
+  const int features = infer::DynamicFeatureCount(config.dynamic);
+  if (features >= 3) d.rivals = flags(r.rivals);
+  if (features >= 4) d.last = flags(r.last);
+  if (features >= 5) d.cover = train::CoverTensor(r.cover, {b, t, n});
   const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
   const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
   const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),
@@ -373,9 +390,11 @@ TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
 
 // With `timely` actions the recorded masks are the policy's action sets (not the rules'),
 // and the teacher-forced pass reproduces Eigen's distribution over them.
-// Also with rival and last-chance flags: the recorded flags are the Eigen decoder's, and they matter.
+// Also with rival and last-chance flags and cover fractions: the recorded features are the
+// Eigen decoder's, and they matter.
 TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
-  for (infer::DynamicKind dynamic : {infer::DynamicKind::kNone, infer::DynamicKind::kRivals, infer::DynamicKind::kLast}) {
+  for (infer::DynamicKind dynamic : {infer::DynamicKind::kNone, infer::DynamicKind::kRivals, infer::DynamicKind::kLast,
+                                     infer::DynamicKind::kCover}) {
   SCOPED_TRACE(infer::DynamicKindName(dynamic));
   torch::NoGradGuard noGrad;
   Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 11, 4, infer::ActionKind::kTimely, dynamic);
@@ -389,7 +408,8 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
   const int t = r.steps, n = r.nodes;
   const torch::Tensor logp = TeacherForced(twin.net, twin.config, problems, r);
   double worst = 0;
-  int narrowed = 0, flagged = 0, lastFlagged = 0;
+  int narrowed = 0, flagged = 0, lastFlagged = 0, graded = 0;
+  const int features = infer::DynamicFeatureCount(dynamic);
   for (int i = 0; i < r.missions; ++i) {
     sim::Mission m(problems[i]);
     infer::Encoding enc;
@@ -413,9 +433,16 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
           ASSERT_EQ(r.rivals[row * n + k], enc.Rivals()[k]) << "mission " << i << " node " << k;
           flagged += r.rivals[row * n + k];
         }
-        if (dynamic == infer::DynamicKind::kLast) {
+        if (features >= 4) {
           ASSERT_EQ(r.last[row * n + k], enc.LastChance()[k]) << "mission " << i << " node " << k;
           lastFlagged += r.last[row * n + k];
+        }
+        if (features >= 5) {
+          // The stored code gives back the Eigen decoder's fraction exactly.
+          const float fraction = r.cover[row * n + k] == 0 ? 0.0f : 1.0f / static_cast<float>(r.cover[row * n + k]);
+          ASSERT_EQ(fraction, enc.Cover()[k]) << "mission " << i << " node " << k;
+          ASSERT_EQ(enc.Cover()[k] == 1.0f, enc.LastChance()[k] == 1.0f) << "mission " << i << " node " << k;
+          graded += r.cover[row * n + k] > 1;
         }
       }
       m.Step(static_cast<int>(r.actions[row]));
@@ -426,8 +453,11 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
   if (dynamic != infer::DynamicKind::kNone) {
     EXPECT_GT(flagged, 10);
   }
-  if (dynamic == infer::DynamicKind::kLast) {
+  if (features >= 4) {
     EXPECT_GT(lastFlagged, 10);
+  }
+  if (features >= 5) {
+    EXPECT_GT(graded, 10);
   }
   }
 }

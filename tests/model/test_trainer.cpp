@@ -612,6 +612,58 @@ std::string TrainedPolicy(const TrainConfig& c, const std::string& name) {
   return dir + "/policy-last.bin";
 }
 
+// dynamic_lr_scale: the dec.dyn_* maps take Adam steps that many times larger, every
+// other tensor the same steps; a resume keeps the two groups and their rates; the scale
+// is fixed for a run.
+TEST(Trainer, DynamicMapsLearnAtTheirOwnRate) {
+  TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  c.model.dynamic = infer::DynamicKind::kCover;
+  c.epochs = 1;
+  c.instancesPerEpoch = c.batch;  // one step
+  c.learningRate = 1e-4;
+  const infer::WeightFile start = Trainer(c, Dir("dynlr_start")).CurrentWeights();
+  const infer::WeightFile plain = infer::WeightFile::Read(TrainedPolicy(c, "dynlr_plain"));
+  TrainConfig scaled = c;
+  scaled.dynamicLrScale = 50;
+  const infer::WeightFile fast = infer::WeightFile::Read(TrainedPolicy(scaled, "dynlr_fast"));
+  int moved = 0;
+  for (const auto& [name, t0] : start.tensors) {
+    const std::vector<float>&x = t0.data, &a = plain.tensors.at(name).data, &b = fast.tensors.at(name).data;
+    if (name.rfind("dec.dyn_", 0) != 0) {
+      EXPECT_EQ(a, b) << name;
+      continue;
+    }
+    for (size_t i = 0; i < x.size(); ++i) {
+      const double da = a[i] - x[i], db = b[i] - x[i];
+      if (da == 0.0) continue;
+      ++moved;
+      ASSERT_NEAR(db / da, 50.0, 0.5) << name << " " << i;
+    }
+  }
+  EXPECT_GT(moved, 100);  // the cover column too: gradients reach every map entry
+
+  // Resumed after its first step, a two-step scaled run ends where an uninterrupted one does.
+  scaled.instancesPerEpoch = 2 * scaled.batch;
+  const std::string straight = Dir("dynlr_straight"), halves = Dir("dynlr_halves");
+  Trainer(scaled, straight).Run(nullptr);
+  {
+    Trainer t(scaled, halves);
+    std::atomic<bool> stop{false};
+    t.Run(&stop, [&](const Metric&) { stop = true; });
+  }
+  EXPECT_THROW(Trainer::Resume(halves, "dynamic_lr_scale=2\n"), std::invalid_argument);
+  Trainer::Resume(halves)->Run(nullptr);
+  EXPECT_EQ(infer::WeightFile::Read(straight + "/policy-last.bin").Serialize(),
+            infer::WeightFile::Read(halves + "/policy-last.bin").Serialize());
+
+  TrainConfig bad = c;
+  bad.dynamicLrScale = 0;
+  EXPECT_NE(bad.Check(), "");
+  bad.dynamicLrScale = 2;
+  bad.model.dynamic = infer::DynamicKind::kNone;
+  EXPECT_NE(bad.Check().find("dynamic_lr_scale needs"), std::string::npos) << bad.Check();
+}
+
 TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
   const TrainConfig rules = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   const std::string first = TrainedPolicy(rules, "init_from");

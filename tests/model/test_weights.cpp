@@ -183,6 +183,30 @@ TEST(Weights, WideningAndInterpolation) {
   }
   EXPECT_GT(steps, 10);
   EXPECT_THROW(WidenDynamic(wide, DynamicKind::kSlack), WeightError);
+  // last -> cover: the fifth column (cover fractions) is 0, every decision the same.
+  const WeightFile covered = WidenDynamic(wide, DynamicKind::kCover);
+  ASSERT_EQ(covered.Validate(), "");
+  EXPECT_EQ(covered.Get("dec.dyn_glimpse.weight").shape, (std::vector<int64_t>{16, 5}));
+  {
+    const Network c(covered);
+    sim::Mission mc(problem);
+    Encoding ec;
+    c.Encode(*problem, &ec);
+    b.Encode(*problem, &eb);
+    int decisions = 0;
+    while (!mc.Done()) {
+      b.LogProbs(mc, &eb, &lb);
+      c.LogProbs(mc, &ec, &la);
+      ASSERT_NE(ec.Cover(), nullptr);
+      for (int k = 0; k < problem->NumNodes(); ++k) {
+        if (std::isfinite(lb[k])) {
+          ASSERT_NEAR(lb[k], la[k], 1e-5) << "node " << k << " decision " << decisions;
+        }
+      }
+      mc.Step(mc.FeasibleNodes()[static_cast<size_t>(decisions++) % mc.FeasibleNodes().size()]);
+    }
+    EXPECT_EQ(eb.Cover(), nullptr);
+  }
   // From no dynamic maps at all: they are created, all zero.
   const WeightFile plain = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 3);
   const WeightFile gained = WidenDynamic(plain, DynamicKind::kRivals);
@@ -417,6 +441,55 @@ TEST(Features, LastChanceFlagsByHand) {
   tooLate.tasks[2].deadlineH = 0.055;
   EXPECT_EQ(flags(tooLate), (Flags{0, 0, 0, 0, 1}));
   EXPECT_EQ(flags(s, true), Flags(5, 0.0f));  // unmasked nodes are 0
+}
+
+// The cover fraction 1 / (1 + other robots in time), by hand on the last-chance
+// scenarios (last chance: 1; one other robot in time: 1/2), and at a first take-off,
+// where every robot stands at the depot: 1 / R for each task the deciding robot reaches in time.
+TEST(Features, CoverFractionsByHand) {
+  sim::Scenario s;
+  s.widthKm = s.heightKm = 2.0;
+  s.depotX = s.depotY = 0.0;
+  s.fleet = sim::Fleet{2, 1.9, 4, 10.0};
+  s.tasks = {{0.5, 0.0, 1.0}, {0.0, 0.9, 1.0}, {0.6, 0.0, 0.07}, {0.4, 0.3, 0.2}};  // as LastChanceFlagsByHand
+  auto cover = [](const sim::Scenario& scenario) {
+    const auto problem = std::make_shared<const sim::Problem>(scenario, sim::RuleSet::kPaper);
+    sim::Mission m(problem);
+    m.Step(1), m.Step(2);
+    std::vector<float> out(problem->NumNodes(), -1.0f);
+    CoverFeatures(m, m.Mask(), out.data());
+    return out;
+  };
+  using Fractions = std::vector<float>;
+  EXPECT_EQ(cover(s), (Fractions{0, 0, 0, 1, 1}));
+  sim::Scenario later = s;  // H: robot 1 makes it through the depot
+  later.tasks[3].deadlineH = 0.25;
+  EXPECT_EQ(cover(later), (Fractions{0, 0, 0, 1, 0.5f}));
+  sim::Scenario tooLate = s;  // G: robot 0 itself is late
+  tooLate.tasks[2].deadlineH = 0.055;
+  EXPECT_EQ(cover(tooLate), (Fractions{0, 0, 0, 0, 1}));
+  EXPECT_EQ(CoverCode(0.0f), 0);
+  for (int c = 0; c < 300; ++c) {
+    ASSERT_EQ(CoverCode(CoverFraction(std::min(c, 254))), std::min(c, 254) + 1);
+    ASSERT_EQ(1.0f / static_cast<float>(CoverCode(CoverFraction(std::min(c, 254)))), CoverFraction(std::min(c, 254)));
+  }
+
+  for (int robots : {1, 5, 10}) {
+    const auto problem = SmallProblem(40, robots);
+    sim::Mission m(problem);
+    std::vector<float> out(problem->NumNodes(), -1.0f), last(problem->NumNodes());
+    CoverFeatures(m, m.Mask(), out.data());
+    LastChanceFeatures(m, m.Mask(), last.data());
+    int inTime = 0;
+    for (int j = 1; j < problem->NumNodes(); ++j) {
+      const bool reachable = m.Mask()[j] && sim::ReachableInTime(m, j);
+      inTime += reachable;
+      ASSERT_EQ(out[j], reachable ? 1.0f / robots : 0.0f) << robots << " robots, task " << j;
+      ASSERT_EQ(last[j] == 1.0f, out[j] == 1.0f) << robots << " robots, task " << j;
+    }
+    EXPECT_GT(inTime, 0);
+    EXPECT_EQ(out[0], 0.0f);
+  }
 }
 
 TEST(Network, PaperContextRefusesAnotherFleetSize) {

@@ -25,6 +25,7 @@ const char* DynamicKindName(DynamicKind kind) {
     case DynamicKind::kSlack: return "slack";
     case DynamicKind::kRivals: return "rivals";
     case DynamicKind::kLast: return "last";
+    case DynamicKind::kCover: return "cover";
   }
   return "?";
 }
@@ -35,6 +36,7 @@ int DynamicFeatureCount(DynamicKind kind) {
     case DynamicKind::kSlack: return 2;
     case DynamicKind::kRivals: return 3;
     case DynamicKind::kLast: return 4;
+    case DynamicKind::kCover: return 5;
   }
   return 0;
 }
@@ -44,6 +46,7 @@ bool ParseDynamicKind(const std::string& text, DynamicKind* out) {
   if (text == "slack") return *out = DynamicKind::kSlack, true;
   if (text == "rivals") return *out = DynamicKind::kRivals, true;
   if (text == "last") return *out = DynamicKind::kLast, true;
+  if (text == "cover") return *out = DynamicKind::kCover, true;
   return false;
 }
 
@@ -147,7 +150,7 @@ std::string ModelConfig::FromText(const std::string& text) {
     } else if (key == "actions") {  // optional: weight files before it fly the rules' actions
       if (!ParseActionKind(value, &actions)) return "config actions=" + value + " is not rules or timely";
     } else if (key == "dynamic") {  // optional, as actions
-      if (!ParseDynamicKind(value, &dynamic)) return "config dynamic=" + value + " is not none, slack, rivals or last";
+      if (!ParseDynamicKind(value, &dynamic)) return "config dynamic=" + value + " is not none, slack, rivals, last or cover";
     } else {
       return "unknown config key '" + key + "'";
     }

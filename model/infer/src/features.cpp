@@ -119,16 +119,19 @@ void RivalFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
 
 namespace {
 
-/// True if a robot other than the deciding one can reach task j before its deadline:
+/// True if robot r (not the deciding one) can reach task j before its deadline:
 /// straight (sim::StraightArrivalH) or through the depot (refilled there).
-bool AnotherRobotInTime(const sim::Mission& m, int j) {
+bool RobotInTime(const sim::Mission& m, int r, int j) {
   const sim::Problem& p = m.problem();
   const double deadline = p.DeadlineH(j), speed = p.scenario().fleet.speedKmh;
+  if (sim::StraightArrivalH(m, r, j) < deadline) return true;
+  const sim::RobotState& o = m.robot(r);
+  return o.node != 0 && p.Servable(j) && o.arrivalH + (p.HomeKm(o.node) + p.HomeKm(j)) / speed < deadline;
+}
+
+bool AnotherRobotInTime(const sim::Mission& m, int j) {
   for (int r = 0; r < m.NumRobots(); ++r) {
-    if (r == m.Robot()) continue;
-    if (sim::StraightArrivalH(m, r, j) < deadline) return true;
-    const sim::RobotState& o = m.robot(r);
-    if (o.node != 0 && p.Servable(j) && o.arrivalH + (p.HomeKm(o.node) + p.HomeKm(j)) / speed < deadline) return true;
+    if (r != m.Robot() && RobotInTime(m, r, j)) return true;
   }
   return false;
 }
@@ -139,6 +142,24 @@ void LastChanceFeatures(const sim::Mission& m, const uint8_t* mask, float* out) 
   out[0] = 0.0f;
   for (int j = 1; j < m.problem().NumNodes(); ++j) {
     out[j] = mask[j] && sim::ReachableInTime(m, j) && !AnotherRobotInTime(m, j) ? 1.0f : 0.0f;
+  }
+}
+
+float CoverFraction(int others) { return 1.0f / static_cast<float>(1 + others); }
+
+uint8_t CoverCode(float fraction) {
+  if (fraction == 0.0f) return 0;
+  return static_cast<uint8_t>(std::min(255L, std::lround(1.0f / fraction)));
+}
+
+void CoverFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
+  out[0] = 0.0f;
+  for (int j = 1; j < m.problem().NumNodes(); ++j) {
+    out[j] = 0.0f;
+    if (!mask[j] || !sim::ReachableInTime(m, j)) continue;
+    int others = 0;
+    for (int r = 0; r < m.NumRobots(); ++r) others += r != m.Robot() && RobotInTime(m, r, j);
+    out[j] = CoverFraction(std::min(others, 254));
   }
 }
 

@@ -236,7 +236,8 @@ struct Encoding::Impl {
   std::vector<float> nodeFeatures;     // dynamic decoders: NodeFeatures of the problem
   std::vector<float> distance, slack;  // dynamic decoders: this decision's, padded to stride with 0
   std::vector<float> rival;            // `rivals`, `last`: this decision's RivalFeatures, padded with 0
-  std::vector<float> last;             // `last`: this decision's LastChanceFeatures, padded with 0
+  std::vector<float> last;             // `last`, `cover`: this decision's LastChanceFeatures, padded with 0
+  std::vector<float> cover;            // `cover`: this decision's CoverFeatures, padded with 0
   Vec query, glimpse, heads, pooled;
   std::vector<float> penalty, logits, expScratch;  // stride
   std::vector<float> compat;           // H x stride
@@ -251,6 +252,7 @@ Encoding& Encoding::operator=(Encoding&&) noexcept = default;
 const ActionSet& Encoding::Actions() const { return m_impl->actions; }
 const float* Encoding::Rivals() const { return m_impl->rival.empty() ? nullptr : m_impl->rival.data(); }
 const float* Encoding::LastChance() const { return m_impl->last.empty() ? nullptr : m_impl->last.data(); }
+const float* Encoding::Cover() const { return m_impl->cover.empty() ? nullptr : m_impl->cover.data(); }
 
 std::vector<float> Encoding::NodeEmbeddings() const {
   const Mat& h = m_impl->h;
@@ -265,7 +267,7 @@ struct Network::Impl {
   std::vector<AttentionLayer> layers;
   // Decoder.
   Linear fixed, node, out, other;
-  Mat dynGlimpse, dynLogit;   // D x F: `slack` 2, `rivals` 3, `last` 4
+  Mat dynGlimpse, dynLogit;   // D x F: `slack` 2, `rivals` 3, `last` 4, `cover` 5
   Mat ctxOwn, ctxH, ctxRest;  // column blocks of W_ctx: [own 3 | h D | rest]
 
   Mat EncodeNodes(const sim::Problem& p) const;
@@ -444,8 +446,10 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   e.penalty.assign(static_cast<size_t>(stride), -kInf);
   for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
-  const bool dynamic = c.dynamic != DynamicKind::kNone, last = c.dynamic == DynamicKind::kLast,
-             rivals = c.dynamic == DynamicKind::kRivals || last;
+  // Each kind has the features of the narrower ones (config.h): distance and slack, then
+  // the rival flag, the last-chance flag and the cover fraction.
+  const int features = DynamicFeatureCount(c.dynamic);
+  const bool dynamic = features > 0, rivals = features >= 3, last = features >= 4, cover = features >= 5;
   if (dynamic) {
     e.distance.assign(static_cast<size_t>(stride), 0.0f);
     e.slack.assign(static_cast<size_t>(stride), 0.0f);
@@ -460,10 +464,10 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   };
   flags(rivals, RivalFeatures, &e.rival);
   flags(last, LastChanceFeatures, &e.last);
+  flags(cover, CoverFeatures, &e.cover);
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
   // The coefficients c = W^T x of a D x F map W, one dot product per feature.
   using DynCoeffs = std::array<float, kMaxDynamicFeatures>;
-  const int features = DynamicFeatureCount(c.dynamic);
   auto coefficients = [&](const Mat& w, Eigen::Index row0, Eigen::Index rows, const Vec& x, Eigen::Index x0, float scale) {
     DynCoeffs cf{};
     for (int i = 0; i < features; ++i) cf[i] = scale * w.col(i).segment(row0, rows).dot(x.segment(x0, rows));
@@ -474,6 +478,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
            cf[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
     if (rivals) row += cf[2] * Eigen::Map<const Eigen::ArrayXf>(e.rival.data(), stride);
     if (last) row += cf[3] * Eigen::Map<const Eigen::ArrayXf>(e.last.data(), stride);
+    if (cover) row += cf[4] * Eigen::Map<const Eigen::ArrayXf>(e.cover.data(), stride);
   };
   e.compat.resize(static_cast<size_t>(heads) * stride);
 #if defined(__wasm_simd128__)
@@ -492,7 +497,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     }
     Eigen::Map<Eigen::ArrayXf> a(row, stride);
     if (dynamic) {
-      // Keys K_j + A [distance_j, slack_j(, rival_j(, last_j))]: q_h . A_h [...] / sqrt(dk) more.
+      // Keys K_j + A [distance_j, slack_j(, rival_j(, last_j(, cover_j)))]: q_h . A_h [...] / sqrt(dk) more.
       const DynCoeffs cq = coefficients(m.dynGlimpse, hd * dk, dk, q, hd * dk, glimpseNorm);
       addDynamic(cq, a);
     }

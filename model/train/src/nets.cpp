@@ -99,6 +99,12 @@ torch::Tensor PolicyNetImpl::Encode(const torch::Tensor& nodes, const torch::Ten
   return torch::cat({h0, f}, 1);
 }
 
+torch::Tensor CoverTensor(const std::vector<uint8_t>& codes, std::vector<int64_t> shape) {
+  const torch::Tensor c = torch::from_blob(const_cast<uint8_t*>(codes.data()), shape, torch::kUInt8).to(torch::kFloat32);
+  // IEEE division, correctly rounded as infer::CoverFraction's 1.0f / (1 + c).
+  return torch::where(c > 0, torch::div(torch::ones_like(c), c.clamp_min(1.0f)), torch::zeros_like(c));
+}
+
 torch::Tensor CamEncodeLiteral(PolicyNetImpl& net, const torch::Tensor& nodes, const torch::Tensor& neighbours) {
   const int64_t b = nodes.size(0), n = nodes.size(1) - 1, k = neighbours.size(2);
   const torch::Tensor tasks = nodes.index({Slice(), Slice(1, None)});
@@ -158,7 +164,7 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});        // [B, H, dk, N+1]
   const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});      // [B, H, N+1, dk]
   torch::Tensor compat = BatchedMatmul(qh, kh);                                               // [B, H, T, N+1]
-  // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures, RivalFeatures and LastChanceFeatures
+  // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures, RivalFeatures, LastChanceFeatures and CoverFeatures
   // (inputs: no gradient).
   std::vector<torch::Tensor> dyn;
   const bool dynamic = m_config.dynamic != infer::DynamicKind::kNone;
@@ -171,14 +177,19 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
                           distance * infer::kTravelPerLength;
     slack.index_put_({Slice(), Slice(), 0}, 0.0);
     dyn = {distance, slack};
-    const bool last = m_config.dynamic == infer::DynamicKind::kLast;
-    if (m_config.dynamic == infer::DynamicKind::kRivals || last) {
+    // Each kind has the narrower ones' features, in the same columns (infer/config.h).
+    const int features = infer::DynamicFeatureCount(m_config.dynamic);
+    if (features >= 3) {
       if (!d.rivals.defined()) throw std::invalid_argument("PolicyNet::LogProbs: this decoder needs DecisionBatch::rivals");
       dyn.push_back(d.rivals);
     }
-    if (last) {
-      if (!d.last.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a last decoder needs DecisionBatch::last");
+    if (features >= 4) {
+      if (!d.last.defined()) throw std::invalid_argument("PolicyNet::LogProbs: this decoder needs DecisionBatch::last");
       dyn.push_back(d.last);
+    }
+    if (features >= 5) {
+      if (!d.cover.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a cover decoder needs DecisionBatch::cover");
+      dyn.push_back(d.cover);
     }
     // Keys K_j + A [features_j]: q_h . A_h [features] more (q_h already scaled).
     const torch::Tensor ah = dynGlimpse->weight.view({heads, dk, static_cast<int64_t>(dyn.size())});  // [H, dk, F]

@@ -30,8 +30,9 @@ struct DecisionBatch {
   torch::Tensor others;   ///< pooled: [B, T, R - 1, 5]; undefined for paper
   torch::Tensor othersMask; ///< pooled: [B, T, R - 1] bool, true = a robot (fleets of several sizes)
   torch::Tensor feasible; ///< [B, T, N + 1] bool
-  torch::Tensor rivals;   ///< `rivals`, `last` decoders: [B, T, N + 1] float, infer::RivalFeatures
-  torch::Tensor last;     ///< `last` decoders: [B, T, N + 1] float, infer::LastChanceFeatures
+  torch::Tensor rivals;   ///< `rivals`, `last`, `cover` decoders: [B, T, N + 1] float, infer::RivalFeatures
+  torch::Tensor last;     ///< `last`, `cover` decoders: [B, T, N + 1] float, infer::LastChanceFeatures
+  torch::Tensor cover;    ///< `cover` decoders: [B, T, N + 1] float, infer::CoverFeatures
 };
 
 /// What the decoder precomputes once per mission.
@@ -71,6 +72,10 @@ class PolicyNetImpl : public torch::nn::Module {
   torch::nn::Linear dynGlimpse{nullptr}, dynLogit{nullptr};  // dynamic: Linear(F -> D), no bias
 };
 TORCH_MODULE(PolicyNet);
+
+/// DecisionBatch::cover from rollout codes (RolloutBatch::cover, infer::CoverCode):
+/// 1 / code, 0 where the code is 0; the same floats infer::CoverFeatures computed.
+torch::Tensor CoverTensor(const std::vector<uint8_t>& codes, std::vector<int64_t> shape);
 
 /// Kool's initialisation: every parameter uniform in +-1/sqrt(last dimension), batch
 /// normalisation at gain 1 and shift 0 (PyTorch's defaults, which Kool's code keeps).

@@ -20,7 +20,7 @@ namespace {
 struct Record {
   std::vector<int64_t> current, actions;
   std::vector<float> own, robots, others;
-  std::vector<uint8_t> feasible, rivals, last;
+  std::vector<uint8_t> feasible, rivals, last, cover;
 };
 
 }  // namespace
@@ -56,8 +56,8 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   out.decisions.resize(b);
   std::vector<Record> records(record ? b : 0);
 
-  const bool last = cfg.dynamic == infer::DynamicKind::kLast;
-  const bool rivals = cfg.dynamic == infer::DynamicKind::kRivals || last;
+  const int dynamicFeatures = infer::DynamicFeatureCount(cfg.dynamic);  // each kind has the narrower ones'
+  const bool rivals = dynamicFeatures >= 3, last = dynamicFeatures >= 4, cover = dynamicFeatures >= 5;
   std::atomic<int> next{0};
   std::atomic<int64_t> taught{0}, agreed{0};
   std::atomic<int> labelledMissions{0};
@@ -214,6 +214,10 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
           };
           if (rivals) keep(encoding.Rivals(), &r->rivals);
           if (last) keep(encoding.LastChance(), &r->last);
+          if (cover) {
+            const float* fractions = encoding.Cover();
+            for (int j = 0; j < m.problem().NumNodes(); ++j) r->cover.push_back(infer::CoverCode(fractions[j]));
+          }
         }
         if (labelled && recorded) {
           int best = actions.Nodes()[0];  // greedy's choice: the most probable, ties to the lower index
@@ -279,6 +283,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
   out.feasible.assign(bt * n, 0);
   if (rivals) out.rivals.assign(bt * n, 0);
   if (last) out.last.assign(bt * n, 0);
+  if (cover) out.cover.assign(bt * n, 0);
   for (int i = 0; i < b; ++i) {
     const Record& r = records[i];
     const size_t steps = r.actions.size();
@@ -292,6 +297,7 @@ RolloutBatch Rollout(const infer::Network& network, const std::vector<std::share
     std::copy(r.feasible.begin(), r.feasible.end(), out.feasible.begin() + base * n);
     if (rivals) std::copy(r.rivals.begin(), r.rivals.end(), out.rivals.begin() + base * n);
     if (last) std::copy(r.last.begin(), r.last.end(), out.last.begin() + base * n);
+    if (cover) std::copy(r.cover.begin(), r.cover.end(), out.cover.begin() + base * n);
     for (size_t t = steps; t < static_cast<size_t>(out.steps); ++t) out.feasible[(base + t) * n] = 1;  // padding: depot
   }
   return out;

@@ -22,8 +22,9 @@ struct RolloutBatch {
   std::vector<float> robots;         ///< B x T x robotsWidth
   std::vector<float> otherFeatures;  ///< B x T x others x 5 (pooled)
   std::vector<uint8_t> feasible;     ///< B x T x (N+1)
-  std::vector<uint8_t> rivals;       ///< `rivals`, `last` decoders: B x T x (N+1), infer::RivalFeatures
-  std::vector<uint8_t> last;         ///< `last` decoders: B x T x (N+1), infer::LastChanceFeatures
+  std::vector<uint8_t> rivals;       ///< `rivals`, `last`, `cover` decoders: B x T x (N+1), infer::RivalFeatures
+  std::vector<uint8_t> last;         ///< `last`, `cover` decoders: B x T x (N+1), infer::LastChanceFeatures
+  std::vector<uint8_t> cover;        ///< `cover` decoders: B x T x (N+1), infer::CoverCode of infer::CoverFeatures
   std::vector<int64_t> actions;      ///< B x T
   std::vector<uint8_t> valid;        ///< B x T
   std::vector<double> cost;          ///< B

@@ -84,6 +84,7 @@ std::string TrainConfig::ToText() const {
     << "\nbaseline_p_value=" << baselinePValue << "\nwarmup=" << (warmup ? 1 : 0) << "\nwarmup_beta=" << warmupBeta
     << "\nvalidation_instances=" << validationInstances << "\nseed=" << seed << "\nthreads=" << threads << "\n";
   if (samples != 1) o << "samples=" << samples << "\n";
+  if (dynamicLrScale != 1.0) o << "dynamic_lr_scale=" << dynamicLrScale << "\n";
   if (!init.empty()) o << "init=" << init << "\n";
   if (!selection.empty()) o << "selection=" << selection << "\n";
   if (!selectionReference.empty()) o << "selection_reference=" << selectionReference << "\n";
@@ -135,6 +136,7 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "samples") err = integer(&samples);
     else if (key == "instances_per_epoch") err = integer(&instancesPerEpoch);
     else if (key == "learning_rate") err = real(&learningRate);
+    else if (key == "dynamic_lr_scale") err = real(&dynamicLrScale);
     else if (key == "grad_clip") err = real(&gradClip);
     else if (key == "baseline_instances") err = integer(&baselineInstances);
     else if (key == "baseline_p_value") err = real(&baselinePValue);
@@ -196,6 +198,10 @@ std::string TrainConfig::Check() const {
   }
   if (epochs < 1 || batch < 1 || instancesPerEpoch < batch) return "need epochs >= 1 and instances_per_epoch >= batch >= 1";
   if (!(learningRate > 0) || !(gradClip > 0)) return "learning_rate and grad_clip must be > 0";
+  if (!(dynamicLrScale > 0)) return "dynamic_lr_scale must be > 0";
+  if (dynamicLrScale != 1.0 && model.dynamic == infer::DynamicKind::kNone) {
+    return "dynamic_lr_scale needs a decoder with dynamic features (model.dynamic)";
+  }
   if (samples < 1 || batch % samples != 0) return "samples must be >= 1 and divide batch";
   for (const SelectionEntry& e : ParseSelection(selection)) {
     if (e.path.empty()) return "selection=" + selection + ": an entry has no file";
@@ -407,7 +413,19 @@ void Trainer::Impl::Setup() {
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   torch::set_num_threads(Threads());
   net = PolicyNet(cfg.model);
-  optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(cfg.learningRate));
+  if (cfg.dynamicLrScale == 1.0) {
+    optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(cfg.learningRate));
+  } else {
+    // Two groups: everything else, then the dynamic maps at the scaled rate (SetLearningRate).
+    std::vector<torch::Tensor> rest, dynamic;
+    for (const auto& p : net->named_parameters()) {
+      (p.key().rfind("dec.dyn_", 0) == 0 ? dynamic : rest).push_back(p.value());
+    }
+    std::vector<torch::optim::OptimizerParamGroup> groups;
+    groups.emplace_back(rest, std::make_unique<torch::optim::AdamOptions>(cfg.learningRate));
+    groups.emplace_back(dynamic, std::make_unique<torch::optim::AdamOptions>(cfg.learningRate * cfg.dynamicLrScale));
+    optimizer = std::make_unique<torch::optim::Adam>(std::move(groups), torch::optim::AdamOptions(cfg.learningRate));
+  }
   LoadSelection();
   // The teachers now, so that a bad file or option stops the run before its first step.
   teachers.clear();
@@ -578,9 +596,10 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     auto flags = [&](const std::vector<uint8_t>& v) {
       return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, nodes}, torch::kUInt8).to(torch::kFloat32);
     };
-    const infer::DynamicKind dk = cfg.model.dynamic;
-    if (dk == infer::DynamicKind::kRivals || dk == infer::DynamicKind::kLast) d.rivals = flags(r.rivals);
-    if (dk == infer::DynamicKind::kLast) d.last = flags(r.last);
+    const int dynamicFeatures = infer::DynamicFeatureCount(cfg.model.dynamic);
+    if (dynamicFeatures >= 3) d.rivals = flags(r.rivals);
+    if (dynamicFeatures >= 4) d.last = flags(r.last);
+    if (dynamicFeatures >= 5) d.cover = CoverTensor(r.cover, {b, t, nodes});
     const torch::Tensor actions = LongTensor(r.actions, {b, t});
     const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
     const Precomputed pre = net->Precompute(h, nodesT);
@@ -786,7 +805,7 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
         same.context = config.model.context;
         same.robots = config.model.robots;
       }
-      // Dynamic features may be gained (none -> slack -> rivals -> last), never lost.
+      // Dynamic features may be gained (none -> slack -> rivals -> last -> cover), never lost.
       if (same.ToText() != config.model.ToText() ||
           infer::DynamicFeatureCount(from.config.dynamic) > infer::DynamicFeatureCount(config.model.dynamic)) {
         throw std::invalid_argument("train config: init=" + config.init + " has another architecture:\n" +
@@ -873,8 +892,9 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
   m.Load();
   if (newSelection) m.bestSelection = std::numeric_limits<double>::infinity();
   // The configured learning rate wins over the one stored with Adam's state.
-  for (auto& group : m.optimizer->param_groups()) {
-    static_cast<torch::optim::AdamOptions&>(group.options()).lr(m.cfg.learningRate);
+  std::vector<torch::optim::OptimizerParamGroup>& groups = m.optimizer->param_groups();
+  for (size_t g = 0; g < groups.size(); ++g) {
+    static_cast<torch::optim::AdamOptions&>(groups[g].options()).lr(m.cfg.learningRate * (g == 0 ? 1.0 : m.cfg.dynamicLrScale));
   }
   if (!overrides.empty()) sim::WriteFileAtomic(dir + "/config.txt", m.cfg.ToText());
   // Drop metric lines of steps after the checkpoint (an interrupted run may have written them).

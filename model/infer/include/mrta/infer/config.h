@@ -26,13 +26,16 @@ enum class ActionKind { kRules, kTimely };
 /// (tensors dec.dyn_glimpse, dec.dyn_logit); `rivals` adds a third feature, 1 where
 /// another robot would reach the task sooner and in time (RivalFeatures in features.h);
 /// `last` adds a fourth, 1 where the deciding robot reaches the task in time and no other
-/// robot can at all, so that the deciding robot is its last chance (LastChanceFeatures). docs/model.md has the details.
-enum class DynamicKind { kNone, kSlack, kRivals, kLast };
+/// robot can at all, so that the deciding robot is its last chance (LastChanceFeatures);
+/// `cover` adds a fifth, graded: 1 / (1 + the other robots that can reach the task in
+/// time), where the deciding robot can (CoverFeatures), which also tells the decoder how
+/// large the fleet is around each task. docs/model.md has the details.
+enum class DynamicKind { kNone, kSlack, kRivals, kLast, kCover };
 
 const char* ModelKindName(ModelKind kind);      ///< "cam" / "am"
 const char* ContextKindName(ContextKind kind);  ///< "paper" / "pooled"
 const char* ActionKindName(ActionKind kind);    ///< "rules" / "timely"
-const char* DynamicKindName(DynamicKind kind);  ///< "none" / "slack" / "rivals" / "last"
+const char* DynamicKindName(DynamicKind kind);  ///< "none" / "slack" / "rivals" / "last" / "cover"
 bool ParseModelKind(const std::string& text, ModelKind* out);
 bool ParseContextKind(const std::string& text, ContextKind* out);
 bool ParseActionKind(const std::string& text, ActionKind* out);
@@ -43,10 +46,12 @@ constexpr int kOtherFeatures = 5;
 /// Numeric features of the deciding robot: time, range fraction, payload fraction.
 constexpr int kOwnFeatures = 3;
 /// Dynamic features per node: none; `slack`: distance / s, slack / tau; `rivals`: those
-/// and the rival flag; `last`: those and the last-chance flag. The width F of the dec.dyn_* maps.
+/// and the rival flag; `last`: those and the last-chance flag; `cover`: those and the
+/// cover fraction. The width F of the dec.dyn_* maps. Each kind has every feature of the
+/// narrower ones, in the same columns.
 int DynamicFeatureCount(DynamicKind kind);
 /// The most of any kind.
-constexpr int kMaxDynamicFeatures = 4;
+constexpr int kMaxDynamicFeatures = 5;
 
 /// Everything that fixes the shapes of the network. "Def + Default" style: a default
 /// constructed config is the paper's CAM.

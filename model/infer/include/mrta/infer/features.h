@@ -70,6 +70,20 @@ void RivalFeatures(const sim::Mission& mission, const uint8_t* mask, float* out)
 /// The depot and unmasked nodes: 0. O(N R) per decision; `out` has NumNodes() entries.
 void LastChanceFeatures(const sim::Mission& mission, const uint8_t* mask, float* out);
 
+/// The cover fraction of `cover` decoders, a graded last-chance flag: for every task j
+/// with mask[j] that the deciding robot reaches in time (sim::ReachableInTime),
+/// 1 / (1 + c), where c is the number of other robots that can reach j before its
+/// deadline as LastChanceFeatures tests it (straight, or through the depot). So 1 where
+/// the deciding robot is the last chance, 1/2 where one other robot could still go, and
+/// 1 / R for a task every robot of an R-robot fleet can reach (at the first take-offs):
+/// the feature also carries the fleet size, per task. The depot, unmasked tasks and
+/// tasks the deciding robot reaches late: 0. O(N R) per decision; `out` has NumNodes() entries.
+void CoverFeatures(const sim::Mission& mission, const uint8_t* mask, float* out);
+/// The cover fraction for c other robots (1 / (1 + c)), and back: the count code 1 + c of
+/// a fraction (0 for 0), as the trainer's rollouts store it (uint8, c capped at 254).
+float CoverFraction(int others);
+uint8_t CoverCode(float fraction);
+
 /// The nodes the policy may choose at the current decision (config.actions): for
 /// `rules` the mission's own feasible set; for `timely` the depot if feasible and the
 /// feasible tasks sim::ReachableInTime, or, when that leaves nothing (a robot at the

@@ -28,12 +28,15 @@ class Encoding {
   /// The nodes the last Network::LogProbs() let the policy choose (its config's
   /// actions): the ones with a finite log-probability. Valid until the mission's next Step().
   const ActionSet& Actions() const;
-  /// `rivals` and `last` decoders: the rival flags (RivalFeatures, NumNodes() entries) of
+  /// `rivals`, `last` and `cover` decoders: the rival flags (RivalFeatures, NumNodes() entries) of
   /// the last LogProbs(); nullptr for other decoders.
   const float* Rivals() const;
-  /// `last` decoders: the last-chance flags (LastChanceFeatures) of the last LogProbs();
-  /// nullptr for other decoders.
+  /// `last` and `cover` decoders: the last-chance flags (LastChanceFeatures) of the last
+  /// LogProbs(); nullptr for other decoders.
   const float* LastChance() const;
+  /// `cover` decoders: the cover fractions (CoverFeatures) of the last LogProbs(); nullptr
+  /// for other decoders.
+  const float* Cover() const;
 
  private:
   friend class Network;

@@ -55,7 +55,7 @@ struct WeightFile {
 };
 
 /// `w` with the decoder's dynamic features widened to `dynamic` (none -> slack -> rivals ->
-/// last): the dec.dyn_* maps gain zero columns, so the policy decides exactly as before.
+/// last -> cover): the dec.dyn_* maps gain zero columns, so the policy decides exactly as before.
 /// Throws WeightError if `dynamic` has fewer features than `w` already has.
 WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic);
 

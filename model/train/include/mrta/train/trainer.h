@@ -39,6 +39,12 @@ struct TrainConfig {
   int samples = 1;
   int instancesPerEpoch = 10000;
   double learningRate = 1e-4;
+  /// The decoder's dynamic feature maps (dec.dyn_glimpse, dec.dyn_logit) learn at
+  /// learning_rate times this, in an Adam parameter group of their own: map columns a
+  /// run gains with `init=` start at 0, and Adam moves a weight about one learning rate
+  /// per step, so at a fine-tuning's rate they would take thousands of steps to matter.
+  /// Fixed for a run (a resume cannot change the optimiser's groups).
+  double dynamicLrScale = 1.0;
   double gradClip = 1.0;
   int baselineInstances = 1000;    ///< greedy evaluation set of the baseline test
   double baselinePValue = 0.05;
@@ -49,7 +55,7 @@ struct TrainConfig {
   int threads = 0;                 ///< 0 = all cores
   /// A weight file to start from instead of the random initialisation (fine-tuning). It
   /// must have the model.* architecture, except that its `actions` may differ (the run's
-  /// win) and dynamic features may be gained, none -> slack -> rivals -> last (the new map columns
+  /// win) and dynamic features may be gained, none -> slack -> rivals -> last -> cover (the new map columns
   /// start at 0).
   std::string init;
   /// Imitation instead of REINFORCE when set: a classical policy's name (e.g. "slack"), a
