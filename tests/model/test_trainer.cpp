@@ -664,6 +664,59 @@ TEST(Trainer, DynamicMapsLearnAtTheirOwnRate) {
   EXPECT_NE(bad.Check().find("dynamic_lr_scale needs"), std::string::npos) << bad.Check();
 }
 
+// accumulate=2 with a fleet split: the batches of a step alternate between the split's
+// fleets and the others, the optimiser steps once per pair (grad_norm on the second),
+// a stop waits for the pair, and a resumed run ends where an uninterrupted one does.
+TEST(Trainer, AccumulatedStepsAlternateFleetsAndResumeExactly) {
+  TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);  // 2..6 robots
+  c.model.actions = infer::ActionKind::kTimely;
+  c.imitate = "slack";
+  c.imitateRobotsMax = 3;  // 2..3 imitate slack, 4..6 edf
+  c.imitateOthers = "edf";
+  c.imitateFlyTeacher = false;
+  c.accumulate = 2;
+  c.epochs = 1;
+  c.instancesPerEpoch = 6 * c.batch;
+  const std::string straight = Dir("accumulate_straight"), halves = Dir("accumulate_halves");
+  Trainer(c, straight).Run(nullptr);
+  const std::vector<std::string> lines = Lines(straight + "/metrics.jsonl");
+  int steps = 0;
+  for (const std::string& line : lines) {
+    if (line.find("\"type\":\"step\"") == std::string::npos) continue;
+    const int batch = static_cast<int>(Field(line, "batch")), robots = static_cast<int>(Field(line, "robots"));
+    if (batch % 2 == 1) {
+      EXPECT_LE(robots, 3) << line;
+      EXPECT_NE(line.find("\"grad_norm\":null"), std::string::npos) << line;  // no optimiser step yet
+    } else {
+      EXPECT_GE(robots, 4) << line;
+      EXPECT_GT(Field(line, "grad_norm"), 0.0) << line;
+    }
+    EXPECT_GT(Field(line, "imitation_accuracy"), 0.0) << line;
+    ++steps;
+  }
+  EXPECT_EQ(steps, 6);
+  {
+    Trainer t(c, halves);
+    std::atomic<bool> stop{false};
+    int seen = 0;
+    t.Run(&stop, [&](const Metric&) { stop = true, ++seen; });
+    EXPECT_EQ(seen, 2);  // the stop after the first batch waited for the second
+  }
+  EXPECT_THROW(Trainer::Resume(halves, "accumulate=1\n"), std::invalid_argument);
+  Trainer::Resume(halves)->Run(nullptr);
+  EXPECT_EQ(infer::WeightFile::Read(straight + "/policy-last.bin").Serialize(),
+            infer::WeightFile::Read(halves + "/policy-last.bin").Serialize());
+  // Without accumulation (and alternation) the run ends elsewhere.
+  TrainConfig single = c;
+  single.accumulate = 1;
+  EXPECT_NE(infer::WeightFile::Read(TrainedPolicy(single, "accumulate_single")).Serialize(),
+            infer::WeightFile::Read(straight + "/policy-last.bin").Serialize());
+  TrainConfig bad = c;
+  bad.accumulate = 4;  // 6 batches per epoch
+  EXPECT_NE(bad.Check().find("accumulate=4 must be >= 1 and divide the batches per epoch (6)"), std::string::npos)
+      << bad.Check();
+}
+
 TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {
   const TrainConfig rules = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   const std::string first = TrainedPolicy(rules, "init_from");

@@ -85,6 +85,7 @@ std::string TrainConfig::ToText() const {
     << "\nvalidation_instances=" << validationInstances << "\nseed=" << seed << "\nthreads=" << threads << "\n";
   if (samples != 1) o << "samples=" << samples << "\n";
   if (dynamicLrScale != 1.0) o << "dynamic_lr_scale=" << dynamicLrScale << "\n";
+  if (accumulate != 1) o << "accumulate=" << accumulate << "\n";
   if (!init.empty()) o << "init=" << init << "\n";
   if (!selection.empty()) o << "selection=" << selection << "\n";
   if (!selectionReference.empty()) o << "selection_reference=" << selectionReference << "\n";
@@ -137,6 +138,7 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "instances_per_epoch") err = integer(&instancesPerEpoch);
     else if (key == "learning_rate") err = real(&learningRate);
     else if (key == "dynamic_lr_scale") err = real(&dynamicLrScale);
+    else if (key == "accumulate") err = integer(&accumulate);
     else if (key == "grad_clip") err = real(&gradClip);
     else if (key == "baseline_instances") err = integer(&baselineInstances);
     else if (key == "baseline_p_value") err = real(&baselinePValue);
@@ -203,6 +205,10 @@ std::string TrainConfig::Check() const {
     return "dynamic_lr_scale needs a decoder with dynamic features (model.dynamic)";
   }
   if (samples < 1 || batch % samples != 0) return "samples must be >= 1 and divide batch";
+  if (accumulate < 1 || (instancesPerEpoch / batch) % accumulate != 0) {
+    return "accumulate=" + std::to_string(accumulate) + " must be >= 1 and divide the batches per epoch (" +
+           std::to_string(instancesPerEpoch / batch) + ")";
+  }
   for (const SelectionEntry& e : ParseSelection(selection)) {
     if (e.path.empty()) return "selection=" + selection + ": an entry has no file";
     if (e.robots < 0) return "selection=" + selection + ": robots after ':' must be a whole number >= 1";
@@ -264,12 +270,27 @@ using ProblemList = std::vector<std::shared_ptr<const sim::Problem>>;
 /// Instances of one batch: task count and fleet size drawn from the ranges, then the
 /// paper distribution; everything a function of (seed, stream) so that a resumed run
 /// sees the same instances.
-ProblemList MakeProblems(const TrainConfig& c, uint64_t stream, int count) {
+/// True if a fleet of `robots` is inside the imitation split (imitate_robots_min/max).
+bool InSplit(const TrainConfig& c, int robots) {
+  return robots >= c.imitateRobotsMin && (c.imitateRobotsMax == 0 || robots <= c.imitateRobotsMax);
+}
+
+/// `count` instances of one task count and fleet size drawn from `stream`. side 1 / 0
+/// draws the fleet among those inside / outside the imitation split only (accumulate).
+ProblemList MakeProblems(const TrainConfig& c, uint64_t stream, int count, int side = -1) {
   sim::Rng rng = sim::Rng::ForStream(c.seed, stream);
   sim::GeneratorSpec spec;
   spec.generator = "paper";
   spec.tasks = c.tasksMin + static_cast<int>(rng.Below(static_cast<uint64_t>(c.tasksMax - c.tasksMin + 1)));
-  spec.fleet.robots = c.robotsMin + static_cast<int>(rng.Below(static_cast<uint64_t>(c.robotsMax - c.robotsMin + 1)));
+  if (side < 0) {
+    spec.fleet.robots = c.robotsMin + static_cast<int>(rng.Below(static_cast<uint64_t>(c.robotsMax - c.robotsMin + 1)));
+  } else {
+    std::vector<int> fleets;  // Check(): the split leaves fleets on both sides
+    for (int r = c.robotsMin; r <= c.robotsMax; ++r) {
+      if (InSplit(c, r) == (side == 1)) fleets.push_back(r);
+    }
+    spec.fleet.robots = fleets.at(rng.Below(fleets.size()));
+  }
   spec.count = count;
   spec.seed = rng.Bits();
   ProblemList out;
@@ -370,6 +391,7 @@ struct Trainer::Impl {
   infer::WeightFile baseline;
   int baselineGeneration = 0;  // which baseline set (redrawn after each replacement)
   int epoch = 0, batchInEpoch = 0;
+  bool stepLearned = false;  // accumulate: a batch of the current optimiser step has gradients
   int64_t step = 0;
   double bestValidation = std::numeric_limits<double>::infinity();
   double bestSelection = std::numeric_limits<double>::infinity();
@@ -484,11 +506,20 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const auto t0 = Clock::now();
   // batch / samples instances, each flown `samples` times (consecutive missions).
   const int per = cfg.samples;
-  ProblemList problems = MakeProblems(cfg, BatchStream(epoch, batchInEpoch), cfg.batch / per);
+  // accumulate > 1: this batch's place in the optimiser step; with a fleet split the
+  // places alternate between the split's fleets and the others.
+  const int slot = batchInEpoch % cfg.accumulate;
+  const bool alternate = cfg.accumulate > 1 && (cfg.imitateRobotsMin > 0 || cfg.imitateRobotsMax > 0);
+  if (slot == 0) {
+    optimizer->zero_grad();
+    stepLearned = false;
+  }
+  ProblemList problems =
+      MakeProblems(cfg, BatchStream(epoch, batchInEpoch), cfg.batch / per, alternate ? (slot % 2 == 0 ? 1 : 0) : -1);
   // Imitation (with imitate_robots_min/max, on the fleets in that range only; the others
   // imitate imitate_others when it is set) or REINFORCE.
   const int fleet = problems[0]->NumRobots();
-  const bool inRange = fleet >= cfg.imitateRobotsMin && (cfg.imitateRobotsMax == 0 || fleet <= cfg.imitateRobotsMax);
+  const bool inRange = InSplit(cfg, fleet);
   const bool others = !inRange && !cfg.imitateOthers.empty();
   const bool imitating = (!cfg.imitate.empty() && inRange) || others;
   const std::string& teacherSpec = others ? cfg.imitateOthers : cfg.imitate;
@@ -616,14 +647,10 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
       const torch::Tensor advantage = torch::tensor(advantageV, torch::kFloat64).to(torch::kFloat32);
       lossT = (advantage * likelihood).mean();
     }
-    optimizer->zero_grad();
-    lossT.backward();
+    (cfg.accumulate > 1 ? lossT / cfg.accumulate : lossT).backward();  // summed over the step's batches
     loss = lossT.item<double>();
+    stepLearned = true;
     t3 = Clock::now();
-    gradNorm = torch::nn::utils::clip_grad_norm_(net->parameters(), cfg.gradClip);
-    optimizer->step();
-    t4 = Clock::now();
-
     {
       torch::NoGradGuard noGrad;
       const torch::Tensor p = logp.exp();
@@ -632,6 +659,14 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
       const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0) - r.unlabelledDecisions;
       entropy = -(plogp * valid).sum().item<double>() / std::max(1.0, all);
     }
+  }
+  // The optimiser steps after the last batch of its group, if any of them taught something.
+  t4 = t3;
+  if (slot == cfg.accumulate - 1 && stepLearned) {
+    const auto tStep = Clock::now();
+    gradNorm = torch::nn::utils::clip_grad_norm_(net->parameters(), cfg.gradClip);
+    optimizer->step();
+    t4 = t3 + (Clock::now() - tStep);
   }
   auto secs = [](Clock::time_point a, Clock::time_point z) { return std::chrono::duration<double>(z - a).count(); };
   tSample += secs(t0, t1);
@@ -917,7 +952,7 @@ void Trainer::Run(const std::atomic<bool>* stop, const std::function<void(const 
   const int batches = m.cfg.instancesPerEpoch / m.cfg.batch;
   while (m.epoch < m.cfg.epochs) {
     while (m.batchInEpoch < batches) {
-      if (stop && stop->load()) {
+      if (stop && stop->load() && m.batchInEpoch % m.cfg.accumulate == 0) {  // between optimiser steps
         m.Save();
         return;
       }

@@ -45,6 +45,15 @@ struct TrainConfig {
   /// per step, so at a fine-tuning's rate they would take thousands of steps to matter.
   /// Fixed for a run (a resume cannot change the optimiser's groups).
   double dynamicLrScale = 1.0;
+  /// Gradient accumulation: one optimiser step per `accumulate` consecutive batches (each
+  /// its own task count and fleet size), on the sum of their gradients (each loss divided
+  /// by `accumulate`), clipped once. With a fleet split (imitate_robots_min/max) the
+  /// batches of a step alternate between the fleets inside the split and the others
+  /// (inside first), so that every step sees both sides: one teacher's batches alone
+  /// otherwise carry the whole network towards it, and a two-teacher distillation swings
+  /// between them. A stop waits for the step to end. Fixed for a run; the batches per
+  /// epoch must be a multiple.
+  int accumulate = 1;
   double gradClip = 1.0;
   int baselineInstances = 1000;    ///< greedy evaluation set of the baseline test
   double baselinePValue = 0.05;
