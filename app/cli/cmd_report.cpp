@@ -264,6 +264,7 @@ std::string Describe(const infer::ModelConfig& c) {
   if (c.dynamic == infer::DynamicKind::kRivals) s += ", dynamic slack and rival features";
   if (c.dynamic == infer::DynamicKind::kLast) s += ", dynamic slack, rival and last-chance features";
   if (c.dynamic == infer::DynamicKind::kCover) s += ", dynamic slack, rival, last-chance and cover features";
+  if (c.fleet == infer::FleetCode::kHat) s += ", a hat code of the fleet size";
   return s;
 }
 

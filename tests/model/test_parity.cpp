@@ -71,6 +71,7 @@ train::DecisionBatch Decision(const sim::Mission& m, const infer::ModelConfig& c
     d.others = torch::from_blob(f.others.data(), {1, 1, others, infer::kOtherFeatures}, torch::kFloat32).clone();
     d.othersMask = torch::ones({1, 1, others}, torch::kBool);
   }
+  if (c.fleet == infer::FleetCode::kHat) d.fleet = train::FleetTensor(m.NumRobots(), 1, 1);
   std::vector<uint8_t> mask(m.Mask(), m.Mask() + m.problem().NumNodes());
   d.feasible = torch::from_blob(mask.data(), {1, 1, m.problem().NumNodes()}, torch::kUInt8).clone().to(torch::kBool);
   return d;
@@ -84,6 +85,7 @@ struct Variant {
   int heads = 8;
   infer::DynamicKind dynamic = infer::DynamicKind::kNone;
   infer::ActionKind actions = infer::ActionKind::kRules;
+  infer::FleetCode fleet = infer::FleetCode::kNone;
 };
 
 class Parity : public ::testing::TestWithParam<Variant> {};
@@ -100,6 +102,7 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   config.heads = v.heads;
   config.dynamic = v.dynamic;
   config.actions = v.actions;
+  config.fleet = v.fleet;
   infer::WeightFile weights = train::InitialWeights(config, 7);
   Sharpen(&weights, 3);
   const infer::Network eigen(weights);
@@ -225,7 +228,10 @@ INSTANTIATE_TEST_SUITE_P(Model, Parity,
                                            Variant{ModelKind::kCam, ContextKind::kPooled, 10, 128, 8,
                                                    infer::DynamicKind::kCover, infer::ActionKind::kTimely},
                                            Variant{ModelKind::kAm, ContextKind::kPooled, 6, 48, 4,
-                                                   infer::DynamicKind::kCover}),
+                                                   infer::DynamicKind::kCover},
+                                           Variant{ModelKind::kCam, ContextKind::kPooled, 12, 128, 8,
+                                                   infer::DynamicKind::kCover, infer::ActionKind::kTimely,
+                                                   infer::FleetCode::kHat}),
                          [](const auto& info) {
                            return std::string(infer::ModelKindName(info.param.kind)) + "_" +
                                   infer::ContextKindName(info.param.context) + "_" + std::to_string(info.param.robots) +
@@ -233,7 +239,8 @@ INSTANTIATE_TEST_SUITE_P(Model, Parity,
                                   (info.param.dynamic != infer::DynamicKind::kNone
                                        ? std::string("_") + infer::DynamicKindName(info.param.dynamic)
                                        : std::string()) +
-                                  (info.param.actions == infer::ActionKind::kTimely ? "_timely" : "");
+                                  (info.param.actions == infer::ActionKind::kTimely ? "_timely" : "") +
+                                  (info.param.fleet == infer::FleetCode::kHat ? "_hat" : "");
                          });
 
 TEST(CamEncoder, FactoredFormEqualsThePapersSum) {
@@ -346,6 +353,7 @@ torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& con
   if (features >= 3) d.rivals = flags(r.rivals);
   if (features >= 4) d.last = flags(r.last);
   if (features >= 5) d.cover = train::CoverTensor(r.cover, {b, t, n});
+  if (config.fleet == infer::FleetCode::kHat) d.fleet = train::FleetTensor(problems[0]->NumRobots(), b, t);
   const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
   const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
   const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),

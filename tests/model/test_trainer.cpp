@@ -656,6 +656,27 @@ TEST(Trainer, DynamicMapsLearnAtTheirOwnRate) {
   EXPECT_EQ(infer::WeightFile::Read(straight + "/policy-last.bin").Serialize(),
             infer::WeightFile::Read(halves + "/policy-last.bin").Serialize());
 
+  // init= a cover file into a run with a hat fleet code: dec.fleet starts at zero (every
+  // other tensor the file's) and is in the scaled group.
+  const std::string coverFile = ::testing::TempDir() + "/mrta_train_cover.bin";
+  plain.Write(coverFile);
+  TrainConfig hat = scaled;
+  hat.model.fleet = infer::FleetCode::kHat;
+  hat.init = coverFile;
+  hat.instancesPerEpoch = hat.batch;
+  const infer::WeightFile hat0 = Trainer(hat, Dir("dynlr_hat0")).CurrentWeights();
+  for (const auto& [name, t] : plain.tensors) EXPECT_EQ(hat0.tensors.at(name).data, t.data) << name;
+  for (float v : hat0.tensors.at("dec.fleet.weight").data) ASSERT_EQ(v, 0.0f);
+  const infer::WeightFile hat1 = infer::WeightFile::Read(TrainedPolicy(hat, "dynlr_hat1"));
+  double largest = 0.0;
+  for (float v : hat1.tensors.at("dec.fleet.weight").data) largest = std::max(largest, std::fabs(static_cast<double>(v)));
+  EXPECT_GT(largest, 10 * c.learningRate);  // a scaled step (50 x 1e-4), not a plain one
+  TrainConfig lose = c;  // a file with a fleet code into a run without: refused
+  const std::string hatFile = ::testing::TempDir() + "/mrta_train_hat.bin";
+  hat1.Write(hatFile);
+  lose.init = hatFile;
+  EXPECT_THROW(Trainer(lose, Dir("dynlr_lose")), std::invalid_argument);
+
   TrainConfig bad = c;
   bad.dynamicLrScale = 0;
   EXPECT_NE(bad.Check(), "");

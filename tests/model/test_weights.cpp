@@ -492,6 +492,45 @@ TEST(Features, CoverFractionsByHand) {
   }
 }
 
+// The hat fleet code: piecewise-linear weights of the anchors 5, 10, ..., 30 robots,
+// clamped outside, summing to 1; and it moves the query (a fleet-size behaviour).
+TEST(Features, FleetHatsByHand) {
+  using Hats = std::vector<float>;
+  auto hats = [](int robots) {
+    Hats h(kFleetCodes, -1.0f);
+    FleetHats(robots, h.data());
+    return h;
+  };
+  EXPECT_EQ(hats(10), (Hats{0, 1, 0, 0, 0, 0}));
+  EXPECT_EQ(hats(3), (Hats{1, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(hats(40), (Hats{0, 0, 0, 0, 0, 1}));
+  const Hats h12 = hats(12);
+  EXPECT_NEAR(h12[1], 0.6f, 1e-6);
+  EXPECT_NEAR(h12[2], 0.4f, 1e-6);
+  for (int r = 1; r <= 40; ++r) {
+    const Hats h = hats(r);
+    float sum = 0.0f;
+    for (float x : h) {
+      EXPECT_GE(x, 0.0f);
+      sum += x;
+    }
+    EXPECT_NEAR(sum, 1.0f, 1e-6) << r;
+  }
+  ModelConfig c;
+  c.context = ContextKind::kPaper;
+  c.fleet = FleetCode::kHat;
+  EXPECT_NE(c.Check(), "");  // pooled only
+  c.context = ContextKind::kPooled;
+  c.robots = 0;
+  EXPECT_EQ(c.Check(), "");
+  ModelConfig back;
+  EXPECT_EQ(back.FromText(c.ToText()), "");
+  EXPECT_EQ(back.fleet, FleetCode::kHat);
+  EXPECT_NE(back.FromText("model=cam\ncontext=pooled\nembed=16\nheads=2\nneighbours=3\nlayers=1\nfeed_forward=8\nrobots=0\n"
+                          "tanh_clip=10\nfleet=bands\n").find("fleet=bands is not none or hat"),
+            std::string::npos);
+}
+
 TEST(Network, PaperContextRefusesAnotherFleetSize) {
   const Network net(RandomWeights(ModelKind::kCam, ContextKind::kPaper));  // 3 robots
   const auto problem = SmallProblem(10, 4);

@@ -41,6 +41,14 @@ int DynamicFeatureCount(DynamicKind kind) {
   return 0;
 }
 
+const char* FleetCodeName(FleetCode code) { return code == FleetCode::kHat ? "hat" : "none"; }
+
+bool ParseFleetCode(const std::string& text, FleetCode* out) {
+  if (text == "none") return *out = FleetCode::kNone, true;
+  if (text == "hat") return *out = FleetCode::kHat, true;
+  return false;
+}
+
 bool ParseDynamicKind(const std::string& text, DynamicKind* out) {
   if (text == "none") return *out = DynamicKind::kNone, true;
   if (text == "slack") return *out = DynamicKind::kSlack, true;
@@ -85,6 +93,7 @@ std::string ModelConfig::Check() const {
     return bad("robots", robots, "must be in 1..10000 for the paper context");
   }
   if (context == ContextKind::kPooled && robots != 0) return bad("robots", robots, "must be 0 for the pooled context");
+  if (fleet != FleetCode::kNone && context != ContextKind::kPooled) return "fleet=hat needs the pooled context";
   if (!(tanhClip > 0) || !(tanhClip <= 1e6)) return "tanh_clip must be a number in (0, 1e6]";
   return "";
 }
@@ -103,6 +112,7 @@ std::string ModelConfig::ToText() const {
   // Written only when not the default, so that rules-action files stay as they were.
   if (actions != ActionKind::kRules) o << "actions=" << ActionKindName(actions) << "\n";
   if (dynamic != DynamicKind::kNone) o << "dynamic=" << DynamicKindName(dynamic) << "\n";
+  if (fleet != FleetCode::kNone) o << "fleet=" << FleetCodeName(fleet) << "\n";
   return o.str();
 }
 
@@ -151,6 +161,8 @@ std::string ModelConfig::FromText(const std::string& text) {
       if (!ParseActionKind(value, &actions)) return "config actions=" + value + " is not rules or timely";
     } else if (key == "dynamic") {  // optional, as actions
       if (!ParseDynamicKind(value, &dynamic)) return "config dynamic=" + value + " is not none, slack, rivals, last or cover";
+    } else if (key == "fleet") {  // optional, as actions
+      if (!ParseFleetCode(value, &fleet)) return "config fleet=" + value + " is not none or hat";
     } else {
       return "unknown config key '" + key + "'";
     }
@@ -196,6 +208,7 @@ std::vector<TensorSpec> ArchitectureTensors(const ModelConfig& c) {
   linear("dec.out", d, d, false, "decoder");
   linear("dec.ctx", c.ContextSize(), d, false, "context");
   if (c.context == ContextKind::kPooled) linear("dec.other", kOtherFeatures, d, true, "context");
+  if (c.fleet == FleetCode::kHat) linear("dec.fleet", kFleetCodes, d, false, "context");
   if (c.dynamic != DynamicKind::kNone) {
     linear("dec.dyn_glimpse", DynamicFeatureCount(c.dynamic), d, false, "decoder");
     linear("dec.dyn_logit", DynamicFeatureCount(c.dynamic), d, false, "decoder");

@@ -145,6 +145,11 @@ void LastChanceFeatures(const sim::Mission& m, const uint8_t* mask, float* out) 
   }
 }
 
+void FleetHats(int robots, float* out) {
+  const float r = static_cast<float>(std::min(30, std::max(5, robots)));
+  for (int k = 0; k < kFleetCodes; ++k) out[k] = std::max(0.0f, 1.0f - std::fabs(r - 5.0f * (k + 1)) / 5.0f);
+}
+
 float CoverFraction(int others) { return 1.0f / static_cast<float>(1 + others); }
 
 uint8_t CoverCode(float fraction) {

@@ -267,6 +267,7 @@ struct Network::Impl {
   std::vector<AttentionLayer> layers;
   // Decoder.
   Linear fixed, node, out, other;
+  Mat fleet;                  // D x kFleetCodes: `hat` fleet code
   Mat dynGlimpse, dynLogit;   // D x F: `slack` 2, `rivals` 3, `last` 4, `cover` 5
   Mat ctxOwn, ctxH, ctxRest;  // column blocks of W_ctx: [own 3 | h D | rest]
 
@@ -305,6 +306,7 @@ Network::Network(WeightFile weights) : m_impl(std::make_unique<Impl>()) {
   m.ctxH = ctx.middleCols(kOwnFeatures, d);
   m.ctxRest = ctx.rightCols(ctx.cols() - kOwnFeatures - d);
   if (m.cfg.context == ContextKind::kPooled) m.other = GetLinear(w, "dec.other", true);
+  if (m.cfg.fleet == FleetCode::kHat) m.fleet = GetLinear(w, "dec.fleet", false).w;
   if (m.cfg.dynamic != DynamicKind::kNone) {
     m.dynGlimpse = GetLinear(w, "dec.dyn_glimpse", false).w;
     m.dynLogit = GetLinear(w, "dec.dyn_logit", false).w;
@@ -436,6 +438,11 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     }
     q.noalias() += m.ctxRest.leftCols(d) * e.pooled;
     q += m.ctxRest.col(d) * f.robots[0];
+    if (c.fleet == FleetCode::kHat) {
+      std::array<float, kFleetCodes> hats;
+      FleetHats(mission.NumRobots(), hats.data());
+      q.noalias() += m.fleet * Eigen::Map<const Vec>(hats.data(), kFleetCodes);
+    }
   }
 
   // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over the feasible nodes, then

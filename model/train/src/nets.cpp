@@ -66,6 +66,7 @@ PolicyNetImpl::PolicyNetImpl(const infer::ModelConfig& config) : m_config(config
   out = MakeLinear(*dec, "out", d, d, false);
   ctx = MakeLinear(*dec, "ctx", config.ContextSize(), d, false);
   if (config.context == infer::ContextKind::kPooled) other = MakeLinear(*dec, "other", infer::kOtherFeatures, d, true);
+  if (config.fleet == infer::FleetCode::kHat) fleet = MakeLinear(*dec, "fleet", infer::kFleetCodes, d, false);
   if (config.dynamic != infer::DynamicKind::kNone) {
     const int f = infer::DynamicFeatureCount(config.dynamic);
     dynGlimpse = MakeLinear(*dec, "dyn_glimpse", f, d, false);
@@ -103,6 +104,12 @@ torch::Tensor CoverTensor(const std::vector<uint8_t>& codes, std::vector<int64_t
   const torch::Tensor c = torch::from_blob(const_cast<uint8_t*>(codes.data()), shape, torch::kUInt8).to(torch::kFloat32);
   // IEEE division, correctly rounded as infer::CoverFraction's 1.0f / (1 + c).
   return torch::where(c > 0, torch::div(torch::ones_like(c), c.clamp_min(1.0f)), torch::zeros_like(c));
+}
+
+torch::Tensor FleetTensor(int robots, int64_t b, int64_t t) {
+  std::vector<float> hats(infer::kFleetCodes);
+  infer::FleetHats(robots, hats.data());
+  return torch::tensor(hats).view({1, 1, infer::kFleetCodes}).expand({b, t, infer::kFleetCodes}).contiguous();
 }
 
 torch::Tensor CamEncodeLiteral(PolicyNetImpl& net, const torch::Tensor& nodes, const torch::Tensor& neighbours) {
@@ -149,7 +156,11 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
     }
     ctxIn = torch::cat({d.own, hc, pooled, d.robots}, -1);
   }
-  const torch::Tensor q = pre.fixedQuery.unsqueeze(1) + ctx(ctxIn);  // [B, T, D]
+  torch::Tensor q = pre.fixedQuery.unsqueeze(1) + ctx(ctxIn);  // [B, T, D]
+  if (m_config.fleet == infer::FleetCode::kHat) {
+    if (!d.fleet.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a hat fleet code needs DecisionBatch::fleet");
+    q = q + fleet(d.fleet);
+  }
 
   // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over feasible nodes, then W_out.
   // Batched matrix products over (mission, head): [T, dk] x [dk, N+1] per pair.

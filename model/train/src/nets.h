@@ -33,6 +33,7 @@ struct DecisionBatch {
   torch::Tensor rivals;   ///< `rivals`, `last`, `cover` decoders: [B, T, N + 1] float, infer::RivalFeatures
   torch::Tensor last;     ///< `last`, `cover` decoders: [B, T, N + 1] float, infer::LastChanceFeatures
   torch::Tensor cover;    ///< `cover` decoders: [B, T, N + 1] float, infer::CoverFeatures
+  torch::Tensor fleet;    ///< `hat` fleet code: [B, T, kFleetCodes] float, infer::FleetHats (FleetTensor)
 };
 
 /// What the decoder precomputes once per mission.
@@ -70,12 +71,15 @@ class PolicyNetImpl : public torch::nn::Module {
   torch::nn::ModuleList layers{nullptr};
   torch::nn::Linear fixed{nullptr}, node{nullptr}, out{nullptr}, ctx{nullptr}, other{nullptr};
   torch::nn::Linear dynGlimpse{nullptr}, dynLogit{nullptr};  // dynamic: Linear(F -> D), no bias
+  torch::nn::Linear fleet{nullptr};  // `hat` fleet code: Linear(kFleetCodes -> D), no bias
 };
 TORCH_MODULE(PolicyNet);
 
 /// DecisionBatch::cover from rollout codes (RolloutBatch::cover, infer::CoverCode):
 /// 1 / code, 0 where the code is 0; the same floats infer::CoverFeatures computed.
 torch::Tensor CoverTensor(const std::vector<uint8_t>& codes, std::vector<int64_t> shape);
+/// DecisionBatch::fleet for B missions of T decisions with `robots` robots: infer::FleetHats.
+torch::Tensor FleetTensor(int robots, int64_t b, int64_t t);
 
 /// Kool's initialisation: every parameter uniform in +-1/sqrt(last dimension), batch
 /// normalisation at gain 1 and shift 0 (PyTorch's defaults, which Kool's code keeps).

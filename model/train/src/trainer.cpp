@@ -201,8 +201,8 @@ std::string TrainConfig::Check() const {
   if (epochs < 1 || batch < 1 || instancesPerEpoch < batch) return "need epochs >= 1 and instances_per_epoch >= batch >= 1";
   if (!(learningRate > 0) || !(gradClip > 0)) return "learning_rate and grad_clip must be > 0";
   if (!(dynamicLrScale > 0)) return "dynamic_lr_scale must be > 0";
-  if (dynamicLrScale != 1.0 && model.dynamic == infer::DynamicKind::kNone) {
-    return "dynamic_lr_scale needs a decoder with dynamic features (model.dynamic)";
+  if (dynamicLrScale != 1.0 && model.dynamic == infer::DynamicKind::kNone && model.fleet == infer::FleetCode::kNone) {
+    return "dynamic_lr_scale needs a decoder with dynamic features (model.dynamic) or a fleet code (model.fleet)";
   }
   if (samples < 1 || batch % samples != 0) return "samples must be >= 1 and divide batch";
   if (accumulate < 1 || (instancesPerEpoch / batch) % accumulate != 0) {
@@ -441,7 +441,7 @@ void Trainer::Impl::Setup() {
     // Two groups: everything else, then the dynamic maps at the scaled rate (SetLearningRate).
     std::vector<torch::Tensor> rest, dynamic;
     for (const auto& p : net->named_parameters()) {
-      (p.key().rfind("dec.dyn_", 0) == 0 ? dynamic : rest).push_back(p.value());
+      (p.key().rfind("dec.dyn_", 0) == 0 || p.key().rfind("dec.fleet.", 0) == 0 ? dynamic : rest).push_back(p.value());
     }
     std::vector<torch::optim::OptimizerParamGroup> groups;
     groups.emplace_back(rest, std::make_unique<torch::optim::AdamOptions>(cfg.learningRate));
@@ -631,6 +631,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     if (dynamicFeatures >= 3) d.rivals = flags(r.rivals);
     if (dynamicFeatures >= 4) d.last = flags(r.last);
     if (dynamicFeatures >= 5) d.cover = CoverTensor(r.cover, {b, t, nodes});
+    if (cfg.model.fleet == infer::FleetCode::kHat) d.fleet = FleetTensor(fleet, b, t);
     const torch::Tensor actions = LongTensor(r.actions, {b, t});
     const torch::Tensor valid = BoolTensor(r.valid, {b, t}).to(torch::kFloat32);
     const Precomputed pre = net->Precompute(h, nodesT);
@@ -833,6 +834,9 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
       infer::ModelConfig same = from.config;
       same.actions = config.model.actions;
       same.dynamic = config.model.dynamic;
+      // A fleet code may be gained (its map starts at zero), never lost.
+      const bool gainsFleet = from.config.fleet == infer::FleetCode::kNone && config.model.fleet != infer::FleetCode::kNone;
+      if (gainsFleet) same.fleet = config.model.fleet;
       // A paper context (one fleet size) may become a pooled one (any fleet size), not back.
       const bool toPooled =
           from.config.context == infer::ContextKind::kPaper && config.model.context == infer::ContextKind::kPooled;
@@ -852,6 +856,10 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
       infer::WeightFile w = m.net->ToWeights();
       for (auto& [name, tensor] : w.tensors) {
         const auto it = wide.tensors.find(name);
+        if (it == wide.tensors.end() && name == "dec.fleet.weight") {
+          std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);  // gainsFleet: the query as the file's
+          continue;
+        }
         if (it == wide.tensors.end()) {
           // A pooled context's map of the other robots (toPooled) keeps its random start:
           // after a ReLU, zero weights and bias would never receive a gradient. Its output

@@ -31,11 +31,20 @@ enum class ActionKind { kRules, kTimely };
 /// time), where the deciding robot can (CoverFeatures), which also tells the decoder how
 /// large the fleet is around each task. docs/model.md has the details.
 enum class DynamicKind { kNone, kSlack, kRivals, kLast, kCover };
+/// A code of the fleet size for the decoder's query (`pooled` contexts only): none (the
+/// context's others / 20 only, which enters the query linearly, so that the policy can
+/// change with the fleet size only monotonically), or (`hat`) kFleetCodes hat functions
+/// of R, added to the query through a learned D x kFleetCodes map (tensor dec.fleet): a
+/// piecewise-linear function of R, so that a behaviour can belong to a band of fleet
+/// sizes (FleetHats in features.h).
+enum class FleetCode { kNone, kHat };
 
 const char* ModelKindName(ModelKind kind);      ///< "cam" / "am"
 const char* ContextKindName(ContextKind kind);  ///< "paper" / "pooled"
 const char* ActionKindName(ActionKind kind);    ///< "rules" / "timely"
 const char* DynamicKindName(DynamicKind kind);  ///< "none" / "slack" / "rivals" / "last" / "cover"
+const char* FleetCodeName(FleetCode code);      ///< "none" / "hat"
+bool ParseFleetCode(const std::string& text, FleetCode* out);
 bool ParseModelKind(const std::string& text, ModelKind* out);
 bool ParseContextKind(const std::string& text, ContextKind* out);
 bool ParseActionKind(const std::string& text, ActionKind* out);
@@ -52,6 +61,8 @@ constexpr int kOwnFeatures = 3;
 int DynamicFeatureCount(DynamicKind kind);
 /// The most of any kind.
 constexpr int kMaxDynamicFeatures = 5;
+/// Hat functions of the `hat` fleet code: centred on 5, 10, ..., 30 robots, 5 wide.
+constexpr int kFleetCodes = 6;
 
 /// Everything that fixes the shapes of the network. "Def + Default" style: a default
 /// constructed config is the paper's CAM.
@@ -67,6 +78,7 @@ struct ModelConfig {
   double tanhClip = 10.0;
   ActionKind actions = ActionKind::kRules;  ///< no tensors; optional in weight files (default rules)
   DynamicKind dynamic = DynamicKind::kNone; ///< optional in weight files (default none)
+  FleetCode fleet = FleetCode::kNone;       ///< optional in weight files (default none); `pooled` only
 
   /// Size of the decoder context vector.
   int ContextSize() const;

@@ -84,6 +84,10 @@ void CoverFeatures(const sim::Mission& mission, const uint8_t* mask, float* out)
 float CoverFraction(int others);
 uint8_t CoverCode(float fraction);
 
+/// The `hat` fleet code of an R-robot fleet: kFleetCodes values max(0, 1 - |R' - a_k| / 5)
+/// for the anchors a_k = 5, 10, ..., 30, with R' = R clamped to [5, 30]; they sum to 1.
+void FleetHats(int robots, float* out);
+
 /// The nodes the policy may choose at the current decision (config.actions): for
 /// `rules` the mission's own feasible set; for `timely` the depot if feasible and the
 /// feasible tasks sim::ReachableInTime, or, when that leaves nothing (a robot at the

@@ -39,7 +39,8 @@ struct TrainConfig {
   int samples = 1;
   int instancesPerEpoch = 10000;
   double learningRate = 1e-4;
-  /// The decoder's dynamic feature maps (dec.dyn_glimpse, dec.dyn_logit) learn at
+  /// The decoder's dynamic feature maps (dec.dyn_glimpse, dec.dyn_logit) and its fleet
+  /// code map (dec.fleet) learn at
   /// learning_rate times this, in an Adam parameter group of their own: map columns a
   /// run gains with `init=` start at 0, and Adam moves a weight about one learning rate
   /// per step, so at a fine-tuning's rate they would take thousands of steps to matter.
