@@ -470,8 +470,15 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     compute(mission, mask, v->data());
   };
   flags(rivals, RivalFeatures, &e.rival);
-  flags(last, LastChanceFeatures, &e.last);
   flags(cover, CoverFeatures, &e.cover);
+  if (cover) {
+    // The last-chance flag is the cover fraction's 1 (no other robot in time): read it off
+    // instead of running the same O(N R) test again.
+    e.last.resize(static_cast<size_t>(stride));
+    for (int j = 0; j < stride; ++j) e.last[j] = e.cover[j] == 1.0f ? 1.0f : 0.0f;
+  } else {
+    flags(last, LastChanceFeatures, &e.last);
+  }
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
   // The coefficients c = W^T x of a D x F map W, one dot product per feature.
   using DynCoeffs = std::array<float, kMaxDynamicFeatures>;

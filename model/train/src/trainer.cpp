@@ -267,16 +267,15 @@ namespace {
 
 using ProblemList = std::vector<std::shared_ptr<const sim::Problem>>;
 
-/// Instances of one batch: task count and fleet size drawn from the ranges, then the
-/// paper distribution; everything a function of (seed, stream) so that a resumed run
-/// sees the same instances.
 /// True if a fleet of `robots` is inside the imitation split (imitate_robots_min/max).
 bool InSplit(const TrainConfig& c, int robots) {
   return robots >= c.imitateRobotsMin && (c.imitateRobotsMax == 0 || robots <= c.imitateRobotsMax);
 }
 
-/// `count` instances of one task count and fleet size drawn from `stream`. side 1 / 0
-/// draws the fleet among those inside / outside the imitation split only (accumulate).
+/// Instances of one batch: task count and fleet size drawn from the ranges, then the
+/// paper distribution; everything a function of (seed, stream) so that a resumed run
+/// sees the same instances. side 1 / 0 draws the fleet among those inside / outside the
+/// imitation split only (accumulate).
 ProblemList MakeProblems(const TrainConfig& c, uint64_t stream, int count, int side = -1) {
   sim::Rng rng = sim::Rng::ForStream(c.seed, stream);
   sim::GeneratorSpec spec;
@@ -416,6 +415,8 @@ struct Trainer::Impl {
     return cfg.threads > 0 ? cfg.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   }
   void Setup();
+  /// The configured learning rate on Adam's groups (the second, dynamic_lr_scale's maps, scaled).
+  void SetLearningRates();
   void LoadSelection();
   void Step(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
   void EndEpoch(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
@@ -428,6 +429,14 @@ struct Trainer::Impl {
   }
 };
 
+void Trainer::Impl::SetLearningRates() {
+  // Group 0: every parameter (or, with dynamic_lr_scale, all but the maps of group 1).
+  std::vector<torch::optim::OptimizerParamGroup>& groups = optimizer->param_groups();
+  for (size_t g = 0; g < groups.size(); ++g) {
+    static_cast<torch::optim::AdamOptions&>(groups[g].options()).lr(cfg.learningRate * (g == 0 ? 1.0 : cfg.dynamicLrScale));
+  }
+}
+
 void Trainer::Impl::Setup() {
   // Keep freed large blocks instead of returning them to the OS and faulting them in
   // again at every step (spec/toolchain.md: a backward pass 2.7 s -> 0.8 s).
@@ -438,16 +447,17 @@ void Trainer::Impl::Setup() {
   if (cfg.dynamicLrScale == 1.0) {
     optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(cfg.learningRate));
   } else {
-    // Two groups: everything else, then the dynamic maps at the scaled rate (SetLearningRate).
+    // Two groups: everything else, then the dynamic and fleet maps (rates: SetLearningRates).
     std::vector<torch::Tensor> rest, dynamic;
     for (const auto& p : net->named_parameters()) {
       (p.key().rfind("dec.dyn_", 0) == 0 || p.key().rfind("dec.fleet.", 0) == 0 ? dynamic : rest).push_back(p.value());
     }
     std::vector<torch::optim::OptimizerParamGroup> groups;
     groups.emplace_back(rest, std::make_unique<torch::optim::AdamOptions>(cfg.learningRate));
-    groups.emplace_back(dynamic, std::make_unique<torch::optim::AdamOptions>(cfg.learningRate * cfg.dynamicLrScale));
+    groups.emplace_back(dynamic, std::make_unique<torch::optim::AdamOptions>(cfg.learningRate));
     optimizer = std::make_unique<torch::optim::Adam>(std::move(groups), torch::optim::AdamOptions(cfg.learningRate));
   }
+  SetLearningRates();
   LoadSelection();
   // The teachers now, so that a bad file or option stops the run before its first step.
   teachers.clear();
@@ -935,10 +945,7 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
   m.Load();
   if (newSelection) m.bestSelection = std::numeric_limits<double>::infinity();
   // The configured learning rate wins over the one stored with Adam's state.
-  std::vector<torch::optim::OptimizerParamGroup>& groups = m.optimizer->param_groups();
-  for (size_t g = 0; g < groups.size(); ++g) {
-    static_cast<torch::optim::AdamOptions&>(groups[g].options()).lr(m.cfg.learningRate * (g == 0 ? 1.0 : m.cfg.dynamicLrScale));
-  }
+  m.SetLearningRates();
   if (!overrides.empty()) sim::WriteFileAtomic(dir + "/config.txt", m.cfg.ToText());
   // Drop metric lines of steps after the checkpoint (an interrupted run may have written them).
   std::ifstream in(dir + "/metrics.jsonl");
