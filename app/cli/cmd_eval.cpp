@@ -2,6 +2,9 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -15,6 +18,12 @@ namespace mrta::cli {
 
 namespace {
 
+double Mean(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x;
+  return sum / static_cast<double>(v.size());
+}
+
 struct EvalOptions {
   std::vector<std::string> policies;
   std::string data;
@@ -23,17 +32,21 @@ struct EvalOptions {
   std::string trace;
   uint64_t seed = 1;
   int threads = 0;
+  std::string against;  // a policy spec: paired comparison columns
 };
 
-void PrintHeader(const std::string& data, const Dataset& d, const std::string& rules, int width) {
+void PrintHeader(const std::string& data, const Dataset& d, const std::string& rules, int width, bool against) {
   const sim::Scenario& s0 = d.scenarios.front();
   std::printf("# %s: %zu scenarios, %d tasks, %d UAVs, range %g km, payload %d, %g km/h, rules %s\n",
               data.c_str(), d.scenarios.size(), s0.NumTasks(), s0.fleet.robots, s0.fleet.rangeKm,
               s0.fleet.capacity, s0.fleet.speedKmh, rules.c_str());
-  std::printf("| %-*s | %10s | %11s | %12s | %9s | %11s | %9s | %10s |\n", width, "policy", "mean cost",
+  std::printf("| %-*s | %10s | %11s | %12s | %9s | %11s | %9s | %10s |", width, "policy", "mean cost",
               "median cost", "completion %", "full", "distance km", "decisions", "ms/mission");
-  std::printf("|%s|%s|%s|%s|%s|%s|%s|%s|\n", std::string(width + 2, '-').c_str(), "-----------:", "------------:",
+  if (against) std::printf(" %9s | %8s | %11s |", "vs ref", "paired t", "better/worse");
+  std::printf("\n|%s|%s|%s|%s|%s|%s|%s|%s|", std::string(width + 2, '-').c_str(), "-----------:", "------------:",
               "-------------:", "----------:", "------------:", "----------:", "-----------:");
+  if (against) std::printf("%s|%s|%s|", "----------:", "---------:", "------------:");
+  std::printf("\n");
 }
 
 }  // namespace
@@ -48,15 +61,34 @@ void RegisterEval(CLI::App& app) {
   cmd->add_option("--trace", opt->trace, "write the decisions of every mission (JSON Lines)");
   cmd->add_option("--seed", opt->seed, "seed of the stochastic policies")->capture_default_str();
   cmd->add_option("--threads,-j", opt->threads, "worker threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--against", opt->against,
+                  "a reference policy (as --policy): per policy, the reference's mean cost minus its own (positive: "
+                  "better), Student's paired t statistic of that difference per mission, and the missions it "
+                  "costs less / more on");
   cmd->callback([opt]() {
     const sim::RuleSet rules = ParseRules(opt->rules);
     std::vector<std::unique_ptr<sim::Policy>> policies;
     for (const std::string& spec : opt->policies) policies.push_back(MakePolicy(spec));
+    const std::unique_ptr<sim::Policy> reference = opt->against.empty() ? nullptr : MakePolicy(opt->against);
     const Dataset d = LoadDataset(opt->data, opt->robots, rules);
+    if (reference && d.problems.size() < 2) {
+      throw std::invalid_argument("--against: " + opt->data + " has " + std::to_string(d.problems.size()) +
+                                  " scenario; a paired comparison needs at least 2");
+    }
 
     int width = 10;
     for (const auto& policy : policies) width = std::max(width, static_cast<int>(policy->Name().size()));
-    PrintHeader(opt->data, d, opt->rules, width);
+    std::vector<double> referenceCosts;
+    if (reference) {
+      ProgressBar bar(reference->Name() + " (reference)", static_cast<int>(d.problems.size()));
+      for (const sim::MissionRecord& r : sim::EvaluatePolicy(d.problems, *reference, opt->seed, opt->threads, false,
+                                                              [&](int done, int) { bar.Update(done); })) {
+        referenceCosts.push_back(r.outcome.cost);
+      }
+      bar.Finish();
+      std::printf("# reference %s: mean cost %.5f\n", reference->Name().c_str(), Mean(referenceCosts));
+    }
+    PrintHeader(opt->data, d, opt->rules, width, reference != nullptr);
     std::string traces;
     for (const auto& policy : policies) {
       ProgressBar bar(policy->Name(), static_cast<int>(d.problems.size()));
@@ -66,9 +98,22 @@ void RegisterEval(CLI::App& app) {
       bar.Finish();
       const sim::Summary s = sim::Summarize(records);
       const std::string full = std::to_string(s.fullyCompleted) + "/" + std::to_string(s.missions);
-      std::printf("| %-*s | %10.5f | %11.5f | %12.3f | %9s | %11.3f | %9.1f | %10.3f |\n", width,
+      std::printf("| %-*s | %10.5f | %11.5f | %12.3f | %9s | %11.3f | %9.1f | %10.3f |", width,
                   policy->Name().c_str(), s.meanCost, s.medianCost, s.meanCompletionPct,
                   full.c_str(), s.meanDistanceKm, s.meanDecisions, s.meanWallMs);
+      if (reference) {
+        std::vector<double> costs;
+        int better = 0, worse = 0;
+        for (size_t i = 0; i < records.size(); ++i) {
+          costs.push_back(records[i].outcome.cost);
+          better += costs[i] < referenceCosts[i];
+          worse += costs[i] > referenceCosts[i];
+        }
+        const std::string count = std::to_string(better) + "/" + std::to_string(worse);
+        std::printf(" %9.5f | %8.2f | %11s |", Mean(referenceCosts) - s.meanCost, sim::PairedT(referenceCosts, costs),
+                    count.c_str());
+      }
+      std::printf("\n");
       std::fflush(stdout);
       if (opt->trace.empty()) continue;
       for (size_t i = 0; i < records.size(); ++i) {

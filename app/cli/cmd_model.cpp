@@ -85,7 +85,7 @@ void RegisterModel(CLI::App& app) {
   CLI::App* m = app.add_subcommand(
       "mix", "Interpolate two policies' weights: (1 - t) A + t B (a fine-tuned file and its origin)");
   m->add_option("a", mix->a, "weight file A (t = 0)")->required()->check(CLI::ExistingFile);
-  m->add_option("b", mix->b, "weight file B (t = 1), same architecture; the dynamic features may differ")
+  m->add_option("b", mix->b, "weight file B (t = 1), same architecture; the dynamic features and fleet code may differ")
       ->required()
       ->check(CLI::ExistingFile);
   m->add_option("-t,--weight", mix->t, "share of B")->check(CLI::Range(0.0, 1.0))->capture_default_str();
@@ -99,8 +99,9 @@ void RegisterModel(CLI::App& app) {
       throw infer::WeightError(mix->a + " + " + mix->b + ": " + e.what());
     }
     out.Write(mix->out);
-    std::fprintf(stderr, "mrta mix: wrote %.3g x %s + %.3g x %s (dynamic=%s) to %s\n", 1.0 - mix->t, mix->a.c_str(),
-                 mix->t, mix->b.c_str(), infer::DynamicKindName(out.config.dynamic), mix->out.c_str());
+    std::fprintf(stderr, "mrta mix: wrote %.3g x %s + %.3g x %s (dynamic=%s, fleet=%s) to %s\n", 1.0 - mix->t,
+                 mix->a.c_str(), mix->t, mix->b.c_str(), infer::DynamicKindName(out.config.dynamic),
+                 infer::FleetCodeName(out.config.fleet), mix->out.c_str());
   });
 }
 

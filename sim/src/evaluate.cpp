@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <exception>
+#include <limits>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 namespace mrta::sim {
@@ -92,6 +96,22 @@ Summary Summarize(const std::vector<MissionRecord>& records) {
   s.meanWallMs /= n;
   s.medianCost = Median(std::move(costs));
   return s;
+}
+
+double PairedT(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size() || a.size() < 2) {
+    throw std::invalid_argument("PairedT: needs two equal-sized samples of at least 2 (" + std::to_string(a.size()) +
+                                " and " + std::to_string(b.size()) + ")");
+  }
+  const size_t n = a.size();
+  double mean = 0;
+  for (size_t i = 0; i < n; ++i) mean += a[i] - b[i];
+  mean /= static_cast<double>(n);
+  double var = 0;
+  for (size_t i = 0; i < n; ++i) var += (a[i] - b[i] - mean) * (a[i] - b[i] - mean);
+  var /= static_cast<double>(n - 1);
+  if (var <= 0) return mean == 0 ? 0.0 : std::copysign(std::numeric_limits<double>::infinity(), mean);
+  return mean / std::sqrt(var / static_cast<double>(n));
 }
 
 }  // namespace mrta::sim

@@ -49,6 +49,33 @@ rc=$?
 grep -q "scenario 1, random): outcome differs: cost" "$work/out" && ok || fail "tampered cost not reported: $(cat "$work/out")"
 grep -q "3 with errors" "$work/out" && ok || fail "tampered trace: $(cat "$work/out")"
 
+# eval --against: the reference's mean cost minus each policy's, the paired t statistic and
+# the better/worse missions, recomputed here from the traces of both
+expect_ok "eval against" $mrta eval -p edf -p slack --against nearest --data "$work/paper.jsonl" --robots 4 --trace "$work/t-vs.jsonl"
+cp "$work/out" "$work/vs.txt"
+expect_ok "eval reference" $mrta eval -p nearest --data "$work/paper.jsonl" --robots 4 --trace "$work/t-ref.jsonl"
+expect_ok "against by hand" python3 - "$work/vs.txt" "$work/t-vs.jsonl" "$work/t-ref.jsonl" <<'PY'
+import json, math, sys
+rows = [l.split("|") for l in open(sys.argv[1]) if l.startswith("| ") and "policy" not in l]
+ref = [json.loads(l)["cost"] for l in open(sys.argv[3])]
+traces = [json.loads(l) for l in open(sys.argv[2])]
+assert len(rows) == 2, rows
+for row, name in zip(rows, ["edf", "slack"]):
+    costs = [t["cost"] for t in traces if t["policy"] == name]
+    d = [r - c for r, c in zip(ref, costs)]
+    n = len(d); m = sum(d) / n
+    t = m / math.sqrt(sum((x - m) ** 2 for x in d) / (n - 1) / n)
+    better, worse = sum(c < r for r, c in zip(ref, costs)), sum(c > r for r, c in zip(ref, costs))
+    got = [x.strip() for x in row]
+    assert got[1] == name, got
+    assert abs(float(got[9]) - m) < 1e-5, (got, m)
+    assert abs(float(got[10]) - t) < 0.006, (got, t)
+    assert got[11] == "%d/%d" % (better, worse), (got, better, worse)
+print("ok")
+PY
+printf '%s\n' "$(head -1 "$work/paper.jsonl")" > "$work/single.jsonl"
+expect_error "against one scenario" "a paired comparison needs at least 2" $mrta eval -p edf --against slack --data "$work/single.jsonl"
+
 # bad input: one-line errors, exit != 0
 printf '{"area":[1,1],"depot":[0.5,0.5],"fleet":{"robots":2,"range":4,"capacity":10,"speed":0},"tasks":[{"x":0.1,"y":0.1,"deadline":0.5}]}\n' > "$work/bad.jsonl"
 expect_error "bad speed" "bad.jsonl:1: fleet.speed: must be > 0" $mrta eval -p edf --data "$work/bad.jsonl"

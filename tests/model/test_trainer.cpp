@@ -9,8 +9,10 @@
 #include <functional>
 #include <thread>
 
+#include "mrta/infer/policy.h"
 #include "mrta/infer/weights.h"
 #include "mrta/io/scenario_io.h"
+#include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
 #include "mrta/train/init.h"
@@ -454,6 +456,21 @@ TEST(Trainer, ImitationOnLargeFleetsOnly) {
   }
 }
 
+// Two selection files: `countA` paper scenarios of 20 tasks and 3 UAVs (seed), and
+// `countB` of 16 tasks (seed - 1).
+void WriteSelectionFiles(const std::string& a, const std::string& b, int countA, int countB, uint64_t seed) {
+  sim::GeneratorSpec spec;
+  spec.tasks = 20;
+  spec.count = countA;
+  spec.fleet.robots = 3;
+  spec.seed = seed;
+  io::SaveScenarios(a, sim::Generate(spec));
+  spec.tasks = 16;
+  spec.count = countB;
+  spec.seed = seed - 1;
+  io::SaveScenarios(b, sim::Generate(spec));
+}
+
 // selection=FILE:R,...: every epoch flies the files greedily; their mean cost decides
 // policy-best.bin (the validation set still runs); bad entries and files are errors that
 // name them; a resumed run may set another selection.
@@ -461,16 +478,7 @@ TEST(Trainer, SelectionSetPicksTheBestPolicy) {
   const std::string dir = Dir("selection");
   const std::string a = ::testing::TempDir() + "/mrta_selection_a.jsonl";
   const std::string b = ::testing::TempDir() + "/mrta_selection_b.jsonl";
-  sim::GeneratorSpec spec;
-  spec.tasks = 20;
-  spec.count = 5;
-  spec.fleet.robots = 3;
-  spec.seed = 99;
-  io::SaveScenarios(a, sim::Generate(spec));
-  spec.tasks = 16;
-  spec.count = 3;
-  spec.seed = 98;
-  io::SaveScenarios(b, sim::Generate(spec));
+  WriteSelectionFiles(a, b, 5, 3, 99);
   TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   c.epochs = 3;
   c.selection = a + ":2," + b;
@@ -559,6 +567,88 @@ TEST(Trainer, SelectionSetPicksTheBestPolicy) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("add :4 to the entry"), std::string::npos) << e.what();
   }
+  fs::remove(a);
+  fs::remove(b);
+}
+
+// selection_rule=paired: the epochs that beat the reference are ranked by their weakest
+// win, the smallest over the entries of the paired t statistic of the reference's cost
+// minus the epoch's per mission. The logged statistics are recomputed here from missions
+// flown by sim::EvaluatePolicy with policy-best.bin and the reference.
+TEST(Trainer, PairedSelectionRanksByTheWeakestWin) {
+  const std::string a = ::testing::TempDir() + "/mrta_paired_a.jsonl";
+  const std::string b = ::testing::TempDir() + "/mrta_paired_b.jsonl";
+  WriteSelectionFiles(a, b, 12, 9, 97);
+  TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  c.epochs = 4;
+  c.selection = a + ":2," + b;
+  c.selectionReference = "random";
+  ASSERT_EQ(c.Apply("selection_rule=paired"), "");
+  TrainConfig back;
+  ASSERT_EQ(back.Apply(c.ToText()), "");
+  EXPECT_TRUE(back.selectionPaired);
+  EXPECT_NE(c.ToText().find("selection_rule=paired\n"), std::string::npos);
+  EXPECT_EQ(Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled).ToText().find("selection_rule"), std::string::npos);
+  const std::string dir = Dir("paired");
+  Trainer(c, dir).Run(nullptr);
+  double best = -std::numeric_limits<double>::infinity();
+  int qualifying = 0;
+  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
+    if (line.find("\"type\":\"epoch\"") == std::string::npos) continue;
+    const double t0 = Field(line, "selection_t_0"), t1 = Field(line, "selection_t_1");
+    ASSERT_TRUE(std::isfinite(t0) && std::isfinite(t1)) << line;
+    EXPECT_EQ(Field(line, "selection_min_t"), std::min(t0, t1)) << line;
+    EXPECT_EQ(line.find("best_selection_cost"), std::string::npos) << line;
+    if (Field(line, "selection_beats_reference") == 1) {
+      ++qualifying;
+      best = std::max(best, std::min(t0, t1));
+    }
+    if (qualifying == 0) {
+      EXPECT_NE(line.find("\"best_selection_min_t\":null"), std::string::npos) << line;
+    } else {
+      EXPECT_EQ(Field(line, "best_selection_min_t"), best) << line;
+    }
+  }
+  std::printf("paired selection: %d of 4 epochs beat random, best weakest t %.3f\n", qualifying, best);
+  ASSERT_GT(qualifying, 0) << "the tiny network should beat random on both entries in some epoch";
+  ASSERT_TRUE(fs::exists(dir + "/policy-best.bin"));
+  // policy-best.bin's statistics, recomputed from single missions.
+  const auto net = infer::MakeNetworkPolicyFromSpec("cam:" + dir + "/policy-best.bin");
+  const auto reference = sim::MakeClassicalPolicy("random");
+  double weakest = std::numeric_limits<double>::infinity();
+  for (const auto& [path, robots] : {std::pair{a, 2}, std::pair{b, 0}}) {
+    std::vector<std::shared_ptr<const sim::Problem>> problems;
+    for (sim::Scenario& s : io::LoadScenarios(path).scenarios) {
+      if (robots > 0) s.fleet.robots = robots;
+      problems.push_back(std::make_shared<const sim::Problem>(std::move(s), c.rules));
+    }
+    const auto ours = sim::EvaluatePolicy(problems, *net, 1, 1, false);
+    const auto theirs = sim::EvaluatePolicy(problems, *reference, 1, 1, false);
+    std::vector<double> d;
+    for (size_t i = 0; i < ours.size(); ++i) d.push_back(theirs[i].outcome.cost - ours[i].outcome.cost);
+    double mean = 0, var = 0;
+    for (double x : d) mean += x / d.size();
+    for (double x : d) var += (x - mean) * (x - mean) / (d.size() - 1);
+    weakest = std::min(weakest, mean / std::sqrt(var / d.size()));
+  }
+  EXPECT_NEAR(weakest, best, 1e-6 * std::abs(best));
+
+  // Resuming with the rule changed starts its own record; the rule needs a reference.
+  auto t = Trainer::Resume(dir, "selection_rule=mean\nepochs=5\n");
+  t->Run(nullptr);
+  const std::string last = Lines(dir + "/metrics.jsonl").back();
+  ASSERT_NE(last.find("\"epoch\":4,"), std::string::npos) << last;
+  EXPECT_EQ(last.find("selection_min_t"), std::string::npos) << last;
+  if (Field(last, "selection_beats_reference") == 1) {
+    EXPECT_EQ(Field(last, "best_selection_cost"), Field(last, "selection_cost")) << last;
+  }
+  fs::remove_all(dir);
+  TrainConfig noReference = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  noReference.selection = a;
+  EXPECT_NE(noReference.Apply("selection_rule=paired").find("selection_rule=paired needs selection_reference="),
+            std::string::npos);
+  EXPECT_NE(noReference.Apply("selection_rule=worst").find("config selection_rule=worst is not mean or paired"),
+            std::string::npos);
   fs::remove(a);
   fs::remove(b);
 }

@@ -17,9 +17,10 @@ namespace mrta::infer {
 namespace {
 
 WeightFile RandomWeights(ModelKind kind, ContextKind context, int embed = 16, int heads = 2, uint64_t seed = 1,
-                         DynamicKind dynamic = DynamicKind::kNone) {
+                         DynamicKind dynamic = DynamicKind::kNone, FleetCode fleet = FleetCode::kNone) {
   WeightFile w;
   w.config.dynamic = dynamic;
+  w.config.fleet = fleet;
   w.config.kind = kind;
   w.config.context = context;
   w.config.embed = embed;
@@ -156,16 +157,9 @@ TEST(Network, LogProbsAreADistributionOverFeasibleNodes) {
   }
 }
 
-// WidenDynamic keeps every decision; Interpolate is (1 - t) a + t b tensor by tensor and
-// refuses other architectures, narrowing and t outside [0, 1].
-TEST(Weights, WideningAndInterpolation) {
-  const WeightFile rivals = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 3, DynamicKind::kRivals);
-  const WeightFile wide = WidenDynamic(rivals, DynamicKind::kLast);
-  ASSERT_EQ(wide.Validate(), "");
-  EXPECT_EQ(wide.config.dynamic, DynamicKind::kLast);
-  EXPECT_EQ(wide.Get("dec.dyn_logit.weight").shape, (std::vector<int64_t>{16, 4}));
-  const Network a(rivals), b(wide);
-  const auto problem = SmallProblem(30, 3);
+// Flies `problem` taking the feasible nodes in turn and checks that `a` and `b` give every
+// node the same log-probability at every decision (1e-5).
+void ExpectSameDecisions(const Network& a, const Network& b, const std::shared_ptr<const sim::Problem>& problem) {
   sim::Mission m(problem);
   Encoding ea, eb;
   a.Encode(*problem, &ea);
@@ -182,6 +176,21 @@ TEST(Weights, WideningAndInterpolation) {
     m.Step(m.FeasibleNodes()[static_cast<size_t>(steps++) % m.FeasibleNodes().size()]);
   }
   EXPECT_GT(steps, 10);
+}
+
+// WidenDynamic keeps every decision; Interpolate is (1 - t) a + t b tensor by tensor and
+// refuses other architectures, narrowing and t outside [0, 1].
+TEST(Weights, WideningAndInterpolation) {
+  const WeightFile rivals = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 3, DynamicKind::kRivals);
+  const WeightFile wide = WidenDynamic(rivals, DynamicKind::kLast);
+  ASSERT_EQ(wide.Validate(), "");
+  EXPECT_EQ(wide.config.dynamic, DynamicKind::kLast);
+  EXPECT_EQ(wide.Get("dec.dyn_logit.weight").shape, (std::vector<int64_t>{16, 4}));
+  const Network a(rivals), b(wide);
+  const auto problem = SmallProblem(30, 3);
+  ExpectSameDecisions(a, b, problem);
+  Encoding eb;
+  std::vector<float> la, lb;
   EXPECT_THROW(WidenDynamic(wide, DynamicKind::kSlack), WeightError);
   // last -> cover: the fifth column (cover fractions) is 0, every decision the same.
   const WeightFile covered = WidenDynamic(wide, DynamicKind::kCover);
@@ -231,6 +240,41 @@ TEST(Weights, WideningAndInterpolation) {
   WeightFile timely = other;
   timely.config.actions = ActionKind::kTimely;
   EXPECT_EQ(Interpolate(rivals, timely, 0.5).config.actions, ActionKind::kTimely);
+}
+
+// Gaining the hat fleet code adds dec.fleet at zero: every decision as before, with 3 and
+// with 12 UAVs (other hats). Interpolate gains it on the side without one, so a fine-tuned
+// file with a fleet code can be mixed with its origin; a code is never lost, and a paper
+// context cannot have one.
+TEST(Weights, GainingTheFleetCodeKeepsEveryDecisionAndMixes) {
+  const WeightFile plain = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 5, DynamicKind::kLast);
+  const WeightFile hat = WidenDynamic(plain, DynamicKind::kCover, FleetCode::kHat);
+  ASSERT_EQ(hat.Validate(), "");
+  EXPECT_EQ(hat.config.fleet, FleetCode::kHat);
+  EXPECT_EQ(hat.config.dynamic, DynamicKind::kCover);
+  for (float v : hat.Get("dec.fleet.weight").data) ASSERT_EQ(v, 0.0f);
+  EXPECT_EQ(hat.Get("enc.f.weight").data, plain.Get("enc.f.weight").data);
+  const Network a(plain), b(hat);
+  for (int robots : {3, 12}) {
+    SCOPED_TRACE(std::to_string(robots) + " UAVs");
+    ExpectSameDecisions(a, b, SmallProblem(40, robots));
+  }
+  // The fine-tuned side has the code and its map learned; the mix holds t of it.
+  const WeightFile tuned = RandomWeights(ModelKind::kCam, ContextKind::kPooled, 16, 2, 6, DynamicKind::kCover, FleetCode::kHat);
+  for (const WeightFile* first : {&plain, &tuned}) {
+    const WeightFile* second = first == &plain ? &tuned : &plain;
+    const double t = first == &plain ? 0.25 : 0.75;
+    const WeightFile mid = Interpolate(*first, *second, t);
+    ASSERT_EQ(mid.Validate(), "");
+    EXPECT_EQ(mid.config.fleet, FleetCode::kHat);
+    const std::vector<float>& f = mid.Get("dec.fleet.weight").data;
+    const std::vector<float>& y = tuned.Get("dec.fleet.weight").data;
+    for (size_t i = 0; i < f.size(); ++i) ASSERT_NEAR(f[i], 0.25f * y[i], 1e-6);
+  }
+  EXPECT_THROW(WidenDynamic(hat, DynamicKind::kCover, FleetCode::kNone), WeightError);
+  EXPECT_EQ(WidenDynamic(hat, DynamicKind::kCover).config.fleet, FleetCode::kHat);  // kept
+  EXPECT_THROW(WidenDynamic(RandomWeights(ModelKind::kCam, ContextKind::kPaper), DynamicKind::kNone, FleetCode::kHat),
+               WeightError);
 }
 
 TEST(Config, ActionsRoundTripAndDefaultToRules) {

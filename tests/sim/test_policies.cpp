@@ -2,6 +2,11 @@
 // published baseline figures on the authors' 200-task set.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
 #include "../test_support.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/evaluate.h"
@@ -136,6 +141,19 @@ TEST(PublishedBaselines, SlackBeatsEdfWith10Uavs) {
   const Summary slack = EvalAuthors(path, "slack", 10);
   EXPECT_GT(slack.meanCompletionPct, edf.meanCompletionPct + 1.0);
   EXPECT_LT(slack.meanCost, edf.meanCost);
+}
+
+// The paired t statistic by hand: differences 1, 2, 3, 6 have mean 3, sample variance 14/3,
+// so t = 3 / sqrt(14/3 / 4) = 2.7775...; the sign follows a - b; constant differences.
+TEST(Metrics, PairedTByHand) {
+  const std::vector<double> a = {2, 4, 3, 10}, b = {1, 2, 0, 4};
+  EXPECT_NEAR(PairedT(a, b), 3.0 / std::sqrt(14.0 / 3.0 / 4.0), 1e-12);
+  EXPECT_NEAR(PairedT(b, a), -3.0 / std::sqrt(14.0 / 3.0 / 4.0), 1e-12);
+  EXPECT_EQ(PairedT({1, 2}, {0, 1}), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(PairedT({0, 1}, {1, 2}), -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(PairedT(a, a), 0.0);
+  EXPECT_THROW(PairedT({1}, {2}), std::invalid_argument);
+  EXPECT_THROW(PairedT(a, {1, 2}), std::invalid_argument);
 }
 
 }  // namespace

@@ -259,24 +259,35 @@ std::vector<std::pair<std::string, int64_t>> WeightFile::ParameterCounts() const
   return out;
 }
 
-WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic) {
+WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic) { return WidenDynamic(w, dynamic, w.config.fleet); }
+
+WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic, FleetCode fleet) {
   const int from = DynamicFeatureCount(w.config.dynamic), to = DynamicFeatureCount(dynamic);
   if (to < from) {
     throw WeightError(std::string("weights: cannot narrow the dynamic features from ") +
                       DynamicKindName(w.config.dynamic) + " to " + DynamicKindName(dynamic));
+  }
+  if (fleet != w.config.fleet && w.config.fleet != FleetCode::kNone) {
+    throw WeightError(std::string("weights: cannot change the fleet code from ") + FleetCodeName(w.config.fleet) +
+                      " to " + FleetCodeName(fleet));
+  }
+  if (fleet != FleetCode::kNone && w.config.context != ContextKind::kPooled) {
+    throw WeightError(std::string("weights: fleet code ") + FleetCodeName(fleet) + " needs the pooled context, not " +
+                      ContextKindName(w.config.context));
   }
   const std::string problem = w.Validate();
   if (!problem.empty()) throw WeightError("weights: " + problem);
   WeightFile out;
   out.config = w.config;
   out.config.dynamic = dynamic;
+  out.config.fleet = fleet;  // a gained code's map dec.fleet is created below, all zero
   for (const TensorSpec& s : ArchitectureTensors(out.config)) {
     const auto it = w.tensors.find(s.name);
     Tensor t;
     t.shape = s.shape;
     t.data.assign(static_cast<size_t>(t.Size()), 0.0f);
     if (it == w.tensors.end()) {
-      // A dynamic map the file does not have (it had none): all new columns, 0.
+      // A map the file does not have (no dynamic maps, or a gained fleet code): all 0.
     } else if (it->second.shape == s.shape) {
       t.data = it->second.data;
     } else {
@@ -299,8 +310,9 @@ WeightFile Interpolate(const WeightFile& a, const WeightFile& b, double t) {
   if (!(t >= 0.0 && t <= 1.0)) throw WeightError("weights: interpolation weight " + std::to_string(t) + " is not in [0, 1]");
   const DynamicKind dynamic =
       DynamicFeatureCount(a.config.dynamic) >= DynamicFeatureCount(b.config.dynamic) ? a.config.dynamic : b.config.dynamic;
-  WeightFile wa = WidenDynamic(a, dynamic);
-  const WeightFile wb = WidenDynamic(b, dynamic);
+  const FleetCode fleet = a.config.fleet != FleetCode::kNone ? a.config.fleet : b.config.fleet;
+  WeightFile wa = WidenDynamic(a, dynamic, fleet);
+  const WeightFile wb = WidenDynamic(b, dynamic, fleet);
   wa.config.actions = wb.config.actions;  // no tensors: B's (a fine-tuning may change it, as init= allows)
   if (wa.config.ToText() != wb.config.ToText()) {
     // The differing key=value lines, on one line: "model=cam vs model=am, robots=0 vs robots=20".

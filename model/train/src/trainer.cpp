@@ -89,6 +89,7 @@ std::string TrainConfig::ToText() const {
   if (!init.empty()) o << "init=" << init << "\n";
   if (!selection.empty()) o << "selection=" << selection << "\n";
   if (!selectionReference.empty()) o << "selection_reference=" << selectionReference << "\n";
+  if (selectionPaired) o << "selection_rule=paired\n";
   if (!imitate.empty()) o << "imitate=" << imitate << "\n";
   if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
   if (imitate == "self") o << "imitate_samples=" << imitateSamples << "\nimitate_temperature=" << imitateTemperature << "\n";
@@ -150,6 +151,10 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "init") init = value;
     else if (key == "selection") selection = value;
     else if (key == "selection_reference") selectionReference = value;
+    else if (key == "selection_rule") {
+      if (value != "mean" && value != "paired") return "config selection_rule=" + value + " is not mean or paired";
+      selectionPaired = value == "paired";
+    }
     else if (key == "imitate") imitate = value;
     else if (key == "imitate_fly") {
       if (value != "teacher" && value != "policy") return "config imitate_fly=" + value + " is not teacher or policy";
@@ -213,6 +218,7 @@ std::string TrainConfig::Check() const {
     if (e.path.empty()) return "selection=" + selection + ": an entry has no file";
     if (e.robots < 0) return "selection=" + selection + ": robots after ':' must be a whole number >= 1";
   }
+  if (selectionPaired && selectionReference.empty()) return "selection_rule=paired needs selection_reference=";
   if (!selectionReference.empty()) {
     if (selection.empty()) return "selection_reference=" + selectionReference + " needs selection=";
     if (!sim::MakeClassicalPolicy(selectionReference)) {
@@ -341,16 +347,9 @@ double Mean(const std::vector<double>& v) {
 
 /// One-sided paired t-test of "candidate < baseline": the p-value.
 double PairedPValue(const std::vector<double>& candidate, const std::vector<double>& baseline) {
-  const size_t n = candidate.size();
-  std::vector<double> d(n);
-  for (size_t i = 0; i < n; ++i) d[i] = candidate[i] - baseline[i];
-  const double mean = Mean(d);
-  double var = 0;
-  for (double x : d) var += (x - mean) * (x - mean);
-  var /= static_cast<double>(n - 1);
-  if (var <= 0) return mean < 0 ? 0.0 : 1.0;
-  const double t = mean / std::sqrt(var / static_cast<double>(n));
-  return boost::math::cdf(boost::math::students_t(static_cast<double>(n - 1)), t);
+  const double t = sim::PairedT(candidate, baseline);
+  if (std::isinf(t) || t == 0.0) return t < 0 ? 0.0 : 1.0;  // a constant difference (or none)
+  return boost::math::cdf(boost::math::students_t(static_cast<double>(candidate.size() - 1)), t);
 }
 
 using Field = std::pair<std::string, double>;
@@ -393,11 +392,14 @@ struct Trainer::Impl {
   bool stepLearned = false;  // accumulate: a batch of the current optimiser step has gradients
   int64_t step = 0;
   double bestValidation = std::numeric_limits<double>::infinity();
+  // The best selection key so far, lower is better: the mean selection cost, or with
+  // selection_rule=paired minus the smallest paired t statistic.
   double bestSelection = std::numeric_limits<double>::infinity();
   std::vector<std::vector<ProblemList>> selectionSets;  // per `selection` entry, batch-sized parts
-  // selection_reference: its mean cost and complete missions per entry (flown once).
+  // selection_reference: its mean cost, complete missions and costs per entry (flown once).
   std::vector<double> referenceCosts;
   std::vector<int> referenceMissions;
+  std::vector<std::vector<double>> referenceMissionCosts;
   /// Imitation teachers by spec (imitate, imitate_others), made once: a network teacher
   /// reads its file.
   std::map<std::string, std::unique_ptr<sim::Policy>> teachers;
@@ -501,14 +503,19 @@ void Trainer::Impl::LoadSelection() {
   }
   referenceCosts.clear();
   referenceMissions.clear();
+  referenceMissionCosts.clear();
   if (cfg.selectionReference.empty()) return;
   const std::unique_ptr<sim::Policy> reference = sim::MakeClassicalPolicy(cfg.selectionReference);
   for (const std::vector<ProblemList>& set : selectionSets) {
     ProblemList all;
     for (const ProblemList& part : set) all.insert(all.end(), part.begin(), part.end());
-    const sim::Summary flown = sim::Summarize(sim::EvaluatePolicy(all, *reference, 1, Threads(), false));
+    const std::vector<sim::MissionRecord> records = sim::EvaluatePolicy(all, *reference, 1, Threads(), false);
+    const sim::Summary flown = sim::Summarize(records);
     referenceCosts.push_back(flown.meanCost);
     referenceMissions.push_back(flown.fullyCompleted);
+    std::vector<double> costs;
+    for (const sim::MissionRecord& r : records) costs.push_back(r.outcome.cost);
+    referenceMissionCosts.push_back(std::move(costs));
   }
 }
 
@@ -732,20 +739,27 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   // With a selection set, its mean cost decides the best policy instead.
   // With selection_reference, only an epoch that beats the reference on every entry: a
   // lower mean cost and no fewer complete missions.
-  std::vector<double> selection;
+  // With selection_rule=paired, the ranking is the weakest win instead: the smallest
+  // paired t statistic of the reference's costs minus the epoch's over the entries.
+  std::vector<double> selection, pairedT;
   std::vector<int> missions;
-  for (const std::vector<ProblemList>& set : selectionSets) {
+  for (size_t i = 0; i < selectionSets.size(); ++i) {
     int complete = 0;
-    selection.push_back(Mean(GreedyCosts(current, set, Threads(), nullptr, &complete)));
+    const std::vector<double> costs = GreedyCosts(current, selectionSets[i], Threads(), nullptr, &complete);
+    selection.push_back(Mean(costs));
     missions.push_back(complete);
+    if (i < referenceMissionCosts.size()) pairedT.push_back(sim::PairedT(referenceMissionCosts[i], costs));
   }
   bool beatsReference = true;
   for (size_t i = 0; i < referenceCosts.size(); ++i) {
     beatsReference = beatsReference && selection[i] < referenceCosts[i] && missions[i] >= referenceMissions[i];
   }
   const double selectionCost = selection.empty() ? std::numeric_limits<double>::quiet_NaN() : Mean(selection);
-  const bool best = selection.empty() ? improved : beatsReference && selectionCost < bestSelection;
-  if (!selection.empty() && best) bestSelection = selectionCost;
+  const double minT = pairedT.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                      : *std::min_element(pairedT.begin(), pairedT.end());
+  const double selectionKey = cfg.selectionPaired ? -minT : selectionCost;
+  const bool best = selection.empty() ? improved : beatsReference && selectionKey < bestSelection;
+  if (!selection.empty() && best) bestSelection = selectionKey;
   if (best) current.weights().Write(dir + "/policy-best.bin");
   current.weights().Write(dir + "/policy-last.bin");
   std::vector<Field> fields = {
@@ -756,7 +770,12 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
       {"time_optimizer_s", tOptimizer}, {"time_baseline_test_s", tBaselineTest}};
   if (!selection.empty()) {
     fields.push_back({"selection_cost", selectionCost});
-    fields.push_back({"best_selection_cost", bestSelection});
+    if (cfg.selectionPaired) {
+      fields.push_back({"selection_min_t", minT});
+      fields.push_back({"best_selection_min_t", -bestSelection});
+    } else {
+      fields.push_back({"best_selection_cost", bestSelection});
+    }
     for (size_t i = 0; i < selection.size(); ++i) {
       fields.push_back({"selection_cost_" + std::to_string(i), selection[i]});
       fields.push_back({"selection_missions_" + std::to_string(i), static_cast<double>(missions[i])});
@@ -766,6 +785,7 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
       for (size_t i = 0; i < referenceCosts.size(); ++i) {
         fields.push_back({"reference_cost_" + std::to_string(i), referenceCosts[i]});
         fields.push_back({"reference_missions_" + std::to_string(i), static_cast<double>(referenceMissions[i])});
+        fields.push_back({"selection_t_" + std::to_string(i), pairedT[i]});
       }
     }
   }
@@ -860,14 +880,16 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
         throw std::invalid_argument("train config: init=" + config.init + " has another architecture:\n" +
                                     from.config.ToText() + "the run's model.* is:\n" + config.model.ToText());
       }
-      // The dynamic maps gain their new columns at zero (infer::WidenDynamic), so that only
-      // a paper context becoming pooled still differs from the run's architecture.
-      const infer::WeightFile wide = infer::WidenDynamic(from, config.model.dynamic);
+      // The dynamic maps gain their new columns and a gained fleet code its map at zero
+      // (infer::WidenDynamic), so that only a paper context becoming pooled still differs
+      // from the run's architecture. (A paper context has no fleet code: toPooled widens
+      // the context below, and its fleet map starts at zero here.)
+      const infer::WeightFile wide = infer::WidenDynamic(from, config.model.dynamic, toPooled ? from.config.fleet : same.fleet);
       infer::WeightFile w = m.net->ToWeights();
       for (auto& [name, tensor] : w.tensors) {
         const auto it = wide.tensors.find(name);
         if (it == wide.tensors.end() && name == "dec.fleet.weight") {
-          std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);  // gainsFleet: the query as the file's
+          std::fill(tensor.data.begin(), tensor.data.end(), 0.0f);  // paper -> pooled with a fleet code
           continue;
         }
         if (it == wide.tensors.end()) {
@@ -916,7 +938,7 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
     for (std::string line; std::getline(in, line);) {
       if (line.empty()) continue;
       const std::string key = line.substr(0, line.find('='));
-      newSelection = newSelection || key == "selection" || key == "selection_reference";
+      newSelection = newSelection || key == "selection" || key == "selection_reference" || key == "selection_rule";
       newImitate = newImitate || key == "imitate";
       newRescues = newRescues || key == "imitate_rescues";
       newRobotsMin = newRobotsMin || key == "imitate_robots_min";
@@ -924,7 +946,8 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
       newRobotsMax = newRobotsMax || key == "imitate_robots_max";
       if (key != "learning_rate" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
           key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" &&
-          key != "imitate_robots_min" && key != "imitate_robots_max" && key != "imitate_others" && key != "selection" && key != "selection_reference") {
+          key != "imitate_robots_min" && key != "imitate_robots_max" && key != "imitate_others" && key != "selection" && key != "selection_reference" &&
+          key != "selection_rule") {
         throw std::invalid_argument(
             "--set " + key +
             ": a resumed run can change only learning_rate, epochs, threads, the selection keys and the imitate_* keys");

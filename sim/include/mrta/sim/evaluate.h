@@ -47,4 +47,8 @@ Summary Summarize(const std::vector<MissionRecord>& records);
 /// Median of a copy of `values` (mean of the middle two for even sizes); 0 when empty.
 double Median(std::vector<double> values);
 
+/// Student's paired t statistic of the mean of a[i] - b[i] (equal sizes, at least 2): the
+/// mean difference over its standard error. A constant difference gives +-infinity, none 0.
+double PairedT(const std::vector<double>& a, const std::vector<double>& b);
+
 }  // namespace mrta::sim

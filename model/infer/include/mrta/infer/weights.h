@@ -58,12 +58,17 @@ struct WeightFile {
 /// last -> cover): the dec.dyn_* maps gain zero columns, so the policy decides exactly as before.
 /// Throws WeightError if `dynamic` has fewer features than `w` already has.
 WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic);
+/// The same, also gaining the fleet code `fleet` (none -> hat, pooled context only): the
+/// map dec.fleet starts at zero, so the query, and every decision, is as before. A code is
+/// never lost or changed (WeightError).
+WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic, FleetCode fleet);
 
 /// Weight-space interpolation (1 - t) a + t b, tensor by tensor: between a policy and a
 /// fine-tuned descendant of it, a point that keeps the first's behaviour where the
 /// fine-tuning drifted and some of the second's gains (Wortsman et al., "Robust
 /// fine-tuning of zero-shot models", 2022). The two must share the architecture except for
-/// the dynamic features (the one with fewer is widened first, WidenDynamic) and `actions`
+/// the dynamic features and the fleet code (the one with fewer dynamic features, or without a
+/// fleet code, is widened first, WidenDynamic) and `actions`
 /// (which has no tensors; the result takes B's). t in [0, 1].
 /// Throws WeightError naming the first difference.
 WeightFile Interpolate(const WeightFile& a, const WeightFile& b, double t);
