@@ -33,19 +33,22 @@ struct EvalOptions {
   uint64_t seed = 1;
   int threads = 0;
   std::string against;  // a policy spec: paired comparison columns
+  int winSize = 100;    // --against: missions of the bootstrap's draws
 };
 
-void PrintHeader(const std::string& data, const Dataset& d, const std::string& rules, int width, bool against) {
+void PrintHeader(const std::string& data, const Dataset& d, const std::string& rules, int width, bool against,
+                 int winSize) {
   const sim::Scenario& s0 = d.scenarios.front();
   std::printf("# %s: %zu scenarios, %d tasks, %d UAVs, range %g km, payload %d, %g km/h, rules %s\n",
               data.c_str(), d.scenarios.size(), s0.NumTasks(), s0.fleet.robots, s0.fleet.rangeKm,
               s0.fleet.capacity, s0.fleet.speedKmh, rules.c_str());
   std::printf("| %-*s | %10s | %11s | %12s | %9s | %11s | %9s | %10s |", width, "policy", "mean cost",
               "median cost", "completion %", "full", "distance km", "decisions", "ms/mission");
-  if (against) std::printf(" %9s | %8s | %11s |", "vs ref", "paired t", "better/worse");
+  const std::string win = "P(win, " + std::to_string(winSize) + ")";
+  if (against) std::printf(" %9s | %8s | %12s | %12s |", "vs ref", "paired t", "better/worse", win.c_str());
   std::printf("\n|%s|%s|%s|%s|%s|%s|%s|%s|", std::string(width + 2, '-').c_str(), "-----------:", "------------:",
               "-------------:", "----------:", "------------:", "----------:", "-----------:");
-  if (against) std::printf("%s|%s|%s|", "----------:", "---------:", "------------:");
+  if (against) std::printf("%s|%s|%s|%s|", "----------:", "---------:", "-------------:", "-------------:");
   std::printf("\n");
 }
 
@@ -64,7 +67,11 @@ void RegisterEval(CLI::App& app) {
   cmd->add_option("--against", opt->against,
                   "a reference policy (as --policy): per policy, the reference's mean cost minus its own (positive: "
                   "better), Student's paired t statistic of that difference per mission, and the missions it "
-                  "costs less / more on");
+                  "costs less / more on, and the bootstrap probability that its mean cost over --win-size missions "
+                  "drawn from this set is lower (10,000 draws, --seed)");
+  cmd->add_option("--win-size", opt->winSize, "--against: missions per bootstrap draw (a test set's size)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
   cmd->callback([opt]() {
     const sim::RuleSet rules = ParseRules(opt->rules);
     std::vector<std::unique_ptr<sim::Policy>> policies;
@@ -88,7 +95,7 @@ void RegisterEval(CLI::App& app) {
       bar.Finish();
       std::printf("# reference %s: mean cost %.5f\n", reference->Name().c_str(), Mean(referenceCosts));
     }
-    PrintHeader(opt->data, d, opt->rules, width, reference != nullptr);
+    PrintHeader(opt->data, d, opt->rules, width, reference != nullptr, opt->winSize);
     std::string traces;
     for (const auto& policy : policies) {
       ProgressBar bar(policy->Name(), static_cast<int>(d.problems.size()));
@@ -110,8 +117,9 @@ void RegisterEval(CLI::App& app) {
           worse += costs[i] > referenceCosts[i];
         }
         const std::string count = std::to_string(better) + "/" + std::to_string(worse);
-        std::printf(" %9.5f | %8.2f | %11s |", Mean(referenceCosts) - s.meanCost, sim::PairedT(referenceCosts, costs),
-                    count.c_str());
+        std::printf(" %9.5f | %8.2f | %12s | %12.4f |", Mean(referenceCosts) - s.meanCost,
+                    sim::PairedT(referenceCosts, costs), count.c_str(),
+                    sim::BootstrapWinProbability(referenceCosts, costs, opt->winSize, 10000, opt->seed));
       }
       std::printf("\n");
       std::fflush(stdout);

@@ -71,6 +71,8 @@ for row, name in zip(rows, ["edf", "slack"]):
     assert abs(float(got[9]) - m) < 1e-5, (got, m)
     assert abs(float(got[10]) - t) < 0.006, (got, t)
     assert got[11] == "%d/%d" % (better, worse), (got, better, worse)
+    assert 0 <= float(got[12]) <= 1, got
+    if worse == 0 and better > 0: assert float(got[12]) == 1, got
 print("ok")
 PY
 printf '%s\n' "$(head -1 "$work/paper.jsonl")" > "$work/single.jsonl"

@@ -571,83 +571,112 @@ TEST(Trainer, SelectionSetPicksTheBestPolicy) {
   fs::remove(b);
 }
 
-// selection_rule=paired: the epochs that beat the reference are ranked by their weakest
-// win, the smallest over the entries of the paired t statistic of the reference's cost
-// minus the epoch's per mission. The logged statistics are recomputed here from missions
-// flown by sim::EvaluatePolicy with policy-best.bin and the reference.
-TEST(Trainer, PairedSelectionRanksByTheWeakestWin) {
-  const std::string a = ::testing::TempDir() + "/mrta_paired_a.jsonl";
-  const std::string b = ::testing::TempDir() + "/mrta_paired_b.jsonl";
+// selection_rule=win: the epochs that beat the reference are ranked by their weakest
+// win, the smallest over the entries of the bootstrap probability that the epoch's mean
+// cost on 100 missions drawn from the entry is lower than the reference's. The logged
+// probabilities are recomputed here from missions flown by sim::EvaluatePolicy with
+// policy-best.bin and the reference.
+TEST(Trainer, WinSelectionRanksByTheWeakestWin) {
+  const std::string a = ::testing::TempDir() + "/mrta_win_a.jsonl";
+  const std::string b = ::testing::TempDir() + "/mrta_win_b.jsonl";
   WriteSelectionFiles(a, b, 12, 9, 97);
+  // The win probability of `policy` against `reference` on each entry, from single missions.
+  auto recompute = [&](const std::string& policy, const std::string& reference,
+                       const std::vector<std::pair<std::string, int>>& entries) {
+    const auto net = infer::MakeNetworkPolicyFromSpec("cam:" + policy);
+    const auto ref = sim::MakeClassicalPolicy(reference);
+    std::vector<double> out;
+    for (const auto& [path, robots] : entries) {
+      std::vector<std::shared_ptr<const sim::Problem>> problems;
+      for (sim::Scenario& s : io::LoadScenarios(path).scenarios) {
+        if (robots > 0) s.fleet.robots = robots;
+        problems.push_back(std::make_shared<const sim::Problem>(std::move(s), sim::RuleSet::kPaper));
+      }
+      std::vector<double> costs, referenceCosts;
+      for (const sim::MissionRecord& r : sim::EvaluatePolicy(problems, *net, 1, 1, false)) costs.push_back(r.outcome.cost);
+      for (const sim::MissionRecord& r : sim::EvaluatePolicy(problems, *ref, 1, 1, false)) {
+        referenceCosts.push_back(r.outcome.cost);
+      }
+      out.push_back(sim::BootstrapWinProbability(referenceCosts, costs, 100, 10000, 1));
+    }
+    return out;
+  };
   TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   c.epochs = 4;
   c.selection = a + ":2," + b;
   c.selectionReference = "random";
-  ASSERT_EQ(c.Apply("selection_rule=paired"), "");
+  ASSERT_EQ(c.Apply("selection_rule=win"), "");
   TrainConfig back;
   ASSERT_EQ(back.Apply(c.ToText()), "");
-  EXPECT_TRUE(back.selectionPaired);
-  EXPECT_NE(c.ToText().find("selection_rule=paired\n"), std::string::npos);
+  EXPECT_TRUE(back.selectionWin);
+  EXPECT_NE(c.ToText().find("selection_rule=win\n"), std::string::npos);
   EXPECT_EQ(Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled).ToText().find("selection_rule"), std::string::npos);
-  const std::string dir = Dir("paired");
-  Trainer(c, dir).Run(nullptr);
-  double best = -std::numeric_limits<double>::infinity();
-  int qualifying = 0;
-  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
-    if (line.find("\"type\":\"epoch\"") == std::string::npos) continue;
-    const double t0 = Field(line, "selection_t_0"), t1 = Field(line, "selection_t_1");
-    ASSERT_TRUE(std::isfinite(t0) && std::isfinite(t1)) << line;
-    EXPECT_EQ(Field(line, "selection_min_t"), std::min(t0, t1)) << line;
-    EXPECT_EQ(line.find("best_selection_cost"), std::string::npos) << line;
-    if (Field(line, "selection_beats_reference") == 1) {
-      ++qualifying;
-      best = std::max(best, std::min(t0, t1));
+  // Against random every epoch qualifies (and wins every draw); against nearest none does,
+  // with probabilities strictly between 0 and 1 on some entry.
+  const std::string dir = Dir("win");
+  for (const std::string reference : {"nearest", "random"}) {
+    TrainConfig r = c;
+    r.selectionReference = reference;
+    if (reference == "nearest") r.selection = a + ":4," + b + ":5";
+    Trainer(r, dir).Run(nullptr);
+    double best = -std::numeric_limits<double>::infinity();
+    int qualifying = 0, between = 0;
+    std::string last;
+    for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
+      if (line.find("\"type\":\"epoch\"") == std::string::npos) continue;
+      last = line;
+      const double w0 = Field(line, "selection_win_0"), w1 = Field(line, "selection_win_1");
+      ASSERT_TRUE(w0 >= 0 && w0 <= 1 && w1 >= 0 && w1 <= 1) << line;
+      between += (w0 > 0 && w0 < 1) + (w1 > 0 && w1 < 1);
+      EXPECT_EQ(Field(line, "selection_min_win"), std::min(w0, w1)) << line;
+      EXPECT_EQ(line.find("best_selection_cost"), std::string::npos) << line;
+      if (Field(line, "selection_beats_reference") == 1) {
+        ++qualifying;
+        best = std::max(best, std::min(w0, w1));
+      }
+      if (qualifying == 0) {
+        EXPECT_NE(line.find("\"best_selection_min_win\":null"), std::string::npos) << line;
+      } else {
+        EXPECT_EQ(Field(line, "best_selection_min_win"), best) << line;
+      }
     }
-    if (qualifying == 0) {
-      EXPECT_NE(line.find("\"best_selection_min_t\":null"), std::string::npos) << line;
-    } else {
-      EXPECT_EQ(Field(line, "best_selection_min_t"), best) << line;
+    std::printf("win selection against %s: %d of 4 epochs qualify, %d probabilities in (0, 1)\n", reference.c_str(),
+                qualifying, between);
+    const std::vector<std::pair<std::string, int>> entries =
+        reference == "nearest" ? std::vector<std::pair<std::string, int>>{{a, 4}, {b, 5}}
+                               : std::vector<std::pair<std::string, int>>{{a, 2}, {b, 0}};
+    // The last epoch's probabilities, recomputed from its weights.
+    const std::vector<double> lastWin = recompute(dir + "/policy-last.bin", reference, entries);
+    EXPECT_EQ(lastWin[0], Field(last, "selection_win_0")) << last;
+    EXPECT_EQ(lastWin[1], Field(last, "selection_win_1")) << last;
+    if (reference == "nearest") {
+      EXPECT_EQ(qualifying, 0);
+      EXPECT_GT(between, 0);
+      EXPECT_FALSE(fs::exists(dir + "/policy-best.bin"));
+      fs::remove_all(dir);
+      continue;
     }
+    EXPECT_EQ(qualifying, 4);
+    ASSERT_TRUE(fs::exists(dir + "/policy-best.bin"));
+    const std::vector<double> bestWin = recompute(dir + "/policy-best.bin", reference, entries);
+    EXPECT_EQ(std::min(bestWin[0], bestWin[1]), best);
   }
-  std::printf("paired selection: %d of 4 epochs beat random, best weakest t %.3f\n", qualifying, best);
-  ASSERT_GT(qualifying, 0) << "the tiny network should beat random on both entries in some epoch";
-  ASSERT_TRUE(fs::exists(dir + "/policy-best.bin"));
-  // policy-best.bin's statistics, recomputed from single missions.
-  const auto net = infer::MakeNetworkPolicyFromSpec("cam:" + dir + "/policy-best.bin");
-  const auto reference = sim::MakeClassicalPolicy("random");
-  double weakest = std::numeric_limits<double>::infinity();
-  for (const auto& [path, robots] : {std::pair{a, 2}, std::pair{b, 0}}) {
-    std::vector<std::shared_ptr<const sim::Problem>> problems;
-    for (sim::Scenario& s : io::LoadScenarios(path).scenarios) {
-      if (robots > 0) s.fleet.robots = robots;
-      problems.push_back(std::make_shared<const sim::Problem>(std::move(s), c.rules));
-    }
-    const auto ours = sim::EvaluatePolicy(problems, *net, 1, 1, false);
-    const auto theirs = sim::EvaluatePolicy(problems, *reference, 1, 1, false);
-    std::vector<double> d;
-    for (size_t i = 0; i < ours.size(); ++i) d.push_back(theirs[i].outcome.cost - ours[i].outcome.cost);
-    double mean = 0, var = 0;
-    for (double x : d) mean += x / d.size();
-    for (double x : d) var += (x - mean) * (x - mean) / (d.size() - 1);
-    weakest = std::min(weakest, mean / std::sqrt(var / d.size()));
-  }
-  EXPECT_NEAR(weakest, best, 1e-6 * std::abs(best));
 
   // Resuming with the rule changed starts its own record; the rule needs a reference.
   auto t = Trainer::Resume(dir, "selection_rule=mean\nepochs=5\n");
   t->Run(nullptr);
   const std::string last = Lines(dir + "/metrics.jsonl").back();
   ASSERT_NE(last.find("\"epoch\":4,"), std::string::npos) << last;
-  EXPECT_EQ(last.find("selection_min_t"), std::string::npos) << last;
+  EXPECT_EQ(last.find("selection_min_win"), std::string::npos) << last;
   if (Field(last, "selection_beats_reference") == 1) {
     EXPECT_EQ(Field(last, "best_selection_cost"), Field(last, "selection_cost")) << last;
   }
   fs::remove_all(dir);
   TrainConfig noReference = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
   noReference.selection = a;
-  EXPECT_NE(noReference.Apply("selection_rule=paired").find("selection_rule=paired needs selection_reference="),
+  EXPECT_NE(noReference.Apply("selection_rule=win").find("selection_rule=win needs selection_reference="),
             std::string::npos);
-  EXPECT_NE(noReference.Apply("selection_rule=worst").find("config selection_rule=worst is not mean or paired"),
+  EXPECT_NE(noReference.Apply("selection_rule=worst").find("config selection_rule=worst is not mean or win"),
             std::string::npos);
   fs::remove(a);
   fs::remove(b);

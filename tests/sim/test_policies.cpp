@@ -156,5 +156,21 @@ TEST(Metrics, PairedTByHand) {
   EXPECT_THROW(PairedT(a, {1, 2}), std::invalid_argument);
 }
 
+// The bootstrap win probability in closed form: with 99 missions a little better than the
+// reference and one far worse, a draw of n missions wins unless it holds the bad one, so
+// P = 0.99^n (0.99 for n = 1, 0.366 for n = 100); certain wins and losses; the seed.
+TEST(Metrics, BootstrapWinProbabilityInClosedForm) {
+  std::vector<double> reference(100, 0.0), costs(100, -0.01);
+  costs[37] = 2.0;
+  EXPECT_NEAR(BootstrapWinProbability(reference, costs, 1, 20000, 1), 0.99, 0.003);
+  EXPECT_NEAR(BootstrapWinProbability(reference, costs, 100, 20000, 1), std::pow(0.99, 100), 0.01);
+  EXPECT_EQ(BootstrapWinProbability(reference, costs, 100, 500, 7), BootstrapWinProbability(reference, costs, 100, 500, 7));
+  EXPECT_EQ(BootstrapWinProbability(reference, std::vector<double>(100, -1.0), 50, 100, 1), 1.0);
+  EXPECT_EQ(BootstrapWinProbability(reference, std::vector<double>(100, 1.0), 50, 100, 1), 0.0);
+  EXPECT_EQ(BootstrapWinProbability(reference, reference, 50, 100, 1), 0.0);  // a tie is not a win
+  EXPECT_THROW(BootstrapWinProbability(reference, {1.0}, 10, 10, 1), std::invalid_argument);
+  EXPECT_THROW(BootstrapWinProbability(reference, costs, 0, 10, 1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace mrta::sim

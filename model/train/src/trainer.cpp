@@ -89,7 +89,7 @@ std::string TrainConfig::ToText() const {
   if (!init.empty()) o << "init=" << init << "\n";
   if (!selection.empty()) o << "selection=" << selection << "\n";
   if (!selectionReference.empty()) o << "selection_reference=" << selectionReference << "\n";
-  if (selectionPaired) o << "selection_rule=paired\n";
+  if (selectionWin) o << "selection_rule=win\n";
   if (!imitate.empty()) o << "imitate=" << imitate << "\n";
   if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
   if (imitate == "self") o << "imitate_samples=" << imitateSamples << "\nimitate_temperature=" << imitateTemperature << "\n";
@@ -152,8 +152,8 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "selection") selection = value;
     else if (key == "selection_reference") selectionReference = value;
     else if (key == "selection_rule") {
-      if (value != "mean" && value != "paired") return "config selection_rule=" + value + " is not mean or paired";
-      selectionPaired = value == "paired";
+      if (value != "mean" && value != "win") return "config selection_rule=" + value + " is not mean or win";
+      selectionWin = value == "win";
     }
     else if (key == "imitate") imitate = value;
     else if (key == "imitate_fly") {
@@ -218,7 +218,7 @@ std::string TrainConfig::Check() const {
     if (e.path.empty()) return "selection=" + selection + ": an entry has no file";
     if (e.robots < 0) return "selection=" + selection + ": robots after ':' must be a whole number >= 1";
   }
-  if (selectionPaired && selectionReference.empty()) return "selection_rule=paired needs selection_reference=";
+  if (selectionWin && selectionReference.empty()) return "selection_rule=win needs selection_reference=";
   if (!selectionReference.empty()) {
     if (selection.empty()) return "selection_reference=" + selectionReference + " needs selection=";
     if (!sim::MakeClassicalPolicy(selectionReference)) {
@@ -345,10 +345,15 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : s / v.size();
 }
 
+// selection_rule=win: a test set's missions per bootstrap draw (the authors' sets hold 100
+// scenarios) and the draws.
+constexpr int kSelectionWinSize = 100;
+constexpr int kSelectionResamples = 10000;
+
 /// One-sided paired t-test of "candidate < baseline": the p-value.
 double PairedPValue(const std::vector<double>& candidate, const std::vector<double>& baseline) {
   const double t = sim::PairedT(candidate, baseline);
-  if (std::isinf(t) || t == 0.0) return t < 0 ? 0.0 : 1.0;  // a constant difference (or none)
+  if (std::isinf(t) || candidate == baseline) return t < 0 ? 0.0 : 1.0;  // a constant difference (or none)
   return boost::math::cdf(boost::math::students_t(static_cast<double>(candidate.size() - 1)), t);
 }
 
@@ -393,7 +398,7 @@ struct Trainer::Impl {
   int64_t step = 0;
   double bestValidation = std::numeric_limits<double>::infinity();
   // The best selection key so far, lower is better: the mean selection cost, or with
-  // selection_rule=paired minus the smallest paired t statistic.
+  // selection_rule=win minus the smallest win probability.
   double bestSelection = std::numeric_limits<double>::infinity();
   std::vector<std::vector<ProblemList>> selectionSets;  // per `selection` entry, batch-sized parts
   // selection_reference: its mean cost, complete missions and costs per entry (flown once).
@@ -739,25 +744,29 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   // With a selection set, its mean cost decides the best policy instead.
   // With selection_reference, only an epoch that beats the reference on every entry: a
   // lower mean cost and no fewer complete missions.
-  // With selection_rule=paired, the ranking is the weakest win instead: the smallest
-  // paired t statistic of the reference's costs minus the epoch's over the entries.
-  std::vector<double> selection, pairedT;
+  // With selection_rule=win, the ranking is the weakest win instead: the smallest over the
+  // entries of the bootstrap probability of a lower mean cost than the reference's on
+  // kSelectionWinSize missions (the same draws every epoch: a fixed seed).
+  std::vector<double> selection, winProbability;
   std::vector<int> missions;
   for (size_t i = 0; i < selectionSets.size(); ++i) {
     int complete = 0;
     const std::vector<double> costs = GreedyCosts(current, selectionSets[i], Threads(), nullptr, &complete);
     selection.push_back(Mean(costs));
     missions.push_back(complete);
-    if (i < referenceMissionCosts.size()) pairedT.push_back(sim::PairedT(referenceMissionCosts[i], costs));
+    if (i < referenceMissionCosts.size()) {
+      winProbability.push_back(
+          sim::BootstrapWinProbability(referenceMissionCosts[i], costs, kSelectionWinSize, kSelectionResamples, 1));
+    }
   }
   bool beatsReference = true;
   for (size_t i = 0; i < referenceCosts.size(); ++i) {
     beatsReference = beatsReference && selection[i] < referenceCosts[i] && missions[i] >= referenceMissions[i];
   }
   const double selectionCost = selection.empty() ? std::numeric_limits<double>::quiet_NaN() : Mean(selection);
-  const double minT = pairedT.empty() ? std::numeric_limits<double>::quiet_NaN()
-                                      : *std::min_element(pairedT.begin(), pairedT.end());
-  const double selectionKey = cfg.selectionPaired ? -minT : selectionCost;
+  const double minWin = winProbability.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                               : *std::min_element(winProbability.begin(), winProbability.end());
+  const double selectionKey = cfg.selectionWin ? -minWin : selectionCost;
   const bool best = selection.empty() ? improved : beatsReference && selectionKey < bestSelection;
   if (!selection.empty() && best) bestSelection = selectionKey;
   if (best) current.weights().Write(dir + "/policy-best.bin");
@@ -770,9 +779,9 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
       {"time_optimizer_s", tOptimizer}, {"time_baseline_test_s", tBaselineTest}};
   if (!selection.empty()) {
     fields.push_back({"selection_cost", selectionCost});
-    if (cfg.selectionPaired) {
-      fields.push_back({"selection_min_t", minT});
-      fields.push_back({"best_selection_min_t", -bestSelection});
+    if (cfg.selectionWin) {
+      fields.push_back({"selection_min_win", minWin});
+      fields.push_back({"best_selection_min_win", -bestSelection});
     } else {
       fields.push_back({"best_selection_cost", bestSelection});
     }
@@ -785,7 +794,7 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
       for (size_t i = 0; i < referenceCosts.size(); ++i) {
         fields.push_back({"reference_cost_" + std::to_string(i), referenceCosts[i]});
         fields.push_back({"reference_missions_" + std::to_string(i), static_cast<double>(referenceMissions[i])});
-        fields.push_back({"selection_t_" + std::to_string(i), pairedT[i]});
+        fields.push_back({"selection_win_" + std::to_string(i), winProbability[i]});
       }
     }
   }

@@ -96,10 +96,11 @@ struct TrainConfig {
   std::string selectionReference;
   /// How the epochs that beat `selection_reference` are ranked: by the mean of their
   /// selection costs ("mean": a set of larger costs, such as 5 UAVs' missed tasks, weighs
-  /// most), or by their weakest win ("paired": on every entry, Student's paired t
-  /// statistic of the reference's minus the epoch's cost per mission, and the epoch with
-  /// the largest minimum over the entries). "paired" needs selection_reference.
-  bool selectionPaired = false;
+  /// most), or by their weakest win ("win": on every entry, the bootstrap probability that
+  /// the epoch's mean cost on 100 missions drawn from it is lower than the reference's,
+  /// sim::BootstrapWinProbability, and the epoch with the largest minimum over the
+  /// entries). "win" needs selection_reference.
+  bool selectionWin = false;
   int imitateSamples = 16;          ///< imitate=self: sampled missions per instance (K); deviate: deviations tried
   double imitateTemperature = 1.0;  ///< imitate=self: their softmax temperature
   /// imitate=self: label only the instances where the best mission completes more tasks
