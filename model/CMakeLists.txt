@@ -38,7 +38,7 @@ if(MRTA_WITH_TORCH)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)
-  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE mrta::io ${TORCH_LIBRARIES} Boost::headers)
+  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE mrta::io ${TORCH_LIBRARIES} Boost::headers ${CMAKE_DL_LIBS})
   # LibTorch's headers warn a lot under -Wextra; they are not ours.
   target_compile_options(mrta_train PRIVATE -Wno-unused-parameter)
   # The batched products (bmm.cpp): at::parallel_for is inlined from LibTorch's headers

@@ -1,6 +1,8 @@
 // The trainer on tiny runs: metrics, checkpoints, exact resumption, interruption, config errors.
 #include <gtest/gtest.h>
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -63,6 +65,19 @@ std::vector<std::string> Lines(const std::string& path) {
 double Field(const std::string& line, const std::string& key) {
   const size_t at = line.find("\"" + key + "\":");
   return at == std::string::npos ? std::nan("") : std::strtod(line.c_str() + at + key.size() + 3, nullptr);
+}
+
+// A trainer runs OpenBLAS's calls on the calling thread (its idle workers busy-wait and
+// slowed the epoch by about 10 %): checked where OpenBLAS is the BLAS loaded.
+TEST(Trainer, UsesOneBlasThread) {
+  using GetThreads = int (*)();
+  const auto get = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  if (get == nullptr) GTEST_SKIP() << "the BLAS loaded is not OpenBLAS";
+  if (std::getenv("OPENBLAS_NUM_THREADS") != nullptr) GTEST_SKIP() << "OPENBLAS_NUM_THREADS is set";
+  const std::string dir = Dir("blas");
+  Trainer t(Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled), dir);
+  EXPECT_EQ(get(), 1);
+  fs::remove_all(dir);
 }
 
 TEST(Trainer, RunsWritesMetricsAndPolicies) {

@@ -1,6 +1,7 @@
 // REINFORCE with a greedy-rollout baseline on CPU (see trainer.h for the loop).
 #include "mrta/train/trainer.h"
 
+#include <dlfcn.h>
 #include <malloc.h>
 #include <sys/resource.h>
 
@@ -350,6 +351,21 @@ double Mean(const std::vector<double>& v) {
 constexpr int kSelectionWinSize = 100;
 constexpr int kSelectionResamples = 10000;
 
+}  // namespace
+
+void SingleThreadedBlas() {
+  // OpenBLAS (Debian's LibTorch calls it through libblas.so.3) keeps worker threads of its
+  // own that busy-wait after every call (sched_yield in a loop); beside torch's OpenMP
+  // threads and the rollouts' workers they took the two cores from the work: one BLAS
+  // thread made `mrta bench train` about 10 % faster (forward/backward about 15 %).
+  // Looked up at run time, so that another BLAS needs nothing; OPENBLAS_NUM_THREADS wins.
+  if (std::getenv("OPENBLAS_NUM_THREADS") != nullptr) return;
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
+}
+
+namespace {
+
 /// One-sided paired t-test of "candidate < baseline": the p-value.
 double PairedPValue(const std::vector<double>& candidate, const std::vector<double>& baseline) {
   const double t = sim::PairedT(candidate, baseline);
@@ -450,6 +466,7 @@ void Trainer::Impl::Setup() {
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   torch::set_num_threads(Threads());
+  SingleThreadedBlas();
   net = PolicyNet(cfg.model);
   if (cfg.dynamicLrScale == 1.0) {
     optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(cfg.learningRate));
