@@ -18,12 +18,6 @@ namespace mrta::cli {
 
 namespace {
 
-double Mean(const std::vector<double>& v) {
-  double sum = 0;
-  for (double x : v) sum += x;
-  return sum / static_cast<double>(v.size());
-}
-
 struct EvalOptions {
   std::vector<std::string> policies;
   std::string data;
@@ -86,14 +80,15 @@ void RegisterEval(CLI::App& app) {
     int width = 10;
     for (const auto& policy : policies) width = std::max(width, static_cast<int>(policy->Name().size()));
     std::vector<double> referenceCosts;
+    double referenceMean = 0;
     if (reference) {
       ProgressBar bar(reference->Name() + " (reference)", static_cast<int>(d.problems.size()));
-      for (const sim::MissionRecord& r : sim::EvaluatePolicy(d.problems, *reference, opt->seed, opt->threads, false,
-                                                              [&](int done, int) { bar.Update(done); })) {
-        referenceCosts.push_back(r.outcome.cost);
-      }
+      const std::vector<sim::MissionRecord> records = sim::EvaluatePolicy(
+          d.problems, *reference, opt->seed, opt->threads, false, [&](int done, int) { bar.Update(done); });
       bar.Finish();
-      std::printf("# reference %s: mean cost %.5f\n", reference->Name().c_str(), Mean(referenceCosts));
+      for (const sim::MissionRecord& r : records) referenceCosts.push_back(r.outcome.cost);
+      referenceMean = sim::Summarize(records).meanCost;
+      std::printf("# reference %s: mean cost %.5f\n", reference->Name().c_str(), referenceMean);
     }
     PrintHeader(opt->data, d, opt->rules, width, reference != nullptr, opt->winSize);
     std::string traces;
@@ -117,7 +112,7 @@ void RegisterEval(CLI::App& app) {
           worse += costs[i] > referenceCosts[i];
         }
         const std::string count = std::to_string(better) + "/" + std::to_string(worse);
-        std::printf(" %9.5f | %8.2f | %12s | %12.4f |", Mean(referenceCosts) - s.meanCost,
+        std::printf(" %9.5f | %8.2f | %12s | %12.4f |", referenceMean - s.meanCost,
                     sim::PairedT(referenceCosts, costs), count.c_str(),
                     sim::BootstrapWinProbability(referenceCosts, costs, opt->winSize, 10000, opt->seed));
       }
