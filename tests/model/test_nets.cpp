@@ -1,6 +1,6 @@
-// LibTorch building blocks of the networks: the batched products and the fused attention
-// against torch::matmul and softmax (values and gradients, for every layout the networks
-// pass them), and Kool's initialisation.
+// LibTorch building blocks of the networks: the batched products, the fused attentions
+// (encoder and glimpse) and the row-parallel linear layer against torch::matmul, softmax and linear (values and
+// gradients, for every layout the networks pass them), and Kool's initialisation.
 #include <gtest/gtest.h>
 
 #include <torch/torch.h>
@@ -90,23 +90,94 @@ TEST(BatchedMatmul, OtherShapesFallBackToTorchMatmul) {
   EXPECT_THROW(BatchedMatmul(torch::randn({2, 3, 4}), torch::randn({2, 5, 4})), c10::Error);
 }
 
-TEST(Attention, FusedEqualsSoftmaxOfProductsInValueAndGradient) {
+TEST(MultiHeadAttention, FusedEqualsSoftmaxOfProductsInValueAndGradient) {
   torch::manual_seed(9);
-  const int64_t b = 3, n = 13, heads = 4, dk = 5;
-  // As the AM encoder passes them: heads split from [B, n, H dk] projections.
-  const torch::Tensor q0 = torch::randn({b, n, heads * dk}).mul_(2).requires_grad_(true);
-  const torch::Tensor k0 = torch::randn({b, n, heads * dk}).requires_grad_(true);
-  const torch::Tensor v0 = torch::randn({b, n, heads * dk}).requires_grad_(true);
+  const int64_t b = 3, n = 13, heads = 4, dk = 5, d = heads * dk;
+  // As the AM encoder passes them: Q, K and V side by side in one projection.
+  const torch::Tensor qkv = torch::randn({b, n, 3 * d}).mul_(2).requires_grad_(true);
   auto split = [&](const torch::Tensor& x) { return x.view({b, n, heads, dk}).transpose(1, 2); };
-  const torch::Tensor q = split(q0), k = split(k0), v = split(v0);
-  const torch::Tensor want = torch::matmul(torch::softmax(torch::matmul(q, k.transpose(-2, -1)), -1), v);
-  const torch::Tensor got = train::Attention(q, k, v);
+  const std::vector<torch::Tensor> c = qkv.chunk(3, -1);
+  const torch::Tensor want = torch::matmul(torch::softmax(torch::matmul(split(c[0]), split(c[1]).transpose(-2, -1)), -1),
+                                           split(c[2])).transpose(1, 2).reshape({b, n, d});
+  const torch::Tensor got = train::MultiHeadAttention(qkv, heads);
   ASSERT_EQ(got.sizes(), want.sizes());
   EXPECT_LT(RelativeError(got, want), 1e-5);
   const torch::Tensor weights = torch::randn(want.sizes());
-  const auto wantGrad = torch::autograd::grad({(want * weights).sum()}, {q0, k0, v0});
-  const auto gotGrad = torch::autograd::grad({(got * weights).sum()}, {q0, k0, v0});
-  for (int i = 0; i < 3; ++i) EXPECT_LT(RelativeError(gotGrad[i], wantGrad[i]), 1e-5) << "input " << i;
+  const torch::Tensor wantGrad = torch::autograd::grad({(want * weights).sum()}, {qkv})[0];
+  const torch::Tensor gotGrad = torch::autograd::grad({(got * weights).sum()}, {qkv})[0];
+  EXPECT_LT(RelativeError(gotGrad, wantGrad), 1e-5);
+  // Other dtypes take the unfused path.
+  const torch::Tensor qkvD = qkv.detach().to(torch::kFloat64);
+  EXPECT_LT(RelativeError(train::MultiHeadAttention(qkvD, heads).to(torch::kFloat32), want), 1e-5);
+  EXPECT_THROW(train::MultiHeadAttention(torch::randn({b, n, 3 * d + 1}), heads), c10::Error);
+}
+
+TEST(Glimpse, FusedEqualsMaskedSoftmaxOfProductsInValueAndGradient) {
+  torch::manual_seed(11);
+  const int64_t b = 3, t = 7, n = 10, heads = 4, dk = 3, d = heads * dk;
+  // As the decoder passes them: keys and values as chunks of one [B, N, 3D] projection.
+  const torch::Tensor q = torch::randn({b, t, d}).mul_(2).requires_grad_(true);
+  const torch::Tensor kvl = torch::randn({b, n, 3 * d}).requires_grad_(true);
+  const std::vector<torch::Tensor> c = kvl.chunk(3, -1);
+  torch::Tensor feasible = torch::rand({b, t, n}) < 0.4;
+  feasible.index_put_({torch::indexing::Slice(), torch::indexing::Slice(), 0}, true);  // the depot, always
+  const torch::Tensor mask =
+      torch::zeros({b, t, n}).masked_fill_(feasible.logical_not(), -std::numeric_limits<float>::infinity());
+  const torch::Tensor qh = q.view({b, t, heads, dk}).transpose(1, 2);
+  const torch::Tensor kh = c[0].reshape({b, n, heads, dk}).permute({0, 2, 3, 1});
+  const torch::Tensor vh = c[1].reshape({b, n, heads, dk}).transpose(1, 2);
+  const torch::Tensor att = torch::softmax(torch::matmul(qh, kh) + mask.unsqueeze(1), -1);
+  const torch::Tensor want = torch::matmul(att, vh).transpose(1, 2).reshape({b, t, d});
+  const torch::Tensor got = train::Glimpse(q, c[0], c[1], mask, heads);
+  ASSERT_EQ(got.sizes(), want.sizes());
+  EXPECT_LT(RelativeError(got, want), 1e-5);
+  const torch::Tensor weights = torch::randn(want.sizes());
+  const auto wantGrad = torch::autograd::grad({(want * weights).sum()}, {q, kvl});
+  const auto gotGrad = torch::autograd::grad({(got * weights).sum()}, {q, kvl});
+  for (int i = 0; i < 2; ++i) EXPECT_LT(RelativeError(gotGrad[i], wantGrad[i]), 1e-5) << "input " << i;
+  // An infeasible node is not attended to at all: its value does not change the glimpse.
+  torch::Tensor only = torch::zeros({b, t, n}).fill_(-std::numeric_limits<float>::infinity());
+  only.index_put_({torch::indexing::Slice(), torch::indexing::Slice(), 0}, 0.0f);
+  const torch::Tensor values = c[1].detach().clone();
+  const torch::Tensor depotOnly = train::Glimpse(q.detach(), c[0].detach(), values, only, heads);
+  EXPECT_TRUE(torch::equal(depotOnly, values.index({torch::indexing::Slice(), torch::indexing::Slice(0, 1)}).expand({b, t, d})));
+  EXPECT_THROW(train::Glimpse(q, c[0], c[1], mask.index({torch::indexing::Slice(), torch::indexing::Slice(0, 2)}), heads),
+               c10::Error);
+}
+
+TEST(Linear, RowBlocksEqualTorchLinearAndReluInValueAndGradient) {
+  torch::manual_seed(10);
+  const int threads = torch::get_num_threads();
+  torch::set_num_threads(2);
+  // Above and below the parallel threshold, with and without a bias, 2-d and 3-d inputs.
+  for (const std::vector<int64_t>& shape : {std::vector<int64_t>{7, 201, 24}, {train::kParallelLinearRows + 3, 24}, {5, 24}}) {
+    for (auto [withBias, relu] : {std::pair{true, false}, {false, false}, {true, true}, {false, true}}) {
+      SCOPED_TRACE(std::to_string(shape.size()) + "-d, " + std::to_string(shape[0]) + " rows, bias " +
+                   std::to_string(withBias) + ", relu " + std::to_string(relu));
+      const torch::Tensor x = torch::randn(shape).requires_grad_(true);
+      const torch::Tensor w = torch::randn({40, 24}).requires_grad_(true);
+      const torch::Tensor bias = withBias ? torch::randn({40}).requires_grad_(true) : torch::Tensor();
+      auto linear = [&] { return relu ? train::LinearRelu(x, w, bias) : train::Linear(x, w, bias); };
+      const torch::Tensor torchLinear = torch::nn::functional::linear(x, w, bias);
+      const torch::Tensor want = relu ? torch::relu(torchLinear) : torchLinear;
+      const torch::Tensor got = linear();
+      ASSERT_EQ(got.sizes(), want.sizes());
+      EXPECT_LT(RelativeError(got, want), 1e-5);
+      const torch::Tensor weights = torch::randn(want.sizes());
+      std::vector<torch::Tensor> inputs = {x, w};
+      if (withBias) inputs.push_back(bias);
+      const auto wantGrad = torch::autograd::grad({(want * weights).sum()}, inputs);
+      const auto gotGrad = torch::autograd::grad({(got * weights).sum()}, inputs);
+      for (size_t i = 0; i < inputs.size(); ++i) {
+        ASSERT_EQ(gotGrad[i].sizes(), inputs[i].sizes()) << "input " << i;
+        EXPECT_LT(RelativeError(gotGrad[i], wantGrad[i]), 1e-5) << "input " << i;
+      }
+      // The same bits on every run (fixed row blocks for a thread count).
+      const auto again = torch::autograd::grad({(linear() * weights).sum()}, inputs);
+      for (size_t i = 0; i < inputs.size(); ++i) EXPECT_TRUE(torch::equal(gotGrad[i], again[i])) << "input " << i;
+    }
+  }
+  torch::set_num_threads(threads);
 }
 
 TEST(KoolInit, UniformWeightsButBatchNormAtPyTorchDefaults) {

@@ -6,6 +6,7 @@
 #include <ATen/Parallel.h>
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -121,73 +122,304 @@ struct BatchedMatmulFunction : torch::autograd::Function<BatchedMatmulFunction> 
   }
 };
 
-/// softmax(q k^T) v per (instance, head), q, k, v [B, H, n, dk]; q carries the 1/sqrt(dk).
-/// Each head's n x n scores stay in the cache: the forward writes only the probabilities
-/// (kept for the backward), the backward reads them once. Unfused, the scores, the
-/// probabilities and their gradients each make a pass through memory (about 130 MB a
-/// layer for an AM batch).
-struct AttentionFunction : torch::autograd::Function<AttentionFunction> {
-  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& q, const torch::Tensor& k,
-                               const torch::Tensor& v) {
-    const torch::Tensor qc = q.contiguous(), kc = k.contiguous(), vc = v.contiguous();
-    const int64_t heads = qc.size(0) * qc.size(1), n = qc.size(2), dk = qc.size(3), dv = vc.size(3);
-    torch::Tensor p = torch::empty({qc.size(0), qc.size(1), n, n}, qc.options());
-    torch::Tensor out = torch::empty({qc.size(0), qc.size(1), n, dv}, qc.options());
-    const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>();
+using StridedMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
+using StridedOut = Eigen::Map<RowMat, 0, Eigen::OuterStride<>>;
+
+/// One head's attention: p = softmax(q k^T + mask) by rows, out = p v. `mask` (m x n,
+/// 0 or -inf; may be null) gives exact zeros: Eigen's exp(-inf) is about 3e-39, not 0.
+/// Each head's scores stay in the cache: only the probabilities (kept for the backward)
+/// go to memory, and the backward reads them once. Unfused, the scores, the
+/// probabilities and their gradients each make a pass through memory.
+void HeadForward(const RowMat& q, const RowMat& k, const RowMat& v, const float* mask, float* p, RowMat* out) {
+  const int64_t m = q.rows(), n = k.rows();
+  Eigen::Map<RowMat> mp(p, m, n);
+  mp.noalias() = q * k.transpose();
+  for (int64_t r = 0; r < m; ++r) {
+    float* row = p + r * n;
+    auto a = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>(row, n);
+    if (mask) {
+      const float* mr = mask + r * n;
+      a += Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>(mr, n);
+      a = (a - a.maxCoeff()).exp();
+      for (int64_t j = 0; j < n; ++j) row[j] = mr[j] < 0 ? 0.0f : row[j];
+    } else {
+      a = (a - a.maxCoeff()).exp();
+    }
+    a /= a.sum();
+  }
+  out->noalias() = mp * v;
+}
+
+/// The gradients of HeadForward's inputs from its output's `g` (`gs`: scratch, m x n).
+void HeadBackward(const RowMat& q, const RowMat& k, const RowMat& v, const float* p, const RowMat& g, RowMat* gs,
+                  RowMat* gq, RowMat* gk, RowMat* gv) {
+  const Eigen::Map<const RowMat> mp(p, q.rows(), k.rows());
+  gv->noalias() = mp.transpose() * g;
+  gs->noalias() = g * v.transpose();  // d/dp
+  for (int64_t r = 0; r < q.rows(); ++r) {
+    const float dot = gs->row(r).dot(mp.row(r));
+    gs->row(r).array() = mp.row(r).array() * (gs->row(r).array() - dot);
+  }
+  gq->noalias() = *gs * k;
+  gk->noalias() = gs->transpose() * q;
+}
+
+/// Rows [rows] x cols at `data` with `stride` between rows, copied densely (Eigen's
+/// products are about three times slower on rows with gaps; a head is a few KB).
+void Gather(const float* data, int64_t rows, int64_t cols, int64_t stride, RowMat* to) {
+  *to = StridedMap(data, rows, cols, Eigen::OuterStride<>(stride));
+}
+void Scatter(const RowMat& from, float* data, int64_t stride) {
+  StridedOut(data, from.rows(), from.cols(), Eigen::OuterStride<>(stride)) = from;
+}
+
+/// MultiHeadAttention: qkv [B, n, 3D] -> [B, n, D], head h on columns h dk.. of each third.
+struct MultiHeadAttentionFunction : torch::autograd::Function<MultiHeadAttentionFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& qkv, int64_t heads) {
+    const torch::Tensor x = qkv.contiguous();
+    const int64_t b = x.size(0), n = x.size(1), d = x.size(2) / 3, dk = d / heads;
+    torch::Tensor p = torch::empty({b, heads, n, n}, x.options());
+    torch::Tensor out = torch::empty({b, n, d}, x.options());
+    const float* px = x.data_ptr<float>();
     float *pp = p.data_ptr<float>(), *po = out.data_ptr<float>();
-    at::parallel_for(0, heads, 1, [&](int64_t begin, int64_t end) {
+    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
+      RowMat q, k, v, o;
       for (int64_t i = begin; i < end; ++i) {
-        const Eigen::Map<const RowMat> mq(pq + i * n * dk, n, dk), mk(pk + i * n * dk, n, dk), mv(pv + i * n * dv, n, dv);
-        Eigen::Map<RowMat> mp(pp + i * n * n, n, n);
-        mp.noalias() = mq * mk.transpose();
-        for (int64_t r = 0; r < n; ++r) {
-          auto row = mp.row(r).array();
-          row = (row - row.maxCoeff()).exp();
-          row /= row.sum();
-        }
-        Eigen::Map<RowMat>(po + i * n * dv, n, dv).noalias() = mp * mv;
+        const float* base = px + (i / heads) * n * 3 * d + (i % heads) * dk;
+        Gather(base, n, dk, 3 * d, &q);
+        Gather(base + d, n, dk, 3 * d, &k);
+        Gather(base + 2 * d, n, dk, 3 * d, &v);
+        HeadForward(q, k, v, nullptr, pp + i * n * n, &o);
+        Scatter(o, po + (i / heads) * n * d + (i % heads) * dk, d);
+      }
+    });
+    ctx->save_for_backward({x, p});
+    ctx->saved_data["heads"] = heads;
+    return out;
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &x = saved[0], &p = saved[1];
+    const int64_t heads = ctx->saved_data["heads"].toInt();
+    const int64_t b = x.size(0), n = x.size(1), d = x.size(2) / 3, dk = d / heads;
+    const torch::Tensor g = grads[0].contiguous();
+    torch::Tensor gx = torch::empty_like(x);
+    const float *px = x.data_ptr<float>(), *pp = p.data_ptr<float>(), *pg = g.data_ptr<float>();
+    float* pgx = gx.data_ptr<float>();
+    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
+      RowMat q, k, v, gh, gs(n, n), gq, gk, gv;
+      for (int64_t i = begin; i < end; ++i) {
+        const int64_t offset = (i / heads) * n * 3 * d + (i % heads) * dk;
+        Gather(px + offset, n, dk, 3 * d, &q);
+        Gather(px + offset + d, n, dk, 3 * d, &k);
+        Gather(px + offset + 2 * d, n, dk, 3 * d, &v);
+        Gather(pg + (i / heads) * n * d + (i % heads) * dk, n, dk, d, &gh);
+        HeadBackward(q, k, v, pp + i * n * n, gh, &gs, &gq, &gk, &gv);
+        Scatter(gq, pgx + offset, 3 * d);
+        Scatter(gk, pgx + offset + d, 3 * d);
+        Scatter(gv, pgx + offset + 2 * d, 3 * d);
+      }
+    });
+    return {gx, torch::Tensor()};
+  }
+};
+
+/// Glimpse: q [B, T, D], keys and values [B, N, D] (rows with any stride), mask [B, T, N]
+/// -> [B, T, D].
+struct GlimpseFunction : torch::autograd::Function<GlimpseFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& query, const torch::Tensor& keys,
+                               const torch::Tensor& values, const torch::Tensor& mask, int64_t heads) {
+    const torch::Tensor qc = query.contiguous(), mc = mask.contiguous();
+    const torch::Tensor kc = keys.stride(2) == 1 ? keys : keys.contiguous();
+    const torch::Tensor vc = values.stride(2) == 1 ? values : values.contiguous();
+    const int64_t b = qc.size(0), t = qc.size(1), d = qc.size(2), n = kc.size(1), dk = d / heads;
+    torch::Tensor p = torch::empty({b, heads, t, n}, qc.options());
+    torch::Tensor out = torch::empty({b, t, d}, qc.options());
+    const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>(), *pm = mc.data_ptr<float>();
+    float *pp = p.data_ptr<float>(), *po = out.data_ptr<float>();
+    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
+      RowMat q, k, v, o;
+      for (int64_t i = begin; i < end; ++i) {
+        const int64_t m = i / heads, h = i % heads;
+        Gather(pq + m * t * d + h * dk, t, dk, d, &q);
+        Gather(pk + m * kc.stride(0) + h * dk, n, dk, kc.stride(1), &k);
+        Gather(pv + m * vc.stride(0) + h * dk, n, dk, vc.stride(1), &v);
+        HeadForward(q, k, v, pm + m * t * n, pp + i * t * n, &o);
+        Scatter(o, po + m * t * d + h * dk, d);
       }
     });
     ctx->save_for_backward({qc, kc, vc, p});
+    ctx->saved_data["heads"] = heads;
     return out;
   }
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
                                                torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &qc = saved[0], &kc = saved[1], &vc = saved[2], &p = saved[3];
+    const int64_t heads = ctx->saved_data["heads"].toInt();
+    const int64_t b = qc.size(0), t = qc.size(1), d = qc.size(2), n = kc.size(1), dk = d / heads;
     const torch::Tensor g = grads[0].contiguous();
-    const int64_t heads = qc.size(0) * qc.size(1), n = qc.size(2), dk = qc.size(3), dv = vc.size(3);
-    torch::Tensor gq = torch::empty_like(qc), gk = torch::empty_like(kc), gv = torch::empty_like(vc);
+    torch::Tensor gq = torch::empty_like(qc), gk = torch::empty({b, n, d}, qc.options()), gv = torch::empty({b, n, d}, qc.options());
     const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>();
     const float *pp = p.data_ptr<float>(), *pg = g.data_ptr<float>();
-    float *gqp = gq.data_ptr<float>(), *gkp = gk.data_ptr<float>(), *gvp = gv.data_ptr<float>();
-    at::parallel_for(0, heads, 1, [&](int64_t begin, int64_t end) {
-      RowMat gs(n, n);  // per thread: the scores' gradient of one head
+    float *pgq = gq.data_ptr<float>(), *pgk = gk.data_ptr<float>(), *pgv = gv.data_ptr<float>();
+    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
+      RowMat q, k, v, gh, gs(t, n), gqh, gkh, gvh;
       for (int64_t i = begin; i < end; ++i) {
-        const Eigen::Map<const RowMat> mq(pq + i * n * dk, n, dk), mk(pk + i * n * dk, n, dk), mv(pv + i * n * dv, n, dv);
-        const Eigen::Map<const RowMat> mp(pp + i * n * n, n, n), mg(pg + i * n * dv, n, dv);
-        Eigen::Map<RowMat>(gvp + i * n * dv, n, dv).noalias() = mp.transpose() * mg;
-        gs.noalias() = mg * mv.transpose();  // d/dp
-        for (int64_t r = 0; r < n; ++r) {
-          const float dot = gs.row(r).dot(mp.row(r));
-          gs.row(r).array() = mp.row(r).array() * (gs.row(r).array() - dot);
-        }
-        Eigen::Map<RowMat>(gqp + i * n * dk, n, dk).noalias() = gs * mk;
-        Eigen::Map<RowMat>(gkp + i * n * dk, n, dk).noalias() = gs.transpose() * mq;
+        const int64_t m = i / heads, h = i % heads;
+        Gather(pq + m * t * d + h * dk, t, dk, d, &q);
+        Gather(pk + m * kc.stride(0) + h * dk, n, dk, kc.stride(1), &k);
+        Gather(pv + m * vc.stride(0) + h * dk, n, dk, vc.stride(1), &v);
+        Gather(pg + m * t * d + h * dk, t, dk, d, &gh);
+        HeadBackward(q, k, v, pp + i * t * n, gh, &gs, &gqh, &gkh, &gvh);
+        Scatter(gqh, pgq + m * t * d + h * dk, d);
+        Scatter(gkh, pgk + m * n * d + h * dk, d);
+        Scatter(gvh, pgv + m * n * d + h * dk, d);
       }
     });
-    return {gq, gk, gv};
+    return {gq, gk, gv, torch::Tensor(), torch::Tensor()};
   }
 };
 
+/// Splits [0, rows) into at most one block per thread; calls body(block, begin, end).
+/// The blocks depend only on `rows` and the thread count, so results are reproducible.
+int64_t RowBlocks(int64_t rows) { return std::max<int64_t>(1, std::min<int64_t>(at::get_num_threads(), rows / 64)); }
+template <class Body>
+void ForRowBlocks(int64_t rows, const Body& body) {
+  const int64_t blocks = RowBlocks(rows);
+  at::parallel_for(0, blocks, 1, [&](int64_t begin, int64_t end) {
+    // Grad mode is per thread, and on at::parallel_for's workers it is on: the blocks'
+    // out= products, on tensors that require grad, would refuse to run.
+    const at::NoGradGuard noGrad;
+    for (int64_t i = begin; i < end; ++i) body(i, rows * i / blocks, rows * (i + 1) / blocks);
+  });
+}
+
+/// x [M, K] (contiguous) W^T [K, N] (+ bias), optionally through ReLU -> [M, N], by row blocks.
+torch::Tensor LinearRows(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias, bool relu) {
+  const int64_t m = x.size(0);
+  torch::Tensor y = torch::empty({m, weight.size(0)}, x.options());
+  const torch::Tensor wt = weight.t();
+  ForRowBlocks(m, [&](int64_t, int64_t begin, int64_t end) {
+    torch::Tensor yb = y.narrow(0, begin, end - begin);
+    if (bias.defined()) {
+      at::addmm_out(yb, bias, x.narrow(0, begin, end - begin), wt);
+    } else {
+      at::mm_out(yb, x.narrow(0, begin, end - begin), wt);
+    }
+    if (relu) yb.clamp_min_(0.0);
+  });
+  return y;
+}
+
+struct LinearFunction : torch::autograd::Function<LinearFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
+                               const torch::Tensor& bias, bool relu) {
+    const int64_t k = x.size(-1), n = weight.size(0);
+    const torch::Tensor x2 = x.reshape({-1, k}).contiguous(), w = weight.contiguous();
+    const torch::Tensor y = LinearRows(x2, w, bias.numel() > 0 ? bias : torch::Tensor(), relu);
+    // With ReLU, the output tells where the gradient passes (y > 0).
+    ctx->save_for_backward(relu ? torch::autograd::variable_list{x2, w, y} : torch::autograd::variable_list{x2, w});
+    ctx->saved_data["bias"] = bias.numel() > 0;
+    ctx->saved_data["shape"] = x.sizes().vec();
+    std::vector<int64_t> shape(x.sizes().begin(), x.sizes().end());
+    shape.back() = n;
+    return y.view(shape);
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &x = saved[0], &w = saved[1];
+    const int64_t m = x.size(0), k = x.size(1), n = w.size(0);
+    torch::Tensor g = grads[0].reshape({m, n}).contiguous();
+    if (saved.size() == 3) {
+      // ReLU's backward, by the same row blocks: the gradient where the output is positive.
+      const torch::Tensor passed = torch::empty_like(g);
+      ForRowBlocks(m, [&](int64_t, int64_t begin, int64_t end) {
+        torch::Tensor block = passed.narrow(0, begin, end - begin);
+        at::threshold_backward_out(block, g.narrow(0, begin, end - begin), saved[2].narrow(0, begin, end - begin), 0.0);
+      });
+      g = passed;
+    }
+    torch::Tensor gx, gw, gb;
+    if (ctx->needs_input_grad(0)) {
+      gx = torch::empty({m, k}, x.options());
+      ForRowBlocks(m, [&](int64_t, int64_t begin, int64_t end) {
+        torch::Tensor block = gx.narrow(0, begin, end - begin);
+        at::mm_out(block, g.narrow(0, begin, end - begin), w);
+      });
+      gx = gx.view(ctx->saved_data["shape"].toIntVector());
+    }
+    if (ctx->needs_input_grad(1)) {
+      // g^T x summed over the rows: one partial product per block, then their sum.
+      const int64_t blocks = RowBlocks(m);
+      torch::Tensor partial = torch::empty({blocks, n, k}, x.options());
+      ForRowBlocks(m, [&](int64_t i, int64_t begin, int64_t end) {
+        torch::Tensor block = partial[i];
+        at::mm_out(block, g.narrow(0, begin, end - begin).t(), x.narrow(0, begin, end - begin));
+      });
+      gw = blocks == 1 ? partial[0] : partial.sum(0);
+    }
+    if (ctx->saved_data["bias"].toBool() && ctx->needs_input_grad(2)) gb = g.sum(0);
+    return {gx, gw, gb, torch::Tensor()};
+  }
+};
+
+/// Linear's checks; false: torch's own functions.
+bool ParallelLinearSupported(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
+  return x.dim() >= 2 && x.scalar_type() == torch::kFloat32 && weight.scalar_type() == torch::kFloat32 &&
+         x.device().is_cpu() && weight.dim() == 2 && x.size(-1) == weight.size(1) &&
+         (!bias.defined() || (bias.dim() == 1 && bias.size(0) == weight.size(0))) &&
+         x.numel() / std::max<int64_t>(1, x.size(-1)) >= kParallelLinearRows;
+}
+
 }  // namespace
 
-torch::Tensor Attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v) {
-  const bool supported = q.dim() == 4 && k.dim() == 4 && v.dim() == 4 && q.sizes() == k.sizes() &&
-                         v.sizes().slice(0, 3) == q.sizes().slice(0, 3) && q.scalar_type() == torch::kFloat32 &&
-                         k.scalar_type() == torch::kFloat32 && v.scalar_type() == torch::kFloat32 && q.device().is_cpu();
-  if (!supported) return torch::matmul(torch::softmax(torch::matmul(q, k.transpose(-2, -1)), -1), v);
-  return AttentionFunction::apply(q, k, v);
+torch::Tensor Linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
+  if (!ParallelLinearSupported(x, weight, bias)) return torch::nn::functional::linear(x, weight, bias);
+  // An undefined input cannot pass through an autograd Function: no bias is an empty one.
+  return LinearFunction::apply(x, weight, bias.defined() ? bias : torch::empty({0}, x.options()), false);
+}
+
+torch::Tensor LinearRelu(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
+  if (!ParallelLinearSupported(x, weight, bias)) return torch::relu(torch::nn::functional::linear(x, weight, bias));
+  return LinearFunction::apply(x, weight, bias.defined() ? bias : torch::empty({0}, x.options()), true);
+}
+
+torch::Tensor MultiHeadAttention(const torch::Tensor& qkv, int64_t heads) {
+  TORCH_CHECK(qkv.dim() == 3 && qkv.size(2) % (3 * heads) == 0, "MultiHeadAttention: qkv [B, n, 3D] with D a multiple of ",
+              heads, " heads, not ", qkv.sizes());
+  if (qkv.scalar_type() != torch::kFloat32 || !qkv.device().is_cpu()) {
+    const int64_t b = qkv.size(0), n = qkv.size(1), d = qkv.size(2) / 3;
+    auto split = [&](const torch::Tensor& x) { return x.view({b, n, heads, d / heads}).transpose(1, 2); };
+    const std::vector<torch::Tensor> c = qkv.chunk(3, -1);
+    return torch::matmul(torch::softmax(torch::matmul(split(c[0]), split(c[1]).transpose(-2, -1)), -1), split(c[2]))
+        .transpose(1, 2)
+        .reshape({b, n, d});
+  }
+  return MultiHeadAttentionFunction::apply(qkv, heads);
+}
+
+torch::Tensor Glimpse(const torch::Tensor& query, const torch::Tensor& keys, const torch::Tensor& values,
+                      const torch::Tensor& mask, int64_t heads) {
+  TORCH_CHECK(query.dim() == 3 && keys.dim() == 3 && values.sizes() == keys.sizes() && query.size(2) == keys.size(2) &&
+                  query.size(0) == keys.size(0) && query.size(2) % heads == 0 && mask.dim() == 3 &&
+                  mask.size(0) == query.size(0) && mask.size(1) == query.size(1) && mask.size(2) == keys.size(1),
+              "Glimpse: query [B, T, D], keys and values [B, N, D], mask [B, T, N], not ", query.sizes(), ", ",
+              keys.sizes(), ", ", values.sizes(), ", ", mask.sizes());
+  const bool supported = query.scalar_type() == torch::kFloat32 && keys.scalar_type() == torch::kFloat32 &&
+                         values.scalar_type() == torch::kFloat32 && mask.scalar_type() == torch::kFloat32 &&
+                         query.device().is_cpu();
+  if (!supported) {
+    const int64_t b = query.size(0), t = query.size(1), n = keys.size(1), d = query.size(2), dk = d / heads;
+    const torch::Tensor qh = query.view({b, t, heads, dk}).transpose(1, 2);
+    const torch::Tensor kh = keys.reshape({b, n, heads, dk}).permute({0, 2, 3, 1});
+    const torch::Tensor vh = values.reshape({b, n, heads, dk}).transpose(1, 2);
+    const torch::Tensor att = torch::softmax(torch::matmul(qh, kh) + mask.unsqueeze(1), -1);
+    return torch::matmul(att, vh).transpose(1, 2).reshape({b, t, d});
+  }
+  return GlimpseFunction::apply(query, keys, values, mask, heads);
 }
 
 torch::Tensor BatchedMatmul(const torch::Tensor& a, const torch::Tensor& b) {

@@ -19,6 +19,9 @@ torch::nn::Linear MakeLinear(torch::nn::Module& parent, const std::string& name,
   return parent.register_module(name, torch::nn::Linear(torch::nn::LinearOptions(in, out).bias(bias)));
 }
 
+/// layer(x) through train::Linear (row blocks over the threads).
+torch::Tensor Apply(const torch::nn::Linear& layer, const torch::Tensor& x) { return Linear(x, layer->weight, layer->bias); }
+
 }  // namespace
 
 AttentionLayerImpl::AttentionLayerImpl(int embed, int heads_, int feedForward) : heads(heads_) {
@@ -34,14 +37,14 @@ AttentionLayerImpl::AttentionLayerImpl(int embed, int heads_, int feedForward) :
 
 torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& h) {
   const int64_t b = h.size(0), n = h.size(1), d = h.size(2), dk = d / heads;
-  auto split = [&](const torch::Tensor& x) { return x.view({b, n, heads, dk}).transpose(1, 2); };
   // The 1/sqrt(dk) scale folded into W_q (a D x D matrix) rather than applied to the
   // [B, H, n, n] scores: one pass less over the largest tensor, forward and backward.
-  const torch::Tensor wqScaled = wq->weight * (1.0 / std::sqrt(static_cast<double>(dk)));
-  const torch::Tensor q = split(torch::nn::functional::linear(h, wqScaled)), k = split(wk(h)), v = split(wv(h));
-  const torch::Tensor mha = wo(Attention(q, k, v).transpose(1, 2).reshape({b, n, d}));
+  // Q, K and V in one product of the stacked weights (one pass over h), read by the
+  // fused attention in place.
+  const torch::Tensor wqkv = torch::cat({wq->weight * (1.0 / std::sqrt(static_cast<double>(dk))), wk->weight, wv->weight});
+  const torch::Tensor mha = Apply(wo, MultiHeadAttention(Linear(h, wqkv), heads));
   const torch::Tensor x = bn1((h + mha).view({-1, d})).view({b, n, d});
-  const torch::Tensor ff = ff2(torch::relu(ff1(x)));
+  const torch::Tensor ff = Apply(ff2, LinearRelu(x, ff1->weight, ff1->bias));
   return bn2((x + ff).view({-1, d})).view({b, n, d});
 }
 
@@ -131,7 +134,7 @@ Precomputed PolicyNetImpl::Precompute(const torch::Tensor& h, const torch::Tenso
   p.h = h;
   p.nodes = nodes;
   p.fixedQuery = fixed(h.mean(1));
-  const std::vector<torch::Tensor> kvl = node(h).chunk(3, -1);
+  const std::vector<torch::Tensor> kvl = Apply(node, h).chunk(3, -1);
   p.keys = kvl[0];
   p.values = kvl[1];
   p.logitKeys = kvl[2];
@@ -156,30 +159,34 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
     }
     ctxIn = torch::cat({d.own, hc, pooled, d.robots}, -1);
   }
-  torch::Tensor q = pre.fixedQuery.unsqueeze(1) + ctx(ctxIn);  // [B, T, D]
+  torch::Tensor q = pre.fixedQuery.unsqueeze(1) + Apply(ctx, ctxIn);  // [B, T, D]
   if (m_config.fleet == infer::FleetCode::kHat) {
     if (!d.fleet.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a hat fleet code needs DecisionBatch::fleet");
     q = q + fleet(d.fleet);
   }
 
   // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over feasible nodes, then W_out.
-  // Batched matrix products over (mission, head): [T, dk] x [dk, N+1] per pair.
-  // The [B, H, T, N+1] tensors dominate the step (memory-bound), so as few passes over
-  // them as possible: the 1/sqrt(dk) scale goes on q, and the mask is added in place to
-  // the matmul's output (which its backward does not need) instead of masked_fill.
+  // The [B, H, T, N+1] scores dominate the step (memory-bound), so the 1/sqrt(dk) scale
+  // goes on q, and the mask is added (0 or -inf) rather than masked_fill'ed.
   const float negInf = -std::numeric_limits<float>::infinity();
   const torch::Tensor maskAdd =
-      torch::zeros(d.feasible.sizes(), pre.h.options()).masked_fill_(d.feasible.logical_not(), negInf).unsqueeze(1);
-  const torch::Tensor qh =
-      (q / std::sqrt(static_cast<double>(dk))).view({b, t, heads, dk}).permute({0, 2, 1, 3});  // [B, H, T, dk]
-  const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});        // [B, H, dk, N+1]
-  const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});      // [B, H, N+1, dk]
-  torch::Tensor compat = BatchedMatmul(qh, kh);                                               // [B, H, T, N+1]
-  // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures, RivalFeatures, LastChanceFeatures and CoverFeatures
-  // (inputs: no gradient).
-  std::vector<torch::Tensor> dyn;
+      torch::zeros(d.feasible.sizes(), pre.h.options()).masked_fill_(d.feasible.logical_not(), negInf);  // [B, T, N+1]
+  const torch::Tensor qs = q / std::sqrt(static_cast<double>(dk));  // [B, T, D]
   const bool dynamic = m_config.dynamic != infer::DynamicKind::kNone;
-  if (dynamic) {
+  // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures, RivalFeatures,
+  // LastChanceFeatures and CoverFeatures (inputs: no gradient).
+  std::vector<torch::Tensor> dyn;
+  torch::Tensor glimpses;  // [B, T, D]: the heads' glimpses side by side
+  if (!dynamic) {
+    // Fused per (mission, head): the scores and probabilities stay in the cache.
+    glimpses = Glimpse(qs, pre.keys, pre.values, maskAdd, heads);
+  } else {
+    // Batched matrix products over (mission, head): [T, dk] x [dk, N+1] per pair, and
+    // the dynamic features' terms added to the scores.
+    const torch::Tensor qh = qs.view({b, t, heads, dk}).permute({0, 2, 1, 3});              // [B, H, T, dk]
+    const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});    // [B, H, dk, N+1]
+    const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});  // [B, H, N+1, dk]
+    torch::Tensor compat = BatchedMatmul(qh, kh);                                           // [B, H, T, N+1]
     const torch::Tensor cur = pre.nodes.gather(1, d.current.unsqueeze(-1).expand({b, t, 3}));  // [B, T, 3]
     const torch::Tensor delta = pre.nodes.index({Slice(), None, Slice(), Slice(0, 2)}) -
                                 cur.index({Slice(), Slice(), None, Slice(0, 2)});            // [B, T, N+1, 2]
@@ -209,10 +216,11 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
       const int64_t f = static_cast<int64_t>(i);
       compat = compat + cq.index({"...", Slice(f, f + 1)}) * dyn[i].unsqueeze(1);
     }
+    compat.add_(maskAdd.unsqueeze(1));
+    const torch::Tensor att = torch::softmax(compat, -1);
+    glimpses = BatchedMatmul(att, vh).permute({0, 2, 1, 3}).reshape({b, t, dim});
   }
-  compat.add_(maskAdd);
-  const torch::Tensor att = torch::softmax(compat, -1);
-  const torch::Tensor glimpse = out(BatchedMatmul(att, vh).permute({0, 2, 1, 3}).reshape({b, t, dim}));
+  const torch::Tensor glimpse = Apply(out, glimpses);
 
   // Logits: C tanh(g . K_logit / sqrt(D)), infeasible -inf, log-softmax.
   torch::Tensor logits = BatchedMatmul(glimpse, pre.logitKeys.transpose(1, 2));
@@ -225,7 +233,7 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   }
   logits = logits / std::sqrt(static_cast<double>(dim));
   logits = m_config.tanhClip * torch::tanh(logits);
-  logits = logits + maskAdd.squeeze(1);
+  logits = logits + maskAdd;
   return torch::log_softmax(logits, -1);
 }
 
