@@ -133,6 +133,54 @@ TEST(Trainer, ResumeContinuesExactly) {
   EXPECT_EQ(Lines(straight + "/metrics.jsonl").size(), Lines(halves + "/metrics.jsonl").size());
 }
 
+TEST(Trainer, KeepsTheBaselineTestCostsWhileTheBaselineStays) {
+  // A baseline never replaced (p < 1e-12 is out of reach here): from the second epoch on
+  // the baseline test reuses the baseline's greedy costs. Resumed after every epoch, the
+  // same run flies them again each time; every epoch line must agree.
+  TrainConfig c = Tiny(infer::ModelKind::kAm, infer::ContextKind::kPaper);
+  c.epochs = 3;
+  c.baselinePValue = 1e-12;
+  const std::string straight = Dir("kept"), resumed = Dir("flown");
+  Trainer(c, straight).Run(nullptr);
+  {
+    Trainer t(c, resumed);
+    std::atomic<bool> stop{false};
+    t.Run(&stop, [&](const Metric& m) { stop = m.json.find("\"type\":\"epoch\"") != std::string::npos; });
+  }
+  for (int e = 1; e < c.epochs; ++e) {
+    auto t = Trainer::Resume(resumed);
+    std::atomic<bool> stop{false};
+    t->Run(&stop, [&](const Metric& m) { stop = m.json.find("\"type\":\"epoch\"") != std::string::npos; });
+    EXPECT_EQ(t->Epoch(), e + 1);
+  }
+  auto epochLines = [](const std::string& dir) {
+    std::vector<std::string> out;
+    for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
+      if (line.find("\"type\":\"epoch\"") == std::string::npos) continue;
+      // The fields that do not depend on the clock.
+      std::string kept;
+      for (const char* key : {"\"candidate_cost\":", "\"baseline_cost\":", "\"p_value\":", "\"baseline_replaced\":"}) {
+        const size_t at = line.find(key);
+        EXPECT_NE(at, std::string::npos) << key;
+        if (at != std::string::npos) kept += line.substr(at, line.find_first_of(",}", at) - at) + " ";
+      }
+      out.push_back(kept);
+    }
+    return out;
+  };
+  const std::vector<std::string> a = epochLines(straight), b = epochLines(resumed);
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_EQ(a, b);
+  for (const std::string& line : a) EXPECT_NE(line.find("\"baseline_replaced\":0"), std::string::npos) << line;
+  // The baseline's cost on its unchanged set, the same every epoch.
+  auto baselineCost = [](const std::string& fields) {
+    const size_t at = fields.find("\"baseline_cost\":");
+    return fields.substr(at, fields.find(' ', at) - at);
+  };
+  EXPECT_EQ(baselineCost(a[0]), baselineCost(a[1]));
+  EXPECT_EQ(baselineCost(a[0]), baselineCost(a[2]));
+}
+
 TEST(Trainer, ResumeMayLowerTheLearningRateAndAddEpochs) {
   TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPaper);
   c.epochs = 1;

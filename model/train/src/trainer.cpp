@@ -409,6 +409,12 @@ struct Trainer::Impl {
   std::unique_ptr<torch::optim::Adam> optimizer;
   infer::WeightFile baseline;
   int baselineGeneration = 0;  // which baseline set (redrawn after each replacement)
+  // The baseline's greedy costs on its set, kept while neither changes (as Kool's
+  // RolloutBaseline keeps bl_vals): greedy missions are deterministic, so the baseline test
+  // of an epoch after one without a replacement flies only the candidate. Not saved: a
+  // resumed run flies them again, to the same values.
+  std::vector<double> baselineTestCosts;
+  int baselineTestGeneration = -1;
   int epoch = 0, batchInEpoch = 0;
   bool stepLearned = false;  // accumulate: a batch of the current optimiser step has gradients
   int64_t step = 0;
@@ -741,7 +747,11 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   if (warm) {
     replaced = true;  // the warm-up epoch ends with the first rollout baseline
   } else {
-    const std::vector<double> base = GreedyCosts(infer::Network(baseline), set, Threads());
+    if (baselineTestGeneration != baselineGeneration) {
+      baselineTestCosts = GreedyCosts(infer::Network(baseline), set, Threads());
+      baselineTestGeneration = baselineGeneration;
+    }
+    const std::vector<double>& base = baselineTestCosts;
     baseMean = Mean(base);
     p = PairedPValue(cand, base);
     replaced = Mean(cand) < baseMean && p < cfg.baselinePValue;
