@@ -103,6 +103,23 @@ void RegisterTrain(CLI::App& app) {
     throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
 #endif
   });
+
+  auto pass = std::make_shared<TrainOptions>();
+  auto decisions = std::make_shared<int>(200);  // a batch of 200-task missions with 20 UAVs pads to about 200
+  auto repeats = std::make_shared<int>(10);
+  CLI::App* p = b->add_subcommand("pass", "One training step's LibTorch pass alone (encoder, decoder, backward), repeated");
+  p->add_option("--config,-c", pass->config, "config file (default: the paper's CAM settings)");
+  p->add_option("--set", pass->set, "override a config key (repeatable), e.g. --set model.model=am");
+  p->add_option("--decisions", *decisions, "recorded decisions per mission")->check(CLI::Range(1, 10000))->capture_default_str();
+  p->add_option("--repeats", *repeats, "timed repeats (the median is reported)")->check(CLI::Range(1, 1000))->capture_default_str();
+  p->callback([pass, decisions, repeats]() {
+#ifdef MRTA_WITH_TORCH
+    std::printf("mrta bench pass: %s",
+                train::BenchPass(ReadConfig(pass->config, pass->set), *decisions, *repeats).c_str());
+#else
+    throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
+#endif
+  });
 }
 
 }  // namespace mrta::cli

@@ -102,6 +102,16 @@ expect_error "mix architectures" "cannot interpolate between architectures (cont
   $mrta mix "$work/cam.bin" "$work/cam-pooled.bin" -o "$work/bad.bin"
 [ ! -e "$work/bad.bin" ] && ok || fail "a failed mix wrote its output"
 expect_error "mix weight" "not in range" $mrta mix "$work/cam.bin" "$work/cam.bin" -t 2 -o "$work/bad.bin"
+# bench pass: a small AM, the three parts and their sum; only the paper context.
+small_pass=(--set model.model=am --set model.robots=3 --set tasks_min=12 --set tasks_max=12 --set robots_min=3
+            --set robots_max=3 --set batch=4 --set threads=1)
+expect_ok "bench pass" $mrta bench pass "${small_pass[@]}" --decisions 7 --repeats 3
+grep -q "am/paper, 4 missions of 12 tasks, 3 UAVs, 7 decisions each, 1 threads, median of 3" "$work/out" &&
+  grep -q "| encoder forward | " "$work/out" && grep -q "| backward | " "$work/out" && grep -q "| pass | " "$work/out" &&
+  ok || fail "bench pass: $(cat "$work/out")"
+expect_error "bench pass pooled" "the paper context without dynamic features only" $mrta bench pass \
+  --set model.context=pooled --set model.robots=0
+expect_error "bench pass decisions" "not in range" $mrta bench pass --decisions 0
 expect_ok "info" $mrta info "$work/cam.bin" --tensors
 grep -q "context_size=147" "$work/out" && grep -q "| encoder |      17920 |" "$work/out" && ok || fail "info: $(cat "$work/out")"
 expect_ok "eval networks" $mrta eval -p "cam:$work/cam.bin" -p "am:$work/am.bin,sample,t=1.5" -p "am:$work/am.bin,best=4" \

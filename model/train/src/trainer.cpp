@@ -1188,4 +1188,60 @@ std::string BenchEpoch(const TrainConfig& config) {
   return report;
 }
 
+std::string BenchPass(const TrainConfig& config, int decisions, int repeats) {
+  if (config.model.context != infer::ContextKind::kPaper || config.model.dynamic != infer::DynamicKind::kNone) {
+    throw std::invalid_argument("bench pass: the paper context without dynamic features only");
+  }
+  if (decisions < 1 || repeats < 1) throw std::invalid_argument("bench pass: decisions and repeats must be >= 1");
+  const std::string problem = config.Check();
+  if (!problem.empty()) throw std::invalid_argument("bench pass: " + problem);
+  torch::set_num_threads(config.threads > 0 ? config.threads : static_cast<int>(std::thread::hardware_concurrency()));
+  SingleThreadedBlas();
+  torch::manual_seed(config.seed);
+  PolicyNet net(config.model);
+  KoolInit(*net);
+  net->train();
+  const int64_t b = config.batch, n = config.tasksMax + 1, t = decisions, robots = config.robotsMax;
+  const int64_t k = infer::EffectiveNeighbours(config.model.neighbours, static_cast<int>(n - 1));
+  const torch::Tensor nodes = torch::rand({b, n, 3});
+  const torch::Tensor neighbours = k > 0 ? torch::randint(0, n, {b, n - 1, k}, torch::kLong) : torch::Tensor();
+  DecisionBatch d;
+  d.current = torch::randint(0, n, {b, t}, torch::kLong);
+  d.own = torch::rand({b, t, infer::kOwnFeatures});
+  d.robots = torch::rand({b, t, 4 * robots});
+  d.feasible = torch::rand({b, t, n}) < 0.5;
+  d.feasible.index_put_({torch::indexing::Slice(), torch::indexing::Slice(), 0}, true);  // the depot
+  const torch::Tensor actions = torch::zeros({b, t, 1}, torch::kLong);
+  std::vector<double> encode, decode, backward, total;
+  for (int r = 0; r < repeats + 2; ++r) {
+    net->zero_grad();
+    const auto t0 = Clock::now();
+    const torch::Tensor h = net->Encode(nodes, neighbours);
+    const auto t1 = Clock::now();
+    const torch::Tensor loss = net->LogProbs(net->Precompute(h, nodes), d).gather(2, actions).sum();
+    const auto t2 = Clock::now();
+    loss.backward();
+    const auto t3 = Clock::now();
+    if (r < 2) continue;  // warm-up
+    auto secs = [](Clock::time_point a, Clock::time_point z) { return std::chrono::duration<double>(z - a).count(); };
+    encode.push_back(secs(t0, t1));
+    decode.push_back(secs(t1, t2));
+    backward.push_back(secs(t2, t3));
+    total.push_back(secs(t0, t3));
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%s/paper, %lld missions of %d tasks, %d UAVs, %d decisions each, %d threads, median of %d\n"
+                "| part | seconds |\n|---|---:|\n| encoder forward | %.3f |\n| decoder forward | %.3f |\n"
+                "| backward | %.3f |\n| pass | %.3f |\n",
+                infer::ModelKindName(config.model.kind), static_cast<long long>(b), config.tasksMax, config.robotsMax,
+                decisions, torch::get_num_threads(), repeats, median(encode), median(decode), median(backward),
+                median(total));
+  return buf;
+}
+
 }  // namespace mrta::train

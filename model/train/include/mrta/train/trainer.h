@@ -205,4 +205,12 @@ class TrainerThread {
 /// rollouts, forward/backward, optimiser, baseline test) and returns a report.
 std::string BenchEpoch(const TrainConfig& config);
 
+/// Times one training step's LibTorch pass alone: `config.batch` missions of
+/// `config.tasksMax` tasks and `config.robotsMax` robots with `decisions` recorded
+/// decisions each (random inputs of the real shapes: speed does not depend on the values),
+/// the encoder forward, the teacher-forced decoder pass and the backward, `repeats` times
+/// after two warm-ups; returns their medians. Far less noisy than a whole epoch, for
+/// measuring the kernels. The paper context only (throws std::invalid_argument else).
+std::string BenchPass(const TrainConfig& config, int decisions, int repeats);
+
 }  // namespace mrta::train
