@@ -282,9 +282,10 @@ struct GlimpseFunction : torch::autograd::Function<GlimpseFunction> {
   }
 };
 
-/// Splits [0, rows) into at most one block per thread; calls body(block, begin, end).
-/// The blocks depend only on `rows` and the thread count, so results are reproducible.
+/// How many row blocks ForRowBlocks cuts `rows` into: one per thread, of at least 64 rows.
 int64_t RowBlocks(int64_t rows) { return std::max<int64_t>(1, std::min<int64_t>(at::get_num_threads(), rows / 64)); }
+/// Splits [0, rows) into RowBlocks(rows) blocks over the threads; calls body(block, begin,
+/// end). The blocks depend only on `rows` and the thread count, so results are reproducible.
 template <class Body>
 void ForRowBlocks(int64_t rows, const Body& body) {
   const int64_t blocks = RowBlocks(rows);
@@ -374,17 +375,24 @@ bool ParallelLinearSupported(const torch::Tensor& x, const torch::Tensor& weight
          x.numel() / std::max<int64_t>(1, x.size(-1)) >= kParallelLinearRows;
 }
 
+/// Linear, through ReLU when `relu`.
+torch::Tensor LinearMaybeRelu(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias, bool relu) {
+  if (!ParallelLinearSupported(x, weight, bias)) {
+    const torch::Tensor y = torch::nn::functional::linear(x, weight, bias);
+    return relu ? torch::relu(y) : y;
+  }
+  // An undefined input cannot pass through an autograd Function: no bias is an empty one.
+  return LinearFunction::apply(x, weight, bias.defined() ? bias : torch::empty({0}, x.options()), relu);
+}
+
 }  // namespace
 
 torch::Tensor Linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
-  if (!ParallelLinearSupported(x, weight, bias)) return torch::nn::functional::linear(x, weight, bias);
-  // An undefined input cannot pass through an autograd Function: no bias is an empty one.
-  return LinearFunction::apply(x, weight, bias.defined() ? bias : torch::empty({0}, x.options()), false);
+  return LinearMaybeRelu(x, weight, bias, false);
 }
 
 torch::Tensor LinearRelu(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
-  if (!ParallelLinearSupported(x, weight, bias)) return torch::relu(torch::nn::functional::linear(x, weight, bias));
-  return LinearFunction::apply(x, weight, bias.defined() ? bias : torch::empty({0}, x.options()), true);
+  return LinearMaybeRelu(x, weight, bias, true);
 }
 
 torch::Tensor MultiHeadAttention(const torch::Tensor& qkv, int64_t heads) {

@@ -340,6 +340,13 @@ std::vector<double> GreedyCosts(const infer::Network& net, const std::vector<Pro
   return costs;
 }
 
+/// The threads a run uses: `threads`, or every core when it is 0.
+int ThreadsOf(const TrainConfig& c) {
+  return c.threads > 0 ? c.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+double Seconds(Clock::time_point from, Clock::time_point to) { return std::chrono::duration<double>(to - from).count(); }
+
 double Mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
@@ -440,9 +447,7 @@ struct Trainer::Impl {
   // Timing of the current epoch (seconds), for the epoch metric and BenchEpoch.
   double tSample = 0, tBaseline = 0, tForwardBackward = 0, tOptimizer = 0, tBaselineTest = 0;
 
-  int Threads() const {
-    return cfg.threads > 0 ? cfg.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  }
+  int Threads() const { return ThreadsOf(cfg); }
   void Setup();
   /// The configured learning rate on Adam's groups (the second, dynamic_lr_scale's maps, scaled).
   void SetLearningRates();
@@ -714,12 +719,11 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     optimizer->step();
     t4 = t3 + (Clock::now() - tStep);
   }
-  auto secs = [](Clock::time_point a, Clock::time_point z) { return std::chrono::duration<double>(z - a).count(); };
-  tSample += secs(t0, t1);
-  tBaseline += secs(t1, t2);
-  tForwardBackward += secs(t2, t3);
-  tOptimizer += secs(t3, t4);
-  const double stepTime = secs(t0, Clock::now());
+  tSample += Seconds(t0, t1);
+  tBaseline += Seconds(t1, t2);
+  tForwardBackward += Seconds(t2, t3);
+  tOptimizer += Seconds(t3, t4);
+  const double stepTime = Seconds(t0, Clock::now());
   ++step;
   ++batchInEpoch;
   Emit(metrics, onMetric,
@@ -1178,7 +1182,7 @@ std::string BenchEpoch(const TrainConfig& config) {
                   "| epoch total (incl. validation of %d) | %.1f |\n| peak memory | %.2f GiB |\n",
                   c.instancesPerEpoch, c.batch, c.tasksMin, c.tasksMax, c.robotsMin, c.robotsMax,
                   infer::ModelKindName(c.model.kind), infer::ContextKindName(c.model.context),
-                  c.threads > 0 ? c.threads : static_cast<int>(std::thread::hardware_concurrency()),
+                  ThreadsOf(c),
                   field("time_sampling_s"), field("time_baseline_s"), field("time_forward_backward_s"),
                   field("time_optimizer_s"), c.baselineInstances, field("time_baseline_test_s"),
                   c.validationInstances, total, usage.ru_maxrss / (1024.0 * 1024.0));
@@ -1195,7 +1199,7 @@ std::string BenchPass(const TrainConfig& config, int decisions, int repeats) {
   if (decisions < 1 || repeats < 1) throw std::invalid_argument("bench pass: decisions and repeats must be >= 1");
   const std::string problem = config.Check();
   if (!problem.empty()) throw std::invalid_argument("bench pass: " + problem);
-  torch::set_num_threads(config.threads > 0 ? config.threads : static_cast<int>(std::thread::hardware_concurrency()));
+  torch::set_num_threads(ThreadsOf(config));
   SingleThreadedBlas();
   torch::manual_seed(config.seed);
   PolicyNet net(config.model);
@@ -1223,24 +1227,19 @@ std::string BenchPass(const TrainConfig& config, int decisions, int repeats) {
     loss.backward();
     const auto t3 = Clock::now();
     if (r < 2) continue;  // warm-up
-    auto secs = [](Clock::time_point a, Clock::time_point z) { return std::chrono::duration<double>(z - a).count(); };
-    encode.push_back(secs(t0, t1));
-    decode.push_back(secs(t1, t2));
-    backward.push_back(secs(t2, t3));
-    total.push_back(secs(t0, t3));
+    encode.push_back(Seconds(t0, t1));
+    decode.push_back(Seconds(t1, t2));
+    backward.push_back(Seconds(t2, t3));
+    total.push_back(Seconds(t0, t3));
   }
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-  };
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "%s/paper, %lld missions of %d tasks, %d UAVs, %d decisions each, %d threads, median of %d\n"
                 "| part | seconds |\n|---|---:|\n| encoder forward | %.3f |\n| decoder forward | %.3f |\n"
                 "| backward | %.3f |\n| pass | %.3f |\n",
                 infer::ModelKindName(config.model.kind), static_cast<long long>(b), config.tasksMax, config.robotsMax,
-                decisions, torch::get_num_threads(), repeats, median(encode), median(decode), median(backward),
-                median(total));
+                decisions, torch::get_num_threads(), repeats, sim::Median(encode), sim::Median(decode),
+                sim::Median(backward), sim::Median(total));
   return buf;
 }
 
