@@ -114,7 +114,7 @@ void RegisterEval(CLI::App& app) {
         const std::string count = std::to_string(better) + "/" + std::to_string(worse);
         std::printf(" %9.5f | %8.2f | %12s | %12.4f |", referenceMean - s.meanCost,
                     sim::PairedT(referenceCosts, costs), count.c_str(),
-                    sim::BootstrapWinProbability(referenceCosts, costs, opt->winSize, 10000, opt->seed));
+                    sim::BootstrapWinProbability(referenceCosts, costs, opt->winSize, sim::kWinResamples, opt->seed));
       }
       std::printf("\n");
       std::fflush(stdout);

@@ -354,9 +354,8 @@ double Mean(const std::vector<double>& v) {
 }
 
 // selection_rule=win: a test set's missions per bootstrap draw (the authors' sets hold 100
-// scenarios) and the draws.
+// scenarios); the draws are sim::kWinResamples.
 constexpr int kSelectionWinSize = 100;
-constexpr int kSelectionResamples = 10000;
 
 }  // namespace
 
@@ -787,7 +786,7 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
     missions.push_back(complete);
     if (i < referenceMissionCosts.size()) {
       winProbability.push_back(
-          sim::BootstrapWinProbability(referenceMissionCosts[i], costs, kSelectionWinSize, kSelectionResamples, 1));
+          sim::BootstrapWinProbability(referenceMissionCosts[i], costs, kSelectionWinSize, sim::kWinResamples, 1));
     }
   }
   bool beatsReference = true;

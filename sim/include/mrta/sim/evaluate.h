@@ -59,5 +59,7 @@ double PairedT(const std::vector<double>& a, const std::vector<double>& b);
 /// distance gains. Deterministic for a seed. Equal sizes of at least 1, size >= 1.
 double BootstrapWinProbability(const std::vector<double>& reference, const std::vector<double>& costs, int size,
                                int resamples, uint64_t seed);
+/// The draws `mrta eval --against` and the trainer's selection_rule=win use.
+constexpr int kWinResamples = 10000;
 
 }  // namespace mrta::sim
