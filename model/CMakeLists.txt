@@ -8,6 +8,7 @@ else()
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 endif()
 add_library(mrta_infer
+  infer/src/blas.cpp
   infer/src/config.cpp
   infer/src/weights.cpp
   infer/src/features.cpp
@@ -17,6 +18,9 @@ add_library(mrta_infer
 add_library(mrta::infer ALIAS mrta_infer)
 target_include_directories(mrta_infer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/infer/include)
 target_link_libraries(mrta_infer PUBLIC mrta::sim PRIVATE Eigen3::Eigen)
+if(NOT EMSCRIPTEN)
+  target_link_libraries(mrta_infer PRIVATE ${CMAKE_DL_LIBS})  # dlsym: the process's OpenBLAS, if any
+endif()
 if(EMSCRIPTEN)
   # WebAssembly SIMD128 through LLVM's vectoriser. Eigen 3.4's SSE path cannot be
   # used: with clang it emits x86 inline asm (see docs/model.md), so Eigen runs its
@@ -38,7 +42,7 @@ if(MRTA_WITH_TORCH)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)
-  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE mrta::io ${TORCH_LIBRARIES} Boost::headers ${CMAKE_DL_LIBS})
+  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE mrta::io ${TORCH_LIBRARIES} Boost::headers)
   # LibTorch's headers warn a lot under -Wextra; they are not ours.
   target_compile_options(mrta_train PRIVATE -Wno-unused-parameter)
   # The batched products (bmm.cpp): at::parallel_for is inlined from LibTorch's headers

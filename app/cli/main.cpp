@@ -3,8 +3,10 @@
 #include <exception>
 
 #include "cli/commands.h"
+#include "mrta/infer/blas.h"
 
 int main(int argc, char** argv) {
+  mrta::infer::SingleThreadedBlas();  // every command: the same products as the trainer's
   CLI::App app{"mrta: multi-robot task allocation (CAM paper) simulator and tools"};
   app.require_subcommand(1);
   mrta::cli::RegisterGen(app);

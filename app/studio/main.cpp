@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "mrta/infer/blas.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "studio.h"
@@ -80,6 +81,7 @@ void LoadFont(float size) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  mrta::infer::SingleThreadedBlas();  // as the trainer and mrta: the same products everywhere
   CLI::App app{"MRTA Studio: watch, edit and compare multi-robot task allocation missions, and train policies"};
   mrta::studio::StudioOptions options;
   std::string screenshot, size = "1600x900", measureOut;

@@ -1,11 +1,13 @@
 // LibTorch building blocks of the networks: the batched products, the fused attentions
-// (encoder and glimpse) and the row-parallel linear layer against torch::matmul, softmax and linear (values and
-// gradients, for every layout the networks pass them), and Kool's initialisation.
+// (encoder and glimpse; their head products by Eigen and by OpenBLAS) and the row-parallel
+// linear layer against torch::matmul, softmax and linear (values and gradients, for every
+// layout the networks pass them), infer::BlasGemm, and Kool's initialisation.
 #include <gtest/gtest.h>
 
 #include <torch/torch.h>
 
 #include "bmm.h"
+#include "mrta/infer/blas.h"
 #include "mrta/infer/config.h"
 #include "nets.h"
 
@@ -90,59 +92,103 @@ TEST(BatchedMatmul, OtherShapesFallBackToTorchMatmul) {
   EXPECT_THROW(BatchedMatmul(torch::randn({2, 3, 4}), torch::randn({2, 5, 4})), c10::Error);
 }
 
+TEST(BlasGemm, EqualsTorchForEveryTransposeAndLeadingDimension) {
+  infer::SingleThreadedBlas();
+  ASSERT_TRUE(infer::BlasActive()) << "LibTorch's OpenBLAS (libopenblas0-pthread), on one thread";
+  torch::manual_seed(10);
+  const int m = 7, n = 5, k = 9, pad = 3;  // operands inside wider rows: leading dimensions > columns
+  for (const bool ta : {false, true}) {
+    for (const bool tb : {false, true}) {
+      SCOPED_TRACE(std::string(ta ? "A^T" : "A") + (tb ? " B^T" : " B"));
+      const torch::Tensor a = torch::randn({ta ? k : m, (ta ? m : k) + pad}), b = torch::randn({tb ? n : k, (tb ? k : n) + pad});
+      torch::Tensor c = torch::full({m, n + pad}, 7.0f);
+      ASSERT_TRUE(infer::BlasGemm(ta, tb, m, n, k, a.data_ptr<float>(), static_cast<int>(a.size(1)), b.data_ptr<float>(),
+                                  static_cast<int>(b.size(1)), c.data_ptr<float>(), static_cast<int>(c.size(1))));
+      const torch::Tensor opA = ta ? a.narrow(1, 0, m).t() : a.narrow(1, 0, k);
+      const torch::Tensor opB = tb ? b.narrow(1, 0, k).t() : b.narrow(1, 0, n);
+      EXPECT_LT(RelativeError(c.narrow(1, 0, n), torch::matmul(opA, opB)), 1e-6);
+      EXPECT_TRUE(torch::equal(c.narrow(1, n, pad), torch::full({m, pad}, 7.0f))) << "columns beyond n untouched";
+    }
+  }
+  infer::AllowBlas(false);
+  EXPECT_FALSE(infer::BlasActive());
+  float one = 1, out = 5;
+  EXPECT_FALSE(infer::BlasGemm(false, false, 1, 1, 1, &one, 1, &one, 1, &out, 1));
+  EXPECT_EQ(out, 5.0f) << "not computed when forbidden";
+  infer::AllowBlas(true);
+}
+
+/// Runs `body` with the fused attentions' head products by Eigen, then by OpenBLAS on one
+/// thread (the trainer's configuration; infer/blas.h).
+template <class Body>
+void ForBothHeadProductPaths(const Body& body) {
+  infer::SingleThreadedBlas();
+  for (const bool blas : {false, true}) {
+    SCOPED_TRACE(blas ? "OpenBLAS head products" : "Eigen head products");
+    infer::AllowBlas(blas);
+    EXPECT_EQ(infer::BlasActive(), blas) << "LibTorch's OpenBLAS (libopenblas0-pthread), on one thread";
+    body();
+  }
+  infer::AllowBlas(true);
+}
+
 TEST(MultiHeadAttention, FusedEqualsSoftmaxOfProductsInValueAndGradient) {
-  torch::manual_seed(9);
-  const int64_t b = 3, n = 13, heads = 4, dk = 5, d = heads * dk;
-  // As the AM encoder passes them: Q, K and V side by side in one projection.
-  const torch::Tensor qkv = torch::randn({b, n, 3 * d}).mul_(2).requires_grad_(true);
-  auto split = [&](const torch::Tensor& x) { return x.view({b, n, heads, dk}).transpose(1, 2); };
-  const std::vector<torch::Tensor> c = qkv.chunk(3, -1);
-  const torch::Tensor want = torch::matmul(torch::softmax(torch::matmul(split(c[0]), split(c[1]).transpose(-2, -1)), -1),
-                                           split(c[2])).transpose(1, 2).reshape({b, n, d});
-  const torch::Tensor got = train::MultiHeadAttention(qkv, heads);
-  ASSERT_EQ(got.sizes(), want.sizes());
-  EXPECT_LT(RelativeError(got, want), 1e-5);
-  const torch::Tensor weights = torch::randn(want.sizes());
-  const torch::Tensor wantGrad = torch::autograd::grad({(want * weights).sum()}, {qkv})[0];
-  const torch::Tensor gotGrad = torch::autograd::grad({(got * weights).sum()}, {qkv})[0];
-  EXPECT_LT(RelativeError(gotGrad, wantGrad), 1e-5);
-  // Other dtypes take the unfused path.
-  const torch::Tensor qkvD = qkv.detach().to(torch::kFloat64);
-  EXPECT_LT(RelativeError(train::MultiHeadAttention(qkvD, heads).to(torch::kFloat32), want), 1e-5);
-  EXPECT_THROW(train::MultiHeadAttention(torch::randn({b, n, 3 * d + 1}), heads), c10::Error);
+  ForBothHeadProductPaths([] {
+    torch::manual_seed(9);
+    const int64_t b = 3, n = 13, heads = 4, dk = 5, d = heads * dk;
+    // As the AM encoder passes them: Q, K and V side by side in one projection.
+    const torch::Tensor qkv = torch::randn({b, n, 3 * d}).mul_(2).requires_grad_(true);
+    auto split = [&](const torch::Tensor& x) { return x.view({b, n, heads, dk}).transpose(1, 2); };
+    const std::vector<torch::Tensor> c = qkv.chunk(3, -1);
+    const torch::Tensor want = torch::matmul(torch::softmax(torch::matmul(split(c[0]), split(c[1]).transpose(-2, -1)), -1),
+                                             split(c[2])).transpose(1, 2).reshape({b, n, d});
+    const torch::Tensor got = train::MultiHeadAttention(qkv, heads);
+    ASSERT_EQ(got.sizes(), want.sizes());
+    EXPECT_LT(RelativeError(got, want), 1e-5);
+    const torch::Tensor weights = torch::randn(want.sizes());
+    const torch::Tensor wantGrad = torch::autograd::grad({(want * weights).sum()}, {qkv})[0];
+    const torch::Tensor gotGrad = torch::autograd::grad({(got * weights).sum()}, {qkv})[0];
+    EXPECT_LT(RelativeError(gotGrad, wantGrad), 1e-5);
+    // Other dtypes take the unfused path.
+    const torch::Tensor qkvD = qkv.detach().to(torch::kFloat64);
+    EXPECT_LT(RelativeError(train::MultiHeadAttention(qkvD, heads).to(torch::kFloat32), want), 1e-5);
+    EXPECT_THROW(train::MultiHeadAttention(torch::randn({b, n, 3 * d + 1}), heads), c10::Error);
+  });
 }
 
 TEST(Glimpse, FusedEqualsMaskedSoftmaxOfProductsInValueAndGradient) {
-  torch::manual_seed(11);
-  const int64_t b = 3, t = 7, n = 10, heads = 4, dk = 3, d = heads * dk;
-  // As the decoder passes them: keys and values as chunks of one [B, N, 3D] projection.
-  const torch::Tensor q = torch::randn({b, t, d}).mul_(2).requires_grad_(true);
-  const torch::Tensor kvl = torch::randn({b, n, 3 * d}).requires_grad_(true);
-  const std::vector<torch::Tensor> c = kvl.chunk(3, -1);
-  torch::Tensor feasible = torch::rand({b, t, n}) < 0.4;
-  feasible.index_put_({torch::indexing::Slice(), torch::indexing::Slice(), 0}, true);  // the depot, always
-  const torch::Tensor mask =
-      torch::zeros({b, t, n}).masked_fill_(feasible.logical_not(), -std::numeric_limits<float>::infinity());
-  const torch::Tensor qh = q.view({b, t, heads, dk}).transpose(1, 2);
-  const torch::Tensor kh = c[0].reshape({b, n, heads, dk}).permute({0, 2, 3, 1});
-  const torch::Tensor vh = c[1].reshape({b, n, heads, dk}).transpose(1, 2);
-  const torch::Tensor att = torch::softmax(torch::matmul(qh, kh) + mask.unsqueeze(1), -1);
-  const torch::Tensor want = torch::matmul(att, vh).transpose(1, 2).reshape({b, t, d});
-  const torch::Tensor got = train::Glimpse(q, c[0], c[1], mask, heads);
-  ASSERT_EQ(got.sizes(), want.sizes());
-  EXPECT_LT(RelativeError(got, want), 1e-5);
-  const torch::Tensor weights = torch::randn(want.sizes());
-  const auto wantGrad = torch::autograd::grad({(want * weights).sum()}, {q, kvl});
-  const auto gotGrad = torch::autograd::grad({(got * weights).sum()}, {q, kvl});
-  for (int i = 0; i < 2; ++i) EXPECT_LT(RelativeError(gotGrad[i], wantGrad[i]), 1e-5) << "input " << i;
-  // An infeasible node is not attended to at all: its value does not change the glimpse.
-  torch::Tensor only = torch::zeros({b, t, n}).fill_(-std::numeric_limits<float>::infinity());
-  only.index_put_({torch::indexing::Slice(), torch::indexing::Slice(), 0}, 0.0f);
-  const torch::Tensor values = c[1].detach().clone();
-  const torch::Tensor depotOnly = train::Glimpse(q.detach(), c[0].detach(), values, only, heads);
-  EXPECT_TRUE(torch::equal(depotOnly, values.index({torch::indexing::Slice(), torch::indexing::Slice(0, 1)}).expand({b, t, d})));
-  EXPECT_THROW(train::Glimpse(q, c[0], c[1], mask.index({torch::indexing::Slice(), torch::indexing::Slice(0, 2)}), heads),
-               c10::Error);
+  ForBothHeadProductPaths([] {
+    torch::manual_seed(11);
+    const int64_t b = 3, t = 7, n = 10, heads = 4, dk = 3, d = heads * dk;
+    // As the decoder passes them: keys and values as chunks of one [B, N, 3D] projection.
+    const torch::Tensor q = torch::randn({b, t, d}).mul_(2).requires_grad_(true);
+    const torch::Tensor kvl = torch::randn({b, n, 3 * d}).requires_grad_(true);
+    const std::vector<torch::Tensor> c = kvl.chunk(3, -1);
+    torch::Tensor feasible = torch::rand({b, t, n}) < 0.4;
+    feasible.index_put_({torch::indexing::Slice(), torch::indexing::Slice(), 0}, true);  // the depot, always
+    const torch::Tensor mask =
+        torch::zeros({b, t, n}).masked_fill_(feasible.logical_not(), -std::numeric_limits<float>::infinity());
+    const torch::Tensor qh = q.view({b, t, heads, dk}).transpose(1, 2);
+    const torch::Tensor kh = c[0].reshape({b, n, heads, dk}).permute({0, 2, 3, 1});
+    const torch::Tensor vh = c[1].reshape({b, n, heads, dk}).transpose(1, 2);
+    const torch::Tensor att = torch::softmax(torch::matmul(qh, kh) + mask.unsqueeze(1), -1);
+    const torch::Tensor want = torch::matmul(att, vh).transpose(1, 2).reshape({b, t, d});
+    const torch::Tensor got = train::Glimpse(q, c[0], c[1], mask, heads);
+    ASSERT_EQ(got.sizes(), want.sizes());
+    EXPECT_LT(RelativeError(got, want), 1e-5);
+    const torch::Tensor weights = torch::randn(want.sizes());
+    const auto wantGrad = torch::autograd::grad({(want * weights).sum()}, {q, kvl});
+    const auto gotGrad = torch::autograd::grad({(got * weights).sum()}, {q, kvl});
+    for (int i = 0; i < 2; ++i) EXPECT_LT(RelativeError(gotGrad[i], wantGrad[i]), 1e-5) << "input " << i;
+    // An infeasible node is not attended to at all: its value does not change the glimpse.
+    torch::Tensor only = torch::zeros({b, t, n}).fill_(-std::numeric_limits<float>::infinity());
+    only.index_put_({torch::indexing::Slice(), torch::indexing::Slice(), 0}, 0.0f);
+    const torch::Tensor values = c[1].detach().clone();
+    const torch::Tensor depotOnly = train::Glimpse(q.detach(), c[0].detach(), values, only, heads);
+    EXPECT_TRUE(torch::equal(depotOnly, values.index({torch::indexing::Slice(), torch::indexing::Slice(0, 1)}).expand({b, t, d})));
+    EXPECT_THROW(train::Glimpse(q, c[0], c[1], mask.index({torch::indexing::Slice(), torch::indexing::Slice(0, 2)}), heads),
+                 c10::Error);
+  });
 }
 
 TEST(Linear, RowBlocksEqualTorchLinearAndReluInValueAndGradient) {

@@ -1,6 +1,7 @@
 // Eigen inference against LibTorch: for randomly initialised CAM and AM with both
 // context variants, at every decision of whole greedy missions on the authors'
 // scenarios, the log-probabilities agree within 1e-4 and both halves choose the same node.
+// The Eigen half runs as in the trainer, its larger products by OpenBLAS (infer/blas.h).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <limits>
 #include <numeric>
 
+#include "mrta/infer/blas.h"
 #include "mrta/infer/features.h"
 #include "mrta/infer/network.h"
 #include "mrta/sim/generators.h"
@@ -25,6 +27,13 @@ using infer::ContextKind;
 using infer::ModelKind;
 
 constexpr double kTolerance = 1e-4;
+
+/// As in the trainer and every mrta command: OpenBLAS on one thread, which then computes
+/// the Eigen half's larger products too (infer/blas.h).
+class SingleThreadedBlasEnvironment : public ::testing::Environment {
+  void SetUp() override { infer::SingleThreadedBlas(); }
+};
+const ::testing::Environment* const kBlasEnvironment = ::testing::AddGlobalTestEnvironment(new SingleThreadedBlasEnvironment);
 
 /// Random batch-norm statistics and gains, so that AM's normalisation is not the identity, and
 /// decoder weights scaled up, so that the distributions are far from uniform (as a
@@ -91,6 +100,7 @@ struct Variant {
 class Parity : public ::testing::TestWithParam<Variant> {};
 
 TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
+  ASSERT_TRUE(infer::BlasActive()) << "the Eigen half's products by OpenBLAS, as in the trainer";
   torch::NoGradGuard noGrad;
   torch::set_num_threads(1);
   const Variant v = GetParam();

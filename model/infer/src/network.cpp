@@ -16,6 +16,7 @@
 #include <wasm_simd128.h>
 #endif
 
+#include "mrta/infer/blas.h"
 #include "mrta/infer/features.h"
 
 namespace mrta::infer {
@@ -26,13 +27,25 @@ using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor
 using Vec = Eigen::VectorXf;
 using ConstMap = Eigen::Map<const Mat>;
 
+/// Y = X W^T for row-major X [m, k], W [n, k], Y [m, n]: by the process's OpenBLAS when
+/// it may (blas.h; about 1.25 times Eigen's speed for the encoders' [201, 128] x
+/// [128, 128..512] products on this machine, with both cores busy), otherwise, and for
+/// inner dimensions below 16 (where Eigen is the faster), by Eigen.
+void TimesTransposed(const Mat& x, const Mat& w, Mat* y) {
+  y->resize(x.rows(), w.rows());
+  const int m = static_cast<int>(x.rows()), n = static_cast<int>(w.rows()), k = static_cast<int>(x.cols());
+  if (k >= 16 && BlasGemm(false, true, m, n, k, x.data(), k, w.data(), k, y->data(), n)) return;
+  y->noalias() = x * w.transpose();
+}
+
 struct Linear {
   Mat w;  // [out, in]
   Vec b;  // [out], empty without bias
 
   /// Y = X W^T (+ b per row).
   Mat Rows(const Mat& x) const {
-    Mat y = x * w.transpose();
+    Mat y;
+    TimesTransposed(x, w, &y);
     if (b.size()) y.rowwise() += b.transpose();
     return y;
   }
@@ -328,10 +341,15 @@ Mat Network::Impl::Attention(const AttentionLayer& l, const Mat& h) const {
   const Mat q = l.wq.Rows(h), k = l.wk.Rows(h), v = l.wv.Rows(h);
   Mat cat(h.rows(), cfg.embed);
   const float norm = 1.0f / std::sqrt(static_cast<float>(dk));
+  const int n = static_cast<int>(h.rows()), d = cfg.embed;
   for (int hd = 0; hd < heads; ++hd) {
     Mat a = (q.middleCols(hd * dk, dk) * k.middleCols(hd * dk, dk).transpose()) * norm;
     SoftmaxRows(&a);
-    cat.middleCols(hd * dk, dk) = a * v.middleCols(hd * dk, dk);
+    // A V_h (inner dimension n, dk columns): OpenBLAS when it may, reading and writing the
+    // head's columns in place (blas.h); Eigen for Q_h K_h^T, of inner dimension dk.
+    if (!BlasGemm(false, false, n, dk, n, a.data(), n, v.data() + hd * dk, d, cat.data() + hd * dk, d)) {
+      cat.middleCols(hd * dk, dk) = a * v.middleCols(hd * dk, dk);
+    }
   }
   return l.wo.Rows(cat);
 }
@@ -399,7 +417,7 @@ void Network::EncodeFrom(const sim::Problem& p, const float* embeddings, Encodin
     }
   }
   e.values = kvl.middleCols(d, d);
-  e.ctxRows = e.h * m.ctxH.transpose();
+  TimesTransposed(e.h, m.ctxH, &e.ctxRows);
 }
 
 void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vector<float>* logProbs) const {

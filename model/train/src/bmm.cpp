@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "mrta/infer/blas.h"
+
 namespace mrta::train {
 
 namespace {
@@ -125,6 +127,23 @@ struct BatchedMatmulFunction : torch::autograd::Function<BatchedMatmulFunction> 
 using StridedMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
 using StridedOut = Eigen::Map<RowMat, 0, Eigen::OuterStride<>>;
 
+/// out = a b, or a^T b, for a head's [m, n] probabilities (or their gradient) `a`, dense
+/// row-major, and b [n, dk] (or [m, dk]). Single-threaded OpenBLAS computes these products
+/// of a long inner dimension and dk = 16 columns at 1.3-1.45 times Eigen's speed on this
+/// machine (infer::BlasGemm), Eigen the ones of inner dimension dk (q k^T, g v^T).
+void TimesHead(const float* a, bool transposeA, int64_t m, int64_t n, const RowMat& b, RowMat* out) {
+  const int64_t rows = transposeA ? n : m, inner = transposeA ? m : n;
+  out->resize(rows, b.cols());
+  const int cols = static_cast<int>(b.cols());
+  if (infer::BlasGemm(transposeA, false, static_cast<int>(rows), cols, static_cast<int>(inner), a, static_cast<int>(n),
+                      b.data(), cols, out->data(), cols)) {
+    return;
+  }
+  const Eigen::Map<const RowMat> ma(a, m, n);
+  if (transposeA) out->noalias() = ma.transpose() * b;
+  else out->noalias() = ma * b;
+}
+
 /// One head's attention: p = softmax(q k^T + mask) by rows, out = p v. `mask` (m x n,
 /// 0 or -inf; may be null) gives exact zeros: Eigen's exp(-inf) is about 3e-39, not 0.
 /// Each head's scores stay in the cache: only the probabilities (kept for the backward)
@@ -147,21 +166,22 @@ void HeadForward(const RowMat& q, const RowMat& k, const RowMat& v, const float*
     }
     a /= a.sum();
   }
-  out->noalias() = mp * v;
+  TimesHead(p, false, m, n, v, out);
 }
 
 /// The gradients of HeadForward's inputs from its output's `g` (`gs`: scratch, m x n).
 void HeadBackward(const RowMat& q, const RowMat& k, const RowMat& v, const float* p, const RowMat& g, RowMat* gs,
                   RowMat* gq, RowMat* gk, RowMat* gv) {
-  const Eigen::Map<const RowMat> mp(p, q.rows(), k.rows());
-  gv->noalias() = mp.transpose() * g;
+  const int64_t m = q.rows(), n = k.rows();
+  const Eigen::Map<const RowMat> mp(p, m, n);
+  TimesHead(p, true, m, n, g, gv);
   gs->noalias() = g * v.transpose();  // d/dp
-  for (int64_t r = 0; r < q.rows(); ++r) {
+  for (int64_t r = 0; r < m; ++r) {
     const float dot = gs->row(r).dot(mp.row(r));
     gs->row(r).array() = mp.row(r).array() * (gs->row(r).array() - dot);
   }
-  gq->noalias() = *gs * k;
-  gk->noalias() = gs->transpose() * q;
+  TimesHead(gs->data(), false, m, n, k, gq);
+  TimesHead(gs->data(), true, m, n, q, gk);
 }
 
 /// Rows [rows] x cols at `data` with `stride` between rows, copied densely (Eigen's

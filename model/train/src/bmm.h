@@ -33,7 +33,7 @@ torch::Tensor Glimpse(const torch::Tensor& query, const torch::Tensor& keys, con
 
 /// x [..., K] W^T + bias: torch::nn::functional::linear, with autograd, with the rows of x
 /// split over LibTorch's threads, each block one single-threaded BLAS product. The
-/// trainer runs OpenBLAS on one thread (train::SingleThreadedBlas), so LibTorch's own
+/// trainer runs OpenBLAS on one thread (infer::SingleThreadedBlas), so LibTorch's own
 /// products of the large [B n, K] activations would use one core of two. `bias` may be
 /// undefined. Falls back to torch's linear below kParallelLinearRows rows, for other
 /// dtypes or devices.

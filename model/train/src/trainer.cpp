@@ -1,7 +1,6 @@
 // REINFORCE with a greedy-rollout baseline on CPU (see trainer.h for the loop).
 #include "mrta/train/trainer.h"
 
-#include <dlfcn.h>
 #include <malloc.h>
 #include <sys/resource.h>
 
@@ -22,6 +21,7 @@
 
 #include <unistd.h>
 
+#include "mrta/infer/blas.h"
 #include "mrta/infer/features.h"
 #include "mrta/infer/network.h"
 #include "mrta/infer/policy.h"
@@ -357,21 +357,6 @@ double Mean(const std::vector<double>& v) {
 // scenarios); the draws are sim::kWinResamples.
 constexpr int kSelectionWinSize = 100;
 
-}  // namespace
-
-void SingleThreadedBlas() {
-  // OpenBLAS (Debian's LibTorch calls it through libblas.so.3) keeps worker threads of its
-  // own that busy-wait after every call (sched_yield in a loop); beside torch's OpenMP
-  // threads and the rollouts' workers they took the two cores from the work: one BLAS
-  // thread made `mrta bench train` about 10 % faster (forward/backward about 15 %).
-  // Looked up at run time, so that another BLAS needs nothing; OPENBLAS_NUM_THREADS wins.
-  if (std::getenv("OPENBLAS_NUM_THREADS") != nullptr) return;
-  using SetThreads = void (*)(int);
-  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
-}
-
-namespace {
-
 /// One-sided paired t-test of "candidate < baseline": the p-value.
 double PairedPValue(const std::vector<double>& candidate, const std::vector<double>& baseline) {
   const double t = sim::PairedT(candidate, baseline);
@@ -476,7 +461,7 @@ void Trainer::Impl::Setup() {
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   torch::set_num_threads(Threads());
-  SingleThreadedBlas();
+  infer::SingleThreadedBlas();
   net = PolicyNet(cfg.model);
   if (cfg.dynamicLrScale == 1.0) {
     optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(cfg.learningRate));
@@ -1199,7 +1184,7 @@ std::string BenchPass(const TrainConfig& config, int decisions, int repeats) {
   const std::string problem = config.Check();
   if (!problem.empty()) throw std::invalid_argument("bench pass: " + problem);
   torch::set_num_threads(ThreadsOf(config));
-  SingleThreadedBlas();
+  infer::SingleThreadedBlas();
   torch::manual_seed(config.seed);
   PolicyNet net(config.model);
   KoolInit(*net);

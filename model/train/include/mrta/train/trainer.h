@@ -136,11 +136,6 @@ struct Metric {
   std::string json;
 };
 
-/// Makes OpenBLAS, if it is the BLAS loaded, run each call on the calling thread (unless
-/// OPENBLAS_NUM_THREADS is set): its own idle workers busy-wait and take the cores from
-/// torch's and the rollouts' threads. Every Trainer calls it when it is set up.
-void SingleThreadedBlas();
-
 /// A training run in a directory: DIR/config.txt, DIR/checkpoint.bin (written atomically
 /// after every epoch), DIR/metrics.jsonl, DIR/policy-best.bin (best validation cost),
 /// DIR/policy-last.bin.
