@@ -1,6 +1,7 @@
 // Eigen inference against LibTorch: for randomly initialised CAM and AM with both
 // context variants, at every decision of whole greedy missions on the authors'
-// scenarios, the log-probabilities agree within 1e-4 and both halves choose the same node.
+// scenarios, the log-probabilities agree within 1e-4 and both halves choose the same node,
+// on decisions with many feasible nodes and with few (the Eigen half's compact path).
 // The Eigen half runs as in the trainer, its larger products by OpenBLAS (infer/blas.h).
 #include <gtest/gtest.h>
 
@@ -126,7 +127,7 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   spec.count = 3;
   spec.fleet.robots = v.robots;
   double worst = 0.0, peak = 0.0;
-  int decisions = 0, nearTies = 0, flags = 0, lastFlags = 0, graded = 0;
+  int decisions = 0, nearTies = 0, flags = 0, lastFlags = 0, graded = 0, few = 0, many = 0;
   for (const sim::Scenario& s : sim::Generate(spec)) {
     auto problem = std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
     sim::Mission m(problem);
@@ -143,6 +144,9 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
       eigen.LogProbs(m, &enc, &logp);
       train::DecisionBatch db = Decision(m, config);
       const uint8_t* allowed = enc.Actions().Mask();
+      // Both decision paths: the kernels over all nodes, and over a compact copy of a few
+      // feasible ones (at most 64, network.cpp).
+      (enc.Actions().Nodes().size() <= 64 ? few : many) += 1;
       db.feasible = torch::from_blob(const_cast<uint8_t*>(allowed), {1, 1, problem->NumNodes()}, torch::kUInt8)
                         .clone()
                         .to(torch::kBool);
@@ -204,6 +208,8 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   std::printf("max |logp difference| %.3g, mean probability of the chosen node %.3f, %d decisions, %d near-ties\n",
               worst, peak / decisions, decisions, nearTies);
   EXPECT_LT(nearTies, decisions / 20);
+  EXPECT_GT(few, 0) << "decisions over a compact copy of the feasible nodes";
+  EXPECT_GT(many, 0) << "decisions over all nodes";
   const int features = infer::DynamicFeatureCount(v.dynamic);
   if (features >= 3) {
     EXPECT_GT(flags, decisions);  // the rival flags were in play

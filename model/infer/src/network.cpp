@@ -145,6 +145,10 @@ void Tanh(float* x, int n) {
 
 /// Nodes per SIMD block of the decision kernels (a multiple of every vector width).
 constexpr int kBlock = 32;
+/// n rounded up to whole blocks.
+int RoundUp(int n) { return (n + kBlock - 1) / kBlock * kBlock; }
+/// A decision with at most this many feasible nodes runs its kernels over them alone.
+constexpr int kCompactNodes = 2 * kBlock;
 
 /// out[j] = scale * sum_c w[c] * cols[c * stride + j] (+ add[j]) for j < stride: a
 /// matrix-vector product over feature-major columns, a block of nodes at a time so that
@@ -208,15 +212,18 @@ void CompatFixed(const float* keys, int stride, const float* q, float scale, con
 }
 
 /// heads_h = sum over the feasible j of attention_h[j] V_h[j], H accumulators in registers.
+/// `compact`: attention column i belongs to node feasible[i]; otherwise column j to node j.
 template <int H, int DK>
 void WeightedValuesFixed(const float* values, const float* attention, int stride, const sim::NodeSpan& feasible,
-                         float* out) {
+                         bool compact, float* out) {
   using Seg = Eigen::Array<float, DK, 1>;
   Seg acc[H];
   for (int h = 0; h < H; ++h) acc[h].setZero();
-  for (int j : feasible) {
+  for (size_t i = 0; i < feasible.size(); ++i) {
+    const int j = feasible[i];
+    const size_t column = compact ? i : static_cast<size_t>(j);
     const float* v = values + static_cast<size_t>(j) * H * DK;
-    for (int h = 0; h < H; ++h) acc[h] += attention[static_cast<size_t>(h) * stride + j] * Eigen::Map<const Seg>(v + h * DK);
+    for (int h = 0; h < H; ++h) acc[h] += attention[static_cast<size_t>(h) * stride + column] * Eigen::Map<const Seg>(v + h * DK);
   }
   for (int h = 0; h < H; ++h) Eigen::Map<Seg>(out + h * DK) = acc[h];
 }
@@ -253,7 +260,10 @@ struct Encoding::Impl {
   std::vector<float> cover;            // `cover`: this decision's CoverFeatures, padded with 0
   Vec query, glimpse, heads, pooled;
   std::vector<float> penalty, logits, expScratch;  // stride
-  std::vector<float> compat;           // H x stride
+  std::vector<float> compat;           // H x stride (or x width, compact)
+  // Compact decisions (few feasible nodes): their keys, logit keys, penalty and dynamic
+  // features, feature-major, width = the feasible nodes rounded up to a block.
+  std::vector<float> compactKeys, compactLogitKeys, compactPenalty, compactFeatures;
   Mat otherRows;                       // pooled: (R - 1) x D
 };
 
@@ -467,6 +477,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   // W_out. Infeasible (and padding) nodes get -inf through `penalty`.
   const int nodes = e.nodes, stride = e.stride;
   const uint8_t* mask = e.actions.Mask();
+  const sim::NodeSpan feasible = e.actions.Nodes();
   constexpr float kInf = std::numeric_limits<float>::infinity();
   e.penalty.assign(static_cast<size_t>(stride), -kInf);
   for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
@@ -497,6 +508,46 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   } else {
     flags(last, LastChanceFeatures, &e.last);
   }
+  // Few feasible nodes (late in a mission; 37 % of the decisions of EDF's greedy missions on
+  // the authors' 200-task set have fewer than 32 of 201): the kernels below run over a
+  // compact copy of just their keys and features, `width` columns instead of `stride`.
+  // Column i is node feasible[i]; the per-node arithmetic is the same as over all nodes.
+  const int count = static_cast<int>(feasible.size());
+  const bool compact = count > 0 && count <= kCompactNodes && RoundUp(count) < stride;
+  const int width = compact ? RoundUp(count) : stride;
+  const float *keys = e.keys.data(), *logitKeys = e.logitKeys.data(), *penalty = e.penalty.data();
+  const float *distance = e.distance.data(), *slack = e.slack.data(), *rival = e.rival.data(), *lastChance = e.last.data(),
+              *coverFraction = e.cover.data();
+  if (compact) {
+    auto gather = [&](const float* from, int columns, float pad, std::vector<float>* to) {
+      to->resize(static_cast<size_t>(columns) * width);
+      for (int col = 0; col < columns; ++col) {
+        const float* src = from + static_cast<size_t>(col) * stride;
+        float* dst = to->data() + static_cast<size_t>(col) * width;
+        for (int i = 0; i < count; ++i) dst[i] = src[feasible[i]];
+        std::fill(dst + count, dst + width, pad);
+      }
+      return to->data();
+    };
+    keys = gather(e.keys.data(), d, 0.0f, &e.compactKeys);
+    logitKeys = gather(e.logitKeys.data(), d, 0.0f, &e.compactLogitKeys);
+    penalty = gather(e.penalty.data(), 1, -kInf, &e.compactPenalty);
+    if (dynamic) {
+      e.compactFeatures.resize(static_cast<size_t>(features) * width);
+      const float* full[kMaxDynamicFeatures] = {e.distance.data(), e.slack.data(), e.rival.data(), e.last.data(),
+                                                 e.cover.data()};
+      const float** compacted[kMaxDynamicFeatures] = {&distance, &slack, &rival, &lastChance, &coverFraction};
+      for (int i = 0; i < features; ++i) {
+        float* dst = e.compactFeatures.data() + static_cast<size_t>(i) * width;
+        for (int k = 0; k < count; ++k) dst[k] = full[i][feasible[k]];
+        std::fill(dst + count, dst + width, 0.0f);
+        *compacted[i] = dst;
+      }
+    }
+  }
+  // Column i of the kernels' output: node `feasible[i]` (compact) or node i.
+  auto nodeOf = [&](int i) { return compact ? feasible[i] : i; };
+
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
   // The coefficients c = W^T x of a D x F map W, one dot product per feature.
   using DynCoeffs = std::array<float, kMaxDynamicFeatures>;
@@ -506,51 +557,49 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     return cf;
   };
   auto addDynamic = [&](const DynCoeffs& cf, Eigen::Map<Eigen::ArrayXf>& row) {
-    row += cf[0] * Eigen::Map<const Eigen::ArrayXf>(e.distance.data(), stride) +
-           cf[1] * Eigen::Map<const Eigen::ArrayXf>(e.slack.data(), stride);
-    if (rivals) row += cf[2] * Eigen::Map<const Eigen::ArrayXf>(e.rival.data(), stride);
-    if (last) row += cf[3] * Eigen::Map<const Eigen::ArrayXf>(e.last.data(), stride);
-    if (cover) row += cf[4] * Eigen::Map<const Eigen::ArrayXf>(e.cover.data(), stride);
+    row += cf[0] * Eigen::Map<const Eigen::ArrayXf>(distance, width) + cf[1] * Eigen::Map<const Eigen::ArrayXf>(slack, width);
+    if (rivals) row += cf[2] * Eigen::Map<const Eigen::ArrayXf>(rival, width);
+    if (last) row += cf[3] * Eigen::Map<const Eigen::ArrayXf>(lastChance, width);
+    if (cover) row += cf[4] * Eigen::Map<const Eigen::ArrayXf>(coverFraction, width);
   };
-  e.compat.resize(static_cast<size_t>(heads) * stride);
+  e.compat.resize(static_cast<size_t>(heads) * width);
 #if defined(__wasm_simd128__)
   const bool fixedShape = false;  // the SIMD128 ProjectBlocks per head
 #else
   const bool fixedShape = heads == 8 && dk == 16;  // the default: kernels with registers for every head
 #endif
   if (fixedShape) {
-    CompatFixed<8, 16>(e.keys.data(), stride, q.data(), glimpseNorm, e.penalty.data(), e.compat.data());
+    CompatFixed<8, 16>(keys, width, q.data(), glimpseNorm, penalty, e.compat.data());
   }
   for (int hd = 0; hd < heads; ++hd) {
-    float* row = e.compat.data() + static_cast<size_t>(hd) * stride;
+    float* row = e.compat.data() + static_cast<size_t>(hd) * width;
     if (!fixedShape) {
-      ProjectBlocks(e.keys.data() + static_cast<size_t>(hd) * dk * stride, stride, q.data() + hd * dk, dk,
-                    glimpseNorm, e.penalty.data(), row);
+      ProjectBlocks(keys + static_cast<size_t>(hd) * dk * width, width, q.data() + hd * dk, dk, glimpseNorm, penalty, row);
     }
-    Eigen::Map<Eigen::ArrayXf> a(row, stride);
+    Eigen::Map<Eigen::ArrayXf> a(row, width);
     if (dynamic) {
       // Keys K_j + A [distance_j, slack_j(, rival_j(, last_j(, cover_j)))]: q_h . A_h [...] / sqrt(dk) more.
       const DynCoeffs cq = coefficients(m.dynGlimpse, hd * dk, dk, q, hd * dk, glimpseNorm);
       addDynamic(cq, a);
     }
     a -= a.maxCoeff();
-    Exp(row, stride);
+    Exp(row, width);
     a /= a.sum();
   }
   // heads_h = sum over feasible j of a_h[j] V_h[j]
-  const sim::NodeSpan feasible = e.actions.Nodes();
   e.heads.resize(d);
   if (fixedShape) {
-    WeightedValuesFixed<8, 16>(e.values.data(), e.compat.data(), stride, feasible, e.heads.data());
+    WeightedValuesFixed<8, 16>(e.values.data(), e.compat.data(), width, feasible, compact, e.heads.data());
   } else {
     e.heads.setZero();
     for (int hd = 0; hd < heads; ++hd) {
-      const float* a = e.compat.data() + static_cast<size_t>(hd) * stride;
+      const float* a = e.compat.data() + static_cast<size_t>(hd) * width;
 #if defined(__wasm_simd128__)
       if (dk == 16) {  // the default: four accumulators in registers
         v128_t a0 = wasm_f32x4_splat(0.0f), a1 = a0, a2 = a0, a3 = a0;
-        for (int j : feasible) {
-          const v128_t aj = wasm_f32x4_splat(a[j]);
+        for (int i = 0; i < count; ++i) {
+          const int j = feasible[i];
+          const v128_t aj = wasm_f32x4_splat(a[compact ? i : j]);
           const float* v = e.values.row(j).data() + hd * dk;
           a0 = wasm_f32x4_add(a0, wasm_f32x4_mul(aj, wasm_v128_load(v)));
           a1 = wasm_f32x4_add(a1, wasm_f32x4_mul(aj, wasm_v128_load(v + 4)));
@@ -566,7 +615,10 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
       }
 #endif
       auto acc = e.heads.segment(hd * dk, dk);
-      for (int j : feasible) acc += a[j] * Eigen::Map<const Vec>(e.values.row(j).data() + hd * dk, dk);
+      for (int i = 0; i < count; ++i) {
+        const int j = feasible[i];
+        acc += a[compact ? i : j] * Eigen::Map<const Vec>(e.values.row(j).data() + hd * dk, dk);
+      }
     }
   }
 #if defined(__wasm_simd128__)
@@ -577,24 +629,28 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
 #endif
 
   // Logits: C tanh(g . K_logit / sqrt(D)), log-softmax over the feasible nodes.
-  e.logits.resize(static_cast<size_t>(stride));
-  ProjectBlocks(e.logitKeys.data(), stride, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr,
-                e.logits.data());
-  Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), stride);
+  e.logits.resize(static_cast<size_t>(width));
+  ProjectBlocks(logitKeys, width, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr, e.logits.data());
+  Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), width);
   if (dynamic) {
     const DynCoeffs cg = coefficients(m.dynLogit, 0, d, e.glimpse, 0, 1.0f / std::sqrt(static_cast<float>(d)));
     addDynamic(cg, u);
   }
-  Tanh(e.logits.data(), stride);
-  u = static_cast<float>(c.tanhClip) * u + Eigen::Map<const Eigen::ArrayXf>(e.penalty.data(), stride);
+  Tanh(e.logits.data(), width);
+  u = static_cast<float>(c.tanhClip) * u + Eigen::Map<const Eigen::ArrayXf>(penalty, width);
   const float maxLogit = u.maxCoeff();
-  e.expScratch.resize(static_cast<size_t>(stride));
-  Eigen::Map<Eigen::ArrayXf> shifted(e.expScratch.data(), stride);
+  e.expScratch.resize(static_cast<size_t>(width));
+  Eigen::Map<Eigen::ArrayXf> shifted(e.expScratch.data(), width);
   shifted = u - maxLogit;
-  Exp(e.expScratch.data(), stride);
+  Exp(e.expScratch.data(), width);
   const float logSum = maxLogit + std::log(shifted.sum());
   logProbs->resize(static_cast<size_t>(nodes));
-  Eigen::Map<Eigen::ArrayXf>(logProbs->data(), nodes) = u.head(nodes) - logSum;
+  if (compact) {
+    std::fill(logProbs->begin(), logProbs->end(), -kInf);
+    for (int i = 0; i < count; ++i) (*logProbs)[nodeOf(i)] = u[i] - logSum;
+  } else {
+    Eigen::Map<Eigen::ArrayXf>(logProbs->data(), nodes) = u.head(nodes) - logSum;
+  }
 }
 
 }  // namespace mrta::infer
