@@ -5,10 +5,13 @@
 // The Eigen half runs as in the trainer, its larger products by OpenBLAS (infer/blas.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <numeric>
 
 #include "mrta/infer/blas.h"
@@ -272,6 +275,49 @@ TEST(CamEncoder, FactoredFormEqualsThePapersSum) {
   const torch::Tensor fast = net->Encode(nodes, nb);
   const torch::Tensor literal = train::CamEncodeLiteral(*net, nodes, nb);
   EXPECT_LT((fast - literal).abs().max().item<double>(), 1e-5);
+}
+
+TEST(EigenDecisions, BitIdenticalWhereverTheHeapPutsTheirBuffers) {
+  // A dynamic pooled decoder (every reduction of the decision path), flown greedily again
+  // and again with allocations of odd sizes in between: the log-probabilities must not
+  // depend on where the buffers land (sampling, best-of-K and resumed runs rely on it).
+  infer::ModelConfig config;
+  config.context = ContextKind::kPooled;
+  config.robots = 0;
+  config.dynamic = infer::DynamicKind::kCover;
+  config.actions = infer::ActionKind::kTimely;
+  config.fleet = infer::FleetCode::kHat;
+  infer::WeightFile weights = train::InitialWeights(config, 5);
+  Sharpen(&weights, 4);
+  const infer::Network net(weights);
+  sim::GeneratorSpec spec;
+  spec.generator = "authors";
+  spec.tasks = 200;
+  spec.count = 2;
+  spec.fleet.robots = 5;
+  for (const sim::Scenario& s : sim::Generate(spec)) {
+    auto problem = std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
+    auto fly = [&] {
+      std::vector<float> all, logp;
+      infer::Encoding enc;
+      net.Encode(*problem, &enc);
+      sim::Mission m(problem);
+      while (!m.Done()) {
+        net.LogProbs(m, &enc, &logp);
+        all.insert(all.end(), logp.begin(), logp.end());
+        m.Step(static_cast<int>(std::max_element(logp.begin(), logp.end()) - logp.begin()));
+      }
+      return all;
+    };
+    const std::vector<float> first = fly();
+    std::vector<std::unique_ptr<char[]>> shifts;
+    for (int run = 0; run < 6; ++run) {
+      shifts.emplace_back(new char[4 * run + 4]);  // moves the next buffers by a few bytes
+      const std::vector<float> again = fly();
+      ASSERT_EQ(again.size(), first.size()) << s.name;
+      EXPECT_EQ(std::memcmp(again.data(), first.data(), first.size() * sizeof(float)), 0) << s.name << " run " << run;
+    }
+  }
 }
 
 TEST(CamEncoder, NeighboursArePerInstance) {

@@ -240,13 +240,19 @@ void SoftmaxRows(Mat* a) {
 
 }  // namespace
 
+/// A decision's buffers: aligned as Eigen's own vectors, so that its vectorised sums
+/// over them (the softmax denominators) group the same elements on every allocation. Over
+/// std::vector's 16-byte alignment they peeled a varying head off, and a policy's
+/// log-probabilities changed in the last bits from one mission to the next.
+using Floats = std::vector<float, Eigen::aligned_allocator<float>>;
+
 struct Encoding::Impl {
   Mat h;                 // node embeddings (N + 1) x D
   // Glimpse and logit keys feature-major: column d holds every node's value, padded to
   // `stride` (a multiple of kBlock) nodes, so a decision runs along the nodes in SIMD
   // blocks with no horizontal sums. Values node-major: (N + 1) x D.
   int nodes = 0, stride = 0;
-  std::vector<float> keys, logitKeys;  // D x stride
+  Floats keys, logitKeys;  // D x stride
   Mat values;
   Mat ctxRows;           // (N + 1) x D: h W_ctx[h-part]^T, a row per node
   Vec fixedQuery;        // W_fixed mean(h)
@@ -254,16 +260,16 @@ struct Encoding::Impl {
   DecisionFeatures features;
   ActionSet actions;
   std::vector<float> nodeFeatures;     // dynamic decoders: NodeFeatures of the problem
-  std::vector<float> distance, slack;  // dynamic decoders: this decision's, padded to stride with 0
-  std::vector<float> rival;            // `rivals`, `last`: this decision's RivalFeatures, padded with 0
-  std::vector<float> last;             // `last`, `cover`: this decision's LastChanceFeatures, padded with 0
-  std::vector<float> cover;            // `cover`: this decision's CoverFeatures, padded with 0
+  Floats distance, slack;  // dynamic decoders: this decision's, padded to stride with 0
+  Floats rival;            // `rivals`, `last`: this decision's RivalFeatures, padded with 0
+  Floats last;             // `last`, `cover`: this decision's LastChanceFeatures, padded with 0
+  Floats cover;            // `cover`: this decision's CoverFeatures, padded with 0
   Vec query, glimpse, heads, pooled;
-  std::vector<float> penalty, logits, expScratch;  // stride
-  std::vector<float> compat;           // H x stride (or x width, compact)
+  Floats penalty, logits, expScratch;  // stride
+  Floats compat;           // H x stride (or x width, compact)
   // Compact decisions (few feasible nodes): their keys, logit keys, penalty and dynamic
   // features, feature-major, width = the feasible nodes rounded up to a block.
-  std::vector<float> compactKeys, compactLogitKeys, compactPenalty, compactFeatures;
+  Floats compactKeys, compactLogitKeys, compactPenalty, compactFeatures;
   Mat otherRows;                       // pooled: (R - 1) x D
 };
 
@@ -493,7 +499,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   }
   // Flag features, padded to stride with 0; left empty (Rivals(), LastChance() nullptr)
   // when the decoder has none.
-  auto flags = [&](bool wanted, void (*compute)(const sim::Mission&, const uint8_t*, float*), std::vector<float>* v) {
+  auto flags = [&](bool wanted, void (*compute)(const sim::Mission&, const uint8_t*, float*), Floats* v) {
     if (!wanted) return v->clear();
     v->assign(static_cast<size_t>(stride), 0.0f);
     compute(mission, mask, v->data());
@@ -519,7 +525,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   const float *distance = e.distance.data(), *slack = e.slack.data(), *rival = e.rival.data(), *lastChance = e.last.data(),
               *coverFraction = e.cover.data();
   if (compact) {
-    auto gather = [&](const float* from, int columns, float pad, std::vector<float>* to) {
+    auto gather = [&](const float* from, int columns, float pad, Floats* to) {
       to->resize(static_cast<size_t>(columns) * width);
       for (int col = 0; col < columns; ++col) {
         const float* src = from + static_cast<size_t>(col) * stride;
