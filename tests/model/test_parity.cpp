@@ -101,13 +101,10 @@ struct Variant {
   infer::FleetCode fleet = infer::FleetCode::kNone;
 };
 
-class Parity : public ::testing::TestWithParam<Variant> {};
-
-TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
-  ASSERT_TRUE(infer::BlasActive()) << "the Eigen half's products by OpenBLAS, as in the trainer";
+/// Flies whole greedy missions of `v` with both halves and compares every decision.
+void CheckParity(const Variant& v) {
   torch::NoGradGuard noGrad;
   torch::set_num_threads(1);
-  const Variant v = GetParam();
   infer::ModelConfig config;
   config.kind = v.kind;
   config.context = v.context;
@@ -149,7 +146,9 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
       const uint8_t* allowed = enc.Actions().Mask();
       // Both decision paths: the kernels over all nodes, and over a compact copy of a few
       // feasible ones (at most 64, network.cpp).
-      (enc.Actions().Nodes().size() <= 64 ? few : many) += 1;
+      const int feasibleNodes = static_cast<int>(enc.Actions().Nodes().size());
+      const int blocks = (problem->NumNodes() + 31) / 32, compactBlocks = (feasibleNodes + 31) / 32;
+      (feasibleNodes <= 64 && compactBlocks < blocks ? few : many) += 1;
       db.feasible = torch::from_blob(const_cast<uint8_t*>(allowed), {1, 1, problem->NumNodes()}, torch::kUInt8)
                         .clone()
                         .to(torch::kBool);
@@ -206,8 +205,8 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
     }
   }
   EXPECT_GT(decisions, 50);  // whole missions were flown (a lone UAV serves few tasks)
-  RecordProperty("max_abs_logp_difference", std::to_string(worst));
-  RecordProperty("mean_top_probability", std::to_string(peak / decisions));
+  ::testing::Test::RecordProperty("max_abs_logp_difference", std::to_string(worst));
+  ::testing::Test::RecordProperty("mean_top_probability", std::to_string(peak / decisions));
   std::printf("max |logp difference| %.3g, mean probability of the chosen node %.3f, %d decisions, %d near-ties\n",
               worst, peak / decisions, decisions, nearTies);
   EXPECT_LT(nearTies, decisions / 20);
@@ -223,6 +222,23 @@ TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
   if (features >= 5) {
     EXPECT_GT(graded, decisions);  // and cover fractions other than the last chance's
   }
+}
+
+class Parity : public ::testing::TestWithParam<Variant> {};
+
+TEST_P(Parity, EigenMatchesLibTorchAtEveryDecision) {
+  ASSERT_TRUE(infer::BlasActive()) << "the Eigen half's products by OpenBLAS, as in the trainer";
+  CheckParity(GetParam());
+}
+
+TEST(ParityWithoutBlas, EigenAloneMatchesLibTorchAtEveryDecision) {
+  // The Eigen half's own products (em++ builds, binaries without OpenBLAS, OpenBLAS on
+  // more than one thread): a paper CAM and a dynamic pooled AM of the generic head shape.
+  infer::AllowBlas(false);
+  ASSERT_FALSE(infer::BlasActive());
+  CheckParity(Variant{ModelKind::kCam, ContextKind::kPaper, 20});
+  CheckParity(Variant{ModelKind::kAm, ContextKind::kPooled, 6, 48, 4, infer::DynamicKind::kCover});
+  infer::AllowBlas(true);
 }
 
 INSTANTIATE_TEST_SUITE_P(Model, Parity,
@@ -312,7 +328,7 @@ TEST(EigenDecisions, BitIdenticalWhereverTheHeapPutsTheirBuffers) {
     const std::vector<float> first = fly();
     std::vector<std::unique_ptr<char[]>> shifts;
     for (int run = 0; run < 6; ++run) {
-      shifts.emplace_back(new char[4 * run + 4]);  // moves the next buffers by a few bytes
+      shifts.emplace_back(new char[16 * run + 24]);  // glibc chunks of 32, 48, 64, ... bytes: 16-byte shifts
       const std::vector<float> again = fly();
       ASSERT_EQ(again.size(), first.size()) << s.name;
       EXPECT_EQ(std::memcmp(again.data(), first.data(), first.size() * sizeof(float)), 0) << s.name << " run " << run;

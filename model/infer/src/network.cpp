@@ -32,6 +32,7 @@ using ConstMap = Eigen::Map<const Mat>;
 /// [128, 128..512] products on this machine, with both cores busy), otherwise, and for
 /// inner dimensions below 16 (where Eigen is the faster), by Eigen.
 void TimesTransposed(const Mat& x, const Mat& w, Mat* y) {
+  if (x.cols() != w.cols()) throw std::logic_error("TimesTransposed: inner dimensions differ");  // BLAS would not check
   y->resize(x.rows(), w.rows());
   const int m = static_cast<int>(x.rows()), n = static_cast<int>(w.rows()), k = static_cast<int>(x.cols());
   if (k >= 16 && BlasGemm(false, true, m, n, k, x.data(), k, w.data(), k, y->data(), n)) return;

@@ -12,17 +12,17 @@ namespace mrta::infer {
 /// trainer, `mrta` and the studio call it first thing.
 void SingleThreadedBlas();
 
-/// C = op(A) op(B), row-major, float: A is m x k (k x m if transposeA), B is k x n (n x k
-/// if transposeB), with leading dimensions lda, ldb, ldc. Computed by OpenBLAS, and true,
-/// when it is loaded, runs on one thread and is allowed, and no dimension is 0; otherwise
-/// false and C untouched. With more
-/// BLAS threads, callers' own threads (rollouts, row blocks) would oversubscribe the cores.
 /// Whether BlasGemm computes now: OpenBLAS is loaded, runs on one thread and is allowed.
 bool BlasActive();
 /// Allows or forbids BlasGemm (allowed by default), for tests and comparisons of the two
 /// paths. Process-wide; set it while no other thread computes.
 void AllowBlas(bool allowed);
 
+/// C = op(A) op(B), row-major, float: A is m x k (k x m if transposeA), B is k x n (n x k
+/// if transposeB), with leading dimensions lda, ldb, ldc. Computed by OpenBLAS, and true,
+/// when BlasActive() and no dimension is 0; otherwise false and C untouched (the caller
+/// computes it). With more BLAS threads, callers' own threads (rollouts, row blocks) would
+/// oversubscribe the cores, so OpenBLAS computes only on one.
 bool BlasGemm(bool transposeA, bool transposeB, int m, int n, int k, const float* a, int lda, const float* b, int ldb,
               float* c, int ldc);
 
