@@ -270,7 +270,8 @@ struct Encoding::Impl {
   Floats compat;           // H x stride (or x width, compact)
   // Compact decisions (few feasible nodes): their keys, logit keys, penalty and dynamic
   // features, feature-major, width = the feasible nodes rounded up to a block.
-  Floats compactKeys, compactLogitKeys, compactPenalty, compactFeatures;
+  Floats compactKeys, compactLogitKeys, compactPenalty;
+  std::array<Floats, kMaxDynamicFeatures> compactFeatures;
   Mat otherRows;                       // pooled: (R - 1) x D
 };
 
@@ -526,6 +527,8 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   const float *distance = e.distance.data(), *slack = e.slack.data(), *rival = e.rival.data(), *lastChance = e.last.data(),
               *coverFraction = e.cover.data();
   if (compact) {
+    // `columns` feature-major columns of `from` (stride apart) at the feasible nodes, width
+    // apart in `to`, padded with `pad`.
     auto gather = [&](const float* from, int columns, float pad, Floats* to) {
       to->resize(static_cast<size_t>(columns) * width);
       for (int col = 0; col < columns; ++col) {
@@ -536,24 +539,13 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
       }
       return to->data();
     };
-    keys = gather(e.keys.data(), d, 0.0f, &e.compactKeys);
-    logitKeys = gather(e.logitKeys.data(), d, 0.0f, &e.compactLogitKeys);
-    penalty = gather(e.penalty.data(), 1, -kInf, &e.compactPenalty);
-    if (dynamic) {
-      e.compactFeatures.resize(static_cast<size_t>(features) * width);
-      const float* full[kMaxDynamicFeatures] = {e.distance.data(), e.slack.data(), e.rival.data(), e.last.data(),
-                                                 e.cover.data()};
-      const float** compacted[kMaxDynamicFeatures] = {&distance, &slack, &rival, &lastChance, &coverFraction};
-      for (int i = 0; i < features; ++i) {
-        float* dst = e.compactFeatures.data() + static_cast<size_t>(i) * width;
-        for (int k = 0; k < count; ++k) dst[k] = full[i][feasible[k]];
-        std::fill(dst + count, dst + width, 0.0f);
-        *compacted[i] = dst;
-      }
-    }
+    keys = gather(keys, d, 0.0f, &e.compactKeys);
+    logitKeys = gather(logitKeys, d, 0.0f, &e.compactLogitKeys);
+    penalty = gather(penalty, 1, -kInf, &e.compactPenalty);
+    // The dynamic features, in DynamicFeatureCount's order.
+    const float** dynamicColumns[kMaxDynamicFeatures] = {&distance, &slack, &rival, &lastChance, &coverFraction};
+    for (int i = 0; i < features; ++i) *dynamicColumns[i] = gather(*dynamicColumns[i], 1, 0.0f, &e.compactFeatures[i]);
   }
-  // Column i of the kernels' output: node `feasible[i]` (compact) or node i.
-  auto nodeOf = [&](int i) { return compact ? feasible[i] : i; };
 
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
   // The coefficients c = W^T x of a D x F map W, one dot product per feature.
@@ -654,7 +646,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   logProbs->resize(static_cast<size_t>(nodes));
   if (compact) {
     std::fill(logProbs->begin(), logProbs->end(), -kInf);
-    for (int i = 0; i < count; ++i) (*logProbs)[nodeOf(i)] = u[i] - logSum;
+    for (int i = 0; i < count; ++i) (*logProbs)[feasible[i]] = u[i] - logSum;
   } else {
     Eigen::Map<Eigen::ArrayXf>(logProbs->data(), nodes) = u.head(nodes) - logSum;
   }
