@@ -67,6 +67,12 @@ double Field(const std::string& line, const std::string& key) {
   return at == std::string::npos ? std::nan("") : std::strtod(line.c_str() + at + key.size() + 3, nullptr);
 }
 
+/// Runs `t` until it has written an epoch line (or the run ends), then stops it.
+void RunToEpochEnd(Trainer& t) {
+  std::atomic<bool> stop{false};
+  t.Run(&stop, [&](const Metric& m) { stop = m.json.find("\"type\":\"epoch\"") != std::string::npos; });
+}
+
 // A trainer runs OpenBLAS's calls on the calling thread (its idle workers busy-wait and
 // slowed the epoch by about 10 %): checked where OpenBLAS is the BLAS loaded.
 TEST(Trainer, UsesOneBlasThread) {
@@ -121,8 +127,7 @@ TEST(Trainer, ResumeContinuesExactly) {
   }
   {
     auto t = Trainer::Resume(halves);
-    std::atomic<bool> stop{false};
-    t->Run(&stop, [&](const Metric& m) { stop = m.json.find("\"type\":\"epoch\"") != std::string::npos; });
+    RunToEpochEnd(*t);
     EXPECT_EQ(t->Epoch(), 1);
   }
   Trainer::Resume(halves)->Run(nullptr);
@@ -144,13 +149,11 @@ TEST(Trainer, KeepsTheBaselineTestCostsWhileTheBaselineStays) {
   Trainer(c, straight).Run(nullptr);
   {
     Trainer t(c, resumed);
-    std::atomic<bool> stop{false};
-    t.Run(&stop, [&](const Metric& m) { stop = m.json.find("\"type\":\"epoch\"") != std::string::npos; });
+    RunToEpochEnd(t);
   }
   for (int e = 1; e < c.epochs; ++e) {
     auto t = Trainer::Resume(resumed);
-    std::atomic<bool> stop{false};
-    t->Run(&stop, [&](const Metric& m) { stop = m.json.find("\"type\":\"epoch\"") != std::string::npos; });
+    RunToEpochEnd(*t);
     EXPECT_EQ(t->Epoch(), e + 1);
   }
   auto epochLines = [](const std::string& dir) {
