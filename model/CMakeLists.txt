@@ -38,11 +38,13 @@ if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
   find_package(Boost 1.70 REQUIRED)  # header-only: Boost.Math's Student t distribution
   find_package(OpenMP REQUIRED)
-  add_library(mrta_train train/src/nets.cpp train/src/bmm.cpp train/src/trainer.cpp train/src/rollout.cpp)
+  find_package(nlohmann_json 3.10 REQUIRED)
+  add_library(mrta_train train/src/config.cpp train/src/recipe.cpp train/src/recipe_run.cpp train/src/nets.cpp
+    train/src/bmm.cpp train/src/trainer.cpp train/src/rollout.cpp)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)
-  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE mrta::io ${TORCH_LIBRARIES} Boost::headers)
+  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE mrta::io ${TORCH_LIBRARIES} Boost::headers nlohmann_json::nlohmann_json)
   # LibTorch's headers warn a lot under -Wextra; they are not ours.
   target_compile_options(mrta_train PRIVATE -Wno-unused-parameter)
   # The batched products (bmm.cpp): at::parallel_for is inlined from LibTorch's headers

@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace mrta::test {
 
@@ -11,6 +12,14 @@ inline std::string SharedFile(const std::string& relative) {
   const std::string path = std::string(MRTA_SHARED_DIR) + "/" + relative;
   std::ifstream in(path);
   return in ? path : std::string();
+}
+
+/// The lines of a text file (none if it cannot be read).
+inline std::vector<std::string> Lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
 }
 
 }  // namespace mrta::test

@@ -8,6 +8,7 @@
 #include "cli/progress.h"
 #include "mrta/sim/files.h"
 #ifdef MRTA_WITH_TORCH
+#include "mrta/train/recipe.h"
 #include "mrta/train/trainer.h"
 #endif
 
@@ -19,7 +20,7 @@ std::atomic<bool> g_stop{false};
 extern "C" void OnInterrupt(int) { g_stop = true; }
 
 struct TrainOptions {
-  std::string config, out, resume;
+  std::string config, out, resume, recipe;
   std::vector<std::string> set;
 };
 
@@ -31,6 +32,51 @@ train::TrainConfig ReadConfig(const std::string& file, const std::vector<std::st
   const std::string problem = c.Apply(text);
   if (!problem.empty()) throw std::invalid_argument((file.empty() ? std::string("--set") : file) + ": " + problem);
   return c;
+}
+
+/// mrta train --recipe FILE --out DIR, or --resume DIR of a recipe run.
+void RunRecipe(const TrainOptions& opt) {
+  if (!opt.recipe.empty() && !opt.config.empty()) throw std::invalid_argument("--recipe and --config exclude each other");
+  if (!opt.recipe.empty() && !opt.resume.empty()) throw std::invalid_argument("--recipe starts a run: give --out DIR, not --resume");
+  if (!opt.recipe.empty() && opt.out.empty()) throw std::invalid_argument("--recipe needs --out DIR");
+  std::string overrides;
+  for (const std::string& o : opt.set) overrides += o + "\n";
+  std::unique_ptr<train::RecipeRun> run = opt.recipe.empty() ? train::RecipeRun::Resume(opt.resume, overrides)
+                                                              : train::RecipeRun::Start(opt.recipe, opt.out, overrides);
+  const std::string dir = opt.recipe.empty() ? opt.resume : opt.out;
+  std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
+  std::unique_ptr<ProgressBar> bar;
+  int done = 0, batches = 0;
+  run->Run(
+      &g_stop,
+      [&](size_t i, const std::string& name) {
+        const train::TrainConfig c = run->recipe().StageConfig(i, dir);
+        batches = c.instancesPerEpoch / c.batch;
+        std::fprintf(stderr, "mrta train: recipe stage %zu of %zu: %s\n", i + 1, run->recipe().stages.size(), name.c_str());
+        bar.reset();
+        done = 0;
+      },
+      [&](const train::RecipeMetric& m) {
+        const bool step = m.metric.json.find("\"type\":\"step\"") != std::string::npos;
+        if (!bar) bar = std::make_unique<ProgressBar>(m.stage + " epoch", batches);
+        if (step) {
+          bar->Update(++done);
+          return;
+        }
+        bar->Finish();
+        bar.reset();
+        std::printf("{\"stage\":\"%s\",%s\n", m.stage.c_str(), m.metric.json.c_str() + 1);
+        std::fflush(stdout);
+        done = 0;
+      });
+  if (bar) bar->Finish();
+  if (g_stop) {
+    std::fprintf(stderr, "mrta train: interrupted; saved the current stage's checkpoint (continue with --resume %s)\n",
+                 dir.c_str());
+  } else {
+    std::fprintf(stderr, "mrta train: recipe done; policy %s/policy.bin, summary %s/recipe.json\n", dir.c_str(), dir.c_str());
+  }
 }
 #endif
 
@@ -44,9 +90,16 @@ void RegisterTrain(CLI::App& app) {
                   "override a config key: --set epochs=5 (repeatable; with --resume only learning_rate, epochs, threads, "
                   "selection, selection_reference and the imitate_* keys)");
   cmd->add_option("--out,-o", opt->out, "run directory for a new run");
-  cmd->add_option("--resume", opt->resume, "continue the run in this directory");
+  cmd->add_option("--resume", opt->resume, "continue the run (or recipe run) in this directory");
+  cmd->add_option("--recipe", opt->recipe,
+                  "run every stage of a recipe (assets/policies/recipes/*.recipe) in --out DIR; --set keys apply to "
+                  "every stage");
   cmd->callback([opt]() {
 #ifdef MRTA_WITH_TORCH
+    if (!opt->recipe.empty() || (!opt->resume.empty() && train::RecipeRun::IsRecipeRun(opt->resume))) {
+      RunRecipe(*opt);
+      return;
+    }
     std::unique_ptr<train::Trainer> trainer;
     if (!opt->resume.empty()) {
       std::string overrides;

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "mrta/infer/policy.h"
+#include "../test_support.h"
 #include "mrta/infer/weights.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/evaluate.h"
@@ -54,12 +55,7 @@ std::string Dir(const std::string& name) {
   return d;
 }
 
-std::vector<std::string> Lines(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::string> out;
-  for (std::string line; std::getline(in, line);) out.push_back(line);
-  return out;
-}
+using test::Lines;
 
 /// A number field of a metrics line (NaN when absent or null).
 double Field(const std::string& line, const std::string& key) {

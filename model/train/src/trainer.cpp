@@ -40,140 +40,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 // ---------------------------------------------------------------------------------------
-// Config text
-
-namespace {
-
-/// One entry of `selection`: a scenario file, flown with `robots` robots (0: its own
-/// fleet; -1: the text after ':' is not a robot count).
-struct SelectionEntry {
-  std::string path;
-  int robots = 0;
-};
-
-std::vector<SelectionEntry> ParseSelection(const std::string& text) {
-  std::vector<SelectionEntry> out;
-  if (text.empty()) return out;
-  std::istringstream in(text);
-  for (std::string item; std::getline(in, item, ',');) {
-    SelectionEntry e;
-    e.path = item;
-    const size_t colon = item.rfind(':');
-    if (colon != std::string::npos) {
-      const std::string count = item.substr(colon + 1);
-      e.path = item.substr(0, colon);
-      char* end = nullptr;
-      const long r = std::strtol(count.c_str(), &end, 10);
-      e.robots = !count.empty() && *end == '\0' && r >= 1 && r <= 1000 ? static_cast<int>(r) : -1;
-    }
-    out.push_back(e);
-  }
-  if (text.back() == ',') out.push_back({});
-  return out;
-}
-
-}  // namespace
-
-std::string TrainConfig::ToText() const {
-  std::ostringstream o;
-  std::istringstream model(this->model.ToText());
-  for (std::string line; std::getline(model, line);) o << "model." << line << "\n";
-  o << "tasks_min=" << tasksMin << "\ntasks_max=" << tasksMax << "\nrobots_min=" << robotsMin
-    << "\nrobots_max=" << robotsMax << "\nrules=" << sim::RuleSetName(rules) << "\nepochs=" << epochs
-    << "\nbatch=" << batch << "\ninstances_per_epoch=" << instancesPerEpoch << "\nlearning_rate=" << learningRate
-    << "\ngrad_clip=" << gradClip << "\nbaseline_instances=" << baselineInstances
-    << "\nbaseline_p_value=" << baselinePValue << "\nwarmup=" << (warmup ? 1 : 0) << "\nwarmup_beta=" << warmupBeta
-    << "\nvalidation_instances=" << validationInstances << "\nseed=" << seed << "\nthreads=" << threads << "\n";
-  if (samples != 1) o << "samples=" << samples << "\n";
-  if (dynamicLrScale != 1.0) o << "dynamic_lr_scale=" << dynamicLrScale << "\n";
-  if (accumulate != 1) o << "accumulate=" << accumulate << "\n";
-  if (!init.empty()) o << "init=" << init << "\n";
-  if (!selection.empty()) o << "selection=" << selection << "\n";
-  if (!selectionReference.empty()) o << "selection_reference=" << selectionReference << "\n";
-  if (selectionWin) o << "selection_rule=win\n";
-  if (!imitate.empty()) o << "imitate=" << imitate << "\n";
-  if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
-  if (imitate == "self") o << "imitate_samples=" << imitateSamples << "\nimitate_temperature=" << imitateTemperature << "\n";
-  if (imitate == "deviate") o << "imitate_samples=" << imitateSamples << "\n";
-  if (imitateRescues) o << "imitate_rescues=1\n";
-  if (imitateRobotsMin > 0) o << "imitate_robots_min=" << imitateRobotsMin << "\n";
-  if (imitateRobotsMax > 0) o << "imitate_robots_max=" << imitateRobotsMax << "\n";
-  if (!imitateOthers.empty()) o << "imitate_others=" << imitateOthers << "\n";
-  return o.str();
-}
-
-std::string TrainConfig::Apply(const std::string& text) {
-  std::istringstream in(text);
-  std::string modelText = model.ToText();
-  for (std::string line; std::getline(in, line);) {
-    if (line.empty() || line[0] == '#') continue;
-    const size_t eq = line.find('=');
-    if (eq == std::string::npos) return "config line '" + line + "' is not key=value";
-    const std::string key = line.substr(0, eq), value = line.substr(eq + 1);
-    if (key.rfind("model.", 0) == 0) {
-      modelText += key.substr(6) + "=" + value + "\n";  // later lines win in FromText
-      continue;
-    }
-    char* end = nullptr;
-    const double num = std::strtod(value.c_str(), &end);
-    const bool isNum = !value.empty() && *end == '\0' && std::isfinite(num);
-    auto integer = [&](int* field) {
-      if (!isNum || num != std::floor(num) || std::fabs(num) > 1e9) return "config " + key + "=" + value + " is not an integer";
-      *field = static_cast<int>(num);
-      return std::string();
-    };
-    auto real = [&](double* field) {
-      if (!isNum) return "config " + key + "=" + value + " is not a number";
-      *field = num;
-      return std::string();
-    };
-    std::string err;
-    int flag = 0;
-    if (key == "tasks_min") err = integer(&tasksMin);
-    else if (key == "tasks_max") err = integer(&tasksMax);
-    else if (key == "robots_min") err = integer(&robotsMin);
-    else if (key == "robots_max") err = integer(&robotsMax);
-    else if (key == "rules") err = sim::ParseRuleSet(value, &rules) ? "" : "config rules=" + value + " is not paper or authors-code";
-    else if (key == "epochs") err = integer(&epochs);
-    else if (key == "batch") err = integer(&batch);
-    else if (key == "samples") err = integer(&samples);
-    else if (key == "instances_per_epoch") err = integer(&instancesPerEpoch);
-    else if (key == "learning_rate") err = real(&learningRate);
-    else if (key == "dynamic_lr_scale") err = real(&dynamicLrScale);
-    else if (key == "accumulate") err = integer(&accumulate);
-    else if (key == "grad_clip") err = real(&gradClip);
-    else if (key == "baseline_instances") err = integer(&baselineInstances);
-    else if (key == "baseline_p_value") err = real(&baselinePValue);
-    else if (key == "warmup") err = integer(&flag), warmup = flag != 0;
-    else if (key == "warmup_beta") err = real(&warmupBeta);
-    else if (key == "validation_instances") err = integer(&validationInstances);
-    else if (key == "seed") err = isNum && num >= 0 ? (seed = static_cast<uint64_t>(num), "") : "config seed=" + value + " is not a seed";
-    else if (key == "threads") err = integer(&threads);
-    else if (key == "init") init = value;
-    else if (key == "selection") selection = value;
-    else if (key == "selection_reference") selectionReference = value;
-    else if (key == "selection_rule") {
-      if (value != "mean" && value != "win") return "config selection_rule=" + value + " is not mean or win";
-      selectionWin = value == "win";
-    }
-    else if (key == "imitate") imitate = value;
-    else if (key == "imitate_fly") {
-      if (value != "teacher" && value != "policy") return "config imitate_fly=" + value + " is not teacher or policy";
-      imitateFlyTeacher = value == "teacher";
-    }
-    else if (key == "imitate_samples") err = integer(&imitateSamples);
-    else if (key == "imitate_temperature") err = real(&imitateTemperature);
-    else if (key == "imitate_rescues") err = integer(&flag), imitateRescues = flag != 0;
-    else if (key == "imitate_robots_min") err = integer(&imitateRobotsMin);
-    else if (key == "imitate_robots_max") err = integer(&imitateRobotsMax);
-    else if (key == "imitate_others") imitateOthers = value;
-    else return "unknown config key '" + key + "'";
-    if (!err.empty()) return err;
-  }
-  const std::string problem = model.FromText(modelText);
-  if (!problem.empty()) return problem;
-  return Check();
-}
+// The run
 
 namespace {
 
@@ -185,99 +52,7 @@ std::unique_ptr<sim::Policy> MakeTeacher(const std::string& spec) {
   throw std::invalid_argument("no teacher");
 }
 
-/// "" if `spec` names a teacher, else what it must be. A network spec's file and options
-/// are read when the run is set up (Trainer::Impl::Setup), so that a config stays
-/// loadable (for --resume with new teachers) when a teacher file has moved.
-std::string TeacherProblem(const std::string& spec) {
-  if (sim::MakeClassicalPolicy(spec) || spec.rfind("cam:", 0) == 0 || spec.rfind("am:", 0) == 0) return "";
-  std::string names;
-  for (const std::string& n : sim::ClassicalPolicyNames()) names += (names.empty() ? "" : ", ") + n;
-  return "a classical policy (" + names + ") or a network policy (cam:FILE, am:FILE)";
-}
-
-}  // namespace
-
-std::string TrainConfig::Check() const {
-  if (tasksMin < 2 || tasksMax < tasksMin || tasksMax > 5000) return "tasks_min..tasks_max must be within 2..5000";
-  if (robotsMin < 1 || robotsMax < robotsMin || robotsMax > 1000) return "robots_min..robots_max must be within 1..1000";
-  if (model.context == infer::ContextKind::kPaper && (robotsMin != model.robots || robotsMax != model.robots)) {
-    return "a paper-context model flies exactly model.robots=" + std::to_string(model.robots) +
-           " robots: set robots_min = robots_max = model.robots (or use model.context=pooled)";
-  }
-  if (epochs < 1 || batch < 1 || instancesPerEpoch < batch) return "need epochs >= 1 and instances_per_epoch >= batch >= 1";
-  if (!(learningRate > 0) || !(gradClip > 0)) return "learning_rate and grad_clip must be > 0";
-  if (!(dynamicLrScale > 0)) return "dynamic_lr_scale must be > 0";
-  if (dynamicLrScale != 1.0 && model.dynamic == infer::DynamicKind::kNone && model.fleet == infer::FleetCode::kNone) {
-    return "dynamic_lr_scale needs a decoder with dynamic features (model.dynamic) or a fleet code (model.fleet)";
-  }
-  if (samples < 1 || batch % samples != 0) return "samples must be >= 1 and divide batch";
-  if (accumulate < 1 || (instancesPerEpoch / batch) % accumulate != 0) {
-    return "accumulate=" + std::to_string(accumulate) + " must be >= 1 and divide the batches per epoch (" +
-           std::to_string(instancesPerEpoch / batch) + ")";
-  }
-  for (const SelectionEntry& e : ParseSelection(selection)) {
-    if (e.path.empty()) return "selection=" + selection + ": an entry has no file";
-    if (e.robots < 0) return "selection=" + selection + ": robots after ':' must be a whole number >= 1";
-  }
-  if (selectionWin && selectionReference.empty()) return "selection_rule=win needs selection_reference=";
-  if (!selectionReference.empty()) {
-    if (selection.empty()) return "selection_reference=" + selectionReference + " needs selection=";
-    if (!sim::MakeClassicalPolicy(selectionReference)) {
-      return "selection_reference=" + selectionReference + " is not a classical policy";
-    }
-  }
-  if (samples > 1 && (warmup || (!imitate.empty() && ((imitateRobotsMin == 0 && imitateRobotsMax == 0) || !imitateOthers.empty())))) {
-    return "samples > 1 replaces the baseline: no warmup, no imitate (unless imitate_robots_min/max leave REINFORCE "
-           "steps, without imitate_others)";
-  }
-  if (baselineInstances < 2 || validationInstances < 1) return "need baseline_instances >= 2 and validation_instances >= 1";
-  if (!(baselinePValue > 0 && baselinePValue < 1)) return "baseline_p_value must be in (0, 1)";
-  if (!(warmupBeta >= 0 && warmupBeta < 1)) return "warmup_beta must be in [0, 1)";
-  if (!imitate.empty() && imitate != "self" && imitate != "deviate") {
-    const std::string problem = TeacherProblem(imitate);
-    if (!problem.empty()) return "imitate=" + imitate + " is not self, deviate, " + problem;
-  }
-  if (!imitateOthers.empty() && warmup) return "warmup=1 needs REINFORCE steps, and imitate_others leaves none";
-  if (!imitateOthers.empty()) {
-    if (imitateRobotsMin == 0 && imitateRobotsMax == 0) {
-      return "imitate_others=" + imitateOthers + " needs imitate_robots_min= or imitate_robots_max=";
-    }
-    const std::string problem = TeacherProblem(imitateOthers);
-    if (!problem.empty()) return "imitate_others=" + imitateOthers + " is not " + problem;
-  }
-  if (imitateSamples < 1 || imitateSamples > 1024) return "imitate_samples must be within 1..1024";
-  if (!(imitateTemperature > 0) || !std::isfinite(imitateTemperature)) return "imitate_temperature must be > 0";
-  if (imitateRescues && imitate != "self") return "imitate_rescues=1 needs imitate=self";
-  if (imitateRobotsMin < 0 || imitateRobotsMin > 1000) return "imitate_robots_min must be within 0..1000";
-  if (imitateRobotsMin > 0 && imitate.empty()) return "imitate_robots_min needs imitate=";
-  if (imitateRobotsMax < 0 || imitateRobotsMax > 1000) return "imitate_robots_max must be within 0..1000";
-  if (imitateRobotsMax > 0 && imitate.empty()) return "imitate_robots_max needs imitate=";
-  if (imitateRobotsMax > 0) {
-    // The range [min, max] must hold some of the fleets and leave some out.
-    const int lo = std::max(imitateRobotsMin, robotsMin), hi = std::min(imitateRobotsMax, robotsMax);
-    if (lo > hi || (imitateRobotsMin <= robotsMin && imitateRobotsMax >= robotsMax)) {
-      return "imitate_robots_min=" + std::to_string(imitateRobotsMin) + " .. imitate_robots_max=" +
-             std::to_string(imitateRobotsMax) + " must split the fleets " + std::to_string(robotsMin) + " .. " +
-             std::to_string(robotsMax) + ": hold some and leave some out";
-    }
-  } else if (imitateRobotsMin > 0 && (imitateRobotsMin <= robotsMin || imitateRobotsMin > robotsMax)) {
-    return "imitate_robots_min=" + std::to_string(imitateRobotsMin) + " must split the fleets: within robots_min + 1 = " +
-           std::to_string(robotsMin + 1) + " .. robots_max = " + std::to_string(robotsMax) + " (0: every step imitates)";
-  }
-  return model.Check();
-}
-
-// ---------------------------------------------------------------------------------------
-// The run
-
-namespace {
-
 using ProblemList = std::vector<std::shared_ptr<const sim::Problem>>;
-
-/// True if a fleet of `robots` is inside the imitation split (imitate_robots_min/max).
-bool InSplit(const TrainConfig& c, int robots) {
-  return robots >= c.imitateRobotsMin && (c.imitateRobotsMax == 0 || robots <= c.imitateRobotsMax);
-}
 
 /// Instances of one batch: task count and fleet size drawn from the ranges, then the
 /// paper distribution; everything a function of (seed, stream) so that a resumed run
@@ -338,11 +113,6 @@ std::vector<double> GreedyCosts(const infer::Network& net, const std::vector<Pro
   if (completion) *completion = 100.0 * done / total;
   if (completeMissions) *completeMissions = complete;
   return costs;
-}
-
-/// The threads a run uses: `threads`, or every core when it is 0.
-int ThreadsOf(const TrainConfig& c) {
-  return c.threads > 0 ? c.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 double Seconds(Clock::time_point from, Clock::time_point to) { return std::chrono::duration<double>(to - from).count(); }
@@ -435,6 +205,8 @@ struct Trainer::Impl {
   void Setup();
   /// The configured learning rate on Adam's groups (the second, dynamic_lr_scale's maps, scaled).
   void SetLearningRates();
+  /// This epoch's learning rate: learning_rate * lr_decay^epoch.
+  double LearningRate() const { return cfg.lrDecay == 1.0 ? cfg.learningRate : cfg.learningRate * std::pow(cfg.lrDecay, epoch); }
   void LoadSelection();
   void Step(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
   void EndEpoch(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
@@ -451,7 +223,7 @@ void Trainer::Impl::SetLearningRates() {
   // Group 0: every parameter (or, with dynamic_lr_scale, all but the maps of group 1).
   std::vector<torch::optim::OptimizerParamGroup>& groups = optimizer->param_groups();
   for (size_t g = 0; g < groups.size(); ++g) {
-    static_cast<torch::optim::AdamOptions&>(groups[g].options()).lr(cfg.learningRate * (g == 0 ? 1.0 : cfg.dynamicLrScale));
+    static_cast<torch::optim::AdamOptions&>(groups[g].options()).lr(LearningRate() * (g == 0 ? 1.0 : cfg.dynamicLrScale));
   }
 }
 
@@ -714,7 +486,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
        Json({{"epoch", epoch}, {"step", static_cast<double>(step)}, {"batch", batchInEpoch}, {"tasks", nodes - 1},
              {"robots", problems[0]->NumRobots()}, {"cost", Mean(r.cost)}, {"baseline_cost", Mean(base)},
              {"loss", loss}, {"grad_norm", gradNorm}, {"grad_norm_clipped", std::min(gradNorm, cfg.gradClip)},
-             {"lr", cfg.learningRate}, {"entropy", entropy}, {"instances_per_s", b / stepTime},
+             {"lr", LearningRate()}, {"entropy", entropy}, {"instances_per_s", b / stepTime},
              {"imitation_accuracy", imitating && r.taught > 0 ? static_cast<double>(r.agreed) / r.taught
                                                               : std::numeric_limits<double>::quiet_NaN()},
              {"imitation_missions", imitating ? static_cast<double>(r.labelledMissions)
@@ -790,6 +562,7 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
       {"epoch", epoch}, {"step", static_cast<double>(step)}, {"candidate_cost", Mean(cand)},
       {"baseline_cost", baseMean}, {"p_value", p}, {"baseline_replaced", replaced ? 1.0 : 0.0},
       {"validation_cost", valCost}, {"validation_completion", completion}, {"best_validation_cost", bestValidation},
+      {"policy_best", best ? 1.0 : 0.0},
       {"time_sampling_s", tSample}, {"time_baseline_s", tBaseline}, {"time_forward_backward_s", tForwardBackward},
       {"time_optimizer_s", tOptimizer}, {"time_baseline_test_s", tBaselineTest}};
   if (!selection.empty()) {
@@ -816,6 +589,7 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   Emit(metrics, onMetric, Json(fields, "epoch"));
   ++epoch;
   batchInEpoch = 0;
+  if (cfg.lrDecay != 1.0) SetLearningRates();
   tSample = tBaseline = tForwardBackward = tOptimizer = 0;
 }
 
@@ -968,13 +742,13 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
       newRobotsMin = newRobotsMin || key == "imitate_robots_min";
       newOthers = newOthers || key == "imitate_others";
       newRobotsMax = newRobotsMax || key == "imitate_robots_max";
-      if (key != "learning_rate" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
+      if (key != "learning_rate" && key != "lr_decay" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
           key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" &&
           key != "imitate_robots_min" && key != "imitate_robots_max" && key != "imitate_others" && key != "selection" && key != "selection_reference" &&
           key != "selection_rule") {
         throw std::invalid_argument(
             "--set " + key +
-            ": a resumed run can change only learning_rate, epochs, threads, the selection keys and the imitate_* keys");
+            ": a resumed run can change only learning_rate, lr_decay, epochs, threads, the selection keys and the imitate_* keys");
       }
     }
     // A new imitate= ends rescue-only labelling and the fleet split (with its teacher of

@@ -1,0 +1,148 @@
+// Running a recipe's stages in one directory, resumably (recipe.h).
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "mrta/io/scenario_io.h"
+#include "mrta/sim/files.h"
+#include "mrta/train/recipe.h"
+#include "mrta/train/trainer.h"
+
+namespace mrta::train {
+
+namespace fs = std::filesystem;
+
+struct RecipeRun::Impl {
+  Recipe recipe;
+  std::string dir;
+  std::string resumeOverrides;  // for the stage resumed first and the stages after it
+
+  void WriteData() const {
+    fs::create_directories(dir + "/data");
+    for (const RecipeData& d : recipe.data) {
+      const std::string file = Recipe::DataFile(dir, d.name);
+      if (fs::exists(file)) continue;  // generated before: the same seed gives the same file
+      io::SaveScenarios(file, sim::Generate(d.spec));
+    }
+  }
+
+  /// Stage i is done: its run directory's checkpoint has every epoch.
+  bool Done(size_t i) const {
+    const std::string sd = Recipe::StageDir(dir, recipe.stages[i].name);
+    if (!fs::exists(sd + "/checkpoint.bin")) return false;
+    return Trainer::Resume(sd)->Epoch() >= recipe.StageConfig(i, dir).epochs;
+  }
+
+  void WriteSummary() const;
+};
+
+RecipeRun::RecipeRun() : m_impl(std::make_unique<Impl>()) {}
+RecipeRun::~RecipeRun() = default;
+
+bool RecipeRun::IsRecipeRun(const std::string& dir) { return fs::exists(dir + "/recipe.txt"); }
+
+std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const std::string& dir,
+                                            const std::string& overrides) {
+  std::string text = sim::ReadWholeFile(recipeFile);
+  if (!overrides.empty()) text += "\n[override]\n" + overrides;
+  Recipe recipe = Recipe::Parse(text, recipeFile);
+  if (IsRecipeRun(dir) || fs::exists(dir + "/checkpoint.bin")) {
+    throw std::invalid_argument(dir + " already holds a run (use --resume " + dir + ")");
+  }
+  fs::create_directories(dir);
+  std::unique_ptr<RecipeRun> run(new RecipeRun());
+  run->m_impl->recipe = std::move(recipe);
+  run->m_impl->dir = dir;
+  run->m_impl->WriteData();
+  sim::WriteFileAtomic(dir + "/recipe.txt", text);  // last: a recipe run exists once its data does
+  return run;
+}
+
+std::unique_ptr<RecipeRun> RecipeRun::Resume(const std::string& dir, const std::string& overrides) {
+  std::unique_ptr<RecipeRun> run(new RecipeRun());
+  run->m_impl->recipe = Recipe::Parse(sim::ReadWholeFile(dir + "/recipe.txt"), dir + "/recipe.txt");
+  run->m_impl->dir = dir;
+  run->m_impl->resumeOverrides = overrides;
+  run->m_impl->WriteData();
+  return run;
+}
+
+const Recipe& RecipeRun::recipe() const { return m_impl->recipe; }
+
+size_t RecipeRun::StagesDone() const {
+  size_t n = 0;
+  while (n < m_impl->recipe.stages.size() && m_impl->Done(n)) ++n;
+  return n;
+}
+
+void RecipeRun::Run(const std::atomic<bool>* stop, const std::function<void(size_t, const std::string&)>& onStage,
+                    const std::function<void(const RecipeMetric&)>& onMetric) {
+  Impl& m = *m_impl;
+  const Recipe& r = m.recipe;
+  for (size_t i = 0; i < r.stages.size(); ++i) {
+    const std::string& name = r.stages[i].name;
+    const std::string sd = Recipe::StageDir(m.dir, name);
+    TrainConfig config = r.StageConfig(i, m.dir);
+    std::unique_ptr<Trainer> trainer;
+    if (fs::exists(sd + "/checkpoint.bin")) {
+      trainer = Trainer::Resume(sd, m.resumeOverrides);
+    } else {
+      // A stage's init= and teachers are earlier stages' policy-best.bin: say which is missing.
+      for (size_t s = 0; s < i; ++s) {
+        const std::string ref = Recipe::StageDir(m.dir, r.stages[s].name) + "/policy-best.bin";
+        const std::string text = config.ToText();
+        if (text.find(ref) != std::string::npos && !fs::exists(ref)) {
+          throw std::invalid_argument("recipe stage '" + name + "' needs " + ref + ", which stage '" + r.stages[s].name +
+                                      "' did not write: no epoch qualified (selection_reference)");
+        }
+      }
+      if (!m.resumeOverrides.empty()) {
+        const std::string problem = config.Apply(m.resumeOverrides);
+        if (!problem.empty()) throw std::invalid_argument("--set: " + problem);
+      }
+      trainer = std::make_unique<Trainer>(config, sd);
+    }
+    if (trainer->Epoch() >= trainer->config().epochs) continue;
+    if (onStage) onStage(i, name);
+    trainer->Run(stop, [&](const Metric& metric) {
+      if (onMetric) onMetric(RecipeMetric{name, metric});
+    });
+    if (trainer->Epoch() < trainer->config().epochs) return;  // stopped: the stage saved its checkpoint
+  }
+  m.WriteSummary();
+}
+
+void RecipeRun::Impl::WriteSummary() const {
+  // Per stage, the epoch that wrote its policy-best.bin last and that epoch's figures.
+  nlohmann::json stages = nlohmann::json::array();
+  for (const RecipeStage& stage : recipe.stages) {
+    const std::string sd = Recipe::StageDir(dir, stage.name);
+    nlohmann::json s = {{"stage", stage.name}, {"dir", sd}};
+    std::ifstream in(sd + "/metrics.jsonl");
+    int epochs = 0;
+    for (std::string line; std::getline(in, line);) {
+      const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+      if (j.is_discarded() || j.value("type", "") != "epoch") continue;
+      ++epochs;
+      if (j.value("policy_best", 0.0) != 1.0) continue;
+      s["best_epoch"] = j["epoch"];
+      for (const char* key : {"validation_cost", "validation_completion", "selection_cost", "selection_min_win"}) {
+        if (j.contains(key)) s[std::string("best_") + key] = j[key];
+      }
+    }
+    s["epochs"] = epochs;
+    stages.push_back(s);
+  }
+  const std::string last = Recipe::StageDir(dir, recipe.stages.back().name) + "/policy-best.bin";
+  nlohmann::json summary = {{"stages", stages}};
+  if (fs::exists(last)) {
+    sim::WriteFileAtomic(dir + "/policy.bin", sim::ReadWholeFile(last));
+    summary["policy"] = dir + "/policy.bin";
+  } else {
+    summary["policy"] = nullptr;  // the last stage wrote no policy-best.bin
+  }
+  sim::WriteFileAtomic(dir + "/recipe.json", summary.dump(2) + "\n");
+}
+
+}  // namespace mrta::train
