@@ -33,18 +33,27 @@ elseif(MRTA_NATIVE_ARCH)
   target_compile_options(mrta_infer PRIVATE -march=native -ffp-contract=fast -Wno-maybe-uninitialized)
 endif()
 
-# mrta_train: LibTorch networks, initialisation and the weight-file writer.
+# mrta_train_io: what the CLI, the studio and the report know of training without
+# LibTorch: the settings (config.h), the metrics record (metrics.h), recipes (recipe.h).
+if(NOT EMSCRIPTEN)
+  find_package(nlohmann_json 3.10 REQUIRED)
+  add_library(mrta_train_io train/src/config.cpp train/src/metrics.cpp train/src/recipe.cpp)
+  add_library(mrta::train_io ALIAS mrta_train_io)
+  target_include_directories(mrta_train_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include)
+  target_link_libraries(mrta_train_io PUBLIC mrta::infer PRIVATE nlohmann_json::nlohmann_json)
+endif()
+
+# mrta_train: LibTorch networks, initialisation, the trainer and recipe runs.
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
   find_package(Boost 1.70 REQUIRED)  # header-only: Boost.Math's Student t distribution
   find_package(OpenMP REQUIRED)
-  find_package(nlohmann_json 3.10 REQUIRED)
-  add_library(mrta_train train/src/config.cpp train/src/recipe.cpp train/src/recipe_run.cpp train/src/nets.cpp
+  add_library(mrta_train train/src/recipe_run.cpp train/src/nets.cpp
     train/src/bmm.cpp train/src/trainer.cpp train/src/rollout.cpp)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)
-  target_link_libraries(mrta_train PUBLIC mrta::infer PRIVATE mrta::io ${TORCH_LIBRARIES} Boost::headers nlohmann_json::nlohmann_json)
+  target_link_libraries(mrta_train PUBLIC mrta::infer mrta::train_io PRIVATE mrta::io ${TORCH_LIBRARIES} Boost::headers nlohmann_json::nlohmann_json)
   # LibTorch's headers warn a lot under -Wextra; they are not ours.
   target_compile_options(mrta_train PRIVATE -Wno-unused-parameter)
   # The batched products (bmm.cpp): at::parallel_for is inlined from LibTorch's headers

@@ -11,6 +11,7 @@ function(mrta_add_test name)
   target_compile_options(${name} PRIVATE -Wno-mismatched-new-delete)
   target_compile_definitions(${name} PRIVATE
     MRTA_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    MRTA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MRTA_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
@@ -50,8 +51,9 @@ endif()
 add_test(NAME check_traces_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_check_traces.sh)
 set_tests_properties(check_traces_selftest PROPERTIES LABELS "unit")
 
-# The networks: weight files, Eigen against LibTorch.
+# The networks: weight files, Eigen against LibTorch; the training files.
 mrta_add_test(test_weights SOURCES model/test_weights.cpp LABELS unit LIBS mrta::infer)
+mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
   mrta_add_test(test_parity SOURCES model/test_parity.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})

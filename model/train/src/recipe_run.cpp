@@ -1,6 +1,5 @@
 // Running a recipe's stages in one directory, resumably (recipe.h).
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -119,17 +118,16 @@ void RecipeRun::Impl::WriteSummary() const {
   for (const RecipeStage& stage : recipe.stages) {
     const std::string sd = Recipe::StageDir(dir, stage.name);
     nlohmann::json s = {{"stage", stage.name}, {"dir", sd}};
-    std::ifstream in(sd + "/metrics.jsonl");
     int epochs = 0;
-    for (std::string line; std::getline(in, line);) {
-      const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-      if (j.is_discarded() || j.value("type", "") != "epoch") continue;
+    for (const Metric& m : ReadMetricsFile(sd + "/metrics.jsonl")) {
+      if (!m.IsEpoch()) continue;
       ++epochs;
-      if (j.value("policy_best", 0.0) != 1.0) continue;
-      s["best_epoch"] = j["epoch"];
-      for (const char* key : {"validation_cost", "validation_completion", "selection_cost", "selection_min_win"}) {
-        if (j.contains(key)) s[std::string("best_") + key] = j[key];
-      }
+      if (!m.epoch.policyBest) continue;
+      s["best_epoch"] = m.epoch.epoch;
+      s["best_validation_cost"] = m.epoch.validationCost;
+      s["best_validation_completion"] = m.epoch.validationCompletion;
+      if (!m.epoch.selection.empty()) s["best_selection_cost"] = m.epoch.selectionCost;
+      if (m.epoch.selectionWin) s["best_selection_min_win"] = m.epoch.selectionMinWin;
     }
     s["epochs"] = epochs;
     stages.push_back(s);

@@ -134,23 +134,6 @@ double PairedPValue(const std::vector<double>& candidate, const std::vector<doub
   return boost::math::cdf(boost::math::students_t(static_cast<double>(candidate.size() - 1)), t);
 }
 
-using Field = std::pair<std::string, double>;
-
-/// One metrics line: {"type":TYPE, fields...}; non-finite values are null.
-std::string Json(const std::vector<Field>& fields, const char* type) {
-  std::string s = std::string("{\"type\":\"") + type + "\"";
-  char buf[64];
-  for (const auto& [k, v] : fields) {
-    if (std::isfinite(v)) {
-      std::snprintf(buf, sizeof buf, "%.10g", v);
-    } else {
-      std::snprintf(buf, sizeof buf, "null");
-    }
-    s += std::string(",\"") + k + "\":" + buf;
-  }
-  return s + "}";
-}
-
 torch::Tensor FloatTensor(const std::vector<float>& v, std::vector<int64_t> shape) {
   return torch::from_blob(const_cast<float*>(v.data()), shape, torch::kFloat32);
 }
@@ -212,10 +195,10 @@ struct Trainer::Impl {
   void EndEpoch(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
   void Save() const;
   void Load();
-  void Emit(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric, const std::string& line) {
-    metrics << line << "\n";
+  void Emit(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric, const Metric& metric) {
+    metrics << metric.json << "\n";
     metrics.flush();
-    if (onMetric) onMetric(Metric{line});
+    if (onMetric) onMetric(metric);
   }
 };
 
@@ -482,16 +465,23 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   const double stepTime = Seconds(t0, Clock::now());
   ++step;
   ++batchInEpoch;
-  Emit(metrics, onMetric,
-       Json({{"epoch", epoch}, {"step", static_cast<double>(step)}, {"batch", batchInEpoch}, {"tasks", nodes - 1},
-             {"robots", problems[0]->NumRobots()}, {"cost", Mean(r.cost)}, {"baseline_cost", Mean(base)},
-             {"loss", loss}, {"grad_norm", gradNorm}, {"grad_norm_clipped", std::min(gradNorm, cfg.gradClip)},
-             {"lr", LearningRate()}, {"entropy", entropy}, {"instances_per_s", b / stepTime},
-             {"imitation_accuracy", imitating && r.taught > 0 ? static_cast<double>(r.agreed) / r.taught
-                                                              : std::numeric_limits<double>::quiet_NaN()},
-             {"imitation_missions", imitating ? static_cast<double>(r.labelledMissions)
-                                              : std::numeric_limits<double>::quiet_NaN()}},
-            "step"));
+  StepMetrics m;
+  m.epoch = epoch;
+  m.step = step;
+  m.batch = batchInEpoch;
+  m.tasks = nodes - 1;
+  m.robots = problems[0]->NumRobots();
+  m.cost = Mean(r.cost);
+  m.baselineCost = Mean(base);
+  m.loss = loss;
+  m.gradNorm = gradNorm;
+  m.gradNormClipped = std::min(gradNorm, cfg.gradClip);
+  m.learningRate = LearningRate();
+  m.entropy = entropy;
+  m.instancesPerS = b / stepTime;
+  if (imitating && r.taught > 0) m.imitationAccuracy = static_cast<double>(r.agreed) / r.taught;
+  if (imitating) m.imitationMissions = static_cast<double>(r.labelledMissions);
+  Emit(metrics, onMetric, MakeMetric(m));
 }
 
 void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric) {
@@ -558,35 +548,40 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   if (!selection.empty() && best) bestSelection = selectionKey;
   if (best) current.weights().Write(dir + "/policy-best.bin");
   current.weights().Write(dir + "/policy-last.bin");
-  std::vector<Field> fields = {
-      {"epoch", epoch}, {"step", static_cast<double>(step)}, {"candidate_cost", Mean(cand)},
-      {"baseline_cost", baseMean}, {"p_value", p}, {"baseline_replaced", replaced ? 1.0 : 0.0},
-      {"validation_cost", valCost}, {"validation_completion", completion}, {"best_validation_cost", bestValidation},
-      {"policy_best", best ? 1.0 : 0.0},
-      {"time_sampling_s", tSample}, {"time_baseline_s", tBaseline}, {"time_forward_backward_s", tForwardBackward},
-      {"time_optimizer_s", tOptimizer}, {"time_baseline_test_s", tBaselineTest}};
-  if (!selection.empty()) {
-    fields.push_back({"selection_cost", selectionCost});
-    if (cfg.selectionWin) {
-      fields.push_back({"selection_min_win", minWin});
-      fields.push_back({"best_selection_min_win", -bestSelection});
-    } else {
-      fields.push_back({"best_selection_cost", bestSelection});
+  EpochMetrics m;
+  m.epoch = epoch;
+  m.step = step;
+  m.candidateCost = Mean(cand);
+  m.baselineCost = baseMean;
+  m.pValue = p;
+  m.baselineReplaced = replaced;
+  m.validationCost = valCost;
+  m.validationCompletion = completion;
+  m.bestValidationCost = bestValidation;
+  m.policyBest = best;
+  m.timeSamplingS = tSample;
+  m.timeBaselineS = tBaseline;
+  m.timeForwardBackwardS = tForwardBackward;
+  m.timeOptimizerS = tOptimizer;
+  m.timeBaselineTestS = tBaselineTest;
+  m.selectionCost = selectionCost;
+  m.selectionWin = cfg.selectionWin;
+  m.selectionMinWin = minWin;
+  m.bestSelection = cfg.selectionWin ? -bestSelection : bestSelection;
+  m.hasReference = !referenceCosts.empty();
+  m.beatsReference = beatsReference;
+  for (size_t i = 0; i < selection.size(); ++i) {
+    SelectionMetrics e;
+    e.cost = selection[i];
+    e.missions = missions[i];
+    if (m.hasReference) {
+      e.referenceCost = referenceCosts[i];
+      e.referenceMissions = referenceMissions[i];
+      e.win = winProbability[i];
     }
-    for (size_t i = 0; i < selection.size(); ++i) {
-      fields.push_back({"selection_cost_" + std::to_string(i), selection[i]});
-      fields.push_back({"selection_missions_" + std::to_string(i), static_cast<double>(missions[i])});
-    }
-    if (!referenceCosts.empty()) {
-      fields.push_back({"selection_beats_reference", beatsReference ? 1.0 : 0.0});
-      for (size_t i = 0; i < referenceCosts.size(); ++i) {
-        fields.push_back({"reference_cost_" + std::to_string(i), referenceCosts[i]});
-        fields.push_back({"reference_missions_" + std::to_string(i), static_cast<double>(referenceMissions[i])});
-        fields.push_back({"selection_win_" + std::to_string(i), winProbability[i]});
-      }
-    }
+    m.selection.push_back(e);
   }
-  Emit(metrics, onMetric, Json(fields, "epoch"));
+  Emit(metrics, onMetric, MakeMetric(m));
   ++epoch;
   batchInEpoch = 0;
   if (cfg.lrDecay != 1.0) SetLearningRates();
@@ -923,15 +918,13 @@ std::string BenchEpoch(const TrainConfig& config) {
   std::string report;
   {
     Trainer trainer(c, dir);
-    std::string last;
-    trainer.Run(nullptr, [&](const Metric& m) { last = m.json; });
+    EpochMetrics last;
+    trainer.Run(nullptr, [&](const Metric& m) {
+      if (m.IsEpoch()) last = m.epoch;
+    });
     const double total = std::chrono::duration<double>(Clock::now() - t0).count();
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
-    auto field = [&](const char* key) {
-      const size_t at = last.find(std::string("\"") + key + "\":");
-      return at == std::string::npos ? 0.0 : std::strtod(last.c_str() + at + std::strlen(key) + 3, nullptr);
-    };
     char buf[1024];
     std::snprintf(buf, sizeof buf,
                   "one epoch: %d instances, batch %d, %d-%d tasks, %d-%d UAVs, %s/%s, %d threads\n"
@@ -941,8 +934,8 @@ std::string BenchEpoch(const TrainConfig& config) {
                   c.instancesPerEpoch, c.batch, c.tasksMin, c.tasksMax, c.robotsMin, c.robotsMax,
                   infer::ModelKindName(c.model.kind), infer::ContextKindName(c.model.context),
                   ThreadsOf(c),
-                  field("time_sampling_s"), field("time_baseline_s"), field("time_forward_backward_s"),
-                  field("time_optimizer_s"), c.baselineInstances, field("time_baseline_test_s"),
+                  last.timeSamplingS, last.timeBaselineS, last.timeForwardBackwardS,
+                  last.timeOptimizerS, c.baselineInstances, last.timeBaselineTestS,
                   c.validationInstances, total, usage.ru_maxrss / (1024.0 * 1024.0));
     report = buf;
   }
