@@ -67,6 +67,7 @@ seed=12
 init=@reinforce
 epochs=2
 learning_rate=1e-4
+lr_steps=1:5e-5
 seed=13
 selection=@sel:3
 )";
@@ -105,6 +106,10 @@ TEST(Recipe, ParsesSectionsAndResolvesReferences) {
   EXPECT_EQ(c.learningRate, 1e-4);  // the stage's own key wins over [common]
   EXPECT_EQ(c.epochs, 2);
   EXPECT_EQ(r.StageConfig(1, "D").lrDecay, 0.5);
+  EXPECT_DOUBLE_EQ(r.StageConfig(1, "D").LearningRateAt(2), 1e-3 * 0.25);
+  EXPECT_EQ(c.LearningRateAt(0), 1e-4);
+  EXPECT_EQ(c.LearningRateAt(1), 5e-5);
+  EXPECT_EQ(c.LearningRateAt(7), 5e-5);
 }
 
 TEST(Recipe, ErrorsNameTheFileLineAndProblem) {
@@ -124,6 +129,9 @@ TEST(Recipe, ErrorsNameTheFileLineAndProblem) {
   EXPECT_EQ(error("[stage a]\ninit=@b\n[stage b]\n"),
             "r.recipe: [stage a] init=@b: @b is neither a [data] section nor an earlier stage");
   EXPECT_EQ(error("[stage a]\nlr_decay=2\n"), "r.recipe: [stage a] lr_decay must be in (0, 1]");
+  EXPECT_EQ(error("[stage a]\nlr_steps=3:1e-5,2:1e-6\n"), "r.recipe: [stage a] lr_steps=3:1e-5,2:1e-6: the epochs must increase");
+  EXPECT_EQ(error("[stage a]\nlr_steps=3\n"),
+            "r.recipe: [stage a] lr_steps=3: each entry is EPOCH:RATE (a whole epoch >= 0, a rate > 0), got '3'");
   EXPECT_EQ(error("[stage a]\nbatchsize=2\n"), "r.recipe: [stage a] unknown config key 'batchsize'");
 }
 
@@ -171,6 +179,9 @@ TEST(Recipe, InterruptedAndResumedEqualsStraight) {
   EXPECT_NE(lines.front().find("\"lr\":0.001,"), std::string::npos) << lines.front();
   EXPECT_NE(lines.back().find("\"type\":\"epoch\""), std::string::npos);
   EXPECT_NE(lines[lines.size() - 2].find("\"lr\":0.0005,"), std::string::npos) << lines[lines.size() - 2];
+  const std::vector<std::string> select = Lines(straight + "/select/metrics.jsonl");
+  EXPECT_NE(select.front().find("\"lr\":0.0001,"), std::string::npos) << select.front();
+  EXPECT_NE(select[select.size() - 2].find("\"lr\":5e-05,"), std::string::npos) << select[select.size() - 2];
   // The last stage's selection set was generated, and the summary names every stage.
   EXPECT_EQ(sim::ReadWholeFile(straight + "/data/sel.jsonl"), sim::ReadWholeFile(halves + "/data/sel.jsonl"));
   EXPECT_EQ(sim::ReadWholeFile(straight + "/recipe.json"),

@@ -31,6 +31,45 @@ std::vector<SelectionEntry> ParseSelection(const std::string& text) {
   return out;
 }
 
+namespace {
+
+/// The entries of lr_steps, or "" and the problem.
+std::vector<std::pair<int, double>> ParseLrSteps(const std::string& text, std::string* problem) {
+  std::vector<std::pair<int, double>> out;
+  if (text.empty()) return out;
+  std::istringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    const size_t colon = item.find(':');
+    char* end = nullptr;
+    const long epoch = colon == std::string::npos ? -1 : std::strtol(item.c_str(), &end, 10);
+    const bool epochOk = colon != std::string::npos && end == item.c_str() + colon && epoch >= 0 && epoch <= 1000000;
+    const std::string rateText = colon == std::string::npos ? "" : item.substr(colon + 1);
+    const double rate = std::strtod(rateText.c_str(), &end);
+    if (!epochOk || rateText.empty() || *end != '\0' || !(rate > 0) || !std::isfinite(rate)) {
+      *problem = "lr_steps=" + text + ": each entry is EPOCH:RATE (a whole epoch >= 0, a rate > 0), got '" + item + "'";
+      return {};
+    }
+    if (!out.empty() && epoch <= out.back().first) {
+      *problem = "lr_steps=" + text + ": the epochs must increase";
+      return {};
+    }
+    out.push_back({static_cast<int>(epoch), rate});
+  }
+  if (text.back() == ',') *problem = "lr_steps=" + text + ": an entry is empty";
+  return out;
+}
+
+}  // namespace
+
+double TrainConfig::LearningRateAt(int epoch) const {
+  std::string problem;
+  double rate = learningRate;
+  for (const auto& [from, r] : ParseLrSteps(lrSteps, &problem)) {
+    if (from <= epoch) rate = r;
+  }
+  return lrDecay == 1.0 ? rate : rate * std::pow(lrDecay, epoch);
+}
+
 std::string TrainConfig::ToText() const {
   std::ostringstream o;
   std::istringstream model(this->model.ToText());
@@ -42,6 +81,7 @@ std::string TrainConfig::ToText() const {
     << "\nbaseline_p_value=" << baselinePValue << "\nwarmup=" << (warmup ? 1 : 0) << "\nwarmup_beta=" << warmupBeta
     << "\nvalidation_instances=" << validationInstances << "\nseed=" << seed << "\nthreads=" << threads << "\n";
   if (lrDecay != 1.0) o << "lr_decay=" << lrDecay << "\n";
+  if (!lrSteps.empty()) o << "lr_steps=" << lrSteps << "\n";
   if (samples != 1) o << "samples=" << samples << "\n";
   if (dynamicLrScale != 1.0) o << "dynamic_lr_scale=" << dynamicLrScale << "\n";
   if (accumulate != 1) o << "accumulate=" << accumulate << "\n";
@@ -98,6 +138,7 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "instances_per_epoch") err = integer(&instancesPerEpoch);
     else if (key == "learning_rate") err = real(&learningRate);
     else if (key == "lr_decay") err = real(&lrDecay);
+    else if (key == "lr_steps") lrSteps = value;
     else if (key == "dynamic_lr_scale") err = real(&dynamicLrScale);
     else if (key == "accumulate") err = integer(&accumulate);
     else if (key == "grad_clip") err = real(&gradClip);
@@ -158,6 +199,9 @@ std::string TrainConfig::Check() const {
   if (epochs < 1 || batch < 1 || instancesPerEpoch < batch) return "need epochs >= 1 and instances_per_epoch >= batch >= 1";
   if (!(learningRate > 0) || !(gradClip > 0)) return "learning_rate and grad_clip must be > 0";
   if (!(lrDecay > 0 && lrDecay <= 1)) return "lr_decay must be in (0, 1]";
+  std::string stepsProblem;
+  ParseLrSteps(lrSteps, &stepsProblem);
+  if (!stepsProblem.empty()) return stepsProblem;
   if (!(dynamicLrScale > 0)) return "dynamic_lr_scale must be > 0";
   if (dynamicLrScale != 1.0 && model.dynamic == infer::DynamicKind::kNone && model.fleet == infer::FleetCode::kNone) {
     return "dynamic_lr_scale needs a decoder with dynamic features (model.dynamic) or a fleet code (model.fleet)";

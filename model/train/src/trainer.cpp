@@ -188,8 +188,8 @@ struct Trainer::Impl {
   void Setup();
   /// The configured learning rate on Adam's groups (the second, dynamic_lr_scale's maps, scaled).
   void SetLearningRates();
-  /// This epoch's learning rate: learning_rate * lr_decay^epoch.
-  double LearningRate() const { return cfg.lrDecay == 1.0 ? cfg.learningRate : cfg.learningRate * std::pow(cfg.lrDecay, epoch); }
+  /// This epoch's learning rate (TrainConfig::LearningRateAt).
+  double LearningRate() const { return cfg.LearningRateAt(epoch); }
   void LoadSelection();
   void Step(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
   void EndEpoch(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
@@ -584,7 +584,7 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   Emit(metrics, onMetric, MakeMetric(m));
   ++epoch;
   batchInEpoch = 0;
-  if (cfg.lrDecay != 1.0) SetLearningRates();
+  if (cfg.lrDecay != 1.0 || !cfg.lrSteps.empty()) SetLearningRates();
   tSample = tBaseline = tForwardBackward = tOptimizer = 0;
 }
 
@@ -737,13 +737,13 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
       newRobotsMin = newRobotsMin || key == "imitate_robots_min";
       newOthers = newOthers || key == "imitate_others";
       newRobotsMax = newRobotsMax || key == "imitate_robots_max";
-      if (key != "learning_rate" && key != "lr_decay" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
+      if (key != "learning_rate" && key != "lr_decay" && key != "lr_steps" && key != "epochs" && key != "threads" && key != "imitate" && key != "imitate_fly" &&
           key != "imitate_samples" && key != "imitate_temperature" && key != "imitate_rescues" &&
           key != "imitate_robots_min" && key != "imitate_robots_max" && key != "imitate_others" && key != "selection" && key != "selection_reference" &&
           key != "selection_rule") {
         throw std::invalid_argument(
             "--set " + key +
-            ": a resumed run can change only learning_rate, lr_decay, epochs, threads, the selection keys and the imitate_* keys");
+            ": a resumed run can change only learning_rate, lr_decay, lr_steps, epochs, threads, the selection keys and the imitate_* keys");
       }
     }
     // A new imitate= ends rescue-only labelling and the fleet split (with its teacher of

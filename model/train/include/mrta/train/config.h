@@ -28,9 +28,15 @@ struct TrainConfig {
   int samples = 1;
   int instancesPerEpoch = 10000;
   double learningRate = 1e-4;
-  /// The learning-rate schedule: epoch e trains at learning_rate * lr_decay^e (Kool et
-  /// al.'s lr_decay; 1: constant).
+  /// The learning-rate schedule: epoch e trains at r * lr_decay^e, where r is the rate of
+  /// the last `lr_steps` entry with EPOCH <= e, else learning_rate (Kool et al.'s lr_decay;
+  /// 1: constant).
   double lrDecay = 1.0;
+  /// Piecewise-constant steps of the rate: "EPOCH:RATE,..." in increasing epochs, e.g.
+  /// "31:2e-5" (what resuming with a lower learning_rate at epoch 31 did).
+  std::string lrSteps;
+  /// The rate epoch e trains at (the schedule above; lr_steps must be valid).
+  double LearningRateAt(int epoch) const;
   /// The decoder's dynamic feature maps (dec.dyn_glimpse, dec.dyn_logit) and its fleet
   /// code map (dec.fleet) learn at
   /// learning_rate times this, in an Adam parameter group of their own: map columns a
