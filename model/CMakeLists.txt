@@ -17,7 +17,7 @@ add_library(mrta_infer
   infer/src/timing.cpp)
 add_library(mrta::infer ALIAS mrta_infer)
 target_include_directories(mrta_infer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/infer/include)
-target_link_libraries(mrta_infer PUBLIC mrta::sim PRIVATE Eigen3::Eigen)
+target_link_libraries(mrta_infer PUBLIC mrta::sim mrta::eval PRIVATE Eigen3::Eigen)
 if(NOT EMSCRIPTEN)
   target_link_libraries(mrta_infer PRIVATE ${CMAKE_DL_LIBS})  # dlsym: the process's OpenBLAS, if any
 endif()
@@ -48,8 +48,11 @@ if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
   find_package(Boost 1.70 REQUIRED)  # header-only: Boost.Math's Student t distribution
   find_package(OpenMP REQUIRED)
-  add_library(mrta_train train/src/recipe_run.cpp train/src/nets.cpp
-    train/src/bmm.cpp train/src/trainer.cpp train/src/rollout.cpp)
+  add_library(mrta_train
+    train/src/nets.cpp train/src/bmm.cpp
+    train/src/rollout.cpp train/src/teachers.cpp train/src/problems.cpp train/src/baselines.cpp
+    train/src/selection.cpp train/src/init_from.cpp
+    train/src/trainer.cpp train/src/trainer_thread.cpp train/src/bench.cpp train/src/recipe_run.cpp)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)

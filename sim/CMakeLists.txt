@@ -11,8 +11,14 @@ add_library(mrta_sim
   src/evaluate.cpp)
 add_library(mrta::sim ALIAS mrta_sim)
 target_include_directories(mrta_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+# mrta_eval: flying policies on many missions in parallel, and paired statistics. Standard
+# library only (one worker and no thread under em++'s single-threaded build).
+add_library(mrta_eval eval/src/parallel.cpp eval/src/evaluate.cpp eval/src/statistics.cpp)
+add_library(mrta::eval ALIAS mrta_eval)
 find_package(Threads REQUIRED)
-target_link_libraries(mrta_sim PUBLIC Threads::Threads)
+target_include_directories(mrta_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/eval/include)
+target_link_libraries(mrta_eval PUBLIC mrta::sim Threads::Threads)
 
 # mrta_io: scenario and trace files (nlohmann-json). Native only.
 if(NOT EMSCRIPTEN)

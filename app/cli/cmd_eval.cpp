@@ -12,6 +12,8 @@
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/files.h"
 #include "mrta/io/trace_io.h"
+#include "mrta/eval/evaluate.h"
+#include "mrta/eval/statistics.h"
 #include "mrta/sim/evaluate.h"
 
 namespace mrta::cli {
@@ -83,8 +85,8 @@ void RegisterEval(CLI::App& app) {
     double referenceMean = 0;
     if (reference) {
       ProgressBar bar(reference->Name() + " (reference)", static_cast<int>(d.problems.size()));
-      const std::vector<sim::MissionRecord> records = sim::EvaluatePolicy(
-          d.problems, *reference, opt->seed, opt->threads, false, [&](int done, int) { bar.Update(done); });
+      const std::vector<sim::MissionRecord> records = eval::EvaluatePolicy(
+          d.problems, *reference, opt->seed, opt->threads, eval::DecisionRecord::kDrop, [&](int done, int) { bar.Update(done); });
       bar.Finish();
       for (const sim::MissionRecord& r : records) referenceCosts.push_back(r.outcome.cost);
       referenceMean = sim::Summarize(records).meanCost;
@@ -94,8 +96,9 @@ void RegisterEval(CLI::App& app) {
     std::string traces;
     for (const auto& policy : policies) {
       ProgressBar bar(policy->Name(), static_cast<int>(d.problems.size()));
-      const std::vector<sim::MissionRecord> records = sim::EvaluatePolicy(
-          d.problems, *policy, opt->seed, opt->threads, !opt->trace.empty(),
+      const std::vector<sim::MissionRecord> records = eval::EvaluatePolicy(
+          d.problems, *policy, opt->seed, opt->threads,
+          opt->trace.empty() ? eval::DecisionRecord::kDrop : eval::DecisionRecord::kKeep,
           [&](int done, int) { bar.Update(done); });
       bar.Finish();
       const sim::Summary s = sim::Summarize(records);
@@ -113,8 +116,8 @@ void RegisterEval(CLI::App& app) {
         }
         const std::string count = std::to_string(better) + "/" + std::to_string(worse);
         std::printf(" %9.5f | %8.2f | %12s | %12.4f |", referenceMean - s.meanCost,
-                    sim::PairedT(referenceCosts, costs), count.c_str(),
-                    sim::BootstrapWinProbability(referenceCosts, costs, opt->winSize, sim::kWinResamples, opt->seed));
+                    eval::PairedT(referenceCosts, costs), count.c_str(),
+                    eval::BootstrapWinProbability(referenceCosts, costs, opt->winSize, eval::kWinResamples, opt->seed));
       }
       std::printf("\n");
       std::fflush(stdout);

@@ -28,6 +28,7 @@
 #include "cli/progress.h"
 #include "shipped_policies.h"
 #include "mrta/infer/weights.h"
+#include "mrta/eval/evaluate.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
@@ -350,7 +351,7 @@ class Evaluator {
     const auto& problems = Problems(s);
     ProgressBar bar(Fmt("%dx%d %s", s.tasks, s.robots, c.label.c_str()), static_cast<int>(problems.size()));
     try {
-      r.records = sim::EvaluatePolicy(problems, *c.policy, kSeed, m_opt.threads, false,
+      r.records = eval::EvaluatePolicy(problems, *c.policy, kSeed, m_opt.threads, eval::DecisionRecord::kDrop,
                                       [&](int done, int) { bar.Update(done); });
     } catch (const std::invalid_argument& e) {
       if (!c.network) throw;

@@ -29,6 +29,29 @@ namespace {
 
 using infer::ContextKind;
 using infer::ModelKind;
+using Record = train::RolloutOptions::Record;
+
+/// A sampled rollout's options: stream `seed`, `threads`, what it records, a teacher.
+train::RolloutOptions Sampled(uint64_t seed, int threads, Record record = Record::kDecisions,
+                              const train::Teacher* teacher = nullptr) {
+  train::RolloutOptions o;
+  o.decode = train::RolloutOptions::Decode::kSample;
+  o.seed = seed;
+  o.threads = threads;
+  o.record = record;
+  o.teacher = teacher;
+  return o;
+}
+
+/// A greedy rollout on `threads`, recording nothing.
+train::RolloutOptions Greedy(int threads) {
+  train::RolloutOptions o;
+  o.threads = threads;
+  return o;
+}
+
+/// The width of a decoder's dynamic maps.
+int DynamicColumns(infer::DynamicKind kind) { return infer::FeaturesOf(kind).Columns(); }
 
 constexpr double kTolerance = 1e-4;
 
@@ -152,7 +175,7 @@ void CheckParity(const Variant& v) {
       db.feasible = torch::from_blob(const_cast<uint8_t*>(allowed), {1, 1, problem->NumNodes()}, torch::kUInt8)
                         .clone()
                         .to(torch::kBool);
-      const int features = infer::DynamicFeatureCount(config.dynamic);
+      const int features = DynamicColumns(config.dynamic);
       const bool last = features >= 4, cover = features >= 5;
       if (features >= 3) {
         // Recomputed here from the mission (the rollout records the Eigen encoding's).
@@ -212,7 +235,7 @@ void CheckParity(const Variant& v) {
   EXPECT_LT(nearTies, decisions / 20);
   EXPECT_GT(few, 0) << "decisions over a compact copy of the feasible nodes";
   EXPECT_GT(many, 0) << "decisions over all nodes";
-  const int features = infer::DynamicFeatureCount(v.dynamic);
+  const int features = DynamicColumns(v.dynamic);
   if (features >= 3) {
     EXPECT_GT(flags, decisions);  // the rival flags were in play
   }
@@ -427,7 +450,7 @@ torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& con
   auto flags = [&](const std::vector<uint8_t>& v) {
     return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, n}, torch::kUInt8).to(torch::kFloat32);
   };
-  const int features = infer::DynamicFeatureCount(config.dynamic);
+  const int features = DynamicColumns(config.dynamic);
   if (features >= 3) d.rivals = flags(r.rivals);
   if (features >= 4) d.last = flags(r.last);
   if (features >= 5) d.cover = train::CoverTensor(r.cover, {b, t, n});
@@ -449,7 +472,7 @@ TEST(BatchedParity, TeacherForcedPassMatchesEigenAtEveryDecision) {
       const infer::Network& eigen = *twin.eigen;
       train::PolicyNet& net = twin.net;
       const auto problems = Problems(3, 10);
-      const train::RolloutBatch r = train::Rollout(eigen, problems, true, 5, 2, true);
+      const train::RolloutBatch r = train::Rollout(eigen, problems, Sampled(5, 2));
       const int b = r.missions, t = r.steps, n = r.nodes;
       const torch::Tensor logp = TeacherForced(net, config, problems, r);
       double worst = 0;
@@ -490,12 +513,12 @@ TEST(BatchedParity, TimelyActionsMatchEigenAtEveryDecision) {
   spec.fleet.robots = 2;  // few UAVs: late tasks within reach at many decisions
   std::vector<std::shared_ptr<const sim::Problem>> problems;
   for (const sim::Scenario& s : sim::Generate(spec)) problems.push_back(std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper));
-  const train::RolloutBatch r = train::Rollout(*twin.eigen, problems, true, 3, 2, true, nullptr, true);
+  const train::RolloutBatch r = train::Rollout(*twin.eigen, problems, Sampled(3, 2, Record::kChoices));
   const int t = r.steps, n = r.nodes;
   const torch::Tensor logp = TeacherForced(twin.net, twin.config, problems, r);
   double worst = 0;
   int narrowed = 0, flagged = 0, lastFlagged = 0, graded = 0;
-  const int features = infer::DynamicFeatureCount(dynamic);
+  const int features = DynamicColumns(dynamic);
   for (int i = 0; i < r.missions; ++i) {
     sim::Mission m(problems[i]);
     infer::Encoding enc;
@@ -584,8 +607,8 @@ TEST(Imitation, TheTeacherFliesAndLabelsOrOnlyLabels) {
   };
 
   // Behaviour cloning: slack's own missions (the same costs), labelled with its choices.
-  const train::RolloutBatch bc = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
-                                                train::Teacher{slack.get(), true});
+  const train::PolicyTeacher cloning(slack->Clone(), train::Flier::kTeacher);
+  const train::RolloutBatch bc = train::Rollout(*twin.eigen, problems, Sampled(5, 2, Record::kChoices, &cloning));
   std::vector<double> slackCosts;
   replay(bc, [](int, int, int choice) { return choice; }, &slackCosts);
   if (HasFatalFailure()) return;
@@ -595,9 +618,9 @@ TEST(Imitation, TheTeacherFliesAndLabelsOrOnlyLabels) {
   EXPECT_LT(bc.agreed, bc.taught);  // random weights do not already agree everywhere
 
   // DAgger: the network's sampled missions, labelled with slack's choices at its states.
-  const train::RolloutBatch dagger = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
-                                                    train::Teacher{slack.get(), false});
-  const train::RolloutBatch own = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true);
+  const train::PolicyTeacher labelling(slack->Clone(), train::Flier::kNetwork);
+  const train::RolloutBatch dagger = train::Rollout(*twin.eigen, problems, Sampled(5, 2, Record::kChoices, &labelling));
+  const train::RolloutBatch own = train::Rollout(*twin.eigen, problems, Sampled(5, 2, Record::kChoices));
   EXPECT_EQ(dagger.cost, own.cost);  // the network flew, sampling as without a teacher
   EXPECT_NE(dagger.cost, bc.cost);
   EXPECT_GT(dagger.taught, 50);
@@ -613,81 +636,6 @@ TEST(Imitation, TheTeacherFliesAndLabelsOrOnlyLabels) {
   EXPECT_GT(differ, 10);  // the network did not fly slack's choices
 }
 
-// Self-imitation: each mission's label is the cheapest of the network's greedy mission
-// and K sampled ones; flying the recorded labels (forced decisions fly their only node)
-// reproduces the batch's costs, which are never above greedy's and below it somewhere.
-TEST(Imitation, SelfImitationLabelsTheCheapestOwnMission) {
-  Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 12, 2, infer::ActionKind::kTimely,
-                       infer::DynamicKind::kRivals);
-  const auto problems = Problems(6, 2);
-  const train::RolloutBatch greedy = train::Rollout(*twin.eigen, problems, false, 0, 2, false);
-  const train::RolloutBatch self = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
-                                                  train::Teacher{nullptr, true, 8, 1.0});
-  const train::RolloutBatch again = train::Rollout(*twin.eigen, problems, true, 5, 1, true, nullptr, true,
-                                                   train::Teacher{nullptr, true, 8, 1.0});
-  EXPECT_EQ(self.cost, again.cost);  // seeded: the same labels whatever the thread count
-  EXPECT_EQ(self.actions, again.actions);
-  int cheaper = 0;
-  int64_t recorded = 0;
-  for (int i = 0; i < self.missions; ++i) {
-    EXPECT_LE(self.cost[i], greedy.cost[i]) << "mission " << i;
-    cheaper += self.cost[i] < greedy.cost[i];
-    sim::Mission m(problems[i]);
-    infer::ActionSet a;
-    int s = 0;
-    while (!m.Done()) {
-      a.Compute(m, infer::ActionKind::kTimely);
-      if (a.size() < 2) {
-        m.Step(a.Nodes()[0]);
-        continue;
-      }
-      const size_t row = static_cast<size_t>(i) * self.steps + s++;
-      ASSERT_EQ(self.valid[row], 1) << "mission " << i;
-      const int node = static_cast<int>(self.actions[row]);
-      ASSERT_TRUE(a.Mask()[node]) << "mission " << i << " label " << node;
-      m.Step(node);
-      ++recorded;
-    }
-    EXPECT_EQ(m.Result().cost, self.cost[i]) << "mission " << i;
-  }
-  EXPECT_GT(cheaper, 0);
-  EXPECT_EQ(self.taught, recorded);
-  EXPECT_LT(self.agreed, self.taught);  // sampled labels are not all the greedy choices
-  EXPECT_GT(self.agreed, 0);
-}
-
-// Rescues only: an instance is labelled iff its cheapest mission completes more tasks
-// than the greedy one; the others record nothing and report the greedy mission.
-TEST(Imitation, RescuesOnlyLabelsTheMissionsThatCompleteMore) {
-  Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 12, 2, infer::ActionKind::kTimely,
-                       infer::DynamicKind::kLast);
-  const auto problems = Problems(8, 2);
-  const train::RolloutBatch greedy = train::Rollout(*twin.eigen, problems, false, 0, 2, false);
-  const train::RolloutBatch all = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
-                                                 train::Teacher{nullptr, true, 8, 1.0});
-  const train::RolloutBatch rescues = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true,
-                                                     train::Teacher{nullptr, true, 8, 1.0, true});
-  EXPECT_EQ(all.labelledMissions, all.missions);
-  int rescued = 0;
-  for (int i = 0; i < rescues.missions; ++i) {
-    int rows = 0;
-    for (int s = 0; s < rescues.steps; ++s) rows += rescues.valid[static_cast<size_t>(i) * rescues.steps + s];
-    if (all.completed[i] > greedy.completed[i]) {
-      ++rescued;
-      EXPECT_EQ(rescues.cost[i], all.cost[i]) << "mission " << i;  // the same label as without the filter
-      EXPECT_GT(rows, 0) << "mission " << i;
-    } else {
-      EXPECT_EQ(rescues.cost[i], greedy.cost[i]) << "mission " << i;
-      EXPECT_EQ(rescues.decisions[i], greedy.decisions[i]) << "mission " << i;
-      EXPECT_EQ(rows, 0) << "mission " << i;
-    }
-  }
-  EXPECT_GT(rescued, 0);
-  EXPECT_LT(rescued, rescues.missions);
-  EXPECT_EQ(rescues.labelledMissions, rescued);
-  EXPECT_LT(rescues.taught, all.taught);
-}
-
 // Deviations: a greedy mission that misses a task is repaired by one other choice (a
 // missed task or the runner-up) at a decision before the missed deadlines, greedy after
 // it; exactly that decision is recorded, labelled with a node greedy would not choose,
@@ -696,10 +644,9 @@ TEST(Imitation, DeviationsLabelTheOneDecisionThatCompletesMore) {
   Twin twin = MakeTwin(ModelKind::kCam, ContextKind::kPooled, 12, 2, infer::ActionKind::kTimely,
                        infer::DynamicKind::kLast);
   const auto problems = Problems(8, 2);
-  const train::RolloutBatch greedy = train::Rollout(*twin.eigen, problems, false, 0, 2, false);
-  train::Teacher deviate;
-  deviate.deviations = 64;
-  const train::RolloutBatch r = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true, deviate);
+  const train::RolloutBatch greedy = train::Rollout(*twin.eigen, problems, Greedy(2));
+  const train::DeviationTeacher deviate(64);
+  const train::RolloutBatch r = train::Rollout(*twin.eigen, problems, Sampled(5, 2, Record::kChoices, &deviate));
   int rescued = 0;
   for (int i = 0; i < r.missions; ++i) {
     int rows = 0;
@@ -721,8 +668,8 @@ TEST(Imitation, DeviationsLabelTheOneDecisionThatCompletesMore) {
   const int64_t all = std::accumulate(r.decisions.begin(), r.decisions.end(), int64_t{0});
   EXPECT_EQ(all - r.unlabelledDecisions, rescued);
   // One deviation tried is a subset of 64: never more rescues.
-  deviate.deviations = 1;
-  const train::RolloutBatch one = train::Rollout(*twin.eigen, problems, true, 5, 2, true, nullptr, true, deviate);
+  const train::DeviationTeacher single(1);
+  const train::RolloutBatch one = train::Rollout(*twin.eigen, problems, Sampled(5, 2, Record::kChoices, &single));
   EXPECT_LE(one.labelledMissions, rescued);
 }
 
@@ -736,8 +683,8 @@ TEST(BatchedParity, SkippingForcedDecisionsKeepsTheLikelihood) {
     const infer::Network& eigen = *twin.eigen;
     train::PolicyNet& net = twin.net;
     const auto problems = Problems(4, 3);  // capacity 3: many forced trips home
-    const train::RolloutBatch all = train::Rollout(eigen, problems, true, 7, 2, true, nullptr, false);
-    const train::RolloutBatch skip = train::Rollout(eigen, problems, true, 7, 2, true, nullptr, true);
+    const train::RolloutBatch all = train::Rollout(eigen, problems, Sampled(7, 2));
+    const train::RolloutBatch skip = train::Rollout(eigen, problems, Sampled(7, 2, Record::kChoices));
     ASSERT_EQ(all.cost, skip.cost);
     ASSERT_EQ(all.decisions, skip.decisions);
     EXPECT_LT(skip.steps, all.steps);

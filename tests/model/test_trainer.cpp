@@ -15,6 +15,8 @@
 #include "../test_support.h"
 #include "mrta/infer/weights.h"
 #include "mrta/io/scenario_io.h"
+#include "mrta/eval/evaluate.h"
+#include "mrta/eval/statistics.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
@@ -246,47 +248,6 @@ TEST(Trainer, ImitationThenReinforce) {
   }
   EXPECT_EQ(reinforce, 3);
 
-  // Then self-imitation (the network's cheapest of greedy + 4 sampled missions): labels,
-  // no baseline rollouts; the setting is written back to the run's config.
-  auto s = Trainer::Resume(dir, "imitate=self\nimitate_samples=4\nepochs=6\n");
-  s->Run(nullptr);
-  EXPECT_NE(sim::ReadWholeFile(dir + "/config.txt").find("imitate=self\nimitate_fly=teacher\nimitate_samples=4\n"),
-            std::string::npos);
-  int self = 0;
-  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
-    if (line.find("\"epoch\":5,") == std::string::npos || line.find("\"type\":\"step\"") == std::string::npos) continue;
-    const double accuracy = Field(line, "imitation_accuracy");
-    EXPECT_TRUE(accuracy > 0 && accuracy <= 1) << line;
-    EXPECT_NE(line.find("\"baseline_cost\":null"), std::string::npos) << line;
-    ++self;
-  }
-  EXPECT_EQ(self, 3);
-
-  // Rescues only: steps whose batch holds no rescue change nothing; the count is logged.
-  const std::string before = sim::ReadWholeFile(dir + "/policy-last.bin");
-  Trainer::Resume(dir, "imitate_rescues=1\nepochs=7\n")->Run(nullptr);
-  double rescued = 0;
-  int rescueSteps = 0;
-  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
-    if (line.find("\"epoch\":6,") == std::string::npos || line.find("\"type\":\"step\"") == std::string::npos) continue;
-    const double missions = Field(line, "imitation_missions");
-    EXPECT_GE(missions, 0) << line;
-    rescued += missions;
-    ++rescueSteps;
-  }
-  EXPECT_EQ(rescueSteps, 3);
-  EXPECT_EQ(sim::ReadWholeFile(dir + "/policy-last.bin") == before, rescued == 0);
-  // A new imitate= on resume ends rescue-only labelling: back to REINFORCE.
-  Trainer::Resume(dir, "imitate=\nepochs=8\n")->Run(nullptr);
-  EXPECT_EQ(sim::ReadWholeFile(dir + "/config.txt").find("imitate_rescues"), std::string::npos);
-  int after = 0;
-  for (const std::string& line : Lines(dir + "/metrics.jsonl")) {
-    if (line.find("\"epoch\":7,") == std::string::npos || line.find("\"type\":\"step\"") == std::string::npos) continue;
-    EXPECT_EQ(line.find("\"baseline_cost\":null"), std::string::npos) << line;  // the greedy-rollout baseline
-    EXPECT_NE(line.find("\"imitation_missions\":null"), std::string::npos) << line;
-    ++after;
-  }
-  EXPECT_EQ(after, 3);
   fs::remove_all(dir);
 }
 
@@ -636,7 +597,7 @@ TEST(Trainer, SelectionSetPicksTheBestPolicy) {
 // selection_rule=win: the epochs that beat the reference are ranked by their weakest
 // win, the smallest over the entries of the bootstrap probability that the epoch's mean
 // cost on 100 missions drawn from the entry is lower than the reference's. The logged
-// probabilities are recomputed here from missions flown by sim::EvaluatePolicy with
+// probabilities are recomputed here from missions flown by eval::EvaluatePolicy with
 // policy-best.bin and the reference.
 TEST(Trainer, WinSelectionRanksByTheWeakestWin) {
   const std::string a = ::testing::TempDir() + "/mrta_win_a.jsonl";
@@ -655,11 +616,11 @@ TEST(Trainer, WinSelectionRanksByTheWeakestWin) {
         problems.push_back(std::make_shared<const sim::Problem>(std::move(s), sim::RuleSet::kPaper));
       }
       std::vector<double> costs, referenceCosts;
-      for (const sim::MissionRecord& r : sim::EvaluatePolicy(problems, *net, 1, 1, false)) costs.push_back(r.outcome.cost);
-      for (const sim::MissionRecord& r : sim::EvaluatePolicy(problems, *ref, 1, 1, false)) {
+      for (const sim::MissionRecord& r : eval::EvaluatePolicy(problems, *net, 1, 1, eval::DecisionRecord::kDrop)) costs.push_back(r.outcome.cost);
+      for (const sim::MissionRecord& r : eval::EvaluatePolicy(problems, *ref, 1, 1, eval::DecisionRecord::kDrop)) {
         referenceCosts.push_back(r.outcome.cost);
       }
-      out.push_back(sim::BootstrapWinProbability(referenceCosts, costs, 100, 10000, 1));
+      out.push_back(eval::BootstrapWinProbability(referenceCosts, costs, 100, 10000, 1));
     }
     return out;
   };
@@ -749,28 +710,21 @@ TEST(Trainer, ConfigErrorsAndExistingRuns) {
   EXPECT_NE(c.Apply("epochs=x").find("not an integer"), std::string::npos);
   EXPECT_NE(c.Apply("nonsense=1").find("unknown config key"), std::string::npos);
   EXPECT_NE(c.Apply("imitate=oracle").find(
-                "is not self, deviate, a classical policy (random, feas-rnd, edf, nearest, slack) or a network policy"),
+                "is not deviate, a classical policy (random, feas-rnd, edf, nearest, slack) or a network policy"),
             std::string::npos);
-  EXPECT_NE(c.Apply("imitate=self\nimitate_samples=0").find("imitate_samples must be within 1..1024"), std::string::npos);
+  EXPECT_NE(c.Apply("imitate=deviate\nimitate_samples=0").find("imitate_samples must be within 1..1024"), std::string::npos);
   c = TrainConfig();
-  EXPECT_NE(c.Apply("imitate_temperature=-1").find("imitate_temperature must be > 0"), std::string::npos);
-  c = TrainConfig();
-  EXPECT_EQ(c.Apply("imitate=self\nimitate_samples=4\nimitate_temperature=0.5"), "");
+  // Keys of experiments that no shipped recipe uses are gone (docs/training.md).
+  for (const char* gone : {"imitate=self", "imitate_temperature=0.5", "imitate_rescues=1", "dynamic_lr_scale=10"}) {
+    TrainConfig fresh;
+    EXPECT_NE(fresh.Apply(gone), "") << gone;
+  }
+  EXPECT_EQ(c.Apply("imitate=deviate\nimitate_samples=4"), "");
   {
     TrainConfig back;
     EXPECT_EQ(back.Apply(c.ToText()), "");
     EXPECT_EQ(back.imitateSamples, 4);
-    EXPECT_EQ(back.imitateTemperature, 0.5);
     EXPECT_EQ(back.ToText(), c.ToText());
-  }
-  {
-    TrainConfig r = c;
-    EXPECT_EQ(r.Apply("imitate_rescues=1"), "");
-    TrainConfig back;
-    EXPECT_EQ(back.Apply(r.ToText()), "");
-    EXPECT_TRUE(back.imitateRescues);
-    TrainConfig plain;
-    EXPECT_NE(plain.Apply("imitate_rescues=1").find("imitate_rescues=1 needs imitate=self"), std::string::npos);
   }
   EXPECT_NE(c.Apply("imitate_fly=both").find("imitate_fly=both is not teacher or policy"), std::string::npos);
   c = TrainConfig();
@@ -791,79 +745,6 @@ std::string TrainedPolicy(const TrainConfig& c, const std::string& name) {
   const std::string dir = Dir(name);
   Trainer(c, dir).Run(nullptr);
   return dir + "/policy-last.bin";
-}
-
-// dynamic_lr_scale: the dec.dyn_* maps take Adam steps that many times larger, every
-// other tensor the same steps; a resume keeps the two groups and their rates; the scale
-// is fixed for a run.
-TEST(Trainer, DynamicMapsLearnAtTheirOwnRate) {
-  TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
-  c.model.dynamic = infer::DynamicKind::kCover;
-  c.epochs = 1;
-  c.instancesPerEpoch = c.batch;  // one step
-  c.learningRate = 1e-4;
-  const infer::WeightFile start = Trainer(c, Dir("dynlr_start")).CurrentWeights();
-  const infer::WeightFile plain = infer::WeightFile::Read(TrainedPolicy(c, "dynlr_plain"));
-  TrainConfig scaled = c;
-  scaled.dynamicLrScale = 50;
-  const infer::WeightFile fast = infer::WeightFile::Read(TrainedPolicy(scaled, "dynlr_fast"));
-  int moved = 0;
-  for (const auto& [name, t0] : start.tensors) {
-    const std::vector<float>&x = t0.data, &a = plain.tensors.at(name).data, &b = fast.tensors.at(name).data;
-    if (name.rfind("dec.dyn_", 0) != 0) {
-      EXPECT_EQ(a, b) << name;
-      continue;
-    }
-    for (size_t i = 0; i < x.size(); ++i) {
-      const double da = a[i] - x[i], db = b[i] - x[i];
-      if (da == 0.0) continue;
-      ++moved;
-      ASSERT_NEAR(db / da, 50.0, 0.5) << name << " " << i;
-    }
-  }
-  EXPECT_GT(moved, 100);  // the cover column too: gradients reach every map entry
-
-  // Resumed after its first step, a two-step scaled run ends where an uninterrupted one does.
-  scaled.instancesPerEpoch = 2 * scaled.batch;
-  const std::string straight = Dir("dynlr_straight"), halves = Dir("dynlr_halves");
-  Trainer(scaled, straight).Run(nullptr);
-  {
-    Trainer t(scaled, halves);
-    std::atomic<bool> stop{false};
-    t.Run(&stop, [&](const Metric&) { stop = true; });
-  }
-  EXPECT_THROW(Trainer::Resume(halves, "dynamic_lr_scale=2\n"), std::invalid_argument);
-  Trainer::Resume(halves)->Run(nullptr);
-  EXPECT_EQ(infer::WeightFile::Read(straight + "/policy-last.bin").Serialize(),
-            infer::WeightFile::Read(halves + "/policy-last.bin").Serialize());
-
-  // init= a cover file into a run with a hat fleet code: dec.fleet starts at zero (every
-  // other tensor the file's) and is in the scaled group.
-  const std::string coverFile = ::testing::TempDir() + "/mrta_train_cover.bin";
-  plain.Write(coverFile);
-  TrainConfig hat = scaled;
-  hat.model.fleet = infer::FleetCode::kHat;
-  hat.init = coverFile;
-  hat.instancesPerEpoch = hat.batch;
-  const infer::WeightFile hat0 = Trainer(hat, Dir("dynlr_hat0")).CurrentWeights();
-  for (const auto& [name, t] : plain.tensors) EXPECT_EQ(hat0.tensors.at(name).data, t.data) << name;
-  for (float v : hat0.tensors.at("dec.fleet.weight").data) ASSERT_EQ(v, 0.0f);
-  const infer::WeightFile hat1 = infer::WeightFile::Read(TrainedPolicy(hat, "dynlr_hat1"));
-  double largest = 0.0;
-  for (float v : hat1.tensors.at("dec.fleet.weight").data) largest = std::max(largest, std::fabs(static_cast<double>(v)));
-  EXPECT_GT(largest, 10 * c.learningRate);  // a scaled step (50 x 1e-4), not a plain one
-  TrainConfig lose = c;  // a file with a fleet code into a run without: refused
-  const std::string hatFile = ::testing::TempDir() + "/mrta_train_hat.bin";
-  hat1.Write(hatFile);
-  lose.init = hatFile;
-  EXPECT_THROW(Trainer(lose, Dir("dynlr_lose")), std::invalid_argument);
-
-  TrainConfig bad = c;
-  bad.dynamicLrScale = 0;
-  EXPECT_NE(bad.Check(), "");
-  bad.dynamicLrScale = 2;
-  bad.model.dynamic = infer::DynamicKind::kNone;
-  EXPECT_NE(bad.Check().find("dynamic_lr_scale needs"), std::string::npos) << bad.Check();
 }
 
 // accumulate=2 with a fleet split: the batches of a step alternate between the split's

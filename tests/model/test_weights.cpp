@@ -9,6 +9,7 @@
 #include "mrta/infer/features.h"
 #include "mrta/infer/network.h"
 #include "mrta/infer/policy.h"
+#include "mrta/eval/evaluate.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/generators.h"
 #include "mrta/sim/policy.h"
@@ -615,10 +616,10 @@ TEST(Policy, SpecsDecodingModesAndErrors) {
   auto best = MakeNetworkPolicyFromSpec("cam:" + path + ",best=8,threads=2");
   auto bestOne = MakeNetworkPolicyFromSpec("cam:" + path + ",best=8,threads=1");
   EXPECT_THROW(MakeNetworkPolicyFromSpec("cam:" + path + ",threads=1e20"), std::invalid_argument);
-  const auto g1 = sim::EvaluatePolicy(problems, *greedy, 1, 1), g2 = sim::EvaluatePolicy(problems, *greedy, 2, 2);
-  const auto s1 = sim::EvaluatePolicy(problems, *sample, 1, 1), s2 = sim::EvaluatePolicy(problems, *sample, 1, 2);
-  const auto b1 = sim::EvaluatePolicy(problems, *best, 1, 1), b2 = sim::EvaluatePolicy(problems, *best, 1, 2);
-  const auto bo = sim::EvaluatePolicy(problems, *bestOne, 1, 1);
+  const auto g1 = eval::EvaluatePolicy(problems, *greedy, 1, 1), g2 = eval::EvaluatePolicy(problems, *greedy, 2, 2);
+  const auto s1 = eval::EvaluatePolicy(problems, *sample, 1, 1), s2 = eval::EvaluatePolicy(problems, *sample, 1, 2);
+  const auto b1 = eval::EvaluatePolicy(problems, *best, 1, 1), b2 = eval::EvaluatePolicy(problems, *best, 1, 2);
+  const auto bo = eval::EvaluatePolicy(problems, *bestOne, 1, 1);
   // The actions override changes what the same weights fly: no late visits with timely.
   auto timely = MakeNetworkPolicyFromSpec("cam:" + path + ",actions=timely");
   spec.tasks = 80;

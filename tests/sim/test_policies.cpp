@@ -9,6 +9,7 @@
 
 #include "../test_support.h"
 #include "mrta/io/scenario_io.h"
+#include "mrta/eval/evaluate.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/generators.h"
 
@@ -44,7 +45,7 @@ TEST(Policies, EveryPolicyFliesEveryGeneratorUnderBothRuleSets) {
         EXPECT_EQ(policy->Name(), name);
         EXPECT_FALSE(DescribeClassicalPolicy(name).empty());
         // Step() throws on an infeasible choice, so finishing proves feasibility.
-        const auto records = EvaluatePolicy(Problems(scenarios, rules), *policy, 5, 1);
+        const auto records = eval::EvaluatePolicy(Problems(scenarios, rules), *policy, 5, 1);
         for (const MissionRecord& r : records) {
           EXPECT_LE(r.outcome.completed, r.outcome.tasks);
           EXPECT_GT(r.outcome.decisions, 0);
@@ -59,10 +60,10 @@ TEST(Policies, ResultsDoNotDependOnTheThreadCount) {
   const auto problems = Problems(Generated("paper", 12, 100, 8), RuleSet::kPaper);
   for (const char* name : {"random", "feas-rnd", "slack"}) {
     std::unique_ptr<Policy> policy = MakeClassicalPolicy(name);
-    const auto one = EvaluatePolicy(problems, *policy, 9, 1);
-    const auto two = EvaluatePolicy(problems, *policy, 9, 2);
-    const auto again = EvaluatePolicy(problems, *policy, 9, 2);
-    const auto other = EvaluatePolicy(problems, *policy, 10, 2);
+    const auto one = eval::EvaluatePolicy(problems, *policy, 9, 1);
+    const auto two = eval::EvaluatePolicy(problems, *policy, 9, 2);
+    const auto again = eval::EvaluatePolicy(problems, *policy, 9, 2);
+    const auto other = eval::EvaluatePolicy(problems, *policy, 10, 2);
     bool anyDiffers = false;
     for (size_t i = 0; i < problems.size(); ++i) {
       ASSERT_EQ(one[i].decisions.size(), two[i].decisions.size());
@@ -117,7 +118,7 @@ struct Baseline {
 Summary EvalAuthors(const std::string& path, const std::string& policy, int robots) {
   const io::ScenarioFile file = io::LoadScenarios(path);
   const auto problems = Problems(file.scenarios, RuleSet::kPaper, robots);
-  return Summarize(EvaluatePolicy(problems, *MakeClassicalPolicy(policy), 1, 0));
+  return Summarize(eval::EvaluatePolicy(problems, *MakeClassicalPolicy(policy), 1, 0));
 }
 
 // reference-notes.md: an independent implementation measured, paper rules, 20 UAVs:
@@ -141,35 +142,6 @@ TEST(PublishedBaselines, SlackBeatsEdfWith10Uavs) {
   const Summary slack = EvalAuthors(path, "slack", 10);
   EXPECT_GT(slack.meanCompletionPct, edf.meanCompletionPct + 1.0);
   EXPECT_LT(slack.meanCost, edf.meanCost);
-}
-
-// The paired t statistic by hand: differences 1, 2, 3, 6 have mean 3, sample variance 14/3,
-// so t = 3 / sqrt(14/3 / 4) = 2.7775...; the sign follows a - b; constant differences.
-TEST(Metrics, PairedTByHand) {
-  const std::vector<double> a = {2, 4, 3, 10}, b = {1, 2, 0, 4};
-  EXPECT_NEAR(PairedT(a, b), 3.0 / std::sqrt(14.0 / 3.0 / 4.0), 1e-12);
-  EXPECT_NEAR(PairedT(b, a), -3.0 / std::sqrt(14.0 / 3.0 / 4.0), 1e-12);
-  EXPECT_EQ(PairedT({1, 2}, {0, 1}), std::numeric_limits<double>::infinity());
-  EXPECT_EQ(PairedT({0, 1}, {1, 2}), -std::numeric_limits<double>::infinity());
-  EXPECT_EQ(PairedT(a, a), 0.0);
-  EXPECT_THROW(PairedT({1}, {2}), std::invalid_argument);
-  EXPECT_THROW(PairedT(a, {1, 2}), std::invalid_argument);
-}
-
-// The bootstrap win probability in closed form: with 99 missions a little better than the
-// reference and one far worse, a draw of n missions wins unless it holds the bad one, so
-// P = 0.99^n (0.99 for n = 1, 0.366 for n = 100); certain wins and losses; the seed.
-TEST(Metrics, BootstrapWinProbabilityInClosedForm) {
-  std::vector<double> reference(100, 0.0), costs(100, -0.01);
-  costs[37] = 2.0;
-  EXPECT_NEAR(BootstrapWinProbability(reference, costs, 1, 20000, 1), 0.99, 0.003);
-  EXPECT_NEAR(BootstrapWinProbability(reference, costs, 100, 20000, 1), std::pow(0.99, 100), 0.01);
-  EXPECT_EQ(BootstrapWinProbability(reference, costs, 100, 500, 7), BootstrapWinProbability(reference, costs, 100, 500, 7));
-  EXPECT_EQ(BootstrapWinProbability(reference, std::vector<double>(100, -1.0), 50, 100, 1), 1.0);
-  EXPECT_EQ(BootstrapWinProbability(reference, std::vector<double>(100, 1.0), 50, 100, 1), 0.0);
-  EXPECT_EQ(BootstrapWinProbability(reference, reference, 50, 100, 1), 0.0);  // a tie is not a win
-  EXPECT_THROW(BootstrapWinProbability(reference, {1.0}, 10, 10, 1), std::invalid_argument);
-  EXPECT_THROW(BootstrapWinProbability(reference, costs, 0, 10, 1), std::invalid_argument);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "document.h"
 #include "mrta/io/scenario_io.h"
+#include "mrta/eval/evaluate.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
@@ -127,7 +128,7 @@ TEST(Plan, AgreesWithTheSimulatorAndTheTimeline) {
   ASSERT_TRUE(plan->error.empty()) << plan->error;
   auto problem = std::make_shared<const sim::Problem>(sc, sim::RuleSet::kPaper);
   const auto edf = sim::MakeClassicalPolicy("edf");
-  const auto records = sim::EvaluatePolicy({problem}, *edf, 1, 1, false);
+  const auto records = eval::EvaluatePolicy({problem}, *edf, 1, 1, eval::DecisionRecord::kDrop);
   EXPECT_EQ(plan->outcome.completed, records[0].outcome.completed);
   EXPECT_DOUBLE_EQ(plan->outcome.cost, records[0].outcome.cost);
 

@@ -30,15 +30,13 @@ const char* DynamicKindName(DynamicKind kind) {
   return "?";
 }
 
-int DynamicFeatureCount(DynamicKind kind) {
-  switch (kind) {
-    case DynamicKind::kNone: return 0;
-    case DynamicKind::kSlack: return 2;
-    case DynamicKind::kRivals: return 3;
-    case DynamicKind::kLast: return 4;
-    case DynamicKind::kCover: return 5;
-  }
-  return 0;
+DynamicFeatureSet FeaturesOf(DynamicKind kind) {
+  DynamicFeatureSet f;
+  f.slack = kind != DynamicKind::kNone;
+  f.rival = kind == DynamicKind::kRivals || kind == DynamicKind::kLast || kind == DynamicKind::kCover;
+  f.lastChance = kind == DynamicKind::kLast || kind == DynamicKind::kCover;
+  f.cover = kind == DynamicKind::kCover;
+  return f;
 }
 
 const char* FleetCodeName(FleetCode code) { return code == FleetCode::kHat ? "hat" : "none"; }
@@ -210,8 +208,8 @@ std::vector<TensorSpec> ArchitectureTensors(const ModelConfig& c) {
   if (c.context == ContextKind::kPooled) linear("dec.other", kOtherFeatures, d, true, "context");
   if (c.fleet == FleetCode::kHat) linear("dec.fleet", kFleetCodes, d, false, "context");
   if (c.dynamic != DynamicKind::kNone) {
-    linear("dec.dyn_glimpse", DynamicFeatureCount(c.dynamic), d, false, "decoder");
-    linear("dec.dyn_logit", DynamicFeatureCount(c.dynamic), d, false, "decoder");
+    linear("dec.dyn_glimpse", FeaturesOf(c.dynamic).Columns(), d, false, "decoder");
+    linear("dec.dyn_logit", FeaturesOf(c.dynamic).Columns(), d, false, "decoder");
   }
   return t;
 }

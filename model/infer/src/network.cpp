@@ -490,10 +490,11 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   e.penalty.assign(static_cast<size_t>(stride), -kInf);
   for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
-  // Each kind has the features of the narrower ones (config.h): distance and slack, then
-  // the rival flag, the last-chance flag and the cover fraction.
-  const int features = DynamicFeatureCount(c.dynamic);
-  const bool dynamic = features > 0, rivals = features >= 3, last = features >= 4, cover = features >= 5;
+  // The decoder's features in their columns (config.h): distance and slack, then the
+  // rival flag, the last-chance flag and the cover fraction.
+  const DynamicFeatureSet named = FeaturesOf(c.dynamic);
+  const int features = named.Columns();
+  const bool dynamic = named.Any(), rivals = named.rival, last = named.lastChance, cover = named.cover;
   if (dynamic) {
     e.distance.assign(static_cast<size_t>(stride), 0.0f);
     e.slack.assign(static_cast<size_t>(stride), 0.0f);
@@ -542,7 +543,7 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
     keys = gather(keys, d, 0.0f, &e.compactKeys);
     logitKeys = gather(logitKeys, d, 0.0f, &e.compactLogitKeys);
     penalty = gather(penalty, 1, -kInf, &e.compactPenalty);
-    // The dynamic features, in DynamicFeatureCount's order.
+    // The dynamic features, in their columns' order.
     const float** dynamicColumns[kMaxDynamicFeatures] = {&distance, &slack, &rival, &lastChance, &coverFraction};
     for (int i = 0; i < features; ++i) *dynamicColumns[i] = gather(*dynamicColumns[i], 1, 0.0f, &e.compactFeatures[i]);
   }

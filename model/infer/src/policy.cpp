@@ -1,15 +1,12 @@
 #include "mrta/infer/policy.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
-#include <exception>
-#include <mutex>
 #include <optional>
-#include <thread>
+#include <stdexcept>
 
+#include "mrta/eval/parallel.h"
 #include "mrta/sim/evaluate.h"
 
 namespace mrta::infer {
@@ -52,40 +49,23 @@ class BestOfPolicy final : public sim::Policy {
     const uint64_t base = rng.Bits();
     DecodeOptions sample = m_options;
     sample.mode = DecodeOptions::Mode::kSample;
-    // Each worker keeps its cheapest plan (ties to the lower sample index); the first
-    // exception of any worker is rethrown here.
+    // Each worker keeps its cheapest plan (ties to the lower sample index).
     struct Best {
       double cost = std::numeric_limits<double>::infinity();
       int index = -1;
       std::vector<sim::Decision> plan;
     };
-    int threads = m_options.threads > 0 ? m_options.threads
-                                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    threads = std::max(1, std::min(threads, k));
+    const int threads = std::max(1, std::min(eval::ResolveThreads(m_options.threads), k));
     std::vector<Best> best(threads);
-    std::atomic<int> next{0};
-    std::exception_ptr failure;
-    std::mutex failureMutex;
-    auto work = [&](int w) {
-      try {
-        StepPolicy policy(m_network, sample, m_name);
-        for (int i = next++; i < k; i = next++) {
-          sim::Mission m(mission.problemPtr());
-          sim::Rng r = sim::Rng::ForStream(base, static_cast<uint64_t>(i));
-          const double cost = sim::FlyMission(m, policy, r).cost;
-          if (cost < best[w].cost || (cost == best[w].cost && i < best[w].index)) best[w] = {cost, i, m.Decisions()};
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(failureMutex);
-        if (!failure) failure = std::current_exception();
-        next = k;
+    eval::ParallelWorkers(k, threads, [&](int w, const eval::NextIndex& next) {
+      StepPolicy policy(m_network, sample, m_name);
+      for (int i = next(); i >= 0; i = next()) {
+        sim::Mission m(mission.problemPtr());
+        sim::Rng r = sim::Rng::ForStream(base, static_cast<uint64_t>(i));
+        const double cost = sim::FlyMission(m, policy, r).cost;
+        if (cost < best[w].cost || (cost == best[w].cost && i < best[w].index)) best[w] = {cost, i, m.Decisions()};
       }
-    };
-    std::vector<std::thread> pool;
-    for (int w = 1; w < threads; ++w) pool.emplace_back(work, w);
-    work(0);
-    for (std::thread& t : pool) t.join();
-    if (failure) std::rethrow_exception(failure);
+    });
     Best* winner = &best[0];
     for (Best& b : best) {
       if (b.cost < winner->cost || (b.cost == winner->cost && b.index < winner->index)) winner = &b;

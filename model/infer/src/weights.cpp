@@ -262,7 +262,7 @@ std::vector<std::pair<std::string, int64_t>> WeightFile::ParameterCounts() const
 WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic) { return WidenDynamic(w, dynamic, w.config.fleet); }
 
 WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic, FleetCode fleet) {
-  const int from = DynamicFeatureCount(w.config.dynamic), to = DynamicFeatureCount(dynamic);
+  const int from = FeaturesOf(w.config.dynamic).Columns(), to = FeaturesOf(dynamic).Columns();
   if (to < from) {
     throw WeightError(std::string("weights: cannot narrow the dynamic features from ") +
                       DynamicKindName(w.config.dynamic) + " to " + DynamicKindName(dynamic));
@@ -309,7 +309,7 @@ WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic, FleetCode flee
 WeightFile Interpolate(const WeightFile& a, const WeightFile& b, double t) {
   if (!(t >= 0.0 && t <= 1.0)) throw WeightError("weights: interpolation weight " + std::to_string(t) + " is not in [0, 1]");
   const DynamicKind dynamic =
-      DynamicFeatureCount(a.config.dynamic) >= DynamicFeatureCount(b.config.dynamic) ? a.config.dynamic : b.config.dynamic;
+      FeaturesOf(a.config.dynamic).Columns() >= FeaturesOf(b.config.dynamic).Columns() ? a.config.dynamic : b.config.dynamic;
   const FleetCode fleet = a.config.fleet != FleetCode::kNone ? a.config.fleet : b.config.fleet;
   WeightFile wa = WidenDynamic(a, dynamic, fleet);
   const WeightFile wb = WidenDynamic(b, dynamic, fleet);

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
-#include <thread>
 
+#include "mrta/eval/parallel.h"
 #include "mrta/sim/policy.h"
 
 namespace mrta::train {
@@ -83,7 +83,6 @@ std::string TrainConfig::ToText() const {
   if (lrDecay != 1.0) o << "lr_decay=" << lrDecay << "\n";
   if (!lrSteps.empty()) o << "lr_steps=" << lrSteps << "\n";
   if (samples != 1) o << "samples=" << samples << "\n";
-  if (dynamicLrScale != 1.0) o << "dynamic_lr_scale=" << dynamicLrScale << "\n";
   if (accumulate != 1) o << "accumulate=" << accumulate << "\n";
   if (!init.empty()) o << "init=" << init << "\n";
   if (!selection.empty()) o << "selection=" << selection << "\n";
@@ -91,9 +90,7 @@ std::string TrainConfig::ToText() const {
   if (selectionWin) o << "selection_rule=win\n";
   if (!imitate.empty()) o << "imitate=" << imitate << "\n";
   if (!imitate.empty() || !imitateFlyTeacher) o << "imitate_fly=" << (imitateFlyTeacher ? "teacher" : "policy") << "\n";
-  if (imitate == "self") o << "imitate_samples=" << imitateSamples << "\nimitate_temperature=" << imitateTemperature << "\n";
   if (imitate == "deviate") o << "imitate_samples=" << imitateSamples << "\n";
-  if (imitateRescues) o << "imitate_rescues=1\n";
   if (imitateRobotsMin > 0) o << "imitate_robots_min=" << imitateRobotsMin << "\n";
   if (imitateRobotsMax > 0) o << "imitate_robots_max=" << imitateRobotsMax << "\n";
   if (!imitateOthers.empty()) o << "imitate_others=" << imitateOthers << "\n";
@@ -139,7 +136,6 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "learning_rate") err = real(&learningRate);
     else if (key == "lr_decay") err = real(&lrDecay);
     else if (key == "lr_steps") lrSteps = value;
-    else if (key == "dynamic_lr_scale") err = real(&dynamicLrScale);
     else if (key == "accumulate") err = integer(&accumulate);
     else if (key == "grad_clip") err = real(&gradClip);
     else if (key == "baseline_instances") err = integer(&baselineInstances);
@@ -162,8 +158,6 @@ std::string TrainConfig::Apply(const std::string& text) {
       imitateFlyTeacher = value == "teacher";
     }
     else if (key == "imitate_samples") err = integer(&imitateSamples);
-    else if (key == "imitate_temperature") err = real(&imitateTemperature);
-    else if (key == "imitate_rescues") err = integer(&flag), imitateRescues = flag != 0;
     else if (key == "imitate_robots_min") err = integer(&imitateRobotsMin);
     else if (key == "imitate_robots_max") err = integer(&imitateRobotsMax);
     else if (key == "imitate_others") imitateOthers = value;
@@ -202,10 +196,6 @@ std::string TrainConfig::Check() const {
   std::string stepsProblem;
   ParseLrSteps(lrSteps, &stepsProblem);
   if (!stepsProblem.empty()) return stepsProblem;
-  if (!(dynamicLrScale > 0)) return "dynamic_lr_scale must be > 0";
-  if (dynamicLrScale != 1.0 && model.dynamic == infer::DynamicKind::kNone && model.fleet == infer::FleetCode::kNone) {
-    return "dynamic_lr_scale needs a decoder with dynamic features (model.dynamic) or a fleet code (model.fleet)";
-  }
   if (samples < 1 || batch % samples != 0) return "samples must be >= 1 and divide batch";
   if (accumulate < 1 || (instancesPerEpoch / batch) % accumulate != 0) {
     return "accumulate=" + std::to_string(accumulate) + " must be >= 1 and divide the batches per epoch (" +
@@ -229,9 +219,9 @@ std::string TrainConfig::Check() const {
   if (baselineInstances < 2 || validationInstances < 1) return "need baseline_instances >= 2 and validation_instances >= 1";
   if (!(baselinePValue > 0 && baselinePValue < 1)) return "baseline_p_value must be in (0, 1)";
   if (!(warmupBeta >= 0 && warmupBeta < 1)) return "warmup_beta must be in [0, 1)";
-  if (!imitate.empty() && imitate != "self" && imitate != "deviate") {
+  if (!imitate.empty() && imitate != "deviate") {
     const std::string problem = TeacherProblem(imitate);
-    if (!problem.empty()) return "imitate=" + imitate + " is not self, deviate, " + problem;
+    if (!problem.empty()) return "imitate=" + imitate + " is not deviate, " + problem;
   }
   if (!imitateOthers.empty() && warmup) return "warmup=1 needs REINFORCE steps, and imitate_others leaves none";
   if (!imitateOthers.empty()) {
@@ -242,8 +232,6 @@ std::string TrainConfig::Check() const {
     if (!problem.empty()) return "imitate_others=" + imitateOthers + " is not " + problem;
   }
   if (imitateSamples < 1 || imitateSamples > 1024) return "imitate_samples must be within 1..1024";
-  if (!(imitateTemperature > 0) || !std::isfinite(imitateTemperature)) return "imitate_temperature must be > 0";
-  if (imitateRescues && imitate != "self") return "imitate_rescues=1 needs imitate=self";
   if (imitateRobotsMin < 0 || imitateRobotsMin > 1000) return "imitate_robots_min must be within 0..1000";
   if (imitateRobotsMin > 0 && imitate.empty()) return "imitate_robots_min needs imitate=";
   if (imitateRobotsMax < 0 || imitateRobotsMax > 1000) return "imitate_robots_max must be within 0..1000";
@@ -263,12 +251,23 @@ std::string TrainConfig::Check() const {
   return model.Check();
 }
 
+bool TrainConfig::ResumableKey(const std::string& key) {
+  for (const char* k : {"learning_rate", "lr_decay", "lr_steps", "epochs", "threads", "imitate", "imitate_fly",
+                        "imitate_samples", "imitate_robots_min", "imitate_robots_max", "imitate_others", "selection",
+                        "selection_reference", "selection_rule"}) {
+    if (key == k) return true;
+  }
+  return false;
+}
+
+std::string TrainConfig::ResumableKeys() {
+  return "learning_rate, lr_decay, lr_steps, epochs, threads, the selection keys and the imitate_* keys";
+}
+
 bool InSplit(const TrainConfig& c, int robots) {
   return robots >= c.imitateRobotsMin && (c.imitateRobotsMax == 0 || robots <= c.imitateRobotsMax);
 }
 
-int ThreadsOf(const TrainConfig& c) {
-  return c.threads > 0 ? c.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
+int ThreadsOf(const TrainConfig& c) { return eval::ResolveThreads(c.threads); }
 
 }  // namespace mrta::train

@@ -70,8 +70,8 @@ PolicyNetImpl::PolicyNetImpl(const infer::ModelConfig& config) : m_config(config
   ctx = MakeLinear(*dec, "ctx", config.ContextSize(), d, false);
   if (config.context == infer::ContextKind::kPooled) other = MakeLinear(*dec, "other", infer::kOtherFeatures, d, true);
   if (config.fleet == infer::FleetCode::kHat) fleet = MakeLinear(*dec, "fleet", infer::kFleetCodes, d, false);
-  if (config.dynamic != infer::DynamicKind::kNone) {
-    const int f = infer::DynamicFeatureCount(config.dynamic);
+  if (infer::FeaturesOf(config.dynamic).Any()) {
+    const int f = infer::FeaturesOf(config.dynamic).Columns();
     dynGlimpse = MakeLinear(*dec, "dyn_glimpse", f, d, false);
     dynLogit = MakeLinear(*dec, "dyn_logit", f, d, false);
   }
@@ -127,7 +127,7 @@ torch::Tensor CamEncodeLiteral(PolicyNetImpl& net, const torch::Tensor& nodes, c
 }
 
 Precomputed PolicyNetImpl::Precompute(const torch::Tensor& h, const torch::Tensor& nodes) {
-  if (m_config.dynamic != infer::DynamicKind::kNone && !nodes.defined()) {
+  if (infer::FeaturesOf(m_config.dynamic).Any() && !nodes.defined()) {
     throw std::invalid_argument("PolicyNet::Precompute: a dynamic decoder needs the node features");
   }
   Precomputed p;
@@ -172,7 +172,8 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
   const torch::Tensor maskAdd =
       torch::zeros(d.feasible.sizes(), pre.h.options()).masked_fill_(d.feasible.logical_not(), negInf);  // [B, T, N+1]
   const torch::Tensor qs = q / std::sqrt(static_cast<double>(dk));  // [B, T, D]
-  const bool dynamic = m_config.dynamic != infer::DynamicKind::kNone;
+  const infer::DynamicFeatureSet features = infer::FeaturesOf(m_config.dynamic);
+  const bool dynamic = features.Any();
   // Dynamic features [B, T, N+1] each, as infer::DynamicFeatures, RivalFeatures,
   // LastChanceFeatures and CoverFeatures (inputs: no gradient).
   std::vector<torch::Tensor> dyn;
@@ -195,17 +196,16 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
                           distance * infer::kTravelPerLength;
     slack.index_put_({Slice(), Slice(), 0}, 0.0);
     dyn = {distance, slack};
-    // Each kind has the narrower ones' features, in the same columns (infer/config.h).
-    const int features = infer::DynamicFeatureCount(m_config.dynamic);
-    if (features >= 3) {
+    // The named features in their columns (infer/config.h).
+    if (features.rival) {
       if (!d.rivals.defined()) throw std::invalid_argument("PolicyNet::LogProbs: this decoder needs DecisionBatch::rivals");
       dyn.push_back(d.rivals);
     }
-    if (features >= 4) {
+    if (features.lastChance) {
       if (!d.last.defined()) throw std::invalid_argument("PolicyNet::LogProbs: this decoder needs DecisionBatch::last");
       dyn.push_back(d.last);
     }
-    if (features >= 5) {
+    if (features.cover) {
       if (!d.cover.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a cover decoder needs DecisionBatch::cover");
       dyn.push_back(d.cover);
     }

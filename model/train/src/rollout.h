@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "mrta/infer/network.h"
@@ -11,6 +12,8 @@
 #include "mrta/sim/policy.h"
 
 namespace mrta::train {
+
+using ProblemList = std::vector<std::shared_ptr<const sim::Problem>>;
 
 /// The decisions of B missions of one batch (same N tasks and R robots), padded to the
 /// longest mission's T decisions. Row-major arrays; padded steps have valid = 0, only
@@ -22,9 +25,9 @@ struct RolloutBatch {
   std::vector<float> robots;         ///< B x T x robotsWidth
   std::vector<float> otherFeatures;  ///< B x T x others x 5 (pooled)
   std::vector<uint8_t> feasible;     ///< B x T x (N+1)
-  std::vector<uint8_t> rivals;       ///< `rivals`, `last`, `cover` decoders: B x T x (N+1), infer::RivalFeatures
-  std::vector<uint8_t> last;         ///< `last`, `cover` decoders: B x T x (N+1), infer::LastChanceFeatures
-  std::vector<uint8_t> cover;        ///< `cover` decoders: B x T x (N+1), infer::CoverCode of infer::CoverFeatures
+  std::vector<uint8_t> rivals;       ///< decoders with the rival flag: B x T x (N+1), infer::RivalFeatures
+  std::vector<uint8_t> last;         ///< ... the last-chance flag: B x T x (N+1), infer::LastChanceFeatures
+  std::vector<uint8_t> cover;        ///< ... the cover fraction: B x T x (N+1), infer::CoverCode of infer::CoverFeatures
   std::vector<int64_t> actions;      ///< B x T
   std::vector<uint8_t> valid;        ///< B x T
   std::vector<double> cost;          ///< B
@@ -33,41 +36,77 @@ struct RolloutBatch {
   /// With a teacher: recorded decisions, and those where the network's most probable
   /// node is the teacher's.
   int64_t taught = 0, agreed = 0;
-  /// With a teacher: missions with recorded labels (all but the unrescued ones of
-  /// Teacher::rescuesOnly).
+  /// With a teacher: missions with recorded labels.
   int labelledMissions = 0;
-  /// Teacher::rescuesOnly: the decisions of the unlabelled (unrescued) missions, which
-  /// `decisions` counts but nothing records.
+  /// With a teacher: the decisions that `decisions` counts but nothing records (those of
+  /// missions without a lesson, and of a lesson's unrecorded decisions).
   int64_t unlabelledDecisions = 0;
 };
 
-/// Imitation: a classical policy labels every decision with its own choice, recorded as
-/// the action; the missions are flown by the teacher (`flyTeacher`, behaviour cloning)
-/// or by the network (DAgger: the network's states, the teacher's labels). A label
-/// outside the network's action set is not recorded.
-/// Self-imitation (`selfSamples` K > 0, no policy): each problem is flown by the network
-/// greedily and K times sampling at `selfTemperature` (streams of `seed` of their own);
-/// the cheapest of these missions (the greedy one on a tie) is flown again and its
-/// choices are the labels. The batch's costs are those of the labelled missions.
-/// `rescuesOnly`: a problem is labelled only when that cheapest mission completes more
-/// tasks than the greedy one; the others are not flown again or recorded (their cost is
-/// the greedy one's).
-/// Deviations (`deviations` K > 0, no policy, no self samples): each problem is flown by
-/// the network greedily; when that mission misses tasks that some tour could reach, other
-/// missions are flown, each the greedy one except at one decision before the latest of
-/// those tasks' deadlines, where it takes a missed task (when the network may choose it
-/// there) or the runner-up node, and greedy after it: the K such deviations of the
-/// smallest log-probability margin to greedy's choice. The best of them (most tasks, then
-/// cost) is a rescue when it completes more tasks than greedy: it is flown again and only
-/// its deviating decision is recorded, labelled with the deviation's node. Problems
-/// without a rescue are not flown again or recorded.
-struct Teacher {
-  const sim::Policy* policy = nullptr;
-  bool flyTeacher = true;
-  int selfSamples = 0;
-  double selfTemperature = 1.0;
-  bool rescuesOnly = false;
-  int deviations = 0;
+/// What a teacher gives one mission: a script of decisions to fly and label, of which
+/// only `onlyDecision` is recorded (-1: every one).
+struct Lesson {
+  std::vector<sim::Decision> script;
+  int onlyDecision = -1;
+};
+
+/// A mission a teacher left without a lesson: what the batch reports for it.
+struct Unlabelled {
+  sim::Outcome outcome;
+  int decisions = 0;
+};
+
+/// A teacher of imitation (docs/training.md#imitation). Thread-safe: one teacher serves
+/// every rollout worker.
+class Teacher {
+ public:
+  virtual ~Teacher() = default;
+  /// Teachers that label every state as it comes (a classical or network policy): a
+  /// labeller of this worker's own; null for teachers of scripted lessons.
+  virtual std::unique_ptr<sim::Policy> NewLabeller() const { return nullptr; }
+  /// Who flies a labelled mission: true for the teacher's own choices (behaviour
+  /// cloning), false for the network, sampling (DAgger: the teacher labels its states).
+  virtual bool TeacherFlies() const { return false; }
+  /// True for teachers of scripted lessons (Plan), false for labellers of states.
+  virtual bool Scripted() const { return false; }
+  /// Scripted teachers: the lesson of `problem`, planned with `network` on `encoding`
+  /// (encoded for the problem; Plan may use it); nullopt where there is nothing to learn,
+  /// with `*unlabelled` the mission to report instead.
+  virtual std::optional<Lesson> Plan(const infer::Network& network, const std::shared_ptr<const sim::Problem>& problem,
+                                     infer::Encoding* encoding, Unlabelled* unlabelled) const;
+};
+
+/// A classical or network policy as the teacher: it labels every decision with its own
+/// choice; the missions are flown by it or by the network (`flies`).
+enum class Flier { kTeacher, kNetwork };
+class PolicyTeacher final : public Teacher {
+ public:
+  PolicyTeacher(std::unique_ptr<sim::Policy> policy, Flier flies) : m_policy(std::move(policy)), m_flies(flies) {}
+  std::unique_ptr<sim::Policy> NewLabeller() const override { return m_policy->Clone(); }
+  bool TeacherFlies() const override { return m_flies == Flier::kTeacher; }
+
+ private:
+  std::unique_ptr<sim::Policy> m_policy;
+  Flier m_flies;
+};
+
+/// One-decision repairs (imitate=deviate): each problem is flown by the network greedily;
+/// when that mission misses tasks that some tour could reach, other missions are flown,
+/// each the greedy one except at one decision before the latest of those tasks'
+/// deadlines, where it takes a missed task (when the network may choose it there) or the
+/// runner-up node, and greedy after it: the `candidates` such deviations of the smallest
+/// log-probability margin to greedy's choice. The best of them (most tasks, then cost) is
+/// a lesson when it completes more tasks than greedy: its decisions, of which only the
+/// deviating one is recorded, labelled with the deviation's node.
+class DeviationTeacher final : public Teacher {
+ public:
+  explicit DeviationTeacher(int candidates) : m_candidates(candidates) {}
+  bool Scripted() const override { return true; }
+  std::optional<Lesson> Plan(const infer::Network& network, const std::shared_ptr<const sim::Problem>& problem,
+                             infer::Encoding* encoding, Unlabelled* unlabelled) const override;
+
+ private:
+  int m_candidates;
 };
 
 /// The encoder's inputs for a batch (same N tasks): node features B x (N+1) x 3 and, for
@@ -77,17 +116,26 @@ struct EncoderInputs {
   std::vector<float> nodeFeatures;
   std::vector<int64_t> neighbourIds;
 };
-EncoderInputs MakeEncoderInputs(const infer::ModelConfig& config,
-                                const std::vector<std::shared_ptr<const sim::Problem>>& problems);
+EncoderInputs MakeEncoderInputs(const infer::ModelConfig& config, const ProblemList& problems);
 
-/// Flies every problem with `network`: sampled (temperature 1, stream (seed, b)) when
-/// `sample`, else greedy. Records the decisions when `record`. Parallel over `threads`.
-/// `embeddings` (B x (N+1) x D, optional) replaces the network's own encoder.
-/// `skipForced`: do not record decisions with a single feasible node (their
-/// log-probability is exactly 0 and they carry no gradient); the missions are the same.
-/// `teacher` (optional): labels the recorded decisions (see Teacher).
-RolloutBatch Rollout(const infer::Network& network, const std::vector<std::shared_ptr<const sim::Problem>>& problems,
-                     bool sample, uint64_t seed, int threads, bool record, const float* embeddings = nullptr,
-                     bool skipForced = false, const Teacher& teacher = {});
+/// How a rollout flies and what it records. Defaults: greedy, every core, nothing recorded.
+struct RolloutOptions {
+  enum class Decode { kGreedy, kSample };
+  /// kDecisions: every decision's inputs; kChoices: those with more than one allowed node
+  /// (a forced decision has log-probability exactly 0 and no gradient; the missions are
+  /// the same).
+  enum class Record { kNothing, kDecisions, kChoices };
+  Decode decode = Decode::kGreedy;  ///< sampling at temperature 1, stream (seed, b)
+  uint64_t seed = 0;
+  int threads = 0;                  ///< 0: every core
+  Record record = Record::kNothing;
+  /// B x (N+1) x D embeddings replacing the network's own encoder (optional; not owned).
+  const float* embeddings = nullptr;
+  /// Labels the recorded decisions (optional; not owned).
+  const Teacher* teacher = nullptr;
+};
+
+/// Flies every problem with `network`, as `options` say, in parallel.
+RolloutBatch Rollout(const infer::Network& network, const ProblemList& problems, const RolloutOptions& options = {});
 
 }  // namespace mrta::train

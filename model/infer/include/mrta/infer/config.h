@@ -54,11 +54,21 @@ bool ParseDynamicKind(const std::string& text, DynamicKind* out);
 constexpr int kOtherFeatures = 5;
 /// Numeric features of the deciding robot: time, range fraction, payload fraction.
 constexpr int kOwnFeatures = 3;
-/// Dynamic features per node: none; `slack`: distance / s, slack / tau; `rivals`: those
-/// and the rival flag; `last`: those and the last-chance flag; `cover`: those and the
-/// cover fraction. The width F of the dec.dyn_* maps. Each kind has every feature of the
-/// narrower ones, in the same columns.
-int DynamicFeatureCount(DynamicKind kind);
+/// The dynamic node features a decoder has, by name. Each DynamicKind has every feature
+/// of the narrower ones, and each feature has fixed columns in the dec.dyn_* maps
+/// (distance / s and slack / tau in 0 and 1, then the rival flag, the last-chance flag and
+/// the cover fraction), so the F = Columns() leading columns of that order are used.
+struct DynamicFeatureSet {
+  bool slack = false;       ///< distance and slack (columns 0, 1; every dynamic kind)
+  bool rival = false;       ///< column 2
+  bool lastChance = false;  ///< column 3
+  bool cover = false;       ///< column 4
+  bool Any() const { return slack; }
+  /// The width F of the dec.dyn_* maps.
+  int Columns() const { return slack ? 2 + rival + lastChance + cover : 0; }
+};
+/// The features of a kind: none; slack; slack and rival; ... and last chance; ... and cover.
+DynamicFeatureSet FeaturesOf(DynamicKind kind);
 /// The most of any kind.
 constexpr int kMaxDynamicFeatures = 5;
 /// Hat functions of the `hat` fleet code: centred on 5, 10, ..., 30 robots, 5 wide.

@@ -37,13 +37,6 @@ struct TrainConfig {
   std::string lrSteps;
   /// The rate epoch e trains at (the schedule above; lr_steps must be valid).
   double LearningRateAt(int epoch) const;
-  /// The decoder's dynamic feature maps (dec.dyn_glimpse, dec.dyn_logit) and its fleet
-  /// code map (dec.fleet) learn at
-  /// learning_rate times this, in an Adam parameter group of their own: map columns a
-  /// run gains with `init=` start at 0, and Adam moves a weight about one learning rate
-  /// per step, so at a fine-tuning's rate they would take thousands of steps to matter.
-  /// Fixed for a run (a resume cannot change the optimiser's groups).
-  double dynamicLrScale = 1.0;
   /// Gradient accumulation: one optimiser step per `accumulate` consecutive batches (each
   /// its own task count and fleet size), on the sum of their gradients (each loss divided
   /// by `accumulate`), clipped once. With a fleet split (imitate_robots_min/max) the
@@ -61,25 +54,22 @@ struct TrainConfig {
   int validationInstances = 1000;  ///< fixed validation set (seeded), greedy
   uint64_t seed = 1234;
   int threads = 0;                 ///< 0 = all cores
-  /// A weight file to start from instead of the random initialisation (fine-tuning). It
-  /// must have the model.* architecture, except that its `actions` may differ (the run's
-  /// win) and dynamic features may be gained, none -> slack -> rivals -> last -> cover (the new map columns
-  /// start at 0).
+  /// A weight file to start from instead of the random initialisation (fine-tuning): the
+  /// model.* architecture, with the exceptions InitialWeights (init_from.h) allows.
   std::string init;
-  /// Imitation instead of REINFORCE when set: a classical policy's name (e.g. "slack"), a
-  /// network policy spec ("cam:FILE", see infer::MakeNetworkPolicyFromSpec), or "self" (self-imitation: the network's own cheapest mission of its greedy one and
-  /// `imitate_samples` sampled ones, at `imitate_temperature`, is the label); the loss is
-  /// the mean negative log-likelihood of the labels (see `imitate_fly`), no baseline
-  /// rollouts. "deviate": the network's greedy missions that miss a reachable task are
-  /// repaired by one changed decision before the missed deadlines (to a missed task or the
-  /// runner-up, the `imitate_samples` of smallest margin, greedy after it) and only that
-  /// decision is learnt, where it completes more tasks.
-  /// The end-of-epoch baseline test and validation run as usual, so a resumed
-  /// run with imitate= cleared goes on with REINFORCE from the imitating policy.
+  /// Imitation instead of REINFORCE when set (docs/training.md#imitation): a classical
+  /// policy's name (e.g. "slack") or a network policy spec ("cam:FILE", see
+  /// infer::MakeNetworkPolicyFromSpec), which labels every decision, the loss the mean
+  /// negative log-likelihood of the labels (see `imitate_fly`), no baseline rollouts; or
+  /// "deviate": the network's greedy missions that miss a reachable task are repaired by
+  /// one changed decision before the missed deadlines (to a missed task or the runner-up,
+  /// the `imitate_samples` of smallest margin, greedy after it) and only that decision is
+  /// learnt, where it completes more tasks. The end-of-epoch baseline test and validation
+  /// run as usual, so a resumed run with imitate= cleared goes on with REINFORCE.
   std::string imitate;
   /// Who flies the imitation missions: the teacher (behaviour cloning) or the network,
   /// sampling (DAgger: the teacher labels the states the network reaches). Ignored by
-  /// imitate=self and imitate=deviate, whose labels come from the network's own missions.
+  /// imitate=deviate, whose labels come from the network's own missions.
   bool imitateFlyTeacher = true;
   /// A selection set that picks policy-best.bin instead of the validation set: scenario
   /// files, comma-separated, each optionally ":R" to fly it with R robots (e.g.
@@ -99,12 +89,7 @@ struct TrainConfig {
   /// sim::BootstrapWinProbability, and the epoch with the largest minimum over the
   /// entries). "win" needs selection_reference.
   bool selectionWin = false;
-  int imitateSamples = 16;          ///< imitate=self: sampled missions per instance (K); deviate: deviations tried
-  double imitateTemperature = 1.0;  ///< imitate=self: their softmax temperature
-  /// imitate=self: label only the instances where the best mission completes more tasks
-  /// than the greedy one (a rescue); the others teach nothing, and a step without a
-  /// rescue leaves the weights (and the optimiser's moments) as they are.
-  bool imitateRescues = false;
+  int imitateSamples = 16;          ///< imitate=deviate: the deviations tried per mission
   /// Imitation on the larger fleets only: a step whose fleet has fewer robots than this
   /// learns with REINFORCE instead (its baseline as `samples` and `warmup` say), so that
   /// one run can imitate where the teacher is strong and improve on it elsewhere. 0: every
@@ -127,6 +112,10 @@ struct TrainConfig {
   std::string Apply(const std::string& text);
   /// "" if consistent, else the problem.
   std::string Check() const;
+  /// True for the keys a resumed run may change (those that change neither its instances
+  /// nor its architecture), and their list for messages.
+  static bool ResumableKey(const std::string& key);
+  static std::string ResumableKeys();
 };
 
 /// One entry of `selection`: a scenario file, flown with `robots` robots (0: its own

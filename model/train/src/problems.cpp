@@ -1,0 +1,69 @@
+// Training instances (problems.h).
+#include "problems.h"
+
+#include <algorithm>
+
+#include "mrta/sim/generators.h"
+#include "mrta/sim/rng.h"
+
+namespace mrta::train {
+
+ProblemList MakeProblems(const TrainConfig& c, uint64_t stream, int count, FleetSide side) {
+  sim::Rng rng = sim::Rng::ForStream(c.seed, stream);
+  sim::GeneratorSpec spec;
+  spec.generator = "paper";
+  spec.tasks = c.tasksMin + static_cast<int>(rng.Below(static_cast<uint64_t>(c.tasksMax - c.tasksMin + 1)));
+  if (side == FleetSide::kAny) {
+    spec.fleet.robots = c.robotsMin + static_cast<int>(rng.Below(static_cast<uint64_t>(c.robotsMax - c.robotsMin + 1)));
+  } else {
+    std::vector<int> fleets;  // TrainConfig::Check(): the split leaves fleets on both sides
+    for (int r = c.robotsMin; r <= c.robotsMax; ++r) {
+      if (InSplit(c, r) == (side == FleetSide::kInside)) fleets.push_back(r);
+    }
+    spec.fleet.robots = fleets.at(rng.Below(fleets.size()));
+  }
+  spec.count = count;
+  spec.seed = rng.Bits();
+  ProblemList out;
+  for (sim::Scenario& s : sim::Generate(spec)) out.push_back(std::make_shared<const sim::Problem>(std::move(s), c.rules));
+  return out;
+}
+
+uint64_t BatchStream(int epoch, int batch) { return (uint64_t{1} << 40) + uint64_t(epoch) * 100000 + batch; }
+uint64_t BaselineStream(int generation, int part) { return (uint64_t{2} << 40) + uint64_t(generation) * 100000 + part; }
+uint64_t ValidationStream(int part) { return (uint64_t{3} << 40) + part; }
+
+std::vector<ProblemList> MakeSet(const TrainConfig& c, int count, const std::function<uint64_t(int)>& stream) {
+  std::vector<ProblemList> out;
+  for (int part = 0; count > 0; ++part) {
+    const int n = std::min(count, c.batch);
+    out.push_back(MakeProblems(c, stream(part), n));
+    count -= n;
+  }
+  return out;
+}
+
+GreedyResult FlyGreedy(const infer::Network& net, const std::vector<ProblemList>& set, int threads) {
+  GreedyResult out;
+  double done = 0, total = 0;
+  RolloutOptions greedy;
+  greedy.threads = threads;
+  for (const ProblemList& part : set) {
+    const RolloutBatch r = Rollout(net, part, greedy);
+    out.costs.insert(out.costs.end(), r.cost.begin(), r.cost.end());
+    for (size_t i = 0; i < part.size(); ++i) {
+      done += r.completed[i], total += part[i]->NumTasks();
+      out.completeMissions += r.completed[i] == part[i]->NumTasks();
+    }
+  }
+  out.completion = total > 0 ? 100.0 * done / total : 0.0;
+  return out;
+}
+
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / v.size();
+}
+
+}  // namespace mrta::train
