@@ -1,4 +1,4 @@
-// The rules of spec/mrta-rules.md. Each block cites the section it implements.
+// The rules of docs/rules.md. Each block cites the section it implements.
 #include "mrta/sim/mission.h"
 
 #include <algorithm>

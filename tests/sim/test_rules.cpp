@@ -1,4 +1,4 @@
-// One test per rule of spec/mrta-rules.md, on hand-computed scenarios. Coordinates are
+// One test per rule of docs/rules.md, on hand-computed scenarios. Coordinates are
 // chosen so that distances and times are exact binary fractions where equality matters.
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent replay checker for MRTA decision traces.
 
-Replays every trace line through the rules of shared/spec/mrta-rules.md ("paper" or
+Replays every trace line through the rules of docs/rules.md ("paper" or
 "authors-code") and checks robot order, feasibility, the end of the mission and the
 outcome (completed, distance, cost). Written from the spec alone, standard library only.
 

@@ -24,7 +24,7 @@ struct GeneratorSpec {
 /// "paper", "authors", "flood".
 std::vector<std::string> GeneratorNames();
 
-/// The paper's distribution (defaults table of mrta-rules.md): depot and tasks uniform
+/// The paper's distribution (defaults table of docs/rules.md#mission): depot and tasks uniform
 /// in the area, deadlines uniform in [0.1, 1) h. Scenario s uses its own stream
 /// (seed, s), so scenario s is the same whatever `count` is.
 std::vector<Scenario> GeneratePaper(const GeneratorSpec& spec);

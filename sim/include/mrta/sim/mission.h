@@ -1,4 +1,4 @@
-// The MRTA simulator: the rules of spec/mrta-rules.md in one place.
+// The MRTA simulator: the rules of docs/rules.md in one place.
 //
 // A Problem is the immutable, precomputed form of a Scenario under a rule set; a Mission
 // is the state of one mission flown on it (a copyable value). The mission advances one
@@ -99,7 +99,7 @@ struct Outcome {
   int tasks = 0;
   int completed = 0;
   double distanceKm = 0.0;  ///< total of all robots, as the rule set counts it
-  double cost = 0.0;        ///< J of spec/mrta-rules.md
+  double cost = 0.0;        ///< J of docs/rules.md#cost
   int decisions = 0;
   double endH = 0.0;        ///< time of the final decision event
 };

@@ -35,7 +35,7 @@ struct Scenario {
   int NumTasks() const { return static_cast<int>(tasks.size()); }
 };
 
-/// Which rule set of spec/mrta-rules.md the simulator applies.
+/// Which rule set of docs/rules.md#rule-sets the simulator applies.
 enum class RuleSet {
   kPaper,        ///< the paper's text (default)
   kAuthorsCode,  ///< the authors' public code: expired tasks stay feasible, no final legs, exp(-d)
