@@ -45,6 +45,7 @@ if(MRTA_BUILD_STUDIO AND MRTA_WITH_TORCH)
   # Everything but main(), so the tests link the same code.
   add_library(mrta_studio_lib STATIC
     studio/planner.cpp
+    studio/live/job_thread.cpp
     studio/map_view.cpp
     studio/document.cpp
     studio/charts.cpp

@@ -38,65 +38,23 @@ std::shared_ptr<const Plan> FlyPlan(const sim::Scenario& scenario, sim::RuleSet 
   return plan;
 }
 
-Planner::Planner() : m_thread([this] { Work(); }) {}
-
-Planner::~Planner() {
-  {
-    std::lock_guard<std::mutex> lock(m_mutex);
-    m_quit = true;
-  }
-  m_wake.notify_all();
-  m_thread.join();
-}
-
 uint64_t Planner::Request(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice,
                           uint64_t seed, uint64_t revision) {
-  auto job = std::make_unique<Job>();
-  job->scenario = scenario;
-  job->rules = rules;
-  job->choice = choice;
-  job->seed = seed;
-  job->revision = revision;
-  uint64_t id;
-  {
-    std::lock_guard<std::mutex> lock(m_mutex);
-    id = job->id = ++m_next;
-    m_pending = std::move(job);
-  }
-  m_wake.notify_all();
+  const uint64_t id = ++m_next;
+  m_job.Submit([scenario, rules, choice, seed, revision, id](JobOutbox<std::shared_ptr<const Plan>>& out) {
+    Plan plan = *FlyPlan(scenario, rules, choice, seed);
+    plan.request = id;
+    plan.revision = revision;
+    out.Publish(std::make_shared<const Plan>(std::move(plan)));
+    return Slice::kDone;
+  });
   return id;
 }
 
-std::shared_ptr<const Plan> Planner::Latest() const {
-  std::lock_guard<std::mutex> lock(m_mutex);
+std::shared_ptr<const Plan> Planner::Latest() {
+  // Requests run one after another, so each plan taken is newer than the last.
+  if (std::optional<std::shared_ptr<const Plan>> plan = m_job.Poll()) m_latest = std::move(*plan);
   return m_latest;
-}
-
-bool Planner::Busy() const {
-  std::lock_guard<std::mutex> lock(m_mutex);
-  return m_running || m_pending != nullptr;
-}
-
-uint64_t Planner::Requested() const {
-  std::lock_guard<std::mutex> lock(m_mutex);
-  return m_next;
-}
-
-void Planner::Work() {
-  std::unique_lock<std::mutex> lock(m_mutex);
-  for (;;) {
-    m_wake.wait(lock, [this] { return m_quit || m_pending != nullptr; });
-    if (m_quit) return;
-    std::unique_ptr<Job> job = std::move(m_pending);
-    m_running = true;
-    lock.unlock();
-    std::shared_ptr<const Plan> plan = FlyPlan(job->scenario, job->rules, job->choice, job->seed);
-    const_cast<Plan&>(*plan).request = job->id;
-    const_cast<Plan&>(*plan).revision = job->revision;
-    lock.lock();
-    m_running = false;
-    if (!m_latest || m_latest->request < job->id) m_latest = std::move(plan);
-  }
 }
 
 UavState UavStateAt(const Plan& plan, int robot, double tH) {

@@ -1,16 +1,13 @@
 // Mission rollouts off the UI thread. The UI asks for a plan (a scenario flown by a
-// policy); a worker thread flies it and publishes an immutable Plan that the UI reads
+// policy); a job (live/job.h) flies it and hands over an immutable Plan that the UI reads
 // without locks. A newer request supersedes an older one that has not started.
 #pragma once
 
-#include <atomic>
-#include <condition_variable>
-#include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
+
+#include "live/job.h"
 
 #include "mrta/infer/network.h"
 #include "mrta/infer/policy.h"
@@ -51,45 +48,23 @@ struct Plan {
 std::shared_ptr<const Plan> FlyPlan(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice,
                                     uint64_t seed);
 
-/// One background worker with a queue of length one per channel: Request() replaces a
-/// pending request; Latest() is the newest finished plan. Thread-safe.
+/// Plans on a job of its own: Request() replaces a request that has not started;
+/// Latest() is the newest finished plan. Owned and called by one thread (the UI's).
 class Planner {
  public:
-  Planner();
-  ~Planner();
-  Planner(const Planner&) = delete;
-  Planner& operator=(const Planner&) = delete;
-
   /// Asks for a plan; returns its request number (increasing).
   /// `revision` is stored in the plan (the document revision it belongs to).
   uint64_t Request(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice, uint64_t seed = 1,
                    uint64_t revision = 0);
-  /// The newest finished plan (nullptr before the first).
-  std::shared_ptr<const Plan> Latest() const;
+  /// The newest finished plan (nullptr before the first); takes in any that finished since.
+  std::shared_ptr<const Plan> Latest();
   /// True while a request is queued or being flown.
-  bool Busy() const;
-  /// Number of the newest request (0 = none).
-  uint64_t Requested() const;
+  bool Busy() const { return m_job.Busy(); }
 
  private:
-  struct Job {
-    uint64_t id = 0;
-    sim::Scenario scenario;
-    sim::RuleSet rules = sim::RuleSet::kPaper;
-    PolicyChoice choice;
-    uint64_t seed = 1;
-    uint64_t revision = 0;
-  };
-  void Work();
-
-  mutable std::mutex m_mutex;
-  std::condition_variable m_wake;
-  std::unique_ptr<Job> m_pending;
-  bool m_running = false;
-  bool m_quit = false;
   uint64_t m_next = 0;
   std::shared_ptr<const Plan> m_latest;
-  std::thread m_thread;
+  Job<std::shared_ptr<const Plan>> m_job;
 };
 
 /// What a UAV is doing at some time of a plan, derived from its legs.
