@@ -42,21 +42,35 @@ if(MRTA_BUILD_STUDIO AND MRTA_WITH_TORCH)
   target_link_libraries(mrta_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::GLFW3 OpenGL::GL ${CMAKE_DL_LIBS})
   target_compile_options(mrta_imgui_backends PRIVATE -w)
 
-  # Everything but main(), so the tests link the same code.
+  # Everything but main(), so the tests link the same code: the model, the panels, the map
+  # renderer, and the two platform-dependent pieces chosen by source file: how jobs run
+  # (a worker thread each) and how shortcut keys are read (Dear ImGui's GLFW backend).
   add_library(mrta_studio_lib STATIC
-    studio/planner.cpp
-    studio/live/job_thread.cpp
-    studio/map_view.cpp
     studio/document.cpp
-    studio/charts.cpp
-    studio/settings.cpp
     studio/file_dialog.cpp
-    studio/training_panel.cpp
-    studio/studio.cpp)
+    studio/planner.cpp
+    studio/settings.cpp
+    studio/studio.cpp
+    studio/studio_model.cpp
+    studio/draw/charts.cpp
+    studio/draw/map_view.cpp
+    studio/live/job_thread.cpp
+    studio/panels/compare.cpp
+    studio/panels/dialogs.cpp
+    studio/panels/editor.cpp
+    studio/panels/map.cpp
+    studio/panels/menu.cpp
+    studio/panels/mission.cpp
+    studio/panels/playback.cpp
+    studio/panels/training.cpp
+    studio/panels/uav_table.cpp
+    studio/panels/widgets.cpp
+    studio/platform/keys_glfw.cpp)
   target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::io mrta::infer mrta::train mrta_imgui_backends
                         nlohmann_json::nlohmann_json)
   target_compile_definitions(mrta_studio_lib PRIVATE MRTA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
-  add_executable(mrta-studio studio/main.cpp)
+  # The desktop app: the main loop, its offline modes, and the GLFW window.
+  add_executable(mrta-studio studio/main.cpp studio/capture.cpp studio/platform/platform_glfw.cpp)
   target_link_libraries(mrta-studio PRIVATE mrta_studio_lib CLI11::CLI11)
 endif()

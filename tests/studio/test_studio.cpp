@@ -14,7 +14,7 @@
 #include "mrta/sim/generators.h"
 #include "planner.h"
 #include "settings.h"
-#include "training_panel.h"
+#include "panels/training.h"
 #include "mrta/train/trainer.h"
 
 namespace mrta::studio {
@@ -221,12 +221,14 @@ TEST(TrainingHistory, ReadsTheTrainersMetricLines) {
 }
 
 TEST(TrainingPanel, ResumeAsChangesOnlyWhatTheRunTrainsWith) {
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(0), "");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(1), "imitate=\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(2), "imitate=slack\nimitate_fly=policy\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(4), "imitate=nearest\nimitate_fly=policy\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(5), "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(9), "");
+  using ResumeAs = TrainingPanel::ResumeAs;
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kAsItWas), "");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kReinforce), "imitate=\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kDaggerSlack), "imitate=slack\nimitate_fly=policy\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kDaggerNearest), "imitate=nearest\nimitate_fly=policy\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kSelfImitation),
+            "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(static_cast<ResumeAs>(9)), "");
 }
 
 TEST(TrainingPanel, DefaultFieldsMakeAValidConfig) {

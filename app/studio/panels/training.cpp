@@ -1,4 +1,4 @@
-#include "training_panel.h"
+#include "panels/training.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mrta/train/trainer.h"
+#include "panels/widgets.h"
 
 namespace mrta::studio {
 
@@ -18,21 +19,12 @@ namespace {
 /// The studio's self-imitation setting (docs/training.md): best of greedy + 8 samples at t = 0.5.
 constexpr const char* kSelfImitation = "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n";
 
-/// The config lines of the panels' imitation choices, in the order of their combo boxes
-/// after "no": DAgger from slack, edf or nearest (the network flies), then self-imitation.
-/// `choice` 1..4; anything else is REINFORCE ("").
-std::string ImitationText(int choice) {
-  static const char* const kTeachers[] = {"slack", "edf", "nearest"};
-  if (choice >= 1 && choice <= 3) return std::string("imitate=") + kTeachers[choice - 1] + "\nimitate_fly=policy\n";
-  if (choice == 4) return kSelfImitation;
-  return "";
-}
-
 double Now() { return ImGui::GetTime(); }
 
-/// A combo box whose options are explained when the mouse rests on it.
-void ComboWithTooltip(const char* label, int* value, const char* items, const char* tooltip) {
-  ImGui::Combo(label, value, items);
+/// A combo box over an enum whose options are explained when the mouse rests on it.
+template <class Enum>
+void ComboWithTooltip(const char* label, Enum* value, const char* items, const char* tooltip) {
+  EnumCombo(label, value, items);
   if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", tooltip);
 }
 
@@ -99,12 +91,7 @@ bool TrainingHistory::Add(const std::string& line) {
 
 TrainingPanel::TrainingPanel() = default;
 
-TrainingPanel::~TrainingPanel() {
-  if (m_launcher.joinable()) m_launcher.join();
-  m_thread.reset();  // stops and saves a checkpoint
-  std::lock_guard<std::mutex> lock(m_mutex);
-  m_launched.reset();
-}
+TrainingPanel::~TrainingPanel() = default;  // m_launcher waits, then m_thread stops and saves
 
 bool TrainingPanel::running() const {
   return m_launching || (m_thread && (m_thread->state() == train::TrainerThread::State::kRunning ||
@@ -118,40 +105,40 @@ std::shared_ptr<const infer::Network> TrainingPanel::Snapshot(uint64_t* version)
 
 void TrainingPanel::Launch(std::function<std::unique_ptr<train::TrainerThread>()> make) {
   if (m_launching) return;
-  if (m_launcher.joinable()) m_launcher.join();
   m_thread.reset();
   m_history = TrainingHistory();
   m_metricsSeen = 0;
   m_snapshot.reset();
   m_error.clear();
-  m_launching = true;
-  m_launcher = std::thread([this, make] {
-    std::unique_ptr<train::TrainerThread> t;
-    std::string error;
+  m_launching = true;  // until Poll() adopts the result on the UI thread
+  m_launcher.Submit([make](JobOutbox<Launched>& out) {
+    Launched launched;
     try {
-      t = make();
+      launched.trainer = make();
     } catch (const std::exception& e) {
-      error = e.what();
+      launched.error = e.what();
     }
-    std::lock_guard<std::mutex> lock(m_mutex);
-    m_launched = std::move(t);
-    m_launchError = error.empty() && !m_launched ? "the run could not be prepared" : error;
-    // m_launching stays set until Poll() adopts the result on the UI thread.
+    if (launched.error.empty() && !launched.trainer) launched.error = "the run could not be prepared";
+    out.Publish(std::move(launched));
+    return Slice::kDone;
   });
 }
+
+void TrainingPanel::SetRunDir(const std::string& dir) { std::snprintf(m_dir, sizeof m_dir, "%s", dir.c_str()); }
 
 std::string TrainingPanel::ConfigText() const {
   std::string text;
   char buf[128];
-  text += std::string("model.model=") + (m_model == 0 ? "cam" : "am") + "\n";
-  text += std::string("model.context=") + (m_context == 0 ? "paper" : "pooled") + "\n";
-  std::snprintf(buf, sizeof buf, "model.robots=%d\n", m_context == 0 ? m_robots[0] : 0);
+  const bool paper = m_context == infer::ContextKind::kPaper;
+  text += std::string("model.model=") + infer::ModelKindName(m_model) + "\n";
+  text += std::string("model.context=") + infer::ContextKindName(m_context) + "\n";
+  std::snprintf(buf, sizeof buf, "model.robots=%d\n", paper ? m_robots[0] : 0);
   text += buf;
-  text += std::string("model.actions=") + (m_actions == 0 ? "rules" : "timely") + "\n";
-  text += std::string("model.dynamic=") + infer::DynamicKindName(static_cast<infer::DynamicKind>(m_dynamic)) + "\n";
+  text += std::string("model.actions=") + infer::ActionKindName(m_actions) + "\n";
+  text += std::string("model.dynamic=") + infer::DynamicKindName(m_dynamic) + "\n";
   text += ImitationText(m_imitate);
   std::snprintf(buf, sizeof buf, "tasks_min=%d\ntasks_max=%d\nrobots_min=%d\nrobots_max=%d\n", m_tasks[0],
-                std::max(m_tasks[0], m_tasks[1]), m_robots[0], m_context == 0 ? m_robots[0] : std::max(m_robots[0], m_robots[1]));
+                std::max(m_tasks[0], m_tasks[1]), m_robots[0], paper ? m_robots[0] : std::max(m_robots[0], m_robots[1]));
   text += buf;
   std::snprintf(buf, sizeof buf, "epochs=%d\nbatch=%d\ninstances_per_epoch=%d\nthreads=%d\nseed=%d\n", m_epochs, m_batch,
                 m_instances, m_threads, m_seed);
@@ -199,51 +186,64 @@ std::string TrainingPanel::ResumeDir(const std::string& dir) {
   return "";
 }
 
-std::string TrainingPanel::ResumeOverrides(int choice) {
-  if (choice == 1) return "imitate=\n";
-  return ImitationText(choice - 1);  // choice 0 (as it was) gives ""
+std::string TrainingPanel::ImitationText(Imitation imitation) {
+  // DAgger from a classical teacher: the network flies, the teacher labels its states.
+  switch (imitation) {
+    case Imitation::kNone: return "";
+    case Imitation::kSlack: return "imitate=slack\nimitate_fly=policy\n";
+    case Imitation::kEdf: return "imitate=edf\nimitate_fly=policy\n";
+    case Imitation::kNearest: return "imitate=nearest\nimitate_fly=policy\n";
+    case Imitation::kSelf: return kSelfImitation;
+  }
+  return "";
+}
+
+std::string TrainingPanel::ResumeOverrides(ResumeAs choice) {
+  switch (choice) {
+    case ResumeAs::kAsItWas: return "";
+    case ResumeAs::kReinforce: return "imitate=\n";
+    case ResumeAs::kDaggerSlack: return ImitationText(Imitation::kSlack);
+    case ResumeAs::kDaggerEdf: return ImitationText(Imitation::kEdf);
+    case ResumeAs::kDaggerNearest: return ImitationText(Imitation::kNearest);
+    case ResumeAs::kSelfImitation: return ImitationText(Imitation::kSelf);
+  }
+  return "";
 }
 
 void TrainingPanel::Stop() {
   if (m_thread) m_thread->Stop();
 }
 
-void TrainingPanel::Poll() {
-  {
-    std::unique_lock<std::mutex> lock(m_mutex);
-    if (m_launched || !m_launchError.empty()) {
-      std::unique_ptr<train::TrainerThread> t = std::move(m_launched);
-      const std::string error = m_launchError;
-      m_launchError.clear();
-      lock.unlock();
-      if (m_launcher.joinable()) m_launcher.join();
-      m_launching = false;
-      if (!error.empty()) {
-        m_error = error;
-      } else {
-        m_thread = std::move(t);
-        // The run's history so far (a resumed run): the metrics file as it stands now.
-        std::ifstream in(m_runDirUsed + "/metrics.jsonl");
-        std::string line;
-        while (std::getline(in, line)) m_history.Add(line);
-        m_stepsAtStart = std::max(0, m_history.lastStep);  // "step" counts completed steps
-        // Read the run's own settings for the progress bar.
-        try {
-          std::ifstream cfg(m_runDirUsed + "/config.txt");
-          std::string text((std::istreambuf_iterator<char>(cfg)), std::istreambuf_iterator<char>());
-          train::TrainConfig c;
-          if (c.Apply(text).empty() && c.Check().empty()) {
-            m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
-            m_totalEpochs = c.epochs;
-          }
-        } catch (const std::exception&) {
-        }
-        m_metricsSeen = 0;
-        m_startedAt = Now();
-        m_thread->Start();
-      }
-    }
+void TrainingPanel::Adopt(Launched launched) {
+  m_launching = false;
+  if (!launched.error.empty()) {
+    m_error = launched.error;
+    return;
   }
+  m_thread = std::move(launched.trainer);
+  // The run's history so far (a resumed run): the metrics file as it stands now.
+  std::ifstream in(m_runDirUsed + "/metrics.jsonl");
+  std::string line;
+  while (std::getline(in, line)) m_history.Add(line);
+  m_stepsAtStart = std::max(0, m_history.lastStep);  // "step" counts completed steps
+  // Read the run's own settings for the progress bar.
+  try {
+    std::ifstream cfg(m_runDirUsed + "/config.txt");
+    std::string text((std::istreambuf_iterator<char>(cfg)), std::istreambuf_iterator<char>());
+    train::TrainConfig c;
+    if (c.Apply(text).empty() && c.Check().empty()) {
+      m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
+      m_totalEpochs = c.epochs;
+    }
+  } catch (const std::exception&) {
+  }
+  m_metricsSeen = 0;
+  m_startedAt = Now();
+  m_thread->Start();
+}
+
+void TrainingPanel::Poll() {
+  if (std::optional<Launched> launched = m_launcher.Poll()) Adopt(std::move(*launched));
   if (!m_thread) return;
   m_lines.clear();
   m_metricsSeen = m_thread->MetricsSince(m_metricsSeen, &m_lines);
@@ -262,86 +262,7 @@ void TrainingPanel::Draw() {
   const bool active = running() || (m_thread && m_thread->state() == train::TrainerThread::State::kPaused);
   if (ImGui::CollapsingHeader("Run configuration", active ? 0 : ImGuiTreeNodeFlags_DefaultOpen)) {
     ImGui::BeginDisabled(active);
-    ImGui::SetNextItemWidth(120);
-    ImGui::Combo("model", &m_model, "CAM\0AM\0");
-    ImGui::SameLine();
-    ImGui::SetNextItemWidth(120);
-    ComboWithTooltip("context", &m_context, "paper\0pooled\0",
-                     "paper: the decoder context of the paper, tied to one fleet size\n"
-                     "pooled: robot features pooled, any fleet size");
-    ImGui::SetNextItemWidth(120);
-    ComboWithTooltip("actions", &m_actions, "rules\0timely\0",
-                     "rules: every node the rules allow (the paper)\n"
-                     "timely: only tasks reached before their deadline, and the depot");
-    ImGui::SameLine();
-    ImGui::SetNextItemWidth(120);
-    ComboWithTooltip("dynamic features", &m_dynamic, "none\0slack\0rivals\0last\0",
-                     "none: static node embeddings only (the paper)\n"
-                     "slack: each node's distance and slack at every decision\n"
-                     "rivals: also whether another UAV would get there sooner, in time\n"
-                     "last: also whether no other UAV can get there in time at all");
-    ImGui::SetNextItemWidth(200);
-    ImGui::DragInt2("tasks (min, max)", m_tasks, 1, 2, 2000);
-    ImGui::SetNextItemWidth(200);
-    if (m_context == 0) {
-      ImGui::DragInt("UAVs", &m_robots[0], 0.2f, 1, 200);
-    } else {
-      ImGui::DragInt2("UAVs (min, max)", m_robots, 0.2f, 1, 200);
-    }
-    ImGui::SetNextItemWidth(120);
-    ImGui::DragInt("epochs", &m_epochs, 0.2f, 1, 10000);
-    ImGui::SameLine();
-    ImGui::SetNextItemWidth(100);
-    ImGui::DragInt("batch", &m_batch, 0.5f, 1, 10000);
-    ImGui::SetNextItemWidth(120);
-    ImGui::DragInt("instances / epoch", &m_instances, 10, 1, 1000000);
-    ImGui::SetNextItemWidth(120);
-    ImGui::InputFloat("learning rate", &m_lr, 0, 0, "%.2e");
-    ImGui::SetNextItemWidth(120);
-    ImGui::DragInt("validation set", &m_validation, 5, 1, 100000);
-    ImGui::SameLine();
-    ImGui::SetNextItemWidth(100);
-    ImGui::DragInt("baseline set", &m_baselineInstances, 5, 2, 100000);
-    ImGui::SetNextItemWidth(120);
-    ImGui::DragInt("threads", &m_threads, 0.1f, 0, 64);
-    ImGui::SameLine();
-    ImGui::SetNextItemWidth(100);
-    ImGui::DragInt("seed", &m_seed, 1, 0, 1 << 30);
-    ImGui::Checkbox("exponential-baseline warm-up epoch", &m_warmup);
-    ImGui::SameLine();
-    ImGui::SetNextItemWidth(120);
-    ComboWithTooltip("imitate", &m_imitate, "no (REINFORCE)\0slack\0edf\0nearest\0self, best of 8\0",
-                     "no: REINFORCE with the greedy-rollout baseline (the paper)\n"
-                     "a classical policy: learn its choices at the states the network\n"
-                     "reaches (DAgger); then resume the run as REINFORCE\n"
-                     "self: learn the cheapest of the network's greedy mission and 8\n"
-                     "sampled ones (temperature 0.5), to fine-tune a trained policy");
-    ImGui::SetNextItemWidth(120);
-    ImGui::DragInt("samples per instance", &m_samples, 0.1f, 1, 64);
-    if (ImGui::IsItemHovered()) {
-      ImGui::SetTooltip("1: REINFORCE against the greedy-rollout baseline (the paper)\n"
-                        "K > 1: each instance flown K times, each mission's baseline the\n"
-                        "mean of the other K - 1 (must divide the batch)");
-    }
-    ImGui::SetNextItemWidth(-110);
-    ImGui::InputText("selection set", m_selection, sizeof m_selection);
-    if (ImGui::IsItemHovered()) {
-      ImGui::SetTooltip("scenario files that pick the best policy instead of the validation\n"
-                        "set, comma-separated, each optionally :R robots, e.g.\n"
-                        "sel200.jsonl:10,sel500.jsonl:20 (docs/training.md)");
-    }
-    if (ImGui::Button("Paper settings")) {
-      m_model = 0, m_context = 0, m_actions = 0, m_dynamic = 0, m_imitate = 0, m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
-      m_batch = 100, m_instances = 10000, m_validation = 1000, m_baselineInstances = 1000, m_lr = 1e-4f, m_epochs = 100;
-      m_samples = 1, m_selection[0] = '\0';
-    }
-    ImGui::SameLine();
-    if (ImGui::Button("Quick demo")) {
-      m_tasks[0] = m_tasks[1] = 50, m_robots[0] = m_robots[1] = 5, m_batch = 50, m_instances = 2000;
-      m_validation = 200, m_baselineInstances = 200, m_epochs = 20;
-    }
-    ImGui::SetNextItemWidth(-90);
-    ImGui::InputText("run dir", m_dir, sizeof m_dir);
+    DrawConfiguration();
     ImGui::EndDisabled();
   }
 
@@ -378,11 +299,99 @@ void TrainingPanel::Draw() {
   } else if (m_launching) {
     ImGui::Text("%s: preparing the run (validation and baseline sets)...", m_runDirUsed.c_str());
   }
-  if (!m_error.empty()) ImGui::TextColored(ImVec4(1, 0.45f, 0.4f, 1), "%s", m_error.c_str());
+  if (!m_error.empty()) ImGui::TextColored(kErrorText, "%s", m_error.c_str());
   ImGui::Checkbox("Watch the current policy on the map", &m_watch);
   if (ImGui::IsItemHovered()) ImGui::SetTooltip("Re-plans the scenario on the map with the trainer's latest weights");
+  DrawProgress();
+}
 
-  // Progress and ETA.
+void TrainingPanel::DrawConfiguration() {
+  ImGui::SetNextItemWidth(120);
+  EnumCombo("model", &m_model, "CAM\0AM\0");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(120);
+  ComboWithTooltip("context", &m_context, "paper\0pooled\0",
+                   "paper: the decoder context of the paper, tied to one fleet size\n"
+                   "pooled: robot features pooled, any fleet size");
+  ImGui::SetNextItemWidth(120);
+  ComboWithTooltip("actions", &m_actions, "rules\0timely\0",
+                   "rules: every node the rules allow (the paper)\n"
+                   "timely: only tasks reached before their deadline, and the depot");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(120);
+  ComboWithTooltip("dynamic features", &m_dynamic, "none\0slack\0rivals\0last\0",
+                   "none: static node embeddings only (the paper)\n"
+                   "slack: each node's distance and slack at every decision\n"
+                   "rivals: also whether another UAV would get there sooner, in time\n"
+                   "last: also whether no other UAV can get there in time at all");
+  ImGui::SetNextItemWidth(200);
+  ImGui::DragInt2("tasks (min, max)", m_tasks, 1, 2, 2000);
+  ImGui::SetNextItemWidth(200);
+  if (m_context == infer::ContextKind::kPaper) {
+    ImGui::DragInt("UAVs", &m_robots[0], 0.2f, 1, 200);
+  } else {
+    ImGui::DragInt2("UAVs (min, max)", m_robots, 0.2f, 1, 200);
+  }
+  ImGui::SetNextItemWidth(120);
+  ImGui::DragInt("epochs", &m_epochs, 0.2f, 1, 10000);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(100);
+  ImGui::DragInt("batch", &m_batch, 0.5f, 1, 10000);
+  ImGui::SetNextItemWidth(120);
+  ImGui::DragInt("instances / epoch", &m_instances, 10, 1, 1000000);
+  ImGui::SetNextItemWidth(120);
+  ImGui::InputFloat("learning rate", &m_lr, 0, 0, "%.2e");
+  ImGui::SetNextItemWidth(120);
+  ImGui::DragInt("validation set", &m_validation, 5, 1, 100000);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(100);
+  ImGui::DragInt("baseline set", &m_baselineInstances, 5, 2, 100000);
+  ImGui::SetNextItemWidth(120);
+  ImGui::DragInt("threads", &m_threads, 0.1f, 0, 64);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(100);
+  ImGui::DragInt("seed", &m_seed, 1, 0, 1 << 30);
+  ImGui::Checkbox("exponential-baseline warm-up epoch", &m_warmup);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(120);
+  ComboWithTooltip("imitate", &m_imitate, "no (REINFORCE)\0slack\0edf\0nearest\0self, best of 8\0",
+                   "no: REINFORCE with the greedy-rollout baseline (the paper)\n"
+                   "a classical policy: learn its choices at the states the network\n"
+                   "reaches (DAgger); then resume the run as REINFORCE\n"
+                   "self: learn the cheapest of the network's greedy mission and 8\n"
+                   "sampled ones (temperature 0.5), to fine-tune a trained policy");
+  ImGui::SetNextItemWidth(120);
+  ImGui::DragInt("samples per instance", &m_samples, 0.1f, 1, 64);
+  if (ImGui::IsItemHovered()) {
+    ImGui::SetTooltip("1: REINFORCE against the greedy-rollout baseline (the paper)\n"
+                      "K > 1: each instance flown K times, each mission's baseline the\n"
+                      "mean of the other K - 1 (must divide the batch)");
+  }
+  ImGui::SetNextItemWidth(-110);
+  ImGui::InputText("selection set", m_selection, sizeof m_selection);
+  if (ImGui::IsItemHovered()) {
+    ImGui::SetTooltip("scenario files that pick the best policy instead of the validation\n"
+                      "set, comma-separated, each optionally :R robots, e.g.\n"
+                      "sel200.jsonl:10,sel500.jsonl:20 (docs/training.md)");
+  }
+  if (ImGui::Button("Paper settings")) {
+    m_model = infer::ModelKind::kCam, m_context = infer::ContextKind::kPaper, m_actions = infer::ActionKind::kRules;
+    m_dynamic = infer::DynamicKind::kNone, m_imitate = Imitation::kNone;
+    m_tasks[0] = m_tasks[1] = 200, m_robots[0] = m_robots[1] = 20;
+    m_batch = 100, m_instances = 10000, m_validation = 1000, m_baselineInstances = 1000, m_lr = 1e-4f, m_epochs = 100;
+    m_samples = 1, m_selection[0] = '\0';
+  }
+  ImGui::SameLine();
+  if (ImGui::Button("Quick demo")) {
+    m_tasks[0] = m_tasks[1] = 50, m_robots[0] = m_robots[1] = 5, m_batch = 50, m_instances = 2000;
+    m_validation = 200, m_baselineInstances = 200, m_epochs = 20;
+  }
+  ImGui::SetNextItemWidth(-90);
+  ImGui::InputText("run dir", m_dir, sizeof m_dir);
+}
+
+/// The progress bar with the ETA and the run's charts.
+void TrainingPanel::DrawProgress() {
   const TrainingHistory& h = m_history;
   const int total = m_stepsPerEpoch * m_totalEpochs;
   const int done = std::max(0, h.lastStep);  // completed steps

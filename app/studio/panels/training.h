@@ -1,18 +1,18 @@
-// The training dashboard: configure a run, start, pause, resume and stop it on the
-// trainer's own thread (or resume a run directory), and watch its metrics as live
-// charts. The UI thread only copies new metric lines and the latest weight snapshot.
+// The training dashboard (a tab of the Details window): configure a run, start, pause,
+// resume and stop it on the trainer's own thread (or resume a run directory), and watch
+// its metrics as live charts. The run's Trainer is built on a job (a few seconds); the UI
+// thread only copies new metric lines and the latest weight snapshot.
 #pragma once
 
-#include <atomic>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <utility>
 #include <vector>
 
-#include "charts.h"
+#include "draw/charts.h"
+#include "live/job.h"
+#include "mrta/infer/config.h"
 #include "mrta/infer/network.h"
 
 namespace mrta::train {
@@ -45,7 +45,11 @@ struct TrainingHistory {
 
 class TrainingPanel {
  public:
+  /// What a resumed run trains with from its next step ("Resume run dir ... as").
+  enum class ResumeAs { kAsItWas, kReinforce, kDaggerSlack, kDaggerEdf, kDaggerNearest, kSelfImitation };
+
   TrainingPanel();
+  /// Stops the run (saving a checkpoint); waits for a run being prepared.
   ~TrainingPanel();
 
   /// Draws the dashboard's window content.
@@ -57,6 +61,7 @@ class TrainingPanel {
   std::shared_ptr<const infer::Network> Snapshot(uint64_t* version) const;
   /// "Watch the current policy" is on.
   bool watching() const { return m_watch; }
+  /// A run is being prepared, or training (not paused, stopped or finished).
   bool running() const;
   /// Starts a new run / resumes one (what the buttons do). Returns "" or the problem.
   std::string StartNew();
@@ -64,24 +69,36 @@ class TrainingPanel {
   std::string ConfigText() const;
   std::string ResumeDir(const std::string& dir);
   void Stop();
-  /// What "Resume run dir" changes (Trainer::Resume overrides), by the "resume as" choice:
-  /// 0 the run as it was, 1 REINFORCE, 2-4 DAgger from slack, edf, nearest, 5 self-imitation.
-  static std::string ResumeOverrides(int choice);
+  /// What "Resume run dir" changes (Trainer::Resume overrides) for each ResumeAs.
+  static std::string ResumeOverrides(ResumeAs choice);
   const TrainingHistory& history() const { return m_history; }
-  /// Run directory text field.
-  char* runDir() { return m_dir; }
+  /// Sets the run directory field.
+  void SetRunDir(const std::string& dir);
   /// The user asked to browse for a run to resume (the studio opens its file dialog and
   /// calls ResumeDir with the chosen checkpoint's directory). Reading clears it.
   bool TakeBrowseRequest() { return std::exchange(m_browse, false); }
 
  private:
+  /// What the trainer learns from (the "imitate" combo box, in its order).
+  enum class Imitation { kNone, kSlack, kEdf, kNearest, kSelf };
+  /// A prepared run, or why it could not be.
+  struct Launched {
+    std::unique_ptr<train::TrainerThread> trainer;
+    std::string error;
+  };
+  static std::string ImitationText(Imitation imitation);
   void Launch(std::function<std::unique_ptr<train::TrainerThread>()> make);
+  void Adopt(Launched launched);
+  void DrawConfiguration();
+  void DrawProgress();
 
   // Configuration fields.
-  int m_model = 0, m_context = 0;  // cam/am, paper/pooled
-  int m_actions = 0, m_dynamic = 0;  // rules/timely, none/slack/rivals/last (DynamicKind order)
-  int m_imitate = 0;                 // no, slack, edf, nearest, self
-  int m_resumeAs = 0;                // ResumeOverrides' choice
+  infer::ModelKind m_model = infer::ModelKind::kCam;
+  infer::ContextKind m_context = infer::ContextKind::kPaper;
+  infer::ActionKind m_actions = infer::ActionKind::kRules;
+  infer::DynamicKind m_dynamic = infer::DynamicKind::kNone;
+  Imitation m_imitate = Imitation::kNone;
+  ResumeAs m_resumeAs = ResumeAs::kAsItWas;
   int m_tasks[2] = {50, 50}, m_robots[2] = {5, 5};
   int m_epochs = 20, m_batch = 50, m_instances = 2000, m_threads = 1, m_seed = 1234;
   int m_validation = 200, m_baselineInstances = 200;
@@ -93,11 +110,8 @@ class TrainingPanel {
 
   // The run.
   std::unique_ptr<train::TrainerThread> m_thread;
-  std::thread m_launcher;  // builds the Trainer (a few seconds) off the UI thread
-  std::atomic<bool> m_launching{false};
-  mutable std::mutex m_mutex;  // guards m_launched / m_launchError
-  std::unique_ptr<train::TrainerThread> m_launched;
-  std::string m_launchError, m_error, m_runDirUsed;
+  bool m_launching = false;  // a run is being prepared on m_launcher
+  std::string m_error, m_runDirUsed;
   size_t m_metricsSeen = 0;
   TrainingHistory m_history;
   int m_stepsPerEpoch = 1, m_totalEpochs = 1;
@@ -108,6 +122,7 @@ class TrainingPanel {
   std::shared_ptr<const infer::Network> m_snapshot;
   uint64_t m_snapshotVersion = 0;
   std::vector<std::string> m_lines;
+  Job<Launched> m_launcher;  // declared last: waits for a run being prepared before the rest goes
 };
 
 }  // namespace mrta::studio

@@ -1,4 +1,4 @@
-#include "map_view.h"
+#include "draw/map_view.h"
 
 #include <algorithm>
 #include <cmath>

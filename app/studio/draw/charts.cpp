@@ -1,4 +1,4 @@
-#include "charts.h"
+#include "draw/charts.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,0 +1,178 @@
+#include "capture.h"
+
+#include <stb/stb_image_write.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include <imgui.h>
+#include <nlohmann/json.hpp>
+
+#include "mrta/sim/evaluate.h"
+#include "mrta/sim/files.h"
+#include "platform/platform.h"
+#include "studio.h"
+
+namespace mrta::studio {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// A screenshot waits at most this long for the mission to be planned, a measurement
+/// this long for the studio (and the trainer) to be ready.
+constexpr double kScreenshotTimeoutS = 120;
+constexpr double kMeasureTimeoutS = 600;
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+double WallMs() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// Writes RGB rows as a PNG atomically (a temporary file, renamed).
+bool WritePng(const std::string& path, int width, int height, const std::vector<unsigned char>& rgb, std::string* error) {
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+  if (!stbi_write_png(tmp.c_str(), width, height, 3, rgb.data(), width * 3)) {
+    *error = path + ": cannot write the PNG";
+    std::remove(tmp.c_str());
+    return false;
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    *error = path + ": " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Capture::Capture(CaptureOptions options) : m_options(std::move(options)) {}
+
+Capture::~Capture() {
+  if (m_trainDir.empty()) return;
+  std::error_code ec;
+  fs::remove_all(m_trainDir, ec);
+}
+
+std::string Capture::Start(Studio& studio) {
+  if (m_options.measureFrames > 0 && m_options.measureTrain) {
+    m_trainDir = (fs::temp_directory_path() / ("mrta-studio-measure-" + std::to_string(::getpid()))).string();
+    fs::remove_all(m_trainDir);
+    studio.training().SetRunDir(m_trainDir);
+    const std::string problem = studio.training().StartNew();
+    if (!problem.empty()) return "training: " + problem;
+  }
+  m_startedMs = WallMs();
+  return "";
+}
+
+void Capture::BeginFrame() {
+  m_cpu0 = ThreadCpuMs();
+  m_wall0 = WallMs();
+}
+
+AfterFrame Capture::EndFrame(Platform& platform, const Studio& studio, int* exitCode) {
+  ++m_frame;
+  if (m_measuring) {
+    m_cpuMs.push_back(ThreadCpuMs() - m_cpu0);
+    platform.Finish();
+    m_wallMs.push_back(WallMs() - m_wall0);
+  }
+  const double elapsedS = (WallMs() - m_startedMs) / 1000;
+  const std::string& png = m_options.screenshot;
+  if (!png.empty() && studio.Settled() && m_frame > 5 && elapsedS >= m_options.captureDelayS) {
+    int width, height;
+    platform.FramebufferSize(&width, &height);
+    std::string error;
+    if (!WritePng(png, width, height, platform.ReadRgb(width, height), &error)) {
+      std::fprintf(stderr, "mrta-studio: error: %s\n", error.c_str());
+      *exitCode = 1;
+    } else {
+      sim::WriteFileAtomic(png + ".json", SidecarJson(studio));
+      std::printf("wrote %s (%dx%d) and %s.json\n", png.c_str(), width, height, png.c_str());
+    }
+    return AfterFrame::kStop;
+  }
+  if (!png.empty() && elapsedS > m_options.captureDelayS + kScreenshotTimeoutS) {
+    std::fprintf(stderr, "mrta-studio: error: --screenshot: the mission was not planned within 120 s\n");
+    *exitCode = 1;
+    return AfterFrame::kStop;
+  }
+  if (m_options.measureFrames > 0 && !m_measuring) {
+    // Start measuring once the mission is planned (and the trainer is stepping).
+    const bool trainerReady = !m_options.measureTrain || studio.training().history().lastStep >= 0;
+    if (studio.Settled() && trainerReady && m_frame > 10) m_measuring = true;
+    if (elapsedS > kMeasureTimeoutS) {
+      std::fprintf(stderr, "mrta-studio: error: --measure-frames: not ready within 600 s\n");
+      *exitCode = 1;
+      return AfterFrame::kStop;
+    }
+  }
+  if (m_measuring && static_cast<int>(m_cpuMs.size()) >= m_options.measureFrames) return AfterFrame::kStop;
+  return AfterFrame::kContinue;
+}
+
+void Capture::Finish(Studio& studio) {
+  if (m_options.measureFrames <= 0) return;
+  if (!m_cpuMs.empty()) {
+    std::vector<double> sorted = m_cpuMs;
+    std::sort(sorted.begin(), sorted.end());
+    const double p90 = sorted[static_cast<size_t>(0.9 * (sorted.size() - 1))];
+    const double medianCpu = sim::Median(m_cpuMs), medianWall = sim::Median(m_wallMs);
+    const bool training = m_options.measureTrain && studio.training().running();
+    std::printf("frames %zu: UI thread CPU per frame median %.2f ms, p90 %.2f ms, max %.2f ms; wall incl. glFinish median %.2f ms%s\n",
+                m_cpuMs.size(), medianCpu, p90, sorted.back(), medianWall, training ? " (training running)" : "");
+    if (!m_options.measureOut.empty()) {
+      char buf[512];
+      std::snprintf(buf, sizeof buf,
+                    "{\"frames\":%zu,\"cpu_ms_median\":%.3f,\"cpu_ms_p90\":%.3f,\"cpu_ms_max\":%.3f,\"wall_ms_median\":%.3f,"
+                    "\"training\":%s}\n",
+                    m_cpuMs.size(), medianCpu, p90, sorted.back(), medianWall, training ? "true" : "false");
+      sim::WriteFileAtomic(m_options.measureOut, buf);
+    }
+  }
+  studio.training().Stop();
+}
+
+std::string SidecarJson(const Studio& studio) {
+  const StudioModel& model = studio.model();
+  const MapView& view = studio.map().view();
+  nlohmann::json j;
+  const ImGuiIO& io = ImGui::GetIO();
+  j["display"] = {io.DisplaySize.x, io.DisplaySize.y};
+  j["time_h"] = model.playback.timeH;
+  j["scenario"] = model.doc.scenario().name;
+  j["tasks"] = model.doc.scenario().NumTasks();
+  double ox, oy;
+  view.ToWorld(ImVec2(0, 0), &ox, &oy);
+  j["view"] = {{"px_per_km", view.PxPerKm()}, {"x_at_left", ox}, {"y_at_top", oy}};
+  j["frame"] = {view.FrameMin().x, view.FrameMin().y, view.FrameMax().x, view.FrameMax().y};
+  j["error"] = model.errorPopup;
+  j["message"] = model.message;
+  if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) j["plan_error"] = raw->error;
+  if (const Plan* p = model.ShownPlan()) {
+    j["plan"] = {{"policy", p->policy}, {"completed", p->outcome.completed}, {"cost", p->outcome.cost},
+                 {"end_h", p->timeline->EndH()}};
+  }
+  nlohmann::json markers = nlohmann::json::array();
+  for (const DrawnMarker& m : studio.map().markers()) {
+    const ImU32 c = m.color;
+    markers.push_back({{"kind", m.kind}, {"index", m.index}, {"x", m.sx}, {"y", m.sy},
+                       {"rgb", {c & 255, (c >> 8) & 255, (c >> 16) & 255}}, {"state", m.state}});
+  }
+  j["markers"] = markers;
+  return j.dump(1);
+}
+
+}  // namespace mrta::studio

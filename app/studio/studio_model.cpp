@@ -1,0 +1,327 @@
+#include "studio_model.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+
+#include "mrta/infer/weights.h"
+#include "mrta/io/scenario_io.h"
+#include "mrta/sim/generators.h"
+#include "mrta/sim/policy.h"
+#include "shipped_policies.h"
+
+namespace mrta::studio {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Playback at 1x: one mission minute per second.
+constexpr double kHoursPerSecondAt1x = 1.0 / 60.0;
+
+/// A newer training snapshot re-plans the map at most this often.
+constexpr double kWatchIntervalS = 0.5;
+
+/// --generate GENERATOR:TASKS:UAVS:SEED, scenario `index` of the set (and those before it).
+std::vector<sim::Scenario> GenerateFromOption(const std::string& option, int index) {
+  std::vector<std::string> parts;
+  std::stringstream in(option);
+  for (std::string part; std::getline(in, part, ':');) parts.push_back(part);
+  sim::GeneratorSpec spec;
+  spec.generator = parts.size() > 0 ? parts[0] : "flood";
+  spec.tasks = parts.size() > 1 ? std::atoi(parts[1].c_str()) : 200;
+  spec.fleet.robots = parts.size() > 2 ? std::atoi(parts[2].c_str()) : 20;
+  spec.seed = parts.size() > 3 ? std::strtoull(parts[3].c_str(), nullptr, 10) : 1;
+  spec.count = std::max(1, index + 1);
+  if (spec.fleet.robots < 1) throw std::invalid_argument("--generate: UAVs must be >= 1");
+  return sim::Generate(spec);
+}
+
+}  // namespace
+
+std::string NetworkSpecFor(const std::string& weightFile) {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(weightFile, ec);
+  const std::string path = ec ? weightFile : abs.lexically_normal().string();
+  try {
+    const infer::WeightFile w = infer::WeightFile::Read(path);
+    return std::string(infer::ModelKindName(w.config.kind)) + ":" + path;
+  } catch (const std::exception&) {
+    return "cam:" + path;  // the planner reports the file's problem
+  }
+}
+
+Focus ParseFocus(const std::string& name) {
+  if (name == "mission") return Focus::kMission;
+  if (name == "editor") return Focus::kEditor;
+  if (name == "compare") return Focus::kCompare;
+  if (name == "training") return Focus::kTraining;
+  return Focus::kNone;
+}
+
+// [SECTION] Policies
+
+void PolicyList::Load(const std::string& assetsDir) {
+  entries.clear();
+  const std::string dir = assetsDir + "/policies/";
+  for (const app::ShippedPolicy& s : app::kShippedPolicies) {
+    const std::string file = dir + s.role + ".bin";
+    if (fs::exists(file)) entries.push_back({s.description, NetworkSpecFor(file), true});
+  }
+  for (const std::string& name : sim::ClassicalPolicyNames()) entries.push_back({name, name, false});
+}
+
+void PolicyList::Select(const std::string& spec) {
+  std::string base = spec;
+  const size_t comma = base.rfind(",best=");
+  if (comma != std::string::npos) {
+    const std::string opts = base.substr(comma);
+    base = base.substr(0, comma);
+    const size_t best = opts.find("best=");
+    if (best != std::string::npos) decode = Decode::kBestOf, bestK = std::max(1, std::atoi(opts.c_str() + best + 5));
+  }
+  auto find = [&](const std::string& s) {
+    for (size_t i = 0; i < entries.size(); ++i) {
+      if (entries[i].spec == s) {
+        index = static_cast<int>(i);
+        return true;
+      }
+    }
+    return false;
+  };
+  if (find(base)) return;
+  // A weight file or a classical name not in the list yet.
+  if (base.size() > 4 && base.compare(base.size() - 4, 4, ".bin") == 0 && base.rfind("cam:", 0) != 0 &&
+      base.rfind("am:", 0) != 0) {
+    base = NetworkSpecFor(base);
+    if (find(base)) return;
+  }
+  const bool network = base.rfind("cam:", 0) == 0 || base.rfind("am:", 0) == 0;
+  entries.push_back({network ? fs::path(base.substr(base.find(':') + 1)).filename().string() : base, base, network});
+  index = static_cast<int>(entries.size()) - 1;
+}
+
+const PolicyList::Entry* PolicyList::current() const {
+  return index >= 0 && index < static_cast<int>(entries.size()) ? &entries[index] : nullptr;
+}
+
+PolicyChoice PolicyList::Current() const {
+  PolicyChoice c;
+  const Entry* e = current();
+  if (!e) return c;
+  c.spec = e->spec;
+  c.label = e->label;
+  if (e->network && decode == Decode::kBestOf) {
+    c.spec += ",best=" + std::to_string(bestK);
+    c.label += " best-of-" + std::to_string(bestK);
+  }
+  return c;
+}
+
+// [SECTION] Playback
+
+void Playback::Advance(double dtS, double endH) {
+  if (!playing) return;
+  timeH += dtS * speed * kHoursPerSecondAt1x;
+  if (timeH >= endH) timeH = endH, playing = false;
+}
+
+void Playback::Step(const Plan& plan, Direction direction) {
+  const auto& ds = plan.timeline->Decisions();
+  if (direction == Direction::kForward) {
+    auto it = std::find_if(ds.begin(), ds.end(), [&](const sim::Decision& d) { return d.timeH > timeH + 1e-9; });
+    if (it != ds.end()) timeH = it->timeH;
+  } else {
+    auto it = std::find_if(ds.rbegin(), ds.rend(), [&](const sim::Decision& d) { return d.timeH < timeH - 1e-9; });
+    if (it != ds.rend()) timeH = it->timeH;
+  }
+  playing = false;
+}
+
+// [SECTION] The model
+
+StudioModel::StudioModel(const StudioOptions& options)
+    : assetsDir(options.assetsDir), ignoreMouse(options.ignoreMouse) {
+  settingsDir = SettingsDir(options.settingsDir);
+  settings = LoadSettings(settingsDir);
+  playback.speed = static_cast<float>(settings.speed);
+  if (assetsDir.empty()) {
+#ifdef MRTA_ASSETS_DIR
+    std::error_code ec;
+    assetsDir = fs::exists("assets/policies", ec) ? "assets" : MRTA_ASSETS_DIR;
+#else
+    assetsDir = "assets";
+#endif
+  }
+  policies.Load(assetsDir);
+  std::string spec = !options.policy.empty() ? options.policy : settings.policy;
+  if (options.policy.empty() && !spec.empty() && spec.find(':') != std::string::npos) {
+    // The remembered weight file may have moved since: fall back to the default.
+    std::string file = spec.substr(spec.find(':') + 1);
+    file = file.substr(0, file.rfind(",best="));
+    std::error_code ec;
+    if (!fs::exists(file, ec)) spec.clear();
+  }
+  if (spec.empty()) spec = policies.entries.empty() ? "slack" : policies.entries.front().spec;
+  policies.Select(spec);
+  if (!options.scenario.empty()) OpenFile(options.scenario, options.index);
+  if (!options.generate.empty()) {
+    try {
+      doc.Load(GenerateFromOption(options.generate, options.index), options.index, "");
+      structureRevision = doc.revision();
+    } catch (const std::exception& e) {
+      errorPopup = e.what();
+    }
+  }
+  selection.tasks.assign(doc.scenario().NumTasks(), 0);
+  if (options.timeH >= 0) {
+    playback.timeH = options.timeH;
+    playback.playing = false;
+  }
+  if (options.edit) tool = Tool::kAdd, focus = Focus::kEditor;
+  if (!options.panel.empty()) focus = ParseFocus(options.panel);
+}
+
+void StudioModel::BeginFrame(double now) {
+  ++frames;
+  nowS = now;
+  auto latest = planner.Latest();
+  if (latest && latest != plan) plan = latest;
+  // The trainer's newest snapshot replaces the plan, at most twice a second.
+  if (training.watching && training.snapshot && training.version != m_watchedVersion &&
+      nowS - m_watchedAtS > kWatchIntervalS && !planner.Busy()) {
+    Replan(Pinned::kKeep);
+  }
+}
+
+void StudioModel::Replan(Pinned keep) {
+  PolicyChoice choice = policies.Current();
+  if (training.watching) {
+    const auto& snap = training.snapshot;
+    const sim::Scenario& sc = doc.scenario();
+    // A paper-context snapshot flies only its own fleet size.
+    if (snap && (snap->config().context == infer::ContextKind::kPooled || snap->config().robots == sc.fleet.robots)) {
+      choice.network = snap;
+      choice.spec.clear();
+      if (policies.decode == Decode::kBestOf) {
+        choice.decode.mode = infer::DecodeOptions::Mode::kBestOf;
+        choice.decode.samples = policies.bestK;
+      }
+      choice.label = "training snapshot";
+      m_watchedVersion = training.version;
+      m_watchedAtS = nowS;
+    }
+  }
+  requestId = planner.Request(doc.scenario(), sim::RuleSet::kPaper, choice, 1, doc.revision());
+  requestPolicy = choice.Label();
+  if (keep == Pinned::kDrop) pinned.reset();
+}
+
+const Plan* StudioModel::ShownPlan() const {
+  const Plan* p = RawPlan();
+  if (!p || !p->error.empty() || !p->problem) return nullptr;
+  if (p->problem->NumTasks() != doc.scenario().NumTasks()) return nullptr;
+  // Plans of an earlier scenario (another file, dataset entry, generated set; tasks added,
+  // deleted, undone) are hidden; after a move or a fleet edit the last plan stays until
+  // the re-plan arrives.
+  if (p->revision < structureRevision) return nullptr;
+  return p;
+}
+
+void StudioModel::Refuse(const std::string& text) {
+  message = text;
+  messageIsError = true;
+  messageAtS = nowS;
+}
+
+void StudioModel::Note(const std::string& text) {
+  message = text;
+  messageIsError = false;
+  messageAtS = nowS;
+}
+
+void StudioModel::Edit(const sim::Scenario& edited, const std::string& what, const std::string& mergeKey) {
+  // Adding or deleting tasks renumbers them: older plans no longer describe the scenario.
+  const bool structural = edited.NumTasks() != doc.scenario().NumTasks();
+  const std::string problem = doc.Apply(edited, what, mergeKey);
+  if (!problem.empty()) {
+    Refuse("Refused (" + what + "): " + problem);
+    return;
+  }
+  Note(what);
+  selection.tasks.resize(doc.scenario().NumTasks(), 0);
+  if (structural) structureRevision = doc.revision();
+  Replan();
+}
+
+void StudioModel::ScenarioReplaced() {
+  structureRevision = doc.revision();
+  selection.tasks.assign(doc.scenario().NumTasks(), 0);
+}
+
+void StudioModel::OpenFile(const std::string& path, int index) {
+  try {
+    io::ScenarioFile file = io::LoadScenarios(path);
+    if (index < 0 || index >= static_cast<int>(file.scenarios.size())) {
+      throw std::runtime_error(path + ": scenario " + std::to_string(index) + " requested, the file holds " +
+                               std::to_string(file.scenarios.size()));
+    }
+    doc.Load(std::move(file.scenarios), index, path);
+    settings.AddRecent(path);
+    ScenarioReplaced();
+    selection.depot = false;
+    mapRequests.fit = true;
+    playback.timeH = 0;
+    Note("Opened " + path + (file.warnings.empty() ? "" : " (" + file.warnings.front() + ")"));
+    Replan();
+  } catch (const std::exception& e) {
+    errorPopup = e.what();
+  }
+}
+
+void StudioModel::SaveFile(const std::string& path) {
+  try {
+    doc.Save(path);
+    settings.AddRecent(path);
+    Note("Saved " + path);
+  } catch (const std::exception& e) {
+    errorPopup = e.what();
+  }
+}
+
+void StudioModel::UndoRedo(History which) {
+  if (which == History::kRedo ? !doc.CanRedo() : !doc.CanUndo()) return;
+  if (which == History::kRedo) doc.Redo();
+  else doc.Undo();
+  ScenarioReplaced();
+  selection.depot = false;
+  Replan();
+}
+
+void StudioModel::DeleteSelected() {
+  sim::Scenario s = doc.scenario();
+  std::vector<sim::Task> kept;
+  for (int i = 0; i < s.NumTasks(); ++i) {
+    if (!selection.tasks[i]) kept.push_back(s.tasks[i]);
+  }
+  if (kept.size() == s.tasks.size()) return;
+  const size_t removed = s.tasks.size() - kept.size();
+  s.tasks = std::move(kept);
+  Edit(s, "delete " + std::to_string(removed) + " task(s)");
+  selection.tasks.assign(doc.scenario().NumTasks(), 0);
+}
+
+std::string StudioModel::DefaultSaveName() const {
+  if (!doc.path().empty()) return doc.path();
+  return doc.dataset().size() > 1 ? "scenarios.jsonl" : "scenario.json";
+}
+
+void StudioModel::SaveSettingsNow() {
+  settings.speed = playback.speed;
+  if (const PolicyList::Entry* e = policies.current()) settings.policy = e->spec;
+  mrta::studio::SaveSettings(settingsDir, settings);
+}
+
+}  // namespace mrta::studio

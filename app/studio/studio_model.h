@@ -1,0 +1,209 @@
+// The studio's shared model: what every panel reads and changes, and the commands they
+// share (edit, open, save, undo, re-plan). Panels talk to it, never to each other. No
+// ImGui or GL here; the UI thread owns it and passes the frame's clock in BeginFrame.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "document.h"
+#include "mrta/infer/network.h"
+#include "planner.h"
+#include "settings.h"
+
+namespace mrta::studio {
+
+/// Command-line options of mrta-studio.
+struct StudioOptions {
+  std::string scenario;        ///< scenario file (.json or .jsonl); "" = a generated flood scenario
+  int index = 0;               ///< scenario of a dataset
+  std::string generate;        ///< "flood:TASKS:UAVS:SEED" (or paper/authors) instead of a file
+  std::string policy;          ///< policy spec; "" = the last used, else the shipped CAM
+  double timeH = -1;           ///< start at this mission time (paused); < 0 = play from 0
+  std::string settingsDir;     ///< "" = ~/.config/mrta-studio
+  std::string assetsDir;       ///< where policies/ live
+  std::string panel;           ///< panel to bring to front: mission, editor, compare, training
+  std::string resumeRun;       ///< training run directory to resume at start
+  bool edit = false;           ///< start with the add-task tool
+  bool compare = false;        ///< run the comparison at start
+  bool ignoreMouse = false;    ///< screenshots: no hover tooltips from wherever the pointer is
+};
+
+/// How a network policy decodes.
+enum class Decode { kGreedy, kBestOf };
+
+/// The policies to choose from and the one chosen for the map's mission.
+struct PolicyList {
+  struct Entry {
+    std::string label, spec;
+    bool network = false;  ///< a weight file (decodes greedy or best-of-K)
+  };
+  std::vector<Entry> entries;
+  int index = 0;                    ///< the chosen entry
+  Decode decode = Decode::kGreedy;  ///< for network entries
+  int bestK = 16;                   ///< samples of best-of-K
+
+  /// The shipped weight files found in `assetsDir`/policies/, then every classical policy.
+  void Load(const std::string& assetsDir);
+  /// Chooses `spec` ("slack", "cam:FILE,best=8", a bare .bin path), adding it if new.
+  void Select(const std::string& spec);
+  /// The chosen entry, or nullptr when the list is empty.
+  const Entry* current() const;
+  /// The chosen policy with its decoding.
+  PolicyChoice Current() const;
+};
+
+/// Guesses cam/am from a weight file's header (falls back to cam); the path made absolute.
+std::string NetworkSpecFor(const std::string& weightFile);
+
+/// The mission clock.
+struct Playback {
+  double timeH = 0.0;  ///< mission time shown
+  bool playing = true;
+  float speed = 1.0f;  ///< 1 = one mission minute per second
+
+  /// Advances by `dtS` seconds of wall time while playing; stops at `endH`.
+  void Advance(double dtS, double endH);
+  /// Moves to the next (kForward) or previous decision of `plan` and pauses.
+  enum class Direction { kBack, kForward };
+  void Step(const Plan& plan, Direction direction);
+};
+
+/// The editor's tool and what is selected.
+enum class Tool { kSelect, kAdd, kDelete };
+struct Selection {
+  std::vector<uint8_t> tasks;  ///< per task (0-based): selected
+  bool depot = false;
+  /// Nothing selected, for a scenario of `numTasks` tasks.
+  void Clear(int numTasks) { tasks.assign(numTasks, 0), depot = false; }
+};
+
+/// What the map is asked to do or show by panels and shortcuts (applied when it draws).
+struct MapRequests {
+  bool fit = true;                  ///< fit the area into the free part of the map
+  std::optional<std::array<double, 2>> centerOn;  ///< km
+  bool showTours = true, showPlanned = true;
+  int highlightTask = -1;           ///< task index (0-based) ringed, -1 none
+  int highlightUav = -1;            ///< UAV whose row the pointer is on, -1 none
+};
+
+/// The part of the screen no panel covers (pixels), gathered while the panels draw.
+struct FreeRegion {
+  float left = 0, right = 0, bottom = 0;
+};
+
+/// The studio's windows the View menu shows and hides.
+enum class Window { kMission, kPlayback, kDetails, kEditor };
+struct WindowsShown {
+  std::array<bool, 4> open{true, true, true, true};  ///< by Window
+  bool& operator[](Window w) { return open[static_cast<size_t>(w)]; }
+};
+
+/// The panel brought to front at start (--panel, --edit, --resume-run).
+enum class Focus { kNone, kMission, kEditor, kCompare, kTraining };
+/// "mission", "editor", "compare", "training"; anything else is kNone.
+Focus ParseFocus(const std::string& name);
+
+/// What a file dialog is for.
+enum class FilePurpose { kOpen, kSaveAs, kWeights, kResumeRun };
+
+/// The training dashboard's newest weights, as the rest of the studio sees them.
+struct TrainingLink {
+  bool watching = false;  ///< "Watch the current policy" is on
+  std::shared_ptr<const infer::Network> snapshot;
+  uint64_t version = 0;   ///< changes with every new snapshot
+};
+
+/// Whether re-planning keeps a comparison row on view.
+enum class Pinned { kDrop, kKeep };
+enum class History { kUndo, kRedo };
+
+class StudioModel {
+ public:
+  /// Loads settings, the policy list and the scenario the options name (problems go to
+  /// `errorPopup`). Does not plan yet.
+  explicit StudioModel(const StudioOptions& options);
+
+  /// Starts a frame at ImGui time `nowS` (seconds): adopts finished plans, re-plans with
+  /// a new training snapshot (at most twice a second).
+  void BeginFrame(double nowS);
+  /// Asks the planner for the current scenario and policy (with the training snapshot
+  /// when watching).
+  void Replan(Pinned pinned = Pinned::kDrop);
+  /// The plan on the map: the pinned comparison row, else the newest plan, if it
+  /// describes the current scenario; nullptr otherwise.
+  const Plan* ShownPlan() const;
+  /// The pinned row or the newest plan, whatever it describes (its error is shown).
+  const Plan* RawPlan() const { return pinned ? pinned.get() : plan.get(); }
+
+  /// Applies an edit through the document; a refusal becomes the status message.
+  void Edit(const sim::Scenario& edited, const std::string& what, const std::string& mergeKey = "");
+  void Refuse(const std::string& message);
+  /// A status message (not an error).
+  void Note(const std::string& message);
+  /// Opens scenario `index` of a file; problems go to `errorPopup`.
+  void OpenFile(const std::string& path, int index);
+  void SaveFile(const std::string& path);
+  void UndoRedo(History which);
+  void DeleteSelected();
+  std::string DefaultSaveName() const;
+  /// The document holds another scenario (a file, a dataset entry, a generated set, an
+  /// undo): older plans stop describing it and no task is selected.
+  void ScenarioReplaced();
+  /// Writes the settings file (theme, recent files, policy, speed).
+  void SaveSettingsNow();
+
+  /// Asks the dialogs for a file (they open it at the end of the frame).
+  void RequestFile(FilePurpose purpose) { fileRequest = purpose; }
+  /// A file dialog is open or about to open: the map and shortcuts leave input alone.
+  bool FileDialogActive() const { return fileDialogOpen || fileRequest.has_value(); }
+
+  // Fixed at start.
+  std::string assetsDir;
+  std::string settingsDir;
+  bool ignoreMouse = false;  ///< screenshots: no hover, markers recorded
+
+  Settings settings;
+  Document doc;
+  PolicyList policies;
+  Playback playback;
+  Tool tool = Tool::kSelect;
+  Selection selection;
+  float newTaskDeadlineH = 0.5f;
+  MapRequests mapRequests;
+  FreeRegion freeRegion;
+  WindowsShown windows;
+  Focus focus = Focus::kNone;
+  TrainingLink training;
+
+  // Plans.
+  Planner planner;
+  std::shared_ptr<const Plan> plan;    ///< newest plan of the planner
+  std::shared_ptr<const Plan> pinned;  ///< a comparison row being viewed (overrides `plan`)
+  uint64_t requestId = 0;              ///< the newest request
+  std::string requestPolicy;           ///< its policy's label
+  uint64_t structureRevision = 0;      ///< plans older than this describe another scenario
+
+  // Messages.
+  std::string message;  ///< last refusal or status, shown in the editor
+  bool messageIsError = false;
+  double messageAtS = -100;
+  std::string errorPopup;  ///< shown in the problem popup until dismissed
+
+  std::optional<FilePurpose> fileRequest;
+  bool fileDialogOpen = false;  ///< published by the dialogs each frame
+  bool showHelp = false;        ///< the keyboard and mouse help window is open
+  bool quit = false;            ///< File > Quit
+  int frames = 0;               ///< frames begun
+  double nowS = 0;              ///< ImGui time of this frame
+
+ private:
+  uint64_t m_watchedVersion = 0;
+  double m_watchedAtS = -100;
+};
+
+}  // namespace mrta::studio
