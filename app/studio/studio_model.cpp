@@ -1,3 +1,4 @@
+// [SECTION] Policies, [SECTION] Playback, [SECTION] The model
 #include "studio_model.h"
 
 #include <algorithm>

@@ -120,7 +120,10 @@ struct TrainingLink {
 
 /// Whether re-planning keeps a comparison row on view.
 enum class Pinned { kDrop, kKeep };
+/// Which way through the document's history.
 enum class History { kUndo, kRedo };
+
+/// Owned by the Studio; every member is for the UI thread.
 
 class StudioModel {
  public:
@@ -142,14 +145,19 @@ class StudioModel {
 
   /// Applies an edit through the document; a refusal becomes the status message.
   void Edit(const sim::Scenario& edited, const std::string& what, const std::string& mergeKey = "");
+  /// An error as the status message ("Refused (move): ...").
   void Refuse(const std::string& message);
   /// A status message (not an error).
   void Note(const std::string& message);
   /// Opens scenario `index` of a file; problems go to `errorPopup`.
   void OpenFile(const std::string& path, int index);
+  /// Saves the dataset to `path`; problems go to `errorPopup`.
   void SaveFile(const std::string& path);
+  /// Undoes or redoes one edit (a whole drag), if there is one.
   void UndoRedo(History which);
+  /// Deletes the selected tasks (one undoable edit).
   void DeleteSelected();
+  /// Where "Save as" starts: the document's file, else scenario.json / scenarios.jsonl.
   std::string DefaultSaveName() const;
   /// The document holds another scenario (a file, a dataset entry, a generated set, an
   /// undo): older plans stop describing it and no task is selected.
@@ -163,22 +171,22 @@ class StudioModel {
   bool FileDialogActive() const { return fileDialogOpen || fileRequest.has_value(); }
 
   // Fixed at start.
-  std::string assetsDir;
-  std::string settingsDir;
+  std::string assetsDir;    ///< where policies/ live
+  std::string settingsDir;  ///< settings.ini and imgui.ini
   bool ignoreMouse = false;  ///< screenshots: no hover, markers recorded
 
   Settings settings;
-  Document doc;
-  PolicyList policies;
+  Document doc;                   ///< the scenario being edited
+  PolicyList policies;            ///< the policy flying the map's mission
   Playback playback;
-  Tool tool = Tool::kSelect;
+  Tool tool = Tool::kSelect;      ///< what a click on the map does
   Selection selection;
-  float newTaskDeadlineH = 0.5f;
+  float newTaskDeadlineH = 0.5f;  ///< deadline of a task the add tool places
   MapRequests mapRequests;
-  FreeRegion freeRegion;
+  FreeRegion freeRegion;       ///< gathered anew each frame
   WindowsShown windows;
-  Focus focus = Focus::kNone;
-  TrainingLink training;
+  Focus focus = Focus::kNone;  ///< applies in the first two frames
+  TrainingLink training;       ///< set by the Studio at the start of each frame
 
   // Plans.
   Planner planner;
@@ -191,10 +199,10 @@ class StudioModel {
   // Messages.
   std::string message;  ///< last refusal or status, shown in the editor
   bool messageIsError = false;
-  double messageAtS = -100;
+  double messageAtS = -100;  ///< `nowS` when it was set
   std::string errorPopup;  ///< shown in the problem popup until dismissed
 
-  std::optional<FilePurpose> fileRequest;
+  std::optional<FilePurpose> fileRequest;  ///< a file dialog to open at the end of the frame
   bool fileDialogOpen = false;  ///< published by the dialogs each frame
   bool showHelp = false;        ///< the keyboard and mouse help window is open
   bool quit = false;            ///< File > Quit
@@ -202,7 +210,7 @@ class StudioModel {
   double nowS = 0;              ///< ImGui time of this frame
 
  private:
-  uint64_t m_watchedVersion = 0;
+  uint64_t m_watchedVersion = 0;  // the training snapshot last planned with, and when
   double m_watchedAtS = -100;
 };
 

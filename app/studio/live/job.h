@@ -107,8 +107,8 @@ class Job {
   }
   /// Drops the waiting work; the running work stops after its current slice.
   void Cancel() { m_runner.Cancel(); }
-  /// Work is waiting or running. Once it is false, every result of the work submitted
-  /// so far is waiting for Poll (or was polled).
+  /// Work is waiting or running. Once it is false, every result of the work that ran is
+  /// waiting for Poll (or was polled); work replaced while waiting never runs.
   bool Busy() const { return m_runner.Busy(); }
   /// The newest result published since the last Poll (older ones are dropped), or nothing.
   std::optional<Result> Poll() { return m_outbox.Take(); }
