@@ -191,6 +191,45 @@ TEST(Glimpse, FusedEqualsMaskedSoftmaxOfProductsInValueAndGradient) {
   });
 }
 
+// Dynamic decoders: per head, the features' terms sum_f c[b,h,t,f] x[b,f,t,j] added to
+// the scores, fused; values and gradients (of q, keys, values and the coefficients)
+// against the unfused products, and a float64 input takes the unfused path.
+TEST(Glimpse, DynamicTermsEqualTheUnfusedScoresInValueAndGradient) {
+  ForBothHeadProductPaths([] {
+    torch::manual_seed(12);
+    const int64_t b = 3, t = 6, n = 9, heads = 2, dk = 4, d = heads * dk, f = 5;
+    const torch::Tensor q = torch::randn({b, t, d}).requires_grad_(true);
+    const torch::Tensor kvl = torch::randn({b, n, 3 * d}).requires_grad_(true);
+    const std::vector<torch::Tensor> c = kvl.chunk(3, -1);
+    const torch::Tensor coefficients = torch::randn({b, heads, t, f}).requires_grad_(true);
+    const torch::Tensor features = torch::rand({b, f, t, n});
+    torch::Tensor feasible = torch::rand({b, t, n}) < 0.5;
+    feasible.index_put_({torch::indexing::Slice(), torch::indexing::Slice(), 0}, true);
+    const torch::Tensor mask =
+        torch::zeros({b, t, n}).masked_fill_(feasible.logical_not(), -std::numeric_limits<float>::infinity());
+    const torch::Tensor qh = q.view({b, t, heads, dk}).transpose(1, 2);
+    const torch::Tensor kh = c[0].reshape({b, n, heads, dk}).permute({0, 2, 3, 1});
+    const torch::Tensor vh = c[1].reshape({b, n, heads, dk}).transpose(1, 2);
+    torch::Tensor scores = torch::matmul(qh, kh) + mask.unsqueeze(1);
+    for (int64_t i = 0; i < f; ++i) {
+      scores = scores + coefficients.index({"...", torch::indexing::Slice(i, i + 1)}) * features.select(1, i).unsqueeze(1);
+    }
+    const torch::Tensor want = torch::matmul(torch::softmax(scores, -1), vh).transpose(1, 2).reshape({b, t, d});
+    const torch::Tensor got = train::Glimpse(q, c[0], c[1], mask, heads, coefficients, features);
+    ASSERT_EQ(got.sizes(), want.sizes());
+    EXPECT_LT(RelativeError(got, want), 1e-5);
+    const torch::Tensor weights = torch::randn(want.sizes());
+    const auto wantGrad = torch::autograd::grad({(want * weights).sum()}, {q, kvl, coefficients});
+    const auto gotGrad = torch::autograd::grad({(got * weights).sum()}, {q, kvl, coefficients});
+    for (int i = 0; i < 3; ++i) EXPECT_LT(RelativeError(gotGrad[i], wantGrad[i]), 1e-5) << "input " << i;
+    const torch::Tensor unfused = train::Glimpse(q.detach().to(torch::kFloat64), c[0].detach().to(torch::kFloat64),
+                                                 c[1].detach().to(torch::kFloat64), mask.to(torch::kFloat64), heads,
+                                                 coefficients.detach().to(torch::kFloat64), features.to(torch::kFloat64));
+    EXPECT_LT(RelativeError(unfused.to(torch::kFloat32), want), 1e-5);
+    EXPECT_THROW(train::Glimpse(q, c[0], c[1], mask, heads, coefficients, features.narrow(3, 0, n - 1)), c10::Error);
+  });
+}
+
 TEST(Linear, RowBlocksEqualTorchLinearAndReluInValueAndGradient) {
   torch::manual_seed(10);
   const int threads = torch::get_num_threads();

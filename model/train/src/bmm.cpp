@@ -144,18 +144,31 @@ void TimesHead(const float* a, bool transposeA, int64_t m, int64_t n, const RowM
   else out->noalias() = ma * b;
 }
 
-/// One head's attention: p = softmax(q k^T + mask) by rows, out = p v. `mask` (m x n,
+/// A head's dynamic score terms (the dynamic glimpse): score(r, j) gains
+/// sum_f coefficients[r F + f] * values[(f m + r) n + j] for m rows, n nodes, F features.
+struct DynamicTerms {
+  int64_t features = 0;
+  const float* coefficients = nullptr;  ///< m x F (this head's)
+  const float* values = nullptr;        ///< F x m x n (the mission's)
+};
+
+/// One head's attention: p = softmax(q k^T + dynamic + mask) by rows, out = p v. `mask` (m x n,
 /// 0 or -inf; may be null) gives exact zeros: Eigen's exp(-inf) is about 3e-39, not 0.
 /// Each head's scores stay in the cache: only the probabilities (kept for the backward)
 /// go to memory, and the backward reads them once. Unfused, the scores, the
 /// probabilities and their gradients each make a pass through memory.
-void HeadForward(const RowMat& q, const RowMat& k, const RowMat& v, const float* mask, float* p, RowMat* out) {
+void HeadForward(const RowMat& q, const RowMat& k, const RowMat& v, const float* mask, float* p, RowMat* out,
+                 const DynamicTerms& dynamic = {}) {
   const int64_t m = q.rows(), n = k.rows();
   Eigen::Map<RowMat> mp(p, m, n);
   mp.noalias() = q * k.transpose();
   for (int64_t r = 0; r < m; ++r) {
     float* row = p + r * n;
     auto a = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>(row, n);
+    for (int64_t f = 0; f < dynamic.features; ++f) {
+      a += dynamic.coefficients[r * dynamic.features + f] *
+           Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>(dynamic.values + (f * m + r) * n, n);
+    }
     if (mask) {
       const float* mr = mask + r * n;
       a += Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>(mr, n);
@@ -170,8 +183,9 @@ void HeadForward(const RowMat& q, const RowMat& k, const RowMat& v, const float*
 }
 
 /// The gradients of HeadForward's inputs from its output's `g` (`gs`: scratch, m x n).
+/// With dynamic terms, `gc` (m x F) receives the coefficients' gradient.
 void HeadBackward(const RowMat& q, const RowMat& k, const RowMat& v, const float* p, const RowMat& g, RowMat* gs,
-                  RowMat* gq, RowMat* gk, RowMat* gv) {
+                  RowMat* gq, RowMat* gk, RowMat* gv, const DynamicTerms& dynamic = {}, float* gc = nullptr) {
   const int64_t m = q.rows(), n = k.rows();
   const Eigen::Map<const RowMat> mp(p, m, n);
   TimesHead(p, true, m, n, g, gv);
@@ -179,6 +193,10 @@ void HeadBackward(const RowMat& q, const RowMat& k, const RowMat& v, const float
   for (int64_t r = 0; r < m; ++r) {
     const float dot = gs->row(r).dot(mp.row(r));
     gs->row(r).array() = mp.row(r).array() * (gs->row(r).array() - dot);
+    for (int64_t f = 0; f < dynamic.features; ++f) {
+      gc[r * dynamic.features + f] =
+          gs->row(r).dot(Eigen::Map<const Eigen::Matrix<float, 1, Eigen::Dynamic>>(dynamic.values + (f * m + r) * n, n));
+    }
   }
   TimesHead(gs->data(), false, m, n, k, gq);
   TimesHead(gs->data(), true, m, n, q, gk);
@@ -245,18 +263,23 @@ struct MultiHeadAttentionFunction : torch::autograd::Function<MultiHeadAttention
   }
 };
 
-/// Glimpse: q [B, T, D], keys and values [B, N, D] (rows with any stride), mask [B, T, N]
-/// -> [B, T, D].
+/// Glimpse: q [B, T, D], keys and values [B, N, D] (rows with any stride), mask [B, T, N],
+/// and optionally (dynamic decoders; else empty tensors) coefficients [B, H, T, F] and
+/// feature values [B, F, T, N] -> [B, T, D].
 struct GlimpseFunction : torch::autograd::Function<GlimpseFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& query, const torch::Tensor& keys,
-                               const torch::Tensor& values, const torch::Tensor& mask, int64_t heads) {
+                               const torch::Tensor& values, const torch::Tensor& mask, const torch::Tensor& coefficients,
+                               const torch::Tensor& features, int64_t heads) {
     const torch::Tensor qc = query.contiguous(), mc = mask.contiguous();
     const torch::Tensor kc = keys.stride(2) == 1 ? keys : keys.contiguous();
     const torch::Tensor vc = values.stride(2) == 1 ? values : values.contiguous();
+    const torch::Tensor cc = coefficients.contiguous(), fc = features.contiguous();
     const int64_t b = qc.size(0), t = qc.size(1), d = qc.size(2), n = kc.size(1), dk = d / heads;
+    const int64_t nf = cc.numel() > 0 ? cc.size(3) : 0;
     torch::Tensor p = torch::empty({b, heads, t, n}, qc.options());
     torch::Tensor out = torch::empty({b, t, d}, qc.options());
     const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>(), *pm = mc.data_ptr<float>();
+    const float *pc = nf > 0 ? cc.data_ptr<float>() : nullptr, *pf = nf > 0 ? fc.data_ptr<float>() : nullptr;
     float *pp = p.data_ptr<float>(), *po = out.data_ptr<float>();
     at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
       RowMat q, k, v, o;
@@ -265,25 +288,29 @@ struct GlimpseFunction : torch::autograd::Function<GlimpseFunction> {
         Gather(pq + m * t * d + h * dk, t, dk, d, &q);
         Gather(pk + m * kc.stride(0) + h * dk, n, dk, kc.stride(1), &k);
         Gather(pv + m * vc.stride(0) + h * dk, n, dk, vc.stride(1), &v);
-        HeadForward(q, k, v, pm + m * t * n, pp + i * t * n, &o);
+        const DynamicTerms dyn{nf, nf > 0 ? pc + i * t * nf : nullptr, nf > 0 ? pf + m * nf * t * n : nullptr};
+        HeadForward(q, k, v, pm + m * t * n, pp + i * t * n, &o, dyn);
         Scatter(o, po + m * t * d + h * dk, d);
       }
     });
-    ctx->save_for_backward({qc, kc, vc, p});
+    ctx->save_for_backward({qc, kc, vc, p, fc});
     ctx->saved_data["heads"] = heads;
+    ctx->saved_data["features"] = nf;
     return out;
   }
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
                                                torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
-    const torch::Tensor &qc = saved[0], &kc = saved[1], &vc = saved[2], &p = saved[3];
-    const int64_t heads = ctx->saved_data["heads"].toInt();
+    const torch::Tensor &qc = saved[0], &kc = saved[1], &vc = saved[2], &p = saved[3], &fc = saved[4];
+    const int64_t heads = ctx->saved_data["heads"].toInt(), nf = ctx->saved_data["features"].toInt();
     const int64_t b = qc.size(0), t = qc.size(1), d = qc.size(2), n = kc.size(1), dk = d / heads;
     const torch::Tensor g = grads[0].contiguous();
     torch::Tensor gq = torch::empty_like(qc), gk = torch::empty({b, n, d}, qc.options()), gv = torch::empty({b, n, d}, qc.options());
+    torch::Tensor gc = nf > 0 ? torch::empty({b, heads, t, nf}, qc.options()) : torch::Tensor();
     const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>();
-    const float *pp = p.data_ptr<float>(), *pg = g.data_ptr<float>();
+    const float *pp = p.data_ptr<float>(), *pg = g.data_ptr<float>(), *pf = nf > 0 ? fc.data_ptr<float>() : nullptr;
     float *pgq = gq.data_ptr<float>(), *pgk = gk.data_ptr<float>(), *pgv = gv.data_ptr<float>();
+    float* pgc = nf > 0 ? gc.data_ptr<float>() : nullptr;
     at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
       RowMat q, k, v, gh, gs(t, n), gqh, gkh, gvh;
       for (int64_t i = begin; i < end; ++i) {
@@ -292,13 +319,14 @@ struct GlimpseFunction : torch::autograd::Function<GlimpseFunction> {
         Gather(pk + m * kc.stride(0) + h * dk, n, dk, kc.stride(1), &k);
         Gather(pv + m * vc.stride(0) + h * dk, n, dk, vc.stride(1), &v);
         Gather(pg + m * t * d + h * dk, t, dk, d, &gh);
-        HeadBackward(q, k, v, pp + i * t * n, gh, &gs, &gqh, &gkh, &gvh);
+        const DynamicTerms dyn{nf, nullptr, nf > 0 ? pf + m * nf * t * n : nullptr};
+        HeadBackward(q, k, v, pp + i * t * n, gh, &gs, &gqh, &gkh, &gvh, dyn, nf > 0 ? pgc + i * t * nf : nullptr);
         Scatter(gqh, pgq + m * t * d + h * dk, d);
         Scatter(gkh, pgk + m * n * d + h * dk, d);
         Scatter(gvh, pgv + m * n * d + h * dk, d);
       }
     });
-    return {gq, gk, gv, torch::Tensor(), torch::Tensor()};
+    return {gq, gk, gv, torch::Tensor(), gc, torch::Tensor(), torch::Tensor()};
   }
 };
 
@@ -430,24 +458,39 @@ torch::Tensor MultiHeadAttention(const torch::Tensor& qkv, int64_t heads) {
 }
 
 torch::Tensor Glimpse(const torch::Tensor& query, const torch::Tensor& keys, const torch::Tensor& values,
-                      const torch::Tensor& mask, int64_t heads) {
+                      const torch::Tensor& mask, int64_t heads, const torch::Tensor& coefficients,
+                      const torch::Tensor& features) {
   TORCH_CHECK(query.dim() == 3 && keys.dim() == 3 && values.sizes() == keys.sizes() && query.size(2) == keys.size(2) &&
                   query.size(0) == keys.size(0) && query.size(2) % heads == 0 && mask.dim() == 3 &&
                   mask.size(0) == query.size(0) && mask.size(1) == query.size(1) && mask.size(2) == keys.size(1),
               "Glimpse: query [B, T, D], keys and values [B, N, D], mask [B, T, N], not ", query.sizes(), ", ",
               keys.sizes(), ", ", values.sizes(), ", ", mask.sizes());
+  const int64_t b = query.size(0), t = query.size(1), n = keys.size(1), d = query.size(2), dk = d / heads;
+  const bool dynamic = coefficients.defined();
+  if (dynamic) {
+    TORCH_CHECK(features.defined() && coefficients.dim() == 4 && coefficients.size(0) == b &&
+                    coefficients.size(1) == heads && coefficients.size(2) == t && features.dim() == 4 &&
+                    features.size(0) == b && features.size(1) == coefficients.size(3) && features.size(2) == t &&
+                    features.size(3) == n,
+                "Glimpse: coefficients [B, H, T, F] and features [B, F, T, N], not ", coefficients.sizes(), ", ",
+                features.sizes());
+  }
   const bool supported = query.scalar_type() == torch::kFloat32 && keys.scalar_type() == torch::kFloat32 &&
                          values.scalar_type() == torch::kFloat32 && mask.scalar_type() == torch::kFloat32 &&
-                         query.device().is_cpu();
+                         query.device().is_cpu() &&
+                         (!dynamic || (coefficients.scalar_type() == torch::kFloat32 &&
+                                       features.scalar_type() == torch::kFloat32 && !features.requires_grad()));
   if (!supported) {
-    const int64_t b = query.size(0), t = query.size(1), n = keys.size(1), d = query.size(2), dk = d / heads;
     const torch::Tensor qh = query.view({b, t, heads, dk}).transpose(1, 2);
     const torch::Tensor kh = keys.reshape({b, n, heads, dk}).permute({0, 2, 3, 1});
     const torch::Tensor vh = values.reshape({b, n, heads, dk}).transpose(1, 2);
-    const torch::Tensor att = torch::softmax(torch::matmul(qh, kh) + mask.unsqueeze(1), -1);
-    return torch::matmul(att, vh).transpose(1, 2).reshape({b, t, d});
+    torch::Tensor scores = torch::matmul(qh, kh) + mask.unsqueeze(1);
+    if (dynamic) scores = scores + torch::einsum("bhtf,bftn->bhtn", {coefficients, features});
+    return torch::matmul(torch::softmax(scores, -1), vh).transpose(1, 2).reshape({b, t, d});
   }
-  return GlimpseFunction::apply(query, keys, values, mask, heads);
+  const torch::Tensor none = torch::empty({0}, query.options());
+  return GlimpseFunction::apply(query, keys, values, mask, dynamic ? coefficients : none, dynamic ? features : none,
+                                heads);
 }
 
 torch::Tensor BatchedMatmul(const torch::Tensor& a, const torch::Tensor& b) {

@@ -28,8 +28,12 @@ torch::Tensor MultiHeadAttention(const torch::Tensor& qkv, int64_t heads);
 /// as chunks of one projection), mask [B, T, N] (0 where feasible, -inf elsewhere; no
 /// gradient) -> softmax(q_h K_h^T + mask) V_h, heads side by side, [B, T, D].
 /// Infeasible nodes get probability exactly 0.
+/// Dynamic decoders add, per head, the features' terms to the scores:
+/// sum_f coefficients[b, h, t, f] features[b, f, t, j], with coefficients [B, H, T, F]
+/// (with autograd) and features [B, F, T, N] (no gradient); none when undefined.
 torch::Tensor Glimpse(const torch::Tensor& query, const torch::Tensor& keys, const torch::Tensor& values,
-                      const torch::Tensor& mask, int64_t heads);
+                      const torch::Tensor& mask, int64_t heads, const torch::Tensor& coefficients = {},
+                      const torch::Tensor& features = {});
 
 /// x [..., K] W^T + bias: torch::nn::functional::linear, with autograd, with the rows of x
 /// split over LibTorch's threads, each block one single-threaded BLAS product. The

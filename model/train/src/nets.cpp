@@ -142,7 +142,7 @@ Precomputed PolicyNetImpl::Precompute(const torch::Tensor& h, const torch::Tenso
 }
 
 torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatch& d) {
-  const int64_t b = pre.h.size(0), nodes = pre.h.size(1), dim = pre.h.size(2);
+  const int64_t b = pre.h.size(0), dim = pre.h.size(2);
   const int64_t t = d.current.size(1), heads = m_config.heads, dk = dim / heads;
   const torch::Tensor hc = pre.h.gather(1, d.current.unsqueeze(-1).expand({b, t, dim}));  // [B, T, D]
   torch::Tensor ctxIn;
@@ -182,12 +182,7 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
     // Fused per (mission, head): the scores and probabilities stay in the cache.
     glimpses = Glimpse(qs, pre.keys, pre.values, maskAdd, heads);
   } else {
-    // Batched matrix products over (mission, head): [T, dk] x [dk, N+1] per pair, and
-    // the dynamic features' terms added to the scores.
-    const torch::Tensor qh = qs.view({b, t, heads, dk}).permute({0, 2, 1, 3});              // [B, H, T, dk]
-    const torch::Tensor kh = pre.keys.view({b, nodes, heads, dk}).permute({0, 2, 3, 1});    // [B, H, dk, N+1]
-    const torch::Tensor vh = pre.values.view({b, nodes, heads, dk}).permute({0, 2, 1, 3});  // [B, H, N+1, dk]
-    torch::Tensor compat = BatchedMatmul(qh, kh);                                           // [B, H, T, N+1]
+    // The dynamic features of every decision, from the node features and the time.
     const torch::Tensor cur = pre.nodes.gather(1, d.current.unsqueeze(-1).expand({b, t, 3}));  // [B, T, 3]
     const torch::Tensor delta = pre.nodes.index({Slice(), None, Slice(), Slice(0, 2)}) -
                                 cur.index({Slice(), Slice(), None, Slice(0, 2)});            // [B, T, N+1, 2]
@@ -209,16 +204,12 @@ torch::Tensor PolicyNetImpl::LogProbs(const Precomputed& pre, const DecisionBatc
       if (!d.cover.defined()) throw std::invalid_argument("PolicyNet::LogProbs: a cover decoder needs DecisionBatch::cover");
       dyn.push_back(d.cover);
     }
-    // Keys K_j + A [features_j]: q_h . A_h [features] more (q_h already scaled).
+    // Keys K_j + A [features_j]: q_h . A_h [features] more (q_h already scaled), the
+    // features' terms added to the scores inside the fused glimpse.
+    const torch::Tensor qh = qs.view({b, t, heads, dk}).permute({0, 2, 1, 3});                        // [B, H, T, dk]
     const torch::Tensor ah = dynGlimpse->weight.view({heads, dk, static_cast<int64_t>(dyn.size())});  // [H, dk, F]
     const torch::Tensor cq = torch::matmul(qh, ah);                                                  // [B, H, T, F]
-    for (size_t i = 0; i < dyn.size(); ++i) {
-      const int64_t f = static_cast<int64_t>(i);
-      compat = compat + cq.index({"...", Slice(f, f + 1)}) * dyn[i].unsqueeze(1);
-    }
-    compat.add_(maskAdd.unsqueeze(1));
-    const torch::Tensor att = torch::softmax(compat, -1);
-    glimpses = BatchedMatmul(att, vh).permute({0, 2, 1, 3}).reshape({b, t, dim});
+    glimpses = Glimpse(qs, pre.keys, pre.values, maskAdd, heads, cq, torch::stack(dyn, 1));
   }
   const torch::Tensor glimpse = Apply(out, glimpses);
 
