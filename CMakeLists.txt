@@ -23,6 +23,11 @@ if(EMSCRIPTEN)
   set(MRTA_WITH_TORCH OFF)
 endif()
 
+# The training plugin (model/) links the static libraries into a shared object.
+if(NOT EMSCRIPTEN)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 # Identical arithmetic natively and in WebAssembly: no fused multiply-add contraction.
 # -fno-math-errno lets sqrt vectorise; it changes no result.
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-math-errno)

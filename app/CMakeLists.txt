@@ -11,24 +11,23 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_report.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer CLI11::CLI11)
+target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io CLI11::CLI11)
 # The WebAssembly twin of `mrta bench infer`, when the Emscripten build is known.
 set(wasm_bench "")
 if(MRTA_WASM_DIR)
   set(wasm_bench "${MRTA_WASM_DIR}/bin/mrta_bench_infer.js")
 endif()
 target_compile_definitions(mrta_cli_lib PRIVATE MRTA_WASM_BENCH="${wasm_bench}")
-if(MRTA_WITH_TORCH)
-  target_link_libraries(mrta_cli_lib PUBLIC mrta::train)
-  target_compile_definitions(mrta_cli_lib PRIVATE MRTA_WITH_TORCH)
-endif()
 add_executable(mrta cli/main.cpp)
 target_link_libraries(mrta PRIVATE mrta_cli_lib)
+if(TARGET mrta_train_plugin)
+  add_dependencies(mrta mrta_train_plugin)  # loaded at run time by the commands that train
+endif()
 
 # The desktop studio: Dear ImGui (Debian's libimgui-dev, with the GLFW and OpenGL3
 # backend sources it ships), GLFW 3.3, OpenGL 3.3.
 option(MRTA_BUILD_STUDIO "Build mrta-studio (needs libimgui-dev, libglfw3-dev, libgl-dev)" ON)
-if(MRTA_BUILD_STUDIO AND MRTA_WITH_TORCH)
+if(MRTA_BUILD_STUDIO)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
   pkg_check_modules(GLFW3 REQUIRED IMPORTED_TARGET glfw3)
@@ -67,10 +66,13 @@ if(MRTA_BUILD_STUDIO AND MRTA_WITH_TORCH)
     studio/panels/widgets.cpp
     studio/platform/keys_glfw.cpp)
   target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::io mrta::infer mrta::train mrta_imgui_backends
-                        nlohmann_json::nlohmann_json)
+  target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io
+                        mrta_imgui_backends nlohmann_json::nlohmann_json)
   target_compile_definitions(mrta_studio_lib PRIVATE MRTA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
   # The desktop app: the main loop, its offline modes, and the GLFW window.
   add_executable(mrta-studio studio/main.cpp studio/capture.cpp studio/platform/platform_glfw.cpp)
   target_link_libraries(mrta-studio PRIVATE mrta_studio_lib CLI11::CLI11)
+  if(TARGET mrta_train_plugin)
+    add_dependencies(mrta-studio mrta_train_plugin)  # loaded when the training tab starts a run
+  endif()
 endif()

@@ -34,13 +34,15 @@ elseif(MRTA_NATIVE_ARCH)
 endif()
 
 # mrta_train_io: what the CLI, the studio and the report know of training without
-# LibTorch: the settings (config.h), the metrics record (metrics.h), recipes (recipe.h).
+# LibTorch: the settings (config.h), the metrics record (metrics.h), recipes (recipe.h),
+# runs on a thread (trainer_thread.h) and the loader of the training library (library.h).
 if(NOT EMSCRIPTEN)
   find_package(nlohmann_json 3.10 REQUIRED)
-  add_library(mrta_train_io train/src/config.cpp train/src/metrics.cpp train/src/recipe.cpp)
+  add_library(mrta_train_io train/src/config.cpp train/src/metrics.cpp train/src/recipe.cpp train/src/recipe_run.cpp
+    train/src/trainer_thread.cpp train/src/library_loader.cpp)
   add_library(mrta::train_io ALIAS mrta_train_io)
   target_include_directories(mrta_train_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include)
-  target_link_libraries(mrta_train_io PUBLIC mrta::infer PRIVATE nlohmann_json::nlohmann_json)
+  target_link_libraries(mrta_train_io PUBLIC mrta::infer PRIVATE mrta::io nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 endif()
 
 # mrta_train: LibTorch networks, initialisation, the trainer and recipe runs.
@@ -52,7 +54,7 @@ if(MRTA_WITH_TORCH)
     train/src/nets.cpp train/src/bmm.cpp
     train/src/rollout.cpp train/src/teachers.cpp train/src/problems.cpp train/src/baselines.cpp
     train/src/selection.cpp train/src/init_from.cpp
-    train/src/trainer.cpp train/src/trainer_thread.cpp train/src/bench.cpp train/src/recipe_run.cpp)
+    train/src/trainer.cpp train/src/bench.cpp train/src/library.cpp)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)
@@ -68,4 +70,15 @@ if(MRTA_WITH_TORCH)
     list(APPEND bmm_options -march=native -Wno-maybe-uninitialized)
   endif()
   set_source_files_properties(train/src/bmm.cpp PROPERTIES COMPILE_OPTIONS "${bmm_options}")
+endif()
+
+# libmrta_train_plugin.so: the LibTorch half, which `mrta` and the studio load only for
+# the commands that train (library.h). Its copies of the project's static libraries stay
+# inside it (--exclude-libs), so the host's and its own never mix.
+if(MRTA_WITH_TORCH)
+  add_library(mrta_train_plugin SHARED train/src/plugin.cpp)
+  target_link_libraries(mrta_train_plugin PRIVATE mrta::train)
+  target_link_options(mrta_train_plugin PRIVATE -Wl,--exclude-libs,ALL)
+  set_target_properties(mrta_train_plugin PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                                                     CXX_VISIBILITY_PRESET hidden)
 endif()

@@ -7,9 +7,7 @@
 
 #include "cli/commands.h"
 #include "mrta/infer/timing.h"
-#ifdef MRTA_WITH_TORCH
-#include "mrta/train/init.h"
-#endif
+#include "mrta/train/library.h"
 #include "mrta/sim/batch.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/generators.h"
@@ -92,10 +90,9 @@ void BenchInfer(int repeats, const std::string& wasmJs) {
   std::printf("|-------|-------|--------------------:|-------------:|---------------:|----------:|\n");
   const auto problems = AuthorsProblems(10, 200, 20);
   for (const char* kind : {"cam", "am"}) {
-#ifdef MRTA_WITH_TORCH
     infer::ModelConfig config;
     infer::ParseModelKind(kind, &config.kind);
-    const infer::WeightFile weights = train::InitialWeights(config, 1);
+    const infer::WeightFile weights = train::LoadTrainingLibrary().RandomWeights(config, 1);
     const infer::Network network(weights);
     const infer::InferTiming t = infer::TimeInference(network, problems, repeats);
     std::printf("| %-5s | native | %16.1f us | %9.2f us | %11.0f us | %9.1f |\n", kind, t.encodeUs, t.decisionUs,
@@ -131,10 +128,6 @@ void BenchInfer(int repeats, const std::string& wasmJs) {
                   build, enc, dec, mis, n, dec / t.decisionUs);
     }
     std::remove(path);
-#else
-    (void)kind;
-    throw std::runtime_error("bench infer needs LibTorch for its random weights (MRTA_WITH_TORCH=OFF)");
-#endif
   }
 }
 

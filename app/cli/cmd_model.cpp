@@ -5,9 +5,7 @@
 
 #include "cli/commands.h"
 #include "mrta/infer/weights.h"
-#ifdef MRTA_WITH_TORCH
-#include "mrta/train/init.h"
-#endif
+#include "mrta/train/library.h"
 
 namespace mrta::cli {
 
@@ -39,19 +37,15 @@ void RegisterModel(CLI::App& app) {
   init->add_option("--seed,-s", opt->seed, "LibTorch seed")->capture_default_str();
   init->add_option("-o,--out", opt->out, "weight file to write")->required();
   init->callback([opt]() {
-#ifdef MRTA_WITH_TORCH
     infer::ModelConfig c = opt->config;
     infer::ParseModelKind(opt->model, &c.kind);
     infer::ParseContextKind(opt->context, &c.context);
     if (c.context == infer::ContextKind::kPooled) c.robots = 0;
     const std::string problem = c.Check();
     if (!problem.empty()) throw std::invalid_argument(problem);
-    train::InitialWeights(c, opt->seed).Write(opt->out);
+    train::LoadTrainingLibrary().RandomWeights(c, opt->seed).Write(opt->out);
     std::fprintf(stderr, "mrta init: wrote a %s/%s policy to %s\n", opt->model.c_str(), opt->context.c_str(),
                  opt->out.c_str());
-#else
-    throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
-#endif
   });
 
   auto file = std::make_shared<std::string>();

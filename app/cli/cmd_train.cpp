@@ -7,10 +7,8 @@
 #include "cli/commands.h"
 #include "cli/progress.h"
 #include "mrta/sim/files.h"
-#ifdef MRTA_WITH_TORCH
+#include "mrta/train/library.h"
 #include "mrta/train/recipe.h"
-#include "mrta/train/trainer.h"
-#endif
 
 namespace mrta::cli {
 
@@ -24,7 +22,6 @@ struct TrainOptions {
   std::vector<std::string> set;
 };
 
-#ifdef MRTA_WITH_TORCH
 train::TrainConfig ReadConfig(const std::string& file, const std::vector<std::string>& overrides) {
   train::TrainConfig c;
   std::string text = file.empty() ? "" : sim::ReadWholeFile(file);
@@ -41,8 +38,10 @@ void RunRecipe(const TrainOptions& opt) {
   if (!opt.recipe.empty() && opt.out.empty()) throw std::invalid_argument("--recipe needs --out DIR");
   std::string overrides;
   for (const std::string& o : opt.set) overrides += o + "\n";
-  std::unique_ptr<train::RecipeRun> run = opt.recipe.empty() ? train::RecipeRun::Resume(opt.resume, overrides)
-                                                              : train::RecipeRun::Start(opt.recipe, opt.out, overrides);
+  const train::TrainingLibrary& library = train::LoadTrainingLibrary();
+  std::unique_ptr<train::RecipeRun> run = opt.recipe.empty()
+                                              ? train::RecipeRun::Resume(opt.resume, library, overrides)
+                                              : train::RecipeRun::Start(opt.recipe, opt.out, library, overrides);
   const std::string dir = opt.recipe.empty() ? opt.resume : opt.out;
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGTERM, OnInterrupt);
@@ -58,7 +57,7 @@ void RunRecipe(const TrainOptions& opt) {
         done = 0;
       },
       [&](const train::RecipeMetric& m) {
-        const bool step = m.metric.json.find("\"type\":\"step\"") != std::string::npos;
+        const bool step = m.metric.IsStep();
         if (!bar) bar = std::make_unique<ProgressBar>(m.stage + " epoch", batches);
         if (step) {
           bar->Update(++done);
@@ -78,7 +77,6 @@ void RunRecipe(const TrainOptions& opt) {
     std::fprintf(stderr, "mrta train: recipe done; policy %s/policy.bin, summary %s/recipe.json\n", dir.c_str(), dir.c_str());
   }
 }
-#endif
 
 }  // namespace
 
@@ -95,18 +93,17 @@ void RegisterTrain(CLI::App& app) {
                   "run every stage of a recipe (assets/policies/recipes/*.recipe) in --out DIR; --set keys apply to "
                   "every stage");
   cmd->callback([opt]() {
-#ifdef MRTA_WITH_TORCH
     if (!opt->recipe.empty() || (!opt->resume.empty() && train::RecipeRun::IsRecipeRun(opt->resume))) {
       RunRecipe(*opt);
       return;
     }
-    std::unique_ptr<train::Trainer> trainer;
+    std::unique_ptr<train::TrainingRun> trainer;
     if (!opt->resume.empty()) {
       std::string overrides;
       for (const std::string& o : opt->set) overrides += o + "\n";
-      trainer = train::Trainer::Resume(opt->resume, overrides);
+      trainer = train::LoadTrainingLibrary().ResumeRun(opt->resume, overrides);
     } else if (!opt->out.empty()) {
-      trainer = std::make_unique<train::Trainer>(ReadConfig(opt->config, opt->set), opt->out);
+      trainer = train::LoadTrainingLibrary().NewRun(ReadConfig(opt->config, opt->set), opt->out);
     } else {
       throw std::invalid_argument("give --out DIR for a new run or --resume DIR");
     }
@@ -118,7 +115,7 @@ void RegisterTrain(CLI::App& app) {
     auto bar = std::make_unique<ProgressBar>("epoch " + std::to_string(trainer->Epoch()), batches);
     int done = 0;
     trainer->Run(&g_stop, [&](const train::Metric& m) {
-      if (m.json.find("\"type\":\"step\"") != std::string::npos) {
+      if (m.IsStep()) {
         bar->Update(++done);
         return;
       }
@@ -135,9 +132,6 @@ void RegisterTrain(CLI::App& app) {
     } else {
       std::fprintf(stderr, "mrta train: %d epochs done; best policy %s/policy-best.bin\n", trainer->Epoch(), dir.c_str());
     }
-#else
-    throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
-#endif
   });
 
   auto bench = std::make_shared<TrainOptions>();
@@ -150,11 +144,8 @@ void RegisterTrain(CLI::App& app) {
   t->add_option("--config,-c", bench->config, "config file (default: the paper's CAM settings)");
   t->add_option("--set", bench->set, "override a config key (repeatable), e.g. --set model.model=am");
   t->callback([bench]() {
-#ifdef MRTA_WITH_TORCH
-    std::printf("mrta bench train: %s", train::BenchEpoch(ReadConfig(bench->config, bench->set)).c_str());
-#else
-    throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
-#endif
+    const train::TrainConfig config = ReadConfig(bench->config, bench->set);
+    std::printf("mrta bench train: %s", train::LoadTrainingLibrary().BenchEpoch(config).c_str());
   });
 
   auto pass = std::make_shared<TrainOptions>();
@@ -166,12 +157,8 @@ void RegisterTrain(CLI::App& app) {
   p->add_option("--decisions", *decisions, "recorded decisions per mission")->check(CLI::Range(1, 10000))->capture_default_str();
   p->add_option("--repeats", *repeats, "timed repeats (the median is reported)")->check(CLI::Range(1, 1000))->capture_default_str();
   p->callback([pass, decisions, repeats]() {
-#ifdef MRTA_WITH_TORCH
-    std::printf("mrta bench pass: %s",
-                train::BenchPass(ReadConfig(pass->config, pass->set), *decisions, *repeats).c_str());
-#else
-    throw std::runtime_error("this mrta was built without LibTorch (MRTA_WITH_TORCH=OFF)");
-#endif
+    const train::TrainConfig config = ReadConfig(pass->config, pass->set);
+    std::printf("mrta bench pass: %s", train::LoadTrainingLibrary().BenchPass(config, *decisions, *repeats).c_str());
   });
 }
 

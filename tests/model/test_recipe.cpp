@@ -9,12 +9,15 @@
 #include "../test_support.h"
 #include "mrta/infer/weights.h"
 #include "mrta/sim/files.h"
+#include "mrta/train/library.h"
 #include "mrta/train/recipe.h"
 
 namespace mrta::train {
 namespace {
 
 namespace fs = std::filesystem;
+
+const TrainingLibrary& Library() { return LinkedTrainingLibrary(); }
 
 std::string Dir(const std::string& name) {
   const std::string d = ::testing::TempDir() + "/mrta_recipe_" + name;
@@ -139,14 +142,14 @@ TEST(Recipe, InterruptedAndResumedEqualsStraight) {
   const std::string work = Dir("work");
   const std::string file = WriteRecipe(work, kTiny);
   const std::string straight = work + "/straight", halves = work + "/halves";
-  RecipeRun::Start(file, straight)->Run(nullptr, {}, {});
+  RecipeRun::Start(file, straight, Library())->Run(nullptr, {}, {});
   ASSERT_TRUE(fs::exists(straight + "/policy.bin") || fs::exists(straight + "/recipe.json"));
 
   // Stop in the middle of the second stage's first epoch, then in the third stage, and
   // finish; each resume starts from the recipe directory alone.
   std::vector<std::string> started;
   {
-    auto run = RecipeRun::Start(file, halves);
+    auto run = RecipeRun::Start(file, halves, Library());
     std::atomic<bool> stop{false};
     int steps = 0;
     run->Run(
@@ -156,13 +159,13 @@ TEST(Recipe, InterruptedAndResumedEqualsStraight) {
   }
   EXPECT_EQ(started, (std::vector<std::string>{"clone", "reinforce"}));
   {
-    auto run = RecipeRun::Resume(halves);
+    auto run = RecipeRun::Resume(halves, Library());
     std::atomic<bool> stop{false};
     run->Run(&stop, [&](size_t, const std::string& name) { started.push_back(name); },
              [&](const RecipeMetric& m) { stop = m.stage == "select" && m.metric.json.find("\"type\":\"epoch\"") != std::string::npos; });
     EXPECT_EQ(run->StagesDone(), 2u);
   }
-  RecipeRun::Resume(halves)->Run(nullptr, [&](size_t, const std::string& name) { started.push_back(name); }, {});
+  RecipeRun::Resume(halves, Library())->Run(nullptr, [&](size_t, const std::string& name) { started.push_back(name); }, {});
   EXPECT_EQ(started, (std::vector<std::string>{"clone", "reinforce", "reinforce", "select", "select"}));
 
   for (const char* stage : {"clone", "reinforce", "select"}) {
@@ -192,7 +195,7 @@ TEST(Recipe, InterruptedAndResumedEqualsStraight) {
             }());
   EXPECT_EQ(sim::ReadWholeFile(straight + "/policy.bin"), sim::ReadWholeFile(straight + "/select/policy-best.bin"));
   // A second start on the same directory is refused.
-  EXPECT_THROW(RecipeRun::Start(file, halves), std::invalid_argument);
+  EXPECT_THROW(RecipeRun::Start(file, halves, Library()), std::invalid_argument);
   fs::remove_all(work);
 }
 

@@ -22,6 +22,7 @@
 #include "mrta/sim/generators.h"
 #include "mrta/train/init.h"
 #include "mrta/train/trainer.h"
+#include "mrta/train/trainer_thread.h"
 
 namespace mrta::train {
 namespace {

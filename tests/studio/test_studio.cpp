@@ -16,7 +16,7 @@
 #include "planner.h"
 #include "settings.h"
 #include "panels/training.h"
-#include "mrta/train/trainer.h"
+#include "mrta/train/config.h"
 
 namespace mrta::studio {
 namespace {
@@ -227,8 +227,7 @@ TEST(TrainingPanel, ResumeAsChangesOnlyWhatTheRunTrainsWith) {
   EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kReinforce), "imitate=\n");
   EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kDaggerSlack), "imitate=slack\nimitate_fly=policy\n");
   EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kDaggerNearest), "imitate=nearest\nimitate_fly=policy\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kSelfImitation),
-            "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kRepairs), "imitate=deviate\nimitate_samples=32\n");
   EXPECT_EQ(TrainingPanel::ResumeOverrides(static_cast<ResumeAs>(9)), "");
 }
 

@@ -9,15 +9,17 @@
 #include <imgui.h>
 #include <nlohmann/json.hpp>
 
-#include "mrta/train/trainer.h"
+#include "mrta/train/library.h"
+#include "mrta/train/trainer_thread.h"
 #include "panels/widgets.h"
 
 namespace mrta::studio {
 
 namespace {
 
-/// The studio's self-imitation setting (docs/training.md): best of greedy + 8 samples at t = 0.5.
-constexpr const char* kSelfImitation = "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n";
+/// The studio's repair setting (docs/training.md#imitation): one-decision repairs of the
+/// greedy missions that miss a task, 32 deviations tried (as cam-pooled.recipe).
+constexpr const char* kRepairs = "imitate=deviate\nimitate_samples=32\n";
 
 double Now() { return ImGui::GetTime(); }
 
@@ -166,7 +168,7 @@ std::string TrainingPanel::StartNew() {
   m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
   m_totalEpochs = c.epochs;
   Launch([c, dir] {
-    return std::make_unique<train::TrainerThread>(std::make_unique<train::Trainer>(c, dir));
+    return std::make_unique<train::TrainerThread>(train::LoadTrainingLibrary().NewRun(c, dir));
   });
   return "";
 }
@@ -179,9 +181,7 @@ std::string TrainingPanel::ResumeDir(const std::string& dir) {
   m_runDirUsed = dir;
   const std::string overrides = ResumeOverrides(m_resumeAs);
   Launch([dir, overrides] {
-    auto trainer = train::Trainer::Resume(dir, overrides);
-    auto t = std::make_unique<train::TrainerThread>(std::move(trainer));
-    return t;
+    return std::make_unique<train::TrainerThread>(train::LoadTrainingLibrary().ResumeRun(dir, overrides));
   });
   return "";
 }
@@ -193,7 +193,7 @@ std::string TrainingPanel::ImitationText(Imitation imitation) {
     case Imitation::kSlack: return "imitate=slack\nimitate_fly=policy\n";
     case Imitation::kEdf: return "imitate=edf\nimitate_fly=policy\n";
     case Imitation::kNearest: return "imitate=nearest\nimitate_fly=policy\n";
-    case Imitation::kSelf: return kSelfImitation;
+    case Imitation::kRepairs: return kRepairs;
   }
   return "";
 }
@@ -205,7 +205,7 @@ std::string TrainingPanel::ResumeOverrides(ResumeAs choice) {
     case ResumeAs::kDaggerSlack: return ImitationText(Imitation::kSlack);
     case ResumeAs::kDaggerEdf: return ImitationText(Imitation::kEdf);
     case ResumeAs::kDaggerNearest: return ImitationText(Imitation::kNearest);
-    case ResumeAs::kSelfImitation: return ImitationText(Imitation::kSelf);
+    case ResumeAs::kRepairs: return ImitationText(Imitation::kRepairs);
   }
   return "";
 }
@@ -274,7 +274,7 @@ void TrainingPanel::Draw() {
   ImGui::SameLine();
   ImGui::SetNextItemWidth(150);
   ComboWithTooltip("as", &m_resumeAs,
-                   "it was\0REINFORCE\0DAgger from slack\0DAgger from edf\0DAgger from nearest\0self-imitation\0",
+                   "it was\0REINFORCE\0DAgger from slack\0DAgger from edf\0DAgger from nearest\0repairs\0",
                    "what the resumed run trains with from its next step:\n"
                    "as it was, REINFORCE with the greedy-rollout baseline, imitation\n"
                    "of a classical policy at the network's states (DAgger), or of the\n"
@@ -354,12 +354,12 @@ void TrainingPanel::DrawConfiguration() {
   ImGui::Checkbox("exponential-baseline warm-up epoch", &m_warmup);
   ImGui::SameLine();
   ImGui::SetNextItemWidth(120);
-  ComboWithTooltip("imitate", &m_imitate, "no (REINFORCE)\0slack\0edf\0nearest\0self, best of 8\0",
+  ComboWithTooltip("imitate", &m_imitate, "no (REINFORCE)\0slack\0edf\0nearest\0repairs\0",
                    "no: REINFORCE with the greedy-rollout baseline (the paper)\n"
                    "a classical policy: learn its choices at the states the network\n"
                    "reaches (DAgger); then resume the run as REINFORCE\n"
-                   "self: learn the cheapest of the network's greedy mission and 8\n"
-                   "sampled ones (temperature 0.5), to fine-tune a trained policy");
+                   "repairs: where a greedy mission misses a task, learn the one\n"
+                   "changed decision that saves it (fine-tuning a trained policy)");
   ImGui::SetNextItemWidth(120);
   ImGui::DragInt("samples per instance", &m_samples, 0.1f, 1, 64);
   if (ImGui::IsItemHovered()) {

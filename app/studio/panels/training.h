@@ -46,7 +46,7 @@ struct TrainingHistory {
 class TrainingPanel {
  public:
   /// What a resumed run trains with from its next step ("Resume run dir ... as").
-  enum class ResumeAs { kAsItWas, kReinforce, kDaggerSlack, kDaggerEdf, kDaggerNearest, kSelfImitation };
+  enum class ResumeAs { kAsItWas, kReinforce, kDaggerSlack, kDaggerEdf, kDaggerNearest, kRepairs };
 
   TrainingPanel();
   /// Stops the run (saving a checkpoint); waits for a run being prepared.
@@ -80,7 +80,7 @@ class TrainingPanel {
 
  private:
   /// What the trainer learns from (the "imitate" combo box, in its order).
-  enum class Imitation { kNone, kSlack, kEdf, kNearest, kSelf };
+  enum class Imitation { kNone, kSlack, kEdf, kNearest, kRepairs };
   /// A prepared run, or why it could not be.
   struct Launched {
     std::unique_ptr<train::TrainerThread> trainer;

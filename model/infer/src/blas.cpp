@@ -12,29 +12,52 @@ namespace mrta::infer {
 namespace {
 
 std::atomic<bool> allowed{true};
+std::atomic<bool> singleThreaded{false};  // SingleThreadedBlas was called
 
 #if !defined(__EMSCRIPTEN__)
-template <class F>
-F Find(const char* name) {
-  return reinterpret_cast<F>(dlsym(RTLD_DEFAULT, name));
-}
-
 using Sgemm = void (*)(int, int, int, int, int, int, float, const float*, int, const float*, int, float, float*, int);
+
+/// OpenBLAS's entry points, from the library LibTorch links (libopenblas.so.0): the one in
+/// the process, else loaded now (about 7 ms); all null without it.
+struct OpenBlas {
+  Sgemm gemm = nullptr;
+  int (*getThreads)() = nullptr;
+  void (*setThreads)(int) = nullptr;
+};
+
+const OpenBlas& Library() {
+  static const OpenBlas blas = [] {
+    OpenBlas b;
+    void* scope = dlopen("libopenblas.so.0", RTLD_NOW | RTLD_GLOBAL);
+    if (!scope) return b;
+    b.gemm = reinterpret_cast<Sgemm>(dlsym(scope, "cblas_sgemm"));
+    b.getThreads = reinterpret_cast<int (*)()>(dlsym(scope, "openblas_get_num_threads"));
+    b.setThreads = reinterpret_cast<void (*)(int)>(dlsym(scope, "openblas_set_num_threads"));
+    if (singleThreaded && b.setThreads && std::getenv("OPENBLAS_NUM_THREADS") == nullptr) b.setThreads(1);
+    return b;
+  }();
+  return blas;
+}
 
 /// cblas_sgemm when it may compute now, otherwise null.
 Sgemm ActiveGemm() {
-  static const auto gemm = Find<Sgemm>("cblas_sgemm");
-  static const auto threads = Find<int (*)()>("openblas_get_num_threads");
-  return gemm && threads && allowed.load(std::memory_order_relaxed) && threads() == 1 ? gemm : nullptr;
+  if (!allowed.load(std::memory_order_relaxed)) return nullptr;
+  const OpenBlas& b = Library();
+  return b.gemm && b.getThreads && b.getThreads() == 1 ? b.gemm : nullptr;
 }
 #endif
 
 }  // namespace
 
 void SingleThreadedBlas() {
+  singleThreaded = true;
 #if !defined(__EMSCRIPTEN__)
   if (std::getenv("OPENBLAS_NUM_THREADS") != nullptr) return;
-  if (auto set = Find<void (*)(int)>("openblas_set_num_threads")) set(1);
+  // OpenBLAS already in the process (LibTorch's): now; otherwise when it is first needed.
+  if (void* loaded = dlopen("libopenblas.so.0", RTLD_NOW | RTLD_NOLOAD)) {
+    if (auto set = reinterpret_cast<void (*)(int)>(dlsym(loaded, "openblas_set_num_threads"))) set(1);
+    dlclose(loaded);
+  }
 #endif
 }
 

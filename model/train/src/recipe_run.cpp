@@ -6,13 +6,13 @@
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/files.h"
 #include "mrta/train/recipe.h"
-#include "mrta/train/trainer.h"
 
 namespace mrta::train {
 
 namespace fs = std::filesystem;
 
 struct RecipeRun::Impl {
+  const TrainingLibrary* library = nullptr;
   Recipe recipe;
   std::string dir;
   std::string resumeOverrides;  // for the stage resumed first and the stages after it
@@ -30,7 +30,7 @@ struct RecipeRun::Impl {
   bool Done(size_t i) const {
     const std::string sd = Recipe::StageDir(dir, recipe.stages[i].name);
     if (!fs::exists(sd + "/checkpoint.bin")) return false;
-    return Trainer::Resume(sd)->Epoch() >= recipe.StageConfig(i, dir).epochs;
+    return library->ResumeRun(sd, "")->Epoch() >= recipe.StageConfig(i, dir).epochs;
   }
 
   void WriteSummary() const;
@@ -42,7 +42,7 @@ RecipeRun::~RecipeRun() = default;
 bool RecipeRun::IsRecipeRun(const std::string& dir) { return fs::exists(dir + "/recipe.txt"); }
 
 std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const std::string& dir,
-                                            const std::string& overrides) {
+                                            const TrainingLibrary& library, const std::string& overrides) {
   std::string text = sim::ReadWholeFile(recipeFile);
   if (!overrides.empty()) text += "\n[override]\n" + overrides;
   Recipe recipe = Recipe::Parse(text, recipeFile);
@@ -51,6 +51,7 @@ std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const
   }
   fs::create_directories(dir);
   std::unique_ptr<RecipeRun> run(new RecipeRun());
+  run->m_impl->library = &library;
   run->m_impl->recipe = std::move(recipe);
   run->m_impl->dir = dir;
   run->m_impl->WriteData();
@@ -58,8 +59,10 @@ std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const
   return run;
 }
 
-std::unique_ptr<RecipeRun> RecipeRun::Resume(const std::string& dir, const std::string& overrides) {
+std::unique_ptr<RecipeRun> RecipeRun::Resume(const std::string& dir, const TrainingLibrary& library,
+                                             const std::string& overrides) {
   std::unique_ptr<RecipeRun> run(new RecipeRun());
+  run->m_impl->library = &library;
   run->m_impl->recipe = Recipe::Parse(sim::ReadWholeFile(dir + "/recipe.txt"), dir + "/recipe.txt");
   run->m_impl->dir = dir;
   run->m_impl->resumeOverrides = overrides;
@@ -83,9 +86,9 @@ void RecipeRun::Run(const std::atomic<bool>* stop, const std::function<void(size
     const std::string& name = r.stages[i].name;
     const std::string sd = Recipe::StageDir(m.dir, name);
     TrainConfig config = r.StageConfig(i, m.dir);
-    std::unique_ptr<Trainer> trainer;
+    std::unique_ptr<TrainingRun> trainer;
     if (fs::exists(sd + "/checkpoint.bin")) {
-      trainer = Trainer::Resume(sd, m.resumeOverrides);
+      trainer = m.library->ResumeRun(sd, m.resumeOverrides);
     } else {
       // A stage's init= and teachers are earlier stages' policy-best.bin: say which is missing.
       for (size_t s = 0; s < i; ++s) {
@@ -100,7 +103,7 @@ void RecipeRun::Run(const std::atomic<bool>* stop, const std::function<void(size
         const std::string problem = config.Apply(m.resumeOverrides);
         if (!problem.empty()) throw std::invalid_argument("--set: " + problem);
       }
-      trainer = std::make_unique<Trainer>(config, sd);
+      trainer = m.library->NewRun(config, sd);
     }
     if (trainer->Epoch() >= trainer->config().epochs) continue;
     if (onStage) onStage(i, name);

@@ -3,12 +3,12 @@
 #include <mutex>
 #include <thread>
 
-#include "mrta/train/trainer.h"
+#include "mrta/train/trainer_thread.h"
 
 namespace mrta::train {
 
 struct TrainerThread::Shared {
-  std::unique_ptr<Trainer> trainer;
+  std::unique_ptr<TrainingRun> trainer;
   mutable std::mutex mutex;
   std::condition_variable wake;
   State state = State::kIdle;
@@ -20,7 +20,7 @@ struct TrainerThread::Shared {
   std::thread thread;
 };
 
-TrainerThread::TrainerThread(std::unique_ptr<Trainer> trainer) : m_shared(std::make_unique<Shared>()) {
+TrainerThread::TrainerThread(std::unique_ptr<TrainingRun> trainer) : m_shared(std::make_unique<Shared>()) {
   m_shared->trainer = std::move(trainer);
 }
 
@@ -79,7 +79,7 @@ std::shared_ptr<const infer::Network> TrainerThread::Snapshot() const {
 
 void TrainerThread::Work() {
   Shared& s = *m_shared;
-  Trainer& trainer = *s.trainer;
+  TrainingRun& trainer = *s.trainer;
   try {
     for (;;) {
       // Train until done or interrupted; the snapshot and metrics are built here, on the

@@ -9,7 +9,8 @@ namespace mrta::infer {
 /// Makes OpenBLAS run each call on the calling thread (unless OPENBLAS_NUM_THREADS is
 /// set). Its own idle workers busy-wait and take the cores from torch's, the rollouts' and
 /// the evaluators' threads: one BLAS thread made `mrta bench train` about 10 % faster. The
-/// trainer, `mrta` and the studio call it first thing.
+/// trainer, `mrta` and the studio call it first thing. Without LibTorch in the process,
+/// OpenBLAS (libopenblas.so.0) is loaded when a product first needs it, and set then.
 void SingleThreadedBlas();
 
 /// Whether BlasGemm computes now: OpenBLAS is loaded, runs on one thread and is allowed.

@@ -19,6 +19,7 @@
 
 #include "mrta/sim/generators.h"
 #include "mrta/train/config.h"
+#include "mrta/train/library.h"
 #include "mrta/train/metrics.h"
 
 namespace mrta::train {
@@ -66,13 +67,15 @@ struct RecipeMetric {
 /// policy-best.bin and that epoch's validation and selection figures).
 class RecipeRun {
  public:
-  /// A new recipe run in `dir` (created; must not hold one). `overrides` (key=value
-  /// lines) are applied after every stage's keys and kept in DIR/recipe.txt.
+  /// A new recipe run in `dir` (created; must not hold one), its stages trained by
+  /// `library` (kept by reference). `overrides` (key=value lines) are applied after
+  /// every stage's keys and kept in DIR/recipe.txt.
   static std::unique_ptr<RecipeRun> Start(const std::string& recipeFile, const std::string& dir,
-                                          const std::string& overrides = "");
+                                          const TrainingLibrary& library, const std::string& overrides = "");
   /// Continues the recipe run in `dir` at the stage and step its last checkpoint left.
   /// `overrides` go to the stage being resumed as Trainer::Resume's.
-  static std::unique_ptr<RecipeRun> Resume(const std::string& dir, const std::string& overrides = "");
+  static std::unique_ptr<RecipeRun> Resume(const std::string& dir, const TrainingLibrary& library,
+                                           const std::string& overrides = "");
   /// True if `dir` holds a recipe run (DIR/recipe.txt).
   static bool IsRecipeRun(const std::string& dir);
   ~RecipeRun();

@@ -20,13 +20,14 @@
 #include "mrta/infer/weights.h"
 #include "mrta/train/config.h"
 #include "mrta/train/metrics.h"
+#include "mrta/train/run.h"
 
 namespace mrta::train {
 
 /// A training run in a directory: DIR/config.txt, DIR/checkpoint.bin (written atomically
 /// after every epoch), DIR/metrics.jsonl, DIR/policy-best.bin (best validation cost),
 /// DIR/policy-last.bin.
-class Trainer {
+class Trainer final : public TrainingRun {
  public:
   /// Starts a new run in `dir` (created; must not hold a checkpoint).
   Trainer(const TrainConfig& config, const std::string& dir);
@@ -35,52 +36,19 @@ class Trainer {
   /// epochs, threads, imitate and imitate_fly, and are written back to DIR/config.txt;
   /// other keys are errors.
   static std::unique_ptr<Trainer> Resume(const std::string& dir, const std::string& overrides = "");
-  ~Trainer();
+  ~Trainer() override;
 
-  /// Trains until the configured epochs are done or `*stop` becomes true (checked
-  /// between steps; the interrupted epoch is redone from its start on resume, from the
-  /// checkpoint at the end of the previous epoch). `onMetric` (optional) sees every
-  /// metric line as it is written, from this thread.
-  void Run(const std::atomic<bool>* stop, const std::function<void(const Metric&)>& onMetric = {});
-
-  int Epoch() const;  ///< epochs completed
-  const TrainConfig& config() const;
-  /// The current weights (call from the thread running Run, e.g. inside onMetric).
-  infer::WeightFile CurrentWeights() const;
+  /// TrainingRun: a stop is checked between optimiser steps and saves a checkpoint, from
+  /// which a resume continues exactly.
+  void Run(const std::atomic<bool>* stop, const std::function<void(const Metric&)>& onMetric = {}) override;
+  int Epoch() const override;
+  const TrainConfig& config() const override;
+  infer::WeightFile CurrentWeights() const override;
 
  private:
   Trainer();
   struct Impl;
   std::unique_ptr<Impl> m_impl;
-};
-
-/// Runs a Trainer on its own thread, for the studio: every method is thread-safe and
-/// returns at once (no lock is held across a training step). Pause and Stop take effect
-/// after the current step, and both save a checkpoint.
-class TrainerThread {
- public:
-  enum class State { kIdle, kRunning, kPaused, kStopped, kDone, kFailed };
-
-  explicit TrainerThread(std::unique_ptr<Trainer> trainer);
-  /// Stops (saving a checkpoint) and joins.
-  ~TrainerThread();
-
-  void Start();   ///< begins training (once)
-  void Pause();
-  void Resume();
-  void Stop();    ///< ends the thread; the run can be resumed later from its directory
-
-  State state() const;
-  std::string Error() const;  ///< what went wrong (kFailed)
-  /// Metric lines from index `from` on, appended to `out`; returns the next index.
-  size_t MetricsSince(size_t from, std::vector<std::string>* out) const;
-  /// The weights after the latest step, as an inference network (nullptr before the first).
-  std::shared_ptr<const infer::Network> Snapshot() const;
-
- private:
-  void Work();
-  struct Shared;
-  std::unique_ptr<Shared> m_shared;
 };
 
 /// Times the parts of one training epoch at `config` (sampling rollouts, baseline
