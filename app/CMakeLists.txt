@@ -9,6 +9,10 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_model.cpp
   cli/cmd_train.cpp
   cli/cmd_report.cpp
+  cli/report/evaluate.cpp
+  cli/report/figures.cpp
+  cli/report/markdown.cpp
+  cli/report/text.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::io mrta::infer CLI11::CLI11)
