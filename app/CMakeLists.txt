@@ -15,7 +15,7 @@ add_library(mrta_cli_lib STATIC
   cli/report/text.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::io mrta::infer CLI11::CLI11)
+target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::io mrta::infer mrta::train_io CLI11::CLI11)
 # The WebAssembly twin of `mrta bench infer`, when the Emscripten build is known.
 set(wasm_bench "")
 if(MRTA_WASM_DIR)

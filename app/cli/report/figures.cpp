@@ -7,7 +7,6 @@
 
 #include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <stdexcept>
@@ -22,71 +21,40 @@ namespace fs = std::filesystem;
 
 // [SECTION] training logs
 
-namespace {
-
-/// The number after "key": in a flat JSON object line as the trainer writes it.
-double JsonNumber(const std::string& line, const std::string& key) {
-  const std::string pattern = "\"" + key + "\":";
-  const size_t at = line.find(pattern);
-  if (at == std::string::npos) return NAN;
-  const char* begin = line.c_str() + at + pattern.size();
-  char* end = nullptr;
-  const double v = std::strtod(begin, &end);
-  return end == begin ? NAN : v;
-}
-
-}  // namespace
-
-std::vector<EpochRow> ReadMetrics(const std::string& path) {
-  const std::string text = sim::ReadWholeFile(path);
+std::vector<LearningEpoch> ReadLearning(const std::string& path) {
+  // Per epoch: the sum and count of its steps' costs, and its (last) epoch line.
   std::map<int, std::pair<double, int>> stepCost;
-  std::map<int, EpochRow> epochs;
-  for (size_t at = 0; at < text.size();) {
-    const size_t end = std::min(text.find('\n', at), text.size());
-    const std::string line = text.substr(at, end - at);
-    at = end + 1;
-    const double epoch = JsonNumber(line, "epoch");
-    if (std::isnan(epoch) || line.empty() || line.back() != '}') continue;
-    if (line.find("\"type\":\"step\"") != std::string::npos) {
-      const double cost = JsonNumber(line, "cost");
-      if (std::isnan(cost)) continue;
-      auto& [sum, count] = stepCost[static_cast<int>(epoch)];
-      sum += cost;
+  std::map<int, train::EpochMetrics> epochs;
+  for (const train::Metric& m : train::ReadMetricsFile(path)) {
+    if (m.IsStep() && std::isfinite(m.step.cost)) {
+      auto& [sum, count] = stepCost[m.step.epoch];
+      sum += m.step.cost;
       ++count;
-    } else if (line.find("\"type\":\"epoch\"") != std::string::npos) {
-      EpochRow r;
-      r.epoch = static_cast<int>(epoch);
-      r.validationCost = JsonNumber(line, "validation_cost");
-      r.validationCompletion = JsonNumber(line, "validation_completion");
-      r.candidateCost = JsonNumber(line, "candidate_cost");
-      r.baselineCost = JsonNumber(line, "baseline_cost");
-      r.replaced = JsonNumber(line, "baseline_replaced");
-      r.seconds = 0.0;
-      for (const char* part : {"time_sampling_s", "time_baseline_s", "time_forward_backward_s", "time_optimizer_s",
-                               "time_baseline_test_s"}) {
-        r.seconds += JsonNumber(line, part);
-      }
-      epochs[r.epoch] = r;
+    } else if (m.IsEpoch()) {
+      epochs[m.epoch.epoch] = m.epoch;
     }
   }
-  std::vector<EpochRow> out;
-  for (auto& [epoch, row] : epochs) {
+  std::vector<LearningEpoch> out;
+  for (const auto& [epoch, metrics] : epochs) {
+    LearningEpoch e;
+    e.metrics = metrics;
     const auto it = stepCost.find(epoch);
-    if (it != stepCost.end()) row.meanStepCost = it->second.first / it->second.second;
-    out.push_back(row);
+    if (it != stepCost.end()) e.meanStepCost = it->second.first / it->second.second;
+    out.push_back(e);
   }
   return out;
 }
 
 // [SECTION] data files
 
-std::string LearningData(const std::vector<EpochRow>& rows) {
+std::string LearningData(const std::vector<LearningEpoch>& rows) {
   std::string out = "# epoch validation_cost validation_completion_pct mean_step_cost candidate_cost baseline_cost "
                     "baseline_replaced epoch_s\n";
-  for (const EpochRow& r : rows) {
-    out += Fmt("%d", r.epoch);
-    for (double v : {r.validationCost, r.validationCompletion, r.meanStepCost, r.candidateCost, r.baselineCost,
-                     r.replaced, r.seconds}) {
+  for (const LearningEpoch& r : rows) {
+    const train::EpochMetrics& e = r.metrics;
+    out += Fmt("%d", e.epoch);
+    for (double v : {e.validationCost, e.validationCompletion, r.meanStepCost, e.candidateCost, e.baselineCost,
+                     e.baselineReplaced ? 1.0 : 0.0, e.Seconds()}) {
       out += " " + Number(v);
     }
     out += "\n";

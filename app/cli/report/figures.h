@@ -2,10 +2,11 @@
 // scaling), the script that draws them (report.gp) and running gnuplot on it.
 #pragma once
 
-#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "mrta/train/metrics.h"
 
 namespace mrta::cli::report {
 
@@ -14,19 +15,19 @@ constexpr const char* kLearningPng = "fig4_learning.png";
 constexpr const char* kBoxPng = "fig5_boxplots.png";
 constexpr const char* kScalingPng = "fig6_scaling.png";
 
-/// One complete epoch of a training log (NaN where a field is absent).
-struct EpochRow {
-  int epoch = 0;
-  double validationCost = NAN, validationCompletion = NAN, meanStepCost = NAN;
-  double candidateCost = NAN, baselineCost = NAN, replaced = NAN, seconds = NAN;
+/// One complete epoch of a training log, with the mean cost of its steps.
+struct LearningEpoch {
+  train::EpochMetrics metrics;
+  double meanStepCost = train::kNoValue;  ///< over the epoch's steps (the sampled missions' cost)
 };
 
-/// The complete epochs of a trainer's metrics.jsonl, in order, with the mean step cost of
-/// each. Lines that are neither steps nor epochs (or a half-written last line) are skipped.
-std::vector<EpochRow> ReadMetrics(const std::string& path);
+/// The complete epochs of a trainer's metrics.jsonl (train::ReadMetricsFile), in epoch
+/// order; an epoch logged twice (a resumed run) counts with its last line. Empty if the
+/// file cannot be read or holds no epoch line.
+std::vector<LearningEpoch> ReadLearning(const std::string& path);
 
 /// learning_ROLE.dat: one row per complete epoch.
-std::string LearningData(const std::vector<EpochRow>& rows);
+std::string LearningData(const std::vector<LearningEpoch>& rows);
 
 /// One column per policy, one row per scenario (box_cost.dat, box_completion.dat).
 std::string Columns(const std::vector<std::string>& labels, const std::vector<std::vector<double>>& columns);

@@ -88,22 +88,23 @@ void ReportWriter::Learning() {
   std::vector<std::vector<std::string>> rows;
   for (const NetworkFile& n : m_networks) {
     if (!n.metricsPresent) continue;
-    const std::vector<EpochRow> epochs = ReadMetrics(n.metricsPath);
+    const std::vector<LearningEpoch> epochs = ReadLearning(n.metricsPath);
     if (epochs.empty()) {
       m_md += "`" + n.role + ".metrics.jsonl` holds no complete epoch yet.\n\n";
       continue;
     }
     Write("learning_" + n.role + ".dat", LearningData(epochs));
     m_learning.emplace_back(n.label, "learning_" + n.role + ".dat");
-    const EpochRow* best = &epochs[0];
-    double seconds = 0, replaced = 0;
-    for (const EpochRow& r : epochs) {
-      if (r.validationCost < best->validationCost) best = &r;
-      seconds += std::isnan(r.seconds) ? 0 : r.seconds;
-      replaced += std::isnan(r.replaced) ? 0 : r.replaced;
+    const train::EpochMetrics* best = &epochs[0].metrics;
+    double seconds = 0;
+    int replaced = 0;
+    for (const LearningEpoch& r : epochs) {
+      if (r.metrics.validationCost < best->validationCost) best = &r.metrics;
+      seconds += r.metrics.Seconds();
+      replaced += r.metrics.baselineReplaced;
     }
     rows.push_back({n.label, Fmt("%zu", epochs.size()), Fmt("%.4f (epoch %d)", best->validationCost, best->epoch),
-                    Fmt("%.3f", best->validationCompletion), Fmt("%.0f", replaced),
+                    Fmt("%.3f", best->validationCompletion), Fmt("%d", replaced),
                     Fmt("%.1f", seconds / epochs.size() / 60.0)});
   }
   if (m_learning.empty()) {
