@@ -2,7 +2,8 @@
 # End-to-end test of `mrta report`: random-weight policies (mrta init), training logs
 # from tiny real `mrta train` runs, a report on 3 scenarios; checks the Markdown's
 # sections, that every figure it references is a real PNG, that a missing policy is named,
-# and the errors (no such --policies folder, no policy in it, gnuplot missing).
+# that a regenerated report differs only in its Markdown, and the errors (no such --policies
+# folder, no policy in it, gnuplot missing).
 # Usage: test_report.sh path/to/mrta. Exit 77 (skipped) without gnuplot or LibTorch.
 set -uo pipefail
 mrta=$1
@@ -50,6 +51,9 @@ check_report() {
     [ "$(stat -c %s "$f")" -gt 5000 ] && ok || fail "$png: only $(stat -c %s "$f") bytes"
   done
   [ -f "$dir/report.gp" ] && [ -f "$dir/results.csv" ] && ok || fail "$dir: report.gp or results.csv missing"
+  # Results only: a wall time would change the file on every regeneration.
+  local header=tasks,robots,policy,scenario,cost,completed,completion_pct,distance_km,decisions
+  [ "$(head -1 "$dir/results.csv")" = "$header" ] && ok || fail "results.csv header: $(head -1 "$dir/results.csv")"
 }
 
 expect_ok "report" $mrta report --policies "$pol" --out "$work/report" --scenarios 3 --best 2
@@ -66,6 +70,12 @@ row=$(grep -E '^\| AM-pooled \|.*%\)' "$md")
 grep -q '\*\*' "$md" && ok || fail "no best setting marked"
 # 2 epochs per log in the learning curves' data.
 [ "$(grep -vc '^#' "$work/report/learning_cam.dat")" -eq 2 ] && ok || fail "learning_cam.dat: $(cat "$work/report/learning_cam.dat")"
+
+# Regenerated (on one thread): every data file is the same to the byte; only the Markdown,
+# with its date and decision times, may change.
+expect_ok "report again, -j 1" $mrta report --policies "$pol" --out "$work/again" --scenarios 3 --best 2 -j 1
+changed=$(diff -rq --exclude=README.md --exclude='*.png' "$work/report" "$work/again" 2>&1)
+[ -z "$changed" ] && ok || fail "a regenerated report changed: $changed"
 
 # Only cam-pooled.bin: the missing ones are named, the report still complete.
 mkdir -p "$work/pooled-only"

@@ -127,13 +127,13 @@ const Evaluator::Result& Evaluator::Get(Setting s, const Candidate& c) {
 }
 
 std::string Evaluator::Csv() const {
-  std::string out = "tasks,robots,policy,scenario,cost,completed,completion_pct,distance_km,decisions,wall_ms\n";
+  std::string out = "tasks,robots,policy,scenario,cost,completed,completion_pct,distance_km,decisions\n";
   for (const auto& [key, r] : m_results) {
     const auto& [tasks, robots, label] = key;
     for (size_t i = 0; i < r.records.size(); ++i) {
       const sim::Outcome& o = r.records[i].outcome;
-      out += Fmt("%d,%d,\"%s\",%zu,%.6f,%d,%.4f,%.4f,%d,%.4f\n", tasks, robots, label.c_str(), i, o.cost, o.completed,
-                 100.0 * o.completed / o.tasks, o.distanceKm, o.decisions, r.records[i].wallMs);
+      out += Fmt("%d,%d,\"%s\",%zu,%.6f,%d,%.4f,%.4f,%d\n", tasks, robots, label.c_str(), i, o.cost, o.completed,
+                 100.0 * o.completed / o.tasks, o.distanceKm, o.decisions);
     }
   }
   return out;

@@ -86,7 +86,9 @@ class Evaluator {
   /// The result of `c` on `s`, flown on first use.
   const Result& Get(Setting s, const Candidate& c);
 
-  /// Every mission flown, one CSV row each.
+  /// Every mission flown, one CSV row each: results only, no wall times (those are in the
+  /// Markdown's decision-time table), so that a regenerated report changes only where the
+  /// results do.
   std::string Csv() const;
 
  private:
