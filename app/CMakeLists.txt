@@ -1,5 +1,8 @@
 # The mrta command line: the same libraries as the studio, without ImGui.
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+# mrta report: the SHA-256 of the shipped policies in their MANIFEST.json (libcrypto's EVP).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 add_library(mrta_cli_lib STATIC
   cli/common.cpp
   cli/cmd_gen.cpp
@@ -11,11 +14,13 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_report.cpp
   cli/report/evaluate.cpp
   cli/report/figures.cpp
+  cli/report/manifest.cpp
   cli/report/markdown.cpp
   cli/report/text.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::io mrta::infer mrta::train_io CLI11::CLI11)
+target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::io mrta::infer mrta::train_io CLI11::CLI11
+                      PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json)
 # The WebAssembly twin of `mrta bench infer`, when the Emscripten build is known.
 set(wasm_bench "")
 if(MRTA_WASM_DIR)

@@ -18,8 +18,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # WebAssembly build of the core and its node smoke tests
   emscripten nodejs
-  # mrta report: the figures
-  gnuplot-nox
+  # mrta report: the figures; the SHA-256 in the policies' MANIFEST.json (OpenSSL's libcrypto)
+  gnuplot-nox libssl-dev
   # mrta-studio: Dear ImGui (+ the GLFW/OpenGL3 backend sources it ships), GLFW, OpenGL,
   # stb_image_write for screenshots, a font
   libimgui-dev libstb-dev libglfw3-dev libgl-dev fonts-dejavu-core

@@ -1,16 +1,19 @@
 // mrta report: regenerates, from the shipped policies and the authors' test sets, a
 // Markdown report with gnuplot figures: learning curves (the paper's Fig. 4), box plots
 // at 200 tasks (Fig. 5), cost and completion against the task count (Fig. 6), harder
-// settings and decision times. The parts are in report/: evaluate (the policies and the
-// test sets), figures (gnuplot data and script), markdown (README.md).
+// settings and decision times; and the policies' MANIFEST.json. The parts are in report/:
+// evaluate (the policies and the test sets), figures (gnuplot data and script), markdown
+// (README.md), manifest (MANIFEST.json).
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include "cli/commands.h"
 #include "cli/report/evaluate.h"
+#include "cli/report/manifest.h"
 #include "cli/report/markdown.h"
 #include "cli/report/options.h"
 #include "cli/report/text.h"
@@ -38,14 +41,30 @@ void RegisterReport(CLI::App& app) {
   cmd->add_option("--threads,-j", opt->threads, "worker threads (0 = all cores; timing is single-thread)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
-  cmd->callback([opt]() {
+  auto noManifest = std::make_shared<bool>(false);
+  cmd->add_option("--manifest", opt->manifest,
+                  std::string("the manifest to regenerate (default: POLICIES/") + report::kManifestName +
+                      ", only with the authors' whole test sets, --scenarios 100)");
+  cmd->add_flag("--no-manifest", *noManifest, "do not regenerate the manifest");
+  cmd->callback([opt, noManifest]() {
     const auto start = std::chrono::steady_clock::now();
     // Fail before any long evaluation when the figures cannot be drawn.
     const std::string gnuplot = report::FindOnPath("gnuplot");
     if (gnuplot.empty()) {
       throw std::runtime_error("mrta report needs gnuplot, which is not on PATH (Debian package gnuplot-nox)");
     }
+    // The manifest records the authors' whole sets: a smaller report leaves it alone.
+    if (*noManifest) {
+      opt->manifest.clear();
+    } else if (opt->manifest.empty() && opt->scenarios == report::kAuthorsScenarios) {
+      opt->manifest = opt->policies + "/" + report::kManifestName;
+    } else if (opt->manifest.empty()) {
+      std::fprintf(stderr, "mrta report: %s/%s left as it is (--scenarios %d is not the authors' whole sets)\n",
+                   opt->policies.c_str(), report::kManifestName, opt->scenarios);
+    }
     report::ReportWriter writer(*opt, report::FindNetworks(opt->policies));
+    std::optional<report::Manifest> manifest;
+    if (!opt->manifest.empty()) manifest = report::Manifest::Prepare(opt->manifest, *opt, writer.networks());
     std::filesystem::create_directories(opt->out);
     writer.Header();
     writer.Learning();
@@ -54,6 +73,10 @@ void RegisterReport(CLI::App& app) {
     writer.Harder();
     writer.DecisionTime();
     const size_t figures = writer.Finish(gnuplot);
+    if (manifest) {
+      manifest->Write(writer.evaluator(), writer.greedy());
+      std::fprintf(stderr, "mrta report: wrote %s\n", manifest->path().c_str());
+    }
     std::fprintf(stderr, "mrta report: wrote %s/README.md and %zu figures in %.0f s\n", opt->out.c_str(), figures,
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   });

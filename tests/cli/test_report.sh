@@ -2,8 +2,9 @@
 # End-to-end test of `mrta report`: random-weight policies (mrta init), training logs
 # from tiny real `mrta train` runs, a report on 3 scenarios; checks the Markdown's
 # sections, that every figure it references is a real PNG, that a missing policy is named,
-# that a regenerated report differs only in its Markdown, and the errors (no such --policies
-# folder, no policy in it, gnuplot missing).
+# that a regenerated report differs only in its Markdown, the manifest (provenance kept,
+# the rest regenerated), and the errors (no such --policies folder, no policy in it,
+# gnuplot missing, a manifest the files contradict).
 # Usage: test_report.sh path/to/mrta. Exit 77 (skipped) without gnuplot or LibTorch.
 set -uo pipefail
 mrta=$1
@@ -56,7 +57,17 @@ check_report() {
   [ "$(head -1 "$dir/results.csv")" = "$header" ] && ok || fail "results.csv header: $(head -1 "$dir/results.csv")"
 }
 
-expect_ok "report" $mrta report --policies "$pol" --out "$work/report" --scenarios 3 --best 2
+# A manifest with provenance written by hand (and a stale field): the report keeps the
+# provenance, names a recipe's last stage where none is given, and regenerates the rest.
+mkdir -p "$pol/recipes"
+printf '[stage warm]\nepochs=1\n\n[stage main]\ninit=@warm\nepochs=1\n' > "$pol/recipes/cam.recipe"
+cat > "$pol/MANIFEST.json" <<'EOF'
+{"policies": [
+  {"file": "cam.bin", "provenance": {"recipe": "recipes/cam.recipe", "stage": null, "epoch": 1, "note": "by hand"}},
+  {"file": "am.bin", "sha256": "stale", "provenance": {"recipe": "recipes/am.recipe", "stage": "x", "epoch": 0, "note": ""}}]}
+EOF
+
+expect_ok "report" $mrta report --policies "$pol" --out "$work/report" --scenarios 3 --best 2 --manifest "$pol/MANIFEST.json"
 check_report "$work/report"
 md=$work/report/README.md
 [ "$(grep -o '!\[[^]]*\]([^)]*\.png)' "$md" | wc -l)" -eq 3 ] && ok || fail "expected 3 figures: $(grep png "$md")"
@@ -71,11 +82,41 @@ grep -q '\*\*' "$md" && ok || fail "no best setting marked"
 # 2 epochs per log in the learning curves' data.
 [ "$(grep -vc '^#' "$work/report/learning_cam.dat")" -eq 2 ] && ok || fail "learning_cam.dat: $(cat "$work/report/learning_cam.dat")"
 
+# The manifest against the files, the logs and results.csv.
+if python3 - "$pol" "$work/report/results.csv" >"$work/manifest.out" 2>&1 <<'EOF'
+import csv, hashlib, json, sys
+pol, results = sys.argv[1], sys.argv[2]
+m = json.load(open(pol + "/MANIFEST.json"))
+entries = {e["file"]: e for e in m["policies"]}
+assert [e["file"] for e in m["policies"]] == ["cam.bin", "am.bin", "cam-pooled.bin", "am-pooled.bin"], entries.keys()
+for name, e in entries.items():
+    assert e["sha256"] == hashlib.sha256(open(pol + "/" + name, "rb").read()).hexdigest(), name
+assert entries["cam.bin"]["provenance"] == {"recipe": "recipes/cam.recipe", "stage": "main", "epoch": 1, "note": "by hand"}
+assert entries["am.bin"]["provenance"]["stage"] == "x"  # no recipe to check it against: kept
+assert entries["cam-pooled.bin"]["provenance"] == {"recipe": "recipes/cam-pooled.recipe", "stage": None, "epoch": None, "note": ""}
+assert entries["cam-pooled.bin"]["validation"] is None
+log = [json.loads(l) for l in open(pol + "/cam.metrics.jsonl")]
+epoch1 = [l for l in log if l["type"] == "epoch" and l["epoch"] == 1][-1]
+v = entries["cam.bin"]["validation"]
+assert (v["epoch"], v["cost"], v["completion_pct"]) == (1, epoch1["validation_cost"], epoch1["validation_completion"]), v
+rows = [r for r in csv.DictReader(open(results)) if r["policy"] == "CAM" and r["tasks"] == "200" and r["robots"] == "20"]
+r = [r for r in entries["cam.bin"]["results"] if (r["tasks"], r["robots"]) == (200, 20)][0]
+assert r["missions"] == len(rows) == 3, r
+assert abs(r["mean_cost"] - sum(float(x["cost"]) for x in rows) / 3) < 1e-6, r
+assert [r for r in entries["am.bin"]["results"] if r["robots"] == 5][0]["not_flown"].startswith("paper context")
+assert all("mean_cost" in r for r in entries["am-pooled.bin"]["results"]) and len(entries["am-pooled.bin"]["results"]) == 7
+EOF
+then ok; else fail "MANIFEST.json: $(cat "$work/manifest.out")"; fi
+cp "$pol/MANIFEST.json" "$work/manifest.first"
+
 # Regenerated (on one thread): every data file is the same to the byte; only the Markdown,
 # with its date and decision times, may change.
 expect_ok "report again, -j 1" $mrta report --policies "$pol" --out "$work/again" --scenarios 3 --best 2 -j 1
 changed=$(diff -rq --exclude=README.md --exclude='*.png' "$work/report" "$work/again" 2>&1)
 [ -z "$changed" ] && ok || fail "a regenerated report changed: $changed"
+# Without --manifest, a 3-scenario report leaves the policies' manifest alone.
+grep -q "MANIFEST.json left as it is (--scenarios 3" "$work/err" && cmp -s "$pol/MANIFEST.json" "$work/manifest.first" \
+  && ok || fail "the manifest was touched by a 3-scenario report: $(cat "$work/err")"
 
 # Only cam-pooled.bin: the missing ones are named, the report still complete.
 mkdir -p "$work/pooled-only"
@@ -97,5 +138,12 @@ expect_error1 "gnuplot missing" "needs gnuplot" \
 printf 'not a weight file' > "$work/empty/cam.bin"
 expect_error1 "bad weight file" "cam.bin" $mrta report --policies "$work/empty" --out "$work/r6" --scenarios 1
 expect_error "temperature 0" "--temperatures" $mrta report --policies "$pol" --out "$work/r7" --temperatures 1,0
+# A manifest the files contradict: the report stops before flying anything.
+sed 's/"stage": "main"/"stage": "nope"/' "$work/manifest.first" > "$work/bad-stage.json"
+sed 's/"epoch": 1,/"epoch": 7,/' "$work/manifest.first" > "$work/bad-epoch.json"
+expect_error1 "manifest: no such stage" "stage 'nope' is not one of" \
+  $mrta report --policies "$pol" --out "$work/r8" --scenarios 1 --manifest "$work/bad-stage.json"
+expect_error1 "manifest: no such epoch" "cam.bin: its epoch 7 is not in" \
+  $mrta report --policies "$pol" --out "$work/r9" --scenarios 1 --manifest "$work/bad-epoch.json"
 
 finish
