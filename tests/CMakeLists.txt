@@ -1,10 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# mrta_add_test(NAME SOURCES... [LABELS l...] [LIBS lib...]): one GoogleTest binary,
-# every test case registered with CTest under the given labels.
+# mrta_add_test(NAME SOURCES... [LABELS l...] [LIBS lib...] [PREFIX p]): one GoogleTest
+# binary, every test case registered with CTest under the given labels (named PREFIX
+# followed by Suite.Case).
 function(mrta_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LABELS;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "PREFIX" "SOURCES;LABELS;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest_main ${T_LIBS})
   # test_rules replaces operator new/delete with malloc/free to count allocations.
@@ -14,7 +15,7 @@ function(mrta_add_test name)
     MRTA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MRTA_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} TEST_PREFIX "${T_PREFIX}" PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
 mrta_add_test(test_rules SOURCES sim/test_rules.cpp LABELS unit LIBS mrta::sim)
@@ -31,6 +32,10 @@ set_tests_properties(cli_end_to_end PROPERTIES LABELS "cli" SKIP_RETURN_CODE 77)
 # mrta report: Markdown and gnuplot figures (skipped without gnuplot).
 add_test(NAME cli_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_report.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta)
 set_tests_properties(cli_report PROPERTIES LABELS "cli" SKIP_RETURN_CODE 77)
+# assets/policies/MANIFEST.json against the files, the logs and docs/results/results.csv.
+find_package(nlohmann_json 3.10 REQUIRED)
+mrta_add_test(test_manifest SOURCES cli/test_manifest.cpp LABELS unit PREFIX "manifest."
+              LIBS mrta_cli_lib mrta::train_io nlohmann_json::nlohmann_json)
 
 # WebAssembly: the Emscripten build's smoke program must print exactly what the native one does.
 if(MRTA_WASM_DIR)
