@@ -9,12 +9,13 @@
 
 #include "document.h"
 #include "mrta/io/scenario_io.h"
+#include "mrta/eval/evaluate.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
 #include "planner.h"
 #include "settings.h"
-#include "training_panel.h"
+#include "panels/training.h"
 #include "mrta/train/trainer.h"
 
 namespace mrta::studio {
@@ -127,7 +128,7 @@ TEST(Plan, AgreesWithTheSimulatorAndTheTimeline) {
   ASSERT_TRUE(plan->error.empty()) << plan->error;
   auto problem = std::make_shared<const sim::Problem>(sc, sim::RuleSet::kPaper);
   const auto edf = sim::MakeClassicalPolicy("edf");
-  const auto records = sim::EvaluatePolicy({problem}, *edf, 1, 1, false);
+  const auto records = eval::EvaluatePolicy({problem}, *edf, 1, 1, eval::DecisionRecord::kDrop);
   EXPECT_EQ(plan->outcome.completed, records[0].outcome.completed);
   EXPECT_DOUBLE_EQ(plan->outcome.cost, records[0].outcome.cost);
 
@@ -221,12 +222,14 @@ TEST(TrainingHistory, ReadsTheTrainersMetricLines) {
 }
 
 TEST(TrainingPanel, ResumeAsChangesOnlyWhatTheRunTrainsWith) {
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(0), "");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(1), "imitate=\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(2), "imitate=slack\nimitate_fly=policy\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(4), "imitate=nearest\nimitate_fly=policy\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(5), "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n");
-  EXPECT_EQ(TrainingPanel::ResumeOverrides(9), "");
+  using ResumeAs = TrainingPanel::ResumeAs;
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kAsItWas), "");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kReinforce), "imitate=\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kDaggerSlack), "imitate=slack\nimitate_fly=policy\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kDaggerNearest), "imitate=nearest\nimitate_fly=policy\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(ResumeAs::kSelfImitation),
+            "imitate=self\nimitate_samples=8\nimitate_temperature=0.5\n");
+  EXPECT_EQ(TrainingPanel::ResumeOverrides(static_cast<ResumeAs>(9)), "");
 }
 
 TEST(TrainingPanel, DefaultFieldsMakeAValidConfig) {

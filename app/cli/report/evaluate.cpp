@@ -10,6 +10,7 @@
 #include "cli/common.h"
 #include "cli/progress.h"
 #include "cli/report/text.h"
+#include "mrta/eval/evaluate.h"
 #include "mrta/infer/weights.h"
 #include "mrta/sim/generators.h"
 #include "shipped_policies.h"
@@ -114,8 +115,8 @@ const Evaluator::Result& Evaluator::Get(Setting s, const Candidate& c) {
   const auto& problems = Problems(s);
   ProgressBar bar(Fmt("%dx%d %s", s.tasks, s.robots, c.label.c_str()), static_cast<int>(problems.size()));
   try {
-    r.records = sim::EvaluatePolicy(problems, *c.policy, kSeed, m_opt.threads, false,
-                                    [&](int done, int) { bar.Update(done); });
+    r.records = eval::EvaluatePolicy(problems, *c.policy, kSeed, m_opt.threads, eval::DecisionRecord::kDrop,
+                                     [&](int done, int) { bar.Update(done); });
   } catch (const std::invalid_argument& e) {
     if (!c.network) throw;
     r.why = e.what();
