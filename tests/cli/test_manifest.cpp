@@ -1,7 +1,7 @@
 // assets/policies/MANIFEST.json against the files it describes, without flying anything:
 // every shipped policy listed, its SHA-256, size and configuration those of the file, the
 // validation figures of its provenance epoch those of its training log, its recipe
-// holding its stage, and its results the means of docs/results/results.csv.
+// there and holding its stage, and its results the means of docs/results/results.csv.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -117,24 +117,19 @@ TEST(ShippedManifest, ValidationFiguresAreTheLogsAtTheProvenanceEpoch) {
 
 TEST(ShippedManifest, RecipeHoldsTheStage) {
   const Json manifest = Manifest();
-  std::string absent;
   for (const app::ShippedPolicy& p : app::kShippedPolicies) {
     const Json entry = Entry(manifest, std::string(p.role) + ".bin");
     const Json& prov = entry.at("provenance");
     const std::string recipe = prov.at("recipe");
     EXPECT_EQ(recipe, std::string("recipes/") + p.role + ".recipe");
     const std::string path = kPolicies + "/" + recipe;
-    if (!fs::is_regular_file(path)) {
-      absent += " " + recipe;
-      continue;
-    }
-    ASSERT_TRUE(prov.at("stage").is_string()) << p.role << ": " << recipe << " is there, so its stage must be named";
+    ASSERT_TRUE(fs::is_regular_file(path)) << p.role << ": " << recipe << " is not in assets/policies";
+    ASSERT_TRUE(prov.at("stage").is_string()) << p.role << ": no stage of " << recipe << " named";
     const train::Recipe r = train::Recipe::Parse(sim::ReadWholeFile(path), path);
     bool found = false;
     for (const train::RecipeStage& s : r.stages) found = found || s.name == prov.at("stage");
     EXPECT_TRUE(found) << p.role << ": stage " << prov.at("stage") << " is not in " << recipe;
   }
-  if (!absent.empty()) GTEST_SKIP() << "not in the tree yet, so only their names were checked:" << absent;
 }
 
 /// Per (tasks, robots, policy) of results.csv: missions, sum of costs, sum of completion
