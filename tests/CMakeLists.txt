@@ -62,10 +62,11 @@ mrta_add_test(test_weights SOURCES model/test_weights.cpp LABELS unit LIBS mrta:
 mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
-  mrta_add_test(test_parity SOURCES model/test_parity.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})
+  mrta_add_test(test_parity SOURCES model/test_parity.cpp model/test_parity_batched.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})
   target_include_directories(test_parity PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
   target_compile_options(test_parity PRIVATE -Wno-unused-parameter)
-  mrta_add_test(test_trainer SOURCES model/test_trainer.cpp LABELS unit LIBS mrta::infer mrta::train mrta::io)
+  mrta_add_test(test_trainer SOURCES model/test_trainer.cpp model/test_imitation.cpp model/test_selection.cpp
+                LABELS unit LIBS mrta::infer mrta::train mrta::io)
   mrta_add_test(test_recipe SOURCES model/test_recipe.cpp LABELS unit LIBS mrta::infer mrta::train)
   mrta_add_test(test_nets SOURCES model/test_nets.cpp LABELS unit LIBS mrta::train ${TORCH_LIBRARIES})
   target_include_directories(test_nets PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
