@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates the README's screenshots (docs/images/) under Xvfb with mrta-studio itself:
 # the map with a mission in progress (--screenshot), the editor after a scripted box
-# selection (real X input with xdotool), and the training dashboard while a copy of
-# runs/cam-paper trains on (--resume-run, live charts). Needs a build.
+# selection (real X input with xdotool), and the training dashboard while a short CAM
+# run, trained first for a few epochs, goes on (--resume-run, live charts). Needs a build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=docs/images
@@ -37,8 +37,15 @@ kill "$app"
 wait "$app" 2>/dev/null || true
 unset DISPLAY
 
-# 3. The training dashboard: resume a copy of the CAM run and let it train for a while.
-cp -r runs/cam-paper "$tmp/run"
+# 3. The training dashboard: a short CAM run (100 tasks, 10 UAVs, four small epochs), then
+# resumed in the studio and left to train for a while.
+./build/bin/mrta train --out "$tmp/run" --set tasks_min=100 --set tasks_max=100 --set model.robots=10 \
+  --set robots_min=10 --set robots_max=10 --set epochs=12 --set instances_per_epoch=1000 \
+  --set baseline_instances=200 --set validation_instances=200 > /dev/null &
+trainer=$!
+sleep 120
+kill -INT "$trainer"
+wait "$trainer" || true
 xvfb-run -a -s "-screen 0 1600x900x24" "$studio" --size 1600x900 --settings "$tmp/c" \
   --resume-run "$tmp/run" --capture-delay 40 --screenshot "$out/studio-training.png"
 rm -f "$out"/*.png.json
