@@ -23,7 +23,9 @@ mrta_add_test(test_policies SOURCES sim/test_policies.cpp LABELS unit LIBS mrta:
 mrta_add_test(test_statistics SOURCES eval/test_statistics.cpp LABELS unit LIBS mrta::eval)
 mrta_add_test(test_generators SOURCES sim/test_generators.cpp LABELS unit LIBS mrta::sim mrta::io)
 mrta_add_test(test_timeline SOURCES sim/test_timeline.cpp LABELS unit LIBS mrta::sim)
-mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp LABELS unit LIBS mrta::sim mrta::io)
+find_package(Threads REQUIRED)
+mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp io/test_files.cpp LABELS unit
+              LIBS mrta::sim mrta::io Threads::Threads)
 
 # The command line, end to end.
 add_test(NAME cli_end_to_end
@@ -58,7 +60,7 @@ add_test(NAME check_traces_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/too
 set_tests_properties(check_traces_selftest PROPERTIES LABELS "unit")
 
 # The networks: weight files, Eigen against LibTorch; the training files.
-mrta_add_test(test_weights SOURCES model/test_weights.cpp LABELS unit LIBS mrta::infer)
+mrta_add_test(test_weights SOURCES model/test_weights.cpp model/test_untrusted.cpp LABELS unit LIBS mrta::infer)
 mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)

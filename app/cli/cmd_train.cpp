@@ -24,7 +24,7 @@ struct TrainOptions {
 
 train::TrainConfig ReadConfig(const std::string& file, const std::vector<std::string>& overrides) {
   train::TrainConfig c;
-  std::string text = file.empty() ? "" : sim::ReadWholeFile(file);
+  std::string text = file.empty() ? "" : sim::ReadWholeFile(file, {sim::kMaxTextFileBytes, sim::Pipes::kRead, "training configuration"});
   for (const std::string& o : overrides) text += "\n" + o;
   const std::string problem = c.Apply(text);
   if (!problem.empty()) throw std::invalid_argument((file.empty() ? std::string("--set") : file) + ": " + problem);

@@ -38,18 +38,18 @@ double WallMs() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-/// Writes RGB rows as a PNG atomically (a temporary file, renamed).
+/// Writes RGB rows as a PNG through the project's one writer (sim::WriteFileAtomic).
 bool WritePng(const std::string& path, int width, int height, const std::vector<unsigned char>& rgb, std::string* error) {
-  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
-  if (!stbi_write_png(tmp.c_str(), width, height, 3, rgb.data(), width * 3)) {
-    *error = path + ": cannot write the PNG";
-    std::remove(tmp.c_str());
+  std::string png;
+  const auto append = [](void* to, void* data, int size) { static_cast<std::string*>(to)->append(static_cast<const char*>(data), size); };
+  if (!stbi_write_png_to_func(append, &png, width, height, 3, rgb.data(), width * 3)) {
+    *error = path + ": cannot encode the PNG";
     return false;
   }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    *error = path + ": " + ec.message();
+  try {
+    sim::WriteFileAtomic(path, png);
+  } catch (const std::exception& e) {
+    *error = e.what();
     return false;
   }
   return true;
@@ -99,8 +99,13 @@ AfterFrame Capture::EndFrame(Platform& platform, const Studio& studio, int* exit
       std::fprintf(stderr, "mrta-studio: error: %s\n", error.c_str());
       *exitCode = 1;
     } else {
-      sim::WriteFileAtomic(png + ".json", SidecarJson(studio));
-      std::printf("wrote %s (%dx%d) and %s.json\n", png.c_str(), width, height, png.c_str());
+      try {
+        sim::WriteFileAtomic(png + ".json", SidecarJson(studio));
+        std::printf("wrote %s (%dx%d) and %s.json\n", png.c_str(), width, height, png.c_str());
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "mrta-studio: error: %s\n", e.what());
+        *exitCode = 1;
+      }
     }
     return AfterFrame::kStop;
   }
@@ -139,7 +144,11 @@ void Capture::Finish(Studio& studio) {
                     "{\"frames\":%zu,\"cpu_ms_median\":%.3f,\"cpu_ms_p90\":%.3f,\"cpu_ms_max\":%.3f,\"wall_ms_median\":%.3f,"
                     "\"training\":%s}\n",
                     m_cpuMs.size(), medianCpu, p90, sorted.back(), medianWall, training ? "true" : "false");
-      sim::WriteFileAtomic(m_options.measureOut, buf);
+      try {
+        sim::WriteFileAtomic(m_options.measureOut, buf);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "mrta-studio: error: %s\n", e.what());
+      }
     }
   }
   studio.training().Stop();

@@ -37,7 +37,7 @@ Settings LoadSettings(const std::string& dir) {
   Settings s;
   std::string text;
   try {
-    text = sim::ReadWholeFile(dir + "/settings.ini");
+    text = sim::ReadWholeFile(dir + "/settings.ini", {sim::kMaxTextFileBytes, sim::Pipes::kRefuse, "settings file"});
   } catch (const std::exception&) {
     return s;
   }

@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -130,21 +129,13 @@ Json ResultsJson(Evaluator& eval, const Candidate& c) {
 }  // namespace
 
 std::string Sha256File(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot read");
+  // The policy files hashed are weight files: regular files, bounded as the reader's.
+  const std::string bytes = sim::ReadWholeFile(path, {sim::kMaxWeightFileBytes, sim::Pipes::kRefuse, "weight file"});
   const std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
   if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1) {
     throw std::runtime_error("SHA-256: OpenSSL cannot start a digest");
   }
-  std::vector<char> buffer(1 << 16);
-  while (in) {
-    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    const std::streamsize n = in.gcount();
-    if (n > 0 && EVP_DigestUpdate(ctx.get(), buffer.data(), static_cast<size_t>(n)) != 1) {
-      throw std::runtime_error("SHA-256: OpenSSL failed on " + path);
-    }
-  }
-  if (in.bad()) throw std::runtime_error(path + ": read error");
+  if (EVP_DigestUpdate(ctx.get(), bytes.data(), bytes.size()) != 1) throw std::runtime_error("SHA-256: OpenSSL failed on " + path);
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int size = 0;
   if (EVP_DigestFinal_ex(ctx.get(), digest, &size) != 1) throw std::runtime_error("SHA-256: OpenSSL failed on " + path);
@@ -217,7 +208,7 @@ Manifest Manifest::Prepare(const std::string& path, const ReportOptions& opt, co
     if (!p.recipe.empty() && fs::is_regular_file(recipePath)) {
       train::Recipe recipe;
       try {
-        recipe = train::Recipe::Parse(sim::ReadWholeFile(recipePath), recipePath);
+        recipe = train::Recipe::Parse(sim::ReadWholeFile(recipePath, {sim::kMaxTextFileBytes, sim::Pipes::kRefuse, "recipe"}), recipePath);
       } catch (const std::invalid_argument& e) {
         throw std::runtime_error(e.what());
       }

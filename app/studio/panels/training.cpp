@@ -4,11 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 
 #include <imgui.h>
 #include <nlohmann/json.hpp>
 
+#include "mrta/sim/files.h"
 #include "mrta/train/library.h"
 #include "mrta/train/trainer_thread.h"
 #include "panels/widgets.h"
@@ -222,14 +223,19 @@ void TrainingPanel::Adopt(Launched launched) {
   }
   m_thread = std::move(launched.trainer);
   // The run's history so far (a resumed run): the metrics file as it stands now.
-  std::ifstream in(m_runDirUsed + "/metrics.jsonl");
-  std::string line;
-  while (std::getline(in, line)) m_history.Add(line);
+  std::string metrics;
+  try {
+    metrics = sim::ReadWholeFile(m_runDirUsed + "/metrics.jsonl", {sim::kMaxDataFileBytes, sim::Pipes::kRefuse, "metrics log"});
+  } catch (const std::exception&) {
+    // No history yet (a new run), or none readable: the trainer's lines follow.
+  }
+  std::istringstream in(metrics);
+  for (std::string line; std::getline(in, line);) m_history.Add(line);
   m_stepsAtStart = std::max(0, m_history.lastStep);  // "step" counts completed steps
   // Read the run's own settings for the progress bar.
   try {
-    std::ifstream cfg(m_runDirUsed + "/config.txt");
-    std::string text((std::istreambuf_iterator<char>(cfg)), std::istreambuf_iterator<char>());
+    const std::string text =
+        sim::ReadWholeFile(m_runDirUsed + "/config.txt", {sim::kMaxTextFileBytes, sim::Pipes::kRefuse, "training configuration"});
     train::TrainConfig c;
     if (c.Apply(text).empty() && c.Check().empty()) {
       m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);

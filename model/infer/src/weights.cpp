@@ -15,6 +15,8 @@ constexpr char kMagic[8] = {'M', 'R', 'T', 'A', 'W', 'T', 'S', '\0'};
 constexpr uint32_t kMaxNameBytes = 4096;
 constexpr uint32_t kMaxConfigBytes = 1 << 16;
 constexpr uint32_t kMaxDims = 8;
+/// A weight file is at most sim::kMaxWeightFileBytes, so no tensor has more float32s.
+constexpr uint64_t kMaxTensorElements = sim::kMaxWeightFileBytes / 4;
 
 void PutU32(std::string& out, uint32_t v) {
   for (int i = 0; i < 4; ++i) out += static_cast<char>((v >> (8 * i)) & 0xFF);
@@ -96,16 +98,23 @@ WeightFile ParseBody(const std::string& bytes, size_t body, const std::string& s
     const std::string name = r.Bytes(nameLen, at + " name");
     const uint32_t ndim = r.U32(at + " '" + name + "' rank");
     if (ndim > kMaxDims) r.Fail(at + " '" + name + "': rank " + std::to_string(ndim) + " > " + std::to_string(kMaxDims));
+    // The whole shape first, then its size: checked against the bytes left (and so the
+    // file's size) before anything is allocated, without overflow in the product.
     Tensor t;
     uint64_t elems = 1;
+    bool overflow = false;
     for (uint32_t d = 0; d < ndim; ++d) {
       const int64_t dim = r.I64(at + " '" + name + "' shape");
       if (dim < 0 || dim > (int64_t{1} << 31)) r.Fail(at + " '" + name + "': bad dimension " + std::to_string(dim));
       t.shape.push_back(dim);
-      elems *= static_cast<uint64_t>(dim);
-      if (elems > r.Left() / 4) r.Need(elems * 4, at + " '" + name + "'");
+      if (dim != 0 && elems > kMaxTensorElements / static_cast<uint64_t>(dim)) overflow = true;
+      elems = overflow ? elems : elems * static_cast<uint64_t>(dim);
     }
-    r.Need(elems * 4, at + " '" + name + "'");
+    if (overflow || elems > kMaxTensorElements) {
+      r.Fail(at + " '" + name + "' of shape " + ShapeText(t.shape) + " has more than " +
+             std::to_string(kMaxTensorElements) + " elements (the format's limit)");
+    }
+    r.Need(elems * 4, at + " '" + name + "' of shape " + ShapeText(t.shape));
     t.data.resize(elems);
     r.Floats(t.data.data(), elems, at + " '" + name + "'");
     if (!w.tensors.emplace(name, std::move(t)).second) r.Fail("tensor '" + name + "' appears twice");
@@ -199,7 +208,8 @@ WeightFile WeightFile::Parse(const std::string& bytes, const std::string& source
 WeightFile WeightFile::Read(const std::string& path) {
   std::string bytes;
   try {
-    bytes = sim::ReadWholeFile(path);
+    // A binary format: a regular file, whose size is known.
+    bytes = sim::ReadWholeFile(path, {sim::kMaxWeightFileBytes, sim::Pipes::kRefuse, "weight file"});
   } catch (const std::runtime_error& e) {
     throw WeightError(e.what());
   }

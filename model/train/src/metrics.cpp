@@ -2,9 +2,11 @@
 #include "mrta/train/metrics.h"
 
 #include <cstdio>
-#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <utility>
+
+#include "mrta/sim/files.h"
 
 namespace mrta::train {
 
@@ -168,7 +170,13 @@ bool ParseMetric(const std::string& line, Metric* out) {
 
 std::vector<Metric> ReadMetricsFile(const std::string& path) {
   std::vector<Metric> out;
-  std::ifstream in(path);
+  std::string text;
+  try {
+    text = sim::ReadWholeFile(path, {sim::kMaxDataFileBytes, sim::Pipes::kRead, "metrics log"});  // bounded, never blocked
+  } catch (const std::exception&) {
+    return out;
+  }
+  std::istringstream in(text);
   for (std::string line; std::getline(in, line);) {
     Metric m;
     if (ParseMetric(line, &m)) out.push_back(std::move(m));

@@ -11,6 +11,22 @@ namespace mrta::train {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+/// A recipe's text (the file given, or DIR/recipe.txt), bounded as every key=value file.
+std::string ReadRecipeText(const std::string& path) {
+  return sim::ReadWholeFile(path, {sim::kMaxTextFileBytes, sim::Pipes::kRead, "recipe"});
+}
+
+/// Temporary files of writers killed mid-write, in the recipe run's own folders (each
+/// stage's trainer cleans its directory).
+void RemoveStale(const std::string& dir) {
+  sim::RemoveStaleTempFiles(dir);
+  sim::RemoveStaleTempFiles(dir + "/data");
+}
+
+}  // namespace
+
 struct RecipeRun::Impl {
   const TrainingLibrary* library = nullptr;
   Recipe recipe;
@@ -43,7 +59,7 @@ bool RecipeRun::IsRecipeRun(const std::string& dir) { return fs::exists(dir + "/
 
 std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const std::string& dir,
                                             const TrainingLibrary& library, const std::string& overrides) {
-  std::string text = sim::ReadWholeFile(recipeFile);
+  std::string text = ReadRecipeText(recipeFile);
   if (!overrides.empty()) text += "\n[override]\n" + overrides;
   Recipe recipe = Recipe::Parse(text, recipeFile);
   if (IsRecipeRun(dir) || fs::exists(dir + "/checkpoint.bin")) {
@@ -138,7 +154,7 @@ void RecipeRun::Impl::WriteSummary() const {
   const std::string last = Recipe::StageDir(dir, recipe.stages.back().name) + "/policy-best.bin";
   nlohmann::json summary = {{"stages", stages}};
   if (fs::exists(last)) {
-    sim::WriteFileAtomic(dir + "/policy.bin", sim::ReadWholeFile(last));
+    sim::WriteFileAtomic(dir + "/policy.bin", sim::ReadWholeFile(last, {sim::kMaxWeightFileBytes, sim::Pipes::kRefuse, "weight file"}));
     summary["policy"] = dir + "/policy.bin";
   } else {
     summary["policy"] = nullptr;  // the last stage wrote no policy-best.bin

@@ -373,9 +373,18 @@ void Trainer::Impl::Save() const {
   sim::WriteFileAtomic(dir + "/checkpoint.bin", bytes.str());
 }
 
+namespace {
+
+/// A run directory's metrics.jsonl: "" when it does not exist.
+std::string ReadMetricsText(const std::string& path) {
+  return fs::exists(path) ? sim::ReadWholeFile(path, {sim::kMaxDataFileBytes, sim::Pipes::kRead, "metrics log"}) : "";
+}
+
+}  // namespace
+
 void Trainer::Impl::Load() {
   torch::serialize::InputArchive archive, model, adam;
-  std::istringstream bytes(sim::ReadWholeFile(dir + "/checkpoint.bin"));
+  std::istringstream bytes(sim::ReadWholeFile(dir + "/checkpoint.bin", {sim::kMaxCheckpointBytes, sim::Pipes::kRefuse, "checkpoint"}));
   archive.load_from(bytes);
   archive.read("model", model);
   archive.read("adam", adam);
@@ -427,7 +436,7 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
     throw;
   }
   sim::WriteFileAtomic(dir + "/config.txt", config.ToText());
-  std::ofstream(dir + "/metrics.jsonl", std::ios::trunc);
+  sim::WriteFileAtomic(dir + "/metrics.jsonl", "");
   m.Save();
 }
 
@@ -471,7 +480,7 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
   // Drop metric lines of steps after the checkpoint (an interrupted run may have written
   // them), and a half-written last line.
   std::string kept;
-  std::ifstream in(dir + "/metrics.jsonl");
+  std::istringstream in(ReadMetricsText(dir + "/metrics.jsonl"));
   for (std::string line; std::getline(in, line);) {
     Metric metric;
     if (!ParseMetric(line, &metric) || (metric.IsStep() ? metric.step.step : metric.epoch.step) > m.step) continue;

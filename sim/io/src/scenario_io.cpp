@@ -86,18 +86,22 @@ bool IsJsonLines(const std::string& path) {
   return ends(".jsonl") || ends(".ndjson");
 }
 
-std::string ReadFile(const std::string& path) {
+std::string ReadFile(const std::string& path, const char* what) {
   try {
-    return sim::ReadWholeFile(path);
+    return sim::ReadWholeFile(path, {sim::kMaxDataFileBytes, sim::Pipes::kRead, what});
   } catch (const std::runtime_error& e) {
     throw InputError(e.what());
   }
 }
 
 ScenarioFile LoadScenarios(const std::string& path) {
-  const std::string text = ReadFile(path);
+  const std::string text = ReadFile(path, IsJsonLines(path) ? "dataset" : "scenario file");
   ScenarioFile out;
-  if (!IsJsonLines(path)) {
+  // A name that says neither (a pipe, a FIFO, /dev/stdin): one JSON document if it is
+  // one, else JSON Lines (what `mrta gen -o -` writes).
+  const bool json = path.size() >= 5 && path.compare(path.size() - 5, 5, ".json") == 0;
+  const bool lines = IsJsonLines(path) || (!json && !nlohmann::json::accept(text));
+  if (!lines) {
     out.scenarios.push_back(ParseScenario(text, path, &out.warnings));
     return out;
   }
@@ -141,7 +145,7 @@ std::string ScenarioToJson(const Scenario& s) {
 
 void SaveScenarios(const std::string& path, const std::vector<Scenario>& scenarios) {
   std::string content;
-  if (IsJsonLines(path)) {
+  if (IsJsonLines(path) || path == "-") {  // standard output: a stream of lines
     for (const Scenario& s : scenarios) content += ScenarioToJson(s) + "\n";
   } else {
     if (scenarios.size() != 1) {

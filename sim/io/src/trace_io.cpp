@@ -24,7 +24,7 @@ std::string TraceToJson(const TraceRecord& t) {
 }
 
 std::vector<TraceRecord> LoadTrace(const std::string& path) {
-  const std::string text = ReadFile(path);
+  const std::string text = ReadFile(path, "trace");
   std::vector<TraceRecord> out;
   ForEachJsonLine(text, [&](int line, const std::string& row) {
     const FieldReader r{path + ":" + std::to_string(line)};

@@ -24,7 +24,8 @@ struct ScenarioFile {
 };
 
 /// Reads a .jsonl/.ndjson dataset (blank lines skipped) or a .json file holding one
-/// scenario. Throws InputError on the first error.
+/// scenario; a file named neither (a pipe, a FIFO) is one scenario if it is one JSON
+/// document, else a dataset. Throws InputError on the first error.
 ScenarioFile LoadScenarios(const std::string& path);
 
 /// Parses one scenario from JSON text. `where` prefixes messages ("file.jsonl:3").
@@ -42,7 +43,9 @@ void SaveScenarios(const std::string& path, const std::vector<sim::Scenario>& sc
 /// True if `path` ends in .jsonl or .ndjson.
 bool IsJsonLines(const std::string& path);
 
-/// Reads a whole file; throws InputError("PATH: cannot open ...") on failure.
-std::string ReadFile(const std::string& path);
+/// Reads a whole data file (sim::ReadWholeFile: regular files and pipes, at most
+/// sim::kMaxDataFileBytes); throws InputError("PATH: cannot open ...") on failure.
+/// `what` names the file in messages ("dataset", "trace").
+std::string ReadFile(const std::string& path, const char* what = "data file");
 
 }  // namespace mrta::io
