@@ -181,7 +181,8 @@ std::string SidecarJson(const Studio& studio) {
                        {"rgb", {c & 255, (c >> 8) & 255, (c >> 16) & 255}}, {"state", m.state}});
   }
   j["markers"] = markers;
-  return j.dump(1);
+  // Names, paths and messages need not be UTF-8 (a path's bytes): U+FFFD for each bad byte.
+  return j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace mrta::studio

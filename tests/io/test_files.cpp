@@ -169,5 +169,20 @@ TEST(ReadFile, RefusesWhatIsNoRegularFileAndWhatIsTooLarge) {
   EXPECT_FALSE(ReadWholeFile("/proc/self/cmdline").empty());
 }
 
+TEST(Json, InvalidUtf8IsWrittenReplacedNotThrown) {
+  GeneratorSpec spec;
+  spec.tasks = 3;
+  spec.count = 1;
+  Scenario s = GeneratePaper(spec)[0];
+  s.name = "bad \xff\xfe name";
+  const std::string json = io::ScenarioToJson(s);
+  EXPECT_NE(json.find("bad \xef\xbf\xbd\xef\xbf\xbd name"), std::string::npos) << json;  // U+FFFD for each byte
+  std::vector<std::string> warnings;
+  EXPECT_EQ(io::ParseScenario(json, "x", &warnings).name, "bad \xef\xbf\xbd\xef\xbf\xbd name");
+  io::TraceRecord t;
+  t.policy = "cam:/tmp/\xff.bin";
+  EXPECT_NE(io::TraceToJson(t).find("cam:/tmp/\xef\xbf\xbd.bin"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace mrta::sim

@@ -210,6 +210,28 @@ try:
     check("bad.bin" in meta.get("plan_error", "") and "plan" not in meta,
           "a bad weight file: no plan, a message: " + meta.get("plan_error", ""))
 
+    # 3b. Invalid UTF-8 in a scenario's path and in a file: the PNG and its sidecar are
+    # written (U+FFFD for each bad byte), the studio does not abort.
+    odd_dir = os.path.join(os.fsencode(tmp), b"odd-\xff\xfe")
+    os.makedirs(odd_dir, exist_ok=True)
+    good = os.path.join(odd_dir, b"good.json")
+    with open(good, "wb") as f:
+        f.write(b'{"name": "ok", "area": [1, 1], "depot": [0.5, 0.5], "fleet": {"robots": 2, "range": 4, '
+                b'"capacity": 10, "speed": 10}, "tasks": [{"x": 0.2, "y": 0.3, "deadline": 0.5}]}')
+    broken = os.path.join(odd_dir, b"broken.json")
+    with open(broken, "wb") as f:
+        f.write(b'{"name": "bad \xff name", "area": [1, 1]}')
+    for name, scenario, field in (("utf8-path", good, "message"), ("utf8-content", broken, "error")):
+        out = os.path.join(tmp, name + ".png")
+        p = subprocess.run([STUDIO, "--size", "1280x800", "--settings", os.path.join(tmp, "cfg-" + name),
+                            "--screenshot", out, "--scenario", scenario], env=env, capture_output=True, timeout=180)
+        check(p.returncode == 0 and os.path.exists(out) and os.path.exists(out + ".json"),
+              f"{name}: the PNG and its sidecar are written (exit {p.returncode}, {p.stderr[-300:]!r})")
+        if os.path.exists(out + ".json"):
+            with open(out + ".json", encoding="utf-8") as f:
+                meta = json.load(f)
+            check("\ufffd" in meta[field], f"{name}: the bad bytes are replaced: {meta[field]!r}")
+
     # 4. Settings persist: the theme written by one run is read by the next.
     cfg = os.path.join(tmp, "cfg-persist")
     os.makedirs(cfg, exist_ok=True)

@@ -275,7 +275,7 @@ void Manifest::Write(Evaluator& eval, const std::vector<Candidate>& greedy) cons
     list.push_back(e);
   }
   j["policies"] = list;
-  sim::WriteFileAtomic(m_path, j.dump(2) + "\n");
+  sim::WriteFileAtomic(m_path, j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
 }
 
 }  // namespace mrta::cli::report

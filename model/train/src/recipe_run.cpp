@@ -159,7 +159,8 @@ void RecipeRun::Impl::WriteSummary() const {
   } else {
     summary["policy"] = nullptr;  // the last stage wrote no policy-best.bin
   }
-  sim::WriteFileAtomic(dir + "/recipe.json", summary.dump(2) + "\n");
+  // Paths need not be UTF-8: U+FFFD for each bad byte.
+  sim::WriteFileAtomic(dir + "/recipe.json", summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
 }
 
 }  // namespace mrta::train

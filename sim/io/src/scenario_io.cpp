@@ -115,7 +115,8 @@ ScenarioFile LoadScenarios(const std::string& path) {
 std::string ScenarioToJson(const Scenario& s) {
   // Written by hand (not through nlohmann::json) for Python-identical number text.
   std::string out = "{";
-  if (!s.name.empty()) out += "\"name\":" + json(s.name).dump() + ",";
+  // A name that is not valid UTF-8 is written with U+FFFD for each bad byte (docs/scenarios.md).
+  if (!s.name.empty()) out += "\"name\":" + json(s.name).dump(-1, ' ', false, json::error_handler_t::replace) + ",";
   auto pair = [&](const char* key, double a, double b) {
     out += std::string("\"") + key + "\":[";
     AppendNumber(out, a);

@@ -20,7 +20,8 @@ std::string TraceToJson(const TraceRecord& t) {
   j["completed"] = t.completed;
   j["distance"] = t.distanceKm;
   j["cost"] = t.cost;
-  return j.dump();
+  // A policy spec holds a file path, which need not be UTF-8: U+FFFD for each bad byte.
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 std::vector<TraceRecord> LoadTrace(const std::string& path) {
