@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "cli/commands.h"
+#include "cli_options.h"
 #include "mrta/infer/timing.h"
 #include "mrta/train/library.h"
 #include "mrta/sim/batch.h"
@@ -138,12 +139,12 @@ void RegisterBench(CLI::App& app) {
   bench->require_subcommand(1);
   auto repeats = std::make_shared<int>(21);
   CLI::App* sim = bench->add_subcommand("sim", "Simulator: EDF mission time and batched stepping rate");
-  sim->add_option("--repeats", *repeats, "repeats (the median is reported)")->check(CLI::Range(1, 100000))->capture_default_str();
+  sim->add_option("--repeats", *repeats, "repeats (the median is reported)")->check(mrta::app::Within(1, 100000))->capture_default_str();
   sim->callback([repeats]() { BenchSim(*repeats); });
   auto inferRepeats = std::make_shared<int>(5);
   auto wasm = std::make_shared<std::string>(MRTA_WASM_BENCH);
   CLI::App* infer = bench->add_subcommand("infer", "CAM and AM inference: encoder, decision and mission time, native and WebAssembly");
-  infer->add_option("--repeats", *inferRepeats, "repeats (the median is reported)")->check(CLI::Range(1, 1000))->capture_default_str();
+  infer->add_option("--repeats", *inferRepeats, "repeats (the median is reported)")->check(mrta::app::Within(1, 1000))->capture_default_str();
   infer->add_option("--wasm", *wasm, "the WebAssembly bench (node script); \"\" to skip")->capture_default_str();
   infer->callback([inferRepeats, wasm]() { BenchInfer(*inferRepeats, *wasm); });
 }

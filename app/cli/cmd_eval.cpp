@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli_options.h"
 #include "cli/common.h"
 #include "cli/progress.h"
 #include "mrta/io/scenario_io.h"
@@ -55,9 +56,10 @@ void RegisterEval(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("eval", "Evaluate policies on a dataset");
   cmd->add_option("--policy,-p", opt->policies, "policy (repeatable): " + PolicyHelp())->required();
   cmd->add_option("--data,-d", opt->data, "scenario file (.jsonl or .json)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--robots,-r", opt->robots, "override every scenario's fleet size")->check(CLI::Range(1, sim::kMaxRobots));
+  cmd->add_option("--robots,-r", opt->robots, "override every scenario's fleet size")->check(mrta::app::Within(1, sim::kMaxRobots));
   cmd->add_option("--rules", opt->rules, "paper | authors-code")->capture_default_str();
-  cmd->add_option("--trace", opt->trace, "write the decisions of every mission (JSON Lines)");
+  cmd->add_option("--trace", opt->trace, "write the decisions of every mission (JSON Lines; - for standard output)")
+      ->check(mrta::app::NonEmptyPath());
   cmd->add_option("--seed", opt->seed, "seed of the stochastic policies")->capture_default_str();
   cmd->add_option("--threads,-j", opt->threads, "worker threads (0 = all cores)")->capture_default_str();
   cmd->add_option("--against", opt->against,
@@ -66,7 +68,7 @@ void RegisterEval(CLI::App& app) {
                   "costs less / more on, and the bootstrap probability that its mean cost over --win-size missions "
                   "drawn from this set is lower (10,000 draws, --seed)");
   cmd->add_option("--win-size", opt->winSize, "--against: missions per bootstrap draw (a test set's size)")
-      ->check(CLI::Range(1, 1000000))
+      ->check(mrta::app::Within(1, 1000000))
       ->capture_default_str();
   cmd->callback([opt]() {
     const sim::RuleSet rules = ParseRules(opt->rules);

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli_options.h"
 #include "mrta/infer/weights.h"
 #include "mrta/train/library.h"
 
@@ -28,14 +29,14 @@ void RegisterModel(CLI::App& app) {
   init->add_option("--context", opt->context, "paper (fixed fleet size) | pooled (any fleet size)")
       ->check(CLI::IsMember({"paper", "pooled"}))
       ->capture_default_str();
-  init->add_option("--robots,-r", opt->config.robots, "fleet size of a paper context")->check(CLI::Range(1, 10000))->capture_default_str();
+  init->add_option("--robots,-r", opt->config.robots, "fleet size of a paper context")->check(mrta::app::Within(1, 10000))->capture_default_str();
   init->add_option("--embed", opt->config.embed, "embedding size")->capture_default_str();
   init->add_option("--heads", opt->config.heads, "attention heads")->capture_default_str();
   init->add_option("--neighbours,-k", opt->config.neighbours, "CAM: nearest other tasks")->capture_default_str();
   init->add_option("--layers", opt->config.layers, "AM: encoder layers")->capture_default_str();
   init->add_option("--feed-forward", opt->config.feedForward, "AM: feed-forward size")->capture_default_str();
   init->add_option("--seed,-s", opt->seed, "LibTorch seed")->capture_default_str();
-  init->add_option("-o,--out", opt->out, "weight file to write")->required();
+  init->add_option("-o,--out", opt->out, "weight file to write")->required()->check(mrta::app::NonEmptyPath());
   init->callback([opt]() {
     infer::ModelConfig c = opt->config;
     infer::ParseModelKind(opt->model, &c.kind);

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli_options.h"
 #include "cli/common.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/io/trace_io.h"
@@ -73,9 +74,11 @@ void RegisterReplay(CLI::App& app) {
   cmd->add_option("--data,-d", opt->data, "the scenario file the traces were flown on")->required()->check(CLI::ExistingFile);
   cmd->add_option("--trace,-t", opt->trace, "trace file written by mrta eval --trace")->required()->check(CLI::ExistingFile);
   cmd->add_option("--robots,-r", opt->robots, "fleet size (default: the trace's \"robots\", else the file's)")
-      ->check(CLI::Range(1, sim::kMaxRobots));
+      ->check(mrta::app::Within(1, sim::kMaxRobots));
   cmd->add_option("--rules", opt->rules, "rule set (default: the trace's \"rules\", else paper)");
-  cmd->add_option("--tolerance", opt->tolerance, "allowed difference in distance (relative) and cost")->capture_default_str();
+  cmd->add_option("--tolerance", opt->tolerance, "allowed difference in distance (relative) and cost")
+      ->check(mrta::app::AtLeast(0))
+      ->capture_default_str();
   cmd->callback([opt]() {
     const std::vector<io::TraceRecord> traces = io::LoadTrace(opt->trace);
     const io::ScenarioFile file = io::LoadScenarios(opt->data);

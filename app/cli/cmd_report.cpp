@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "cli/commands.h"
+#include "cli_options.h"
 #include "cli/report/evaluate.h"
 #include "cli/report/manifest.h"
 #include "cli/report/markdown.h"
@@ -25,21 +26,23 @@ void RegisterReport(CLI::App& app) {
   using report::ReportOptions;
   auto opt = std::make_shared<ReportOptions>();
   CLI::App* cmd = app.add_subcommand("report", "Regenerate the results report (Markdown + gnuplot figures)");
-  cmd->add_option("--out,-o", opt->out, "report folder to write (README.md, figures, data, report.gp)")->required();
+  cmd->add_option("--out,-o", opt->out, "report folder to write (README.md, figures, data, report.gp)")
+      ->required()
+      ->check(mrta::app::NonEmptyPath());
   std::string files;
   for (const app::ShippedPolicy& shipped : app::kShippedPolicies) files += std::string(shipped.role) + ".bin, ";
   cmd->add_option("--policies", opt->policies, "folder with " + files + "and their .metrics.jsonl")
       ->capture_default_str();
   cmd->add_option("--scenarios,-n", opt->scenarios, "scenarios per setting (100 = the authors' whole test sets)")
-      ->check(CLI::Range(1, 100000))
+      ->check(mrta::app::Within(1, 100000))
       ->capture_default_str();
-  cmd->add_option("--best,-k", opt->best, "K of best-of-K sampling")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--best,-k", opt->best, "K of best-of-K sampling")->check(mrta::app::Within(1, 100000))->capture_default_str();
   cmd->add_option("--temperatures", opt->temperatures, "sampling temperatures of best-of-K (a row each)")
       ->delimiter(',')
-      ->check(CLI::Range(0.01, 100.0))
+      ->check(mrta::app::Within(0.01, 100.0))
       ->capture_default_str();
   cmd->add_option("--threads,-j", opt->threads, "worker threads (0 = all cores; timing is single-thread)")
-      ->check(CLI::Range(0, 1024))
+      ->check(mrta::app::Within(0, 1024))
       ->capture_default_str();
   auto noManifest = std::make_shared<bool>(false);
   cmd->add_option("--manifest", opt->manifest,

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli_options.h"
 #include "cli/progress.h"
 #include "mrta/sim/files.h"
 #include "mrta/train/library.h"
@@ -83,7 +84,8 @@ void RunRecipe(const TrainOptions& opt) {
 void RegisterTrain(CLI::App& app) {
   auto opt = std::make_shared<TrainOptions>();
   CLI::App* cmd = app.add_subcommand("train", "Train a CAM or AM policy (REINFORCE, greedy-rollout baseline)");
-  cmd->add_option("--config,-c", opt->config, "config file (key=value lines; see docs/training.md)");
+  cmd->add_option("--config,-c", opt->config, "config file (key=value lines; see docs/training.md)")
+      ->check(mrta::app::NonEmptyPath());
   cmd->add_option("--set", opt->set,
                   "override a config key: --set epochs=5 (repeatable; with --resume only learning_rate, epochs, threads, "
                   "selection, selection_reference and the imitate_* keys)");
@@ -154,8 +156,8 @@ void RegisterTrain(CLI::App& app) {
   CLI::App* p = b->add_subcommand("pass", "One training step's LibTorch pass alone (encoder, decoder, backward), repeated");
   p->add_option("--config,-c", pass->config, "config file (default: the paper's CAM settings)");
   p->add_option("--set", pass->set, "override a config key (repeatable), e.g. --set model.model=am");
-  p->add_option("--decisions", *decisions, "recorded decisions per mission")->check(CLI::Range(1, 10000))->capture_default_str();
-  p->add_option("--repeats", *repeats, "timed repeats (the median is reported)")->check(CLI::Range(1, 1000))->capture_default_str();
+  p->add_option("--decisions", *decisions, "recorded decisions per mission")->check(mrta::app::Within(1, 10000))->capture_default_str();
+  p->add_option("--repeats", *repeats, "timed repeats (the median is reported)")->check(mrta::app::Within(1, 1000))->capture_default_str();
   p->callback([pass, decisions, repeats]() {
     const train::TrainConfig config = ReadConfig(pass->config, pass->set);
     std::printf("mrta bench pass: %s", train::LoadTrainingLibrary().BenchPass(config, *decisions, *repeats).c_str());

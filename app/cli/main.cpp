@@ -1,8 +1,10 @@
 // mrta: generate scenarios, evaluate and replay policies, benchmark the simulator.
 #include <cstdio>
 #include <exception>
+#include <new>
 
 #include "cli/commands.h"
+#include "cli_options.h"
 #include "mrta/infer/blas.h"
 
 int main(int argc, char** argv) {
@@ -16,6 +18,7 @@ int main(int argc, char** argv) {
   mrta::cli::RegisterBench(app);
   mrta::cli::RegisterTrain(app);
   mrta::cli::RegisterReport(app);
+  mrta::app::StrictNumbers(app);  // after every option: integers and reals read strictly
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -25,6 +28,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "mrta: error: %s (see --help)\n", e.what());
     return 2;
+  } catch (const std::bad_alloc&) {
+    // The commands estimate what they need before the large allocations; this is the rest.
+    std::fprintf(stderr, "mrta: error: out of memory (a request for memory failed; try fewer tasks or scenarios)\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mrta: error: %s\n", e.what());
     return 1;

@@ -101,7 +101,7 @@ cmp -s "$work/cam-pooled.bin" "$work/mixed0.bin" && ok || fail "mix -t 0 is not 
 expect_error "mix architectures" "cannot interpolate between architectures (context=paper vs context=pooled, robots=4 vs robots=0)" \
   $mrta mix "$work/cam.bin" "$work/cam-pooled.bin" -o "$work/bad.bin"
 [ ! -e "$work/bad.bin" ] && ok || fail "a failed mix wrote its output"
-expect_error "mix weight" "not in range" $mrta mix "$work/cam.bin" "$work/cam.bin" -t 2 -o "$work/bad.bin"
+expect_error "mix weight" "weight: must be in \[0, 1\], got '2'" $mrta mix "$work/cam.bin" "$work/cam.bin" -t 2 -o "$work/bad.bin"
 # bench pass: a small AM, the three parts and their sum; only the paper context.
 small_pass=(--set model.model=am --set model.robots=3 --set tasks_min=12 --set tasks_max=12 --set robots_min=3
             --set robots_max=3 --set batch=4 --set threads=1)
@@ -111,7 +111,7 @@ grep -q "am/paper, 4 missions of 12 tasks, 3 UAVs, 7 decisions each, 1 threads, 
   ok || fail "bench pass: $(cat "$work/out")"
 expect_error "bench pass pooled" "the paper context without dynamic features only" $mrta bench pass \
   --set model.context=pooled --set model.robots=0
-expect_error "bench pass decisions" "not in range" $mrta bench pass --decisions 0
+expect_error "bench pass decisions" "decisions: must be in 1..10000, got '0'" $mrta bench pass --decisions 0
 expect_ok "info" $mrta info "$work/cam.bin" --tensors
 grep -q "context_size=147" "$work/out" && grep -q "| encoder |      17920 |" "$work/out" && ok || fail "info: $(cat "$work/out")"
 expect_ok "eval networks" $mrta eval -p "cam:$work/cam.bin" -p "am:$work/am.bin,sample,t=1.5" -p "am:$work/am.bin,best=4" \

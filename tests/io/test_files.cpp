@@ -184,5 +184,26 @@ TEST(Json, InvalidUtf8IsWrittenReplacedNotThrown) {
   EXPECT_NE(io::TraceToJson(t).find("cam:/tmp/\xef\xbf\xbd.bin"), std::string::npos);
 }
 
+TEST(WholeNumbers, OneStrictReading) {
+  int64_t v = 0;
+  EXPECT_EQ(ParseWholeNumber("42", 0, 100, &v), "");
+  EXPECT_EQ(v, 42);
+  EXPECT_EQ(ParseWholeNumber("-5", -10, 10, &v), "");
+  EXPECT_EQ(v, -5);
+  EXPECT_EQ(ParseWholeNumber("101", 0, 100, &v), "101 is out of range 0..100");
+  for (const char* bad : {"1e3", "0x10", "+1", " 1", "1 ", "", "-", "2.5", "abc"}) {
+    EXPECT_NE(ParseWholeNumber(bad, -100, 100, &v), "") << bad;
+  }
+  uint64_t u = 0;
+  EXPECT_EQ(ParseWholeNumber("18446744073709551615", std::numeric_limits<uint64_t>::max(), &u), "");
+  EXPECT_EQ(u, std::numeric_limits<uint64_t>::max());
+  EXPECT_EQ(ParseWholeNumber("18446744073709551616", std::numeric_limits<uint64_t>::max(), &u),
+            "18446744073709551616 is out of range 0..18446744073709551615");
+  EXPECT_EQ(ParseWholeNumber("99999999999999999999", std::numeric_limits<uint64_t>::max(), &u),
+            "99999999999999999999 is out of range 0..18446744073709551615");
+  EXPECT_EQ(ParseWholeNumber("-1", std::numeric_limits<uint64_t>::max(), &u),
+            "-1 is negative; expected a whole number in 0..18446744073709551615");
+}
+
 }  // namespace
 }  // namespace mrta::sim

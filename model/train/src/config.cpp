@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "mrta/eval/parallel.h"
+#include "mrta/sim/numbers.h"
 #include "mrta/sim/policy.h"
 
 namespace mrta::train {
@@ -113,8 +114,10 @@ std::string TrainConfig::Apply(const std::string& text) {
     const double num = std::strtod(value.c_str(), &end);
     const bool isNum = !value.empty() && *end == '\0' && std::isfinite(num);
     auto integer = [&](int* field) {
-      if (!isNum || num != std::floor(num) || std::fabs(num) > 1e9) return "config " + key + "=" + value + " is not an integer";
-      *field = static_cast<int>(num);
+      int64_t v = 0;
+      const std::string problem = sim::ParseWholeNumber(value, -1000000000, 1000000000, &v);
+      if (!problem.empty()) return "config " + key + "=" + value + " is not an integer: " + problem;
+      *field = static_cast<int>(v);
       return std::string();
     };
     auto real = [&](double* field) {
@@ -143,7 +146,10 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "warmup") err = integer(&flag), warmup = flag != 0;
     else if (key == "warmup_beta") err = real(&warmupBeta);
     else if (key == "validation_instances") err = integer(&validationInstances);
-    else if (key == "seed") err = isNum && num >= 0 ? (seed = static_cast<uint64_t>(num), "") : "config seed=" + value + " is not a seed";
+    else if (key == "seed") {
+      const std::string problem = sim::ParseWholeNumber(value, UINT64_MAX, &seed);
+      if (!problem.empty()) err = "config seed=" + value + " is not a seed: " + problem;
+    }
     else if (key == "threads") err = integer(&threads);
     else if (key == "init") init = value;
     else if (key == "selection") selection = value;

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "mrta/sim/numbers.h"
+
 namespace mrta::train {
 
 namespace {
@@ -38,7 +40,10 @@ bool Number(const std::string& text, double lo, double hi, double* out) {
 }
 
 bool Whole(const std::string& text, double lo, double hi, double* out) {
-  return Number(text, lo, hi, out) && *out == std::floor(*out);
+  int64_t v = 0;
+  if (!sim::ParseWholeNumber(text, static_cast<int64_t>(lo), static_cast<int64_t>(hi), &v).empty()) return false;
+  *out = static_cast<double>(v);
+  return true;
 }
 
 /// Applies one key=value of a [data] section; "" or the problem.
