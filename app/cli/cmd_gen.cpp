@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli_options.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/generators.h"
 
@@ -15,24 +16,24 @@ void RegisterGen(CLI::App& app) {
   cmd->add_option("--generator,-g", spec->generator, "paper | authors | flood")
       ->check(CLI::IsMember({"paper", "authors", "flood"}))
       ->capture_default_str();
-  cmd->add_option("--tasks,-n", spec->tasks, "tasks per scenario")->check(CLI::Range(1, sim::kMaxTasks))->capture_default_str();
-  cmd->add_option("--robots,-r", spec->fleet.robots, "UAVs")->check(CLI::Range(1, sim::kMaxRobots))->capture_default_str();
-  cmd->add_option("--count,-c", spec->count, "scenarios")->check(CLI::Range(1, 10000000))->capture_default_str();
+  // The ranges are the scenario format's, checked with every other field of the spec by
+  // sim::CheckGeneratorSpec (which sim::Generate applies too: the studio, recipes).
+  cmd->add_option("--tasks,-n", spec->tasks, "tasks per scenario (1.." + std::to_string(sim::kMaxTasks) + ")")->capture_default_str();
+  cmd->add_option("--robots,-r", spec->fleet.robots, "UAVs (1.." + std::to_string(sim::kMaxRobots) + ")")->capture_default_str();
+  cmd->add_option("--count,-c", spec->count, "scenarios (tasks x count at most 5e7)")->capture_default_str();
   cmd->add_option("--seed,-s", spec->seed, "seed (authors: numpy's legacy seed, 1234 = the test sets)")->capture_default_str();
-  cmd->add_option("--range", spec->fleet.rangeKm, "ferry range per tour, km")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--capacity", spec->fleet.capacity, "kits per tour")->check(CLI::Range(1, 1000000))->capture_default_str();
-  cmd->add_option("--speed", spec->fleet.speedKmh, "speed, km/h")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--width", spec->widthKm, "area width, km")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--height", spec->heightKm, "area height, km")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("-o,--out", *out, "output file (.jsonl for a dataset, .json for one scenario)")->required();
+  cmd->add_option("--range", spec->fleet.rangeKm, "ferry range per tour, km")->capture_default_str();
+  cmd->add_option("--capacity", spec->fleet.capacity, "kits per tour")->capture_default_str();
+  cmd->add_option("--speed", spec->fleet.speedKmh, "speed, km/h")->capture_default_str();
+  cmd->add_option("--width", spec->widthKm, "area width, km (at most 1e6)")->capture_default_str();
+  cmd->add_option("--height", spec->heightKm, "area height, km (at most 1e6)")->capture_default_str();
+  cmd->add_option("-o,--out", *out, "output file (.jsonl for a dataset, .json for one scenario; - for standard output)")
+      ->required()
+      ->check(mrta::app::NonEmptyPath());
   cmd->callback([spec, out]() {
-    constexpr double kMaxTotalTasks = 5e7;  // about 1.2 GB of scenarios in memory
-    if (static_cast<double>(spec->tasks) * spec->count > kMaxTotalTasks) {
-      throw std::invalid_argument("--tasks x --count is at most 5e7 per file; write several files");
-    }
-    if (spec->generator == "authors" && spec->seed > 0xFFFFFFFFull) {
-      throw std::invalid_argument("--seed for the authors generator is numpy's 32-bit seed (< 2^32)");
-    }
+    // Every option before anything is generated: "--width: must be a finite number, got nan".
+    const std::string problem = sim::CheckGeneratorSpec(*spec);
+    if (!problem.empty()) throw std::invalid_argument("--" + problem);
     const std::vector<sim::Scenario> scenarios = sim::Generate(*spec);
     io::SaveScenarios(*out, scenarios);
     std::fprintf(stderr, "mrta gen: wrote %zu %s scenarios (%d tasks, %d UAVs) to %s\n",

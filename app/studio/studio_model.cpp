@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <limits>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
@@ -10,6 +11,7 @@
 #include "mrta/infer/weights.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/generators.h"
+#include "mrta/sim/numbers.h"
 #include "mrta/sim/policy.h"
 #include "shipped_policies.h"
 
@@ -26,17 +28,29 @@ constexpr double kHoursPerSecondAt1x = 1.0 / 60.0;
 constexpr double kWatchIntervalS = 0.5;
 
 /// --generate GENERATOR:TASKS:UAVS:SEED, scenario `index` of the set (and those before it).
+/// Each number is read whole ("abc", "1e3", "-1" are refused, naming the field); the
+/// ranges are sim::Generate's.
 std::vector<sim::Scenario> GenerateFromOption(const std::string& option, int index) {
   std::vector<std::string> parts;
   std::stringstream in(option);
   for (std::string part; std::getline(in, part, ':');) parts.push_back(part);
+  const std::string where = "--generate " + option + ": ";
+  if (parts.empty() || parts.size() > 4) throw std::invalid_argument(where + "expected GENERATOR:TASKS:UAVS:SEED");
+  auto whole = [&](size_t i, const char* field, uint64_t fallback, uint64_t max) {
+    if (i >= parts.size()) return fallback;
+    uint64_t v = 0;
+    const std::string problem = sim::ParseWholeNumber(parts[i], max, &v);
+    if (!problem.empty()) throw std::invalid_argument(where + field + ": " + problem);
+    return v;
+  };
   sim::GeneratorSpec spec;
-  spec.generator = parts.size() > 0 ? parts[0] : "flood";
-  spec.tasks = parts.size() > 1 ? std::atoi(parts[1].c_str()) : 200;
-  spec.fleet.robots = parts.size() > 2 ? std::atoi(parts[2].c_str()) : 20;
-  spec.seed = parts.size() > 3 ? std::strtoull(parts[3].c_str(), nullptr, 10) : 1;
+  spec.generator = parts[0];
+  spec.tasks = static_cast<int>(whole(1, "TASKS", 200, sim::kMaxTasks));
+  spec.fleet.robots = static_cast<int>(whole(2, "UAVS", 20, sim::kMaxRobots));
+  spec.seed = whole(3, "SEED", 1, std::numeric_limits<uint64_t>::max());
   spec.count = std::max(1, index + 1);
-  if (spec.fleet.robots < 1) throw std::invalid_argument("--generate: UAVs must be >= 1");
+  const std::string problem = sim::CheckGeneratorSpec(spec);
+  if (!problem.empty()) throw std::invalid_argument(where + problem);
   return sim::Generate(spec);
 }
 

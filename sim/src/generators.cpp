@@ -93,6 +93,10 @@ constexpr double kHoldOutMinH = 0.05;      // a victim holds out this long after
 constexpr double kHoldOutMaxH = 0.35;      // ...at most this long
 constexpr double kDryMargin = 0.06;        // the depot stands at least this far beyond the plain
 constexpr int kDepotCandidates = 64;
+// Draws of a scattered victim before it is put on the river: the plain covers at least a
+// quarter of any area, so 1000 misses (probability below 1e-120) never happen to a valid
+// spec; the bound only keeps a degenerate one from looping.
+constexpr int kScatterTries = 1000;
 
 struct River {
   double px[kRiverPoints];
@@ -103,8 +107,8 @@ struct River {
     double best = 1e300;
     for (int i = 0; i + 1 < kRiverPoints; ++i) {
       const double ax = px[i], ay = py[i], bx = px[i + 1] - ax, by = py[i + 1] - ay;
-      double u = ((x - ax) * bx + (y - ay) * by) / (bx * bx + by * by);
-      u = std::clamp(u, 0.0, 1.0);
+      const double length2 = bx * bx + by * by;  // 0 only for a degenerate (tiny) area
+      const double u = length2 > 0 ? std::clamp(((x - ax) * bx + (y - ay) * by) / length2, 0.0, 1.0) : 0.0;
       const double dx = x - (ax + u * bx), dy = y - (ay + u * by);
       best = std::min(best, dx * dx + dy * dy);
     }
@@ -115,7 +119,8 @@ struct River {
   double YAt(double x) const {
     for (int i = 0; i + 1 < kRiverPoints; ++i) {
       if (x <= px[i + 1] || i + 2 == kRiverPoints) {
-        const double u = std::clamp((x - px[i]) / (px[i + 1] - px[i]), 0.0, 1.0);
+        const double span = px[i + 1] - px[i];  // 0 only for a degenerate (tiny) area
+        const double u = span > 0 ? std::clamp((x - px[i]) / span, 0.0, 1.0) : 0.0;
         return py[i] + u * (py[i + 1] - py[i]);
       }
     }
@@ -202,10 +207,12 @@ std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
       double factor;
       if (rng.Uniform() < kScattered) {
         // Scattered victim anywhere on the plain (rejection sampling).
+        int tries = 0;
         do {
           t.x = rng.Uniform() * w;
           t.y = rng.Uniform() * h;
-        } while (river.Distance(t.x, t.y) > plain);
+        } while (river.Distance(t.x, t.y) > plain && ++tries < kScatterTries);
+        if (tries == kScatterTries) t.y = river.YAt(t.x);
         factor = 0.6 + 0.8 * rng.Uniform();
       } else {
         const int c = static_cast<int>(rng.Below(static_cast<uint64_t>(clusters)));
@@ -243,9 +250,46 @@ std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
   return out;
 }
 
+std::string CheckGeneratorSpec(const GeneratorSpec& spec) {
+  const std::vector<std::string> names = GeneratorNames();
+  if (std::find(names.begin(), names.end(), spec.generator) == names.end()) {
+    return "generator: unknown generator '" + spec.generator + "' (expected paper, authors or flood)";
+  }
+  if (spec.tasks < 1 || spec.tasks > kMaxTasks) {
+    return "tasks: must be in 1.." + std::to_string(kMaxTasks) + ", got " + std::to_string(spec.tasks);
+  }
+  if (spec.count < 1) return "count: must be >= 1, got " + std::to_string(spec.count);
+  if (static_cast<double>(spec.tasks) * spec.count > kMaxGeneratedTasks) {
+    return "count: tasks x count is at most 5e7 per set (" + std::to_string(spec.tasks) + " x " +
+           std::to_string(spec.count) + "); generate several sets";
+  }
+  if (spec.generator == "authors" && spec.seed > 0xFFFFFFFFull) {
+    return "seed: the authors generator takes numpy's 32-bit seed (< 2^32), got " + std::to_string(spec.seed);
+  }
+  // The fleet and the area as a scenario's fields: one valid task in the middle shows
+  // only their problems (the task's own checks pass wherever the area is valid).
+  Scenario probe;
+  probe.widthKm = spec.widthKm;
+  probe.heightKm = spec.heightKm;
+  probe.depotX = spec.widthKm / 2;
+  probe.depotY = spec.heightKm / 2;
+  probe.fleet = spec.fleet;
+  probe.tasks.push_back({probe.depotX, probe.depotY, 0.5});
+  static const std::pair<const char*, const char*> kFields[] = {
+      {"area[0]", "width"}, {"area[1]", "height"}, {"fleet.robots", "robots"}, {"fleet.range", "range"},
+      {"fleet.capacity", "capacity"}, {"fleet.speed", "speed"}};
+  for (const ScenarioIssue& issue : Validate(probe)) {
+    if (issue.severity != ScenarioIssue::Severity::kError) continue;
+    for (const auto& [field, option] : kFields) {
+      if (issue.field == field) return std::string(option) + ": " + issue.message;
+    }
+  }
+  return "";
+}
+
 std::vector<Scenario> Generate(const GeneratorSpec& spec) {
-  if (spec.tasks < 1) throw std::invalid_argument("--tasks must be >= 1");
-  if (spec.count < 1) throw std::invalid_argument("--count must be >= 1");
+  const std::string problem = CheckGeneratorSpec(spec);
+  if (!problem.empty()) throw std::invalid_argument(problem);
   if (spec.generator == "paper") return GeneratePaper(spec);
   if (spec.generator == "authors") return GenerateAuthors(spec);
   if (spec.generator == "flood") return GenerateFlood(spec);

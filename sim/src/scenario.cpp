@@ -49,7 +49,15 @@ std::vector<ScenarioIssue> Validate(const Scenario& s) {
     return true;
   };
 
-  const bool areaOk = finitePositive("area[0]", s.widthKm) & finitePositive("area[1]", s.heightKm);
+  auto side = [&](const char* field, double v) {
+    if (!finitePositive(field, v)) return false;
+    if (v > kMaxAreaKm) {
+      error(field, "must be at most " + Num(kMaxAreaKm) + " km, got " + Num(v));
+      return false;
+    }
+    return true;
+  };
+  const bool areaOk = side("area[0]", s.widthKm) & side("area[1]", s.heightKm);
   auto inside = [&](const std::string& field, double x, double y) {
     if (!std::isfinite(x) || !std::isfinite(y)) {
       error(field, "coordinates must be finite numbers, got (" + Num(x) + ", " + Num(y) + ")");

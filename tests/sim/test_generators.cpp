@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 
 #include "../test_support.h"
 #include "mrta/io/scenario_io.h"
@@ -171,6 +173,52 @@ TEST(Generators, RejectBadSpecs) {
   EXPECT_THROW(Generate(Spec("nope", 10, 1)), std::invalid_argument);
   EXPECT_THROW(Generate(Spec("paper", 0, 1)), std::invalid_argument);
   EXPECT_THROW(Generate(Spec("paper", 10, 0)), std::invalid_argument);
+}
+
+// Every option checked as a scenario's field before anything is generated: `gen -g
+// flood --width nan` (and any width from about 1e155) used to loop for ever, NaN ranges
+// and speeds were written as null.
+TEST(Generators, CheckEveryOptionLikeAScenarioField) {
+  const double nan = std::nan("");
+  struct Case {
+    std::function<void(GeneratorSpec*)> set;
+    std::string problem;
+  };
+  const Case cases[] = {
+      {[&](GeneratorSpec* s) { s->widthKm = nan; }, "width: must be a finite number, got nan"},
+      {[&](GeneratorSpec* s) { s->widthKm = 1e155; }, "width: must be at most 1e+06 km, got 1e+155"},
+      {[&](GeneratorSpec* s) { s->heightKm = -1; }, "height: must be > 0, got -1"},
+      {[&](GeneratorSpec* s) { s->fleet.rangeKm = nan; }, "range: must be a finite number, got nan"},
+      {[&](GeneratorSpec* s) { s->fleet.speedKmh = std::numeric_limits<double>::infinity(); },
+       "speed: must be a finite number, got inf"},
+      {[&](GeneratorSpec* s) { s->fleet.robots = 0; }, "robots: must be >= 1, got 0"},
+      {[&](GeneratorSpec* s) { s->fleet.capacity = -3; }, "capacity: must be >= 1, got -3"},
+      {[&](GeneratorSpec* s) { s->tasks = kMaxTasks + 1; }, "tasks: must be in 1..100000, got 100001"},
+      {[&](GeneratorSpec* s) { s->tasks = 100000, s->count = 501; },
+       "count: tasks x count is at most 5e7 per set (100000 x 501); generate several sets"},
+      {[&](GeneratorSpec* s) { s->generator = "authors", s->seed = 1ull << 32; },
+       "seed: the authors generator takes numpy's 32-bit seed (< 2^32), got 4294967296"},
+  };
+  for (const char* generator : {"paper", "authors", "flood"}) {
+    for (const Case& c : cases) {
+      GeneratorSpec spec = Spec(generator, 10, 2);
+      c.set(&spec);
+      EXPECT_EQ(CheckGeneratorSpec(spec), c.problem) << generator;
+      try {
+        Generate(spec);
+        ADD_FAILURE() << generator << ": " << c.problem << " was generated";
+      } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()), c.problem);
+      }
+    }
+  }
+  // At the edges of the format: a tiny area and the largest one give valid scenarios.
+  for (double side : {1e-9, 1e6}) {
+    GeneratorSpec spec = Spec("flood", 50, 2);
+    spec.widthKm = side;
+    spec.heightKm = side;
+    for (const Scenario& s : Generate(spec)) EXPECT_FALSE(HasErrors(Validate(s))) << side;
+  }
 }
 
 }  // namespace

@@ -126,6 +126,11 @@ Recipe Recipe::Parse(const std::string& text, const std::string& origin) {
   }
   lineNo = 0;
   if (r.stages.empty()) fail("a recipe needs at least one [stage NAME]");
+  // Each dataset as a whole, as sim::Generate will check it (tasks x count, the authors' seed).
+  for (const RecipeData& d : r.data) {
+    const std::string problem = sim::CheckGeneratorSpec(d.spec);
+    if (!problem.empty()) throw std::invalid_argument(origin + ": [data " + d.name + "] " + problem);
+  }
   // Every stage's configuration must hold up now, not hours into the run.
   for (size_t i = 0; i < r.stages.size(); ++i) {
     try {

@@ -54,8 +54,18 @@ FloodGeography FloodRiver(const GeneratorSpec& spec, int index);
 bool ParseGeneratedName(const std::string& name, std::string* generator, int* tasks, uint64_t* seed,
                         int* index);
 
-/// Dispatches on spec.generator; throws std::invalid_argument for an unknown name or
-/// a non-positive task count or scenario count.
+/// Largest tasks x count of one Generate() call (about 1.2 GB of scenarios in memory).
+constexpr double kMaxGeneratedTasks = 5e7;
+
+/// "" if `spec` can be generated, else the first problem as "FIELD: PROBLEM", the field
+/// named as `mrta gen`'s option ("width: must be a finite number > 0 km, got nan"): a
+/// known generator, tasks in 1..kMaxTasks, count >= 1 with tasks x count at most
+/// kMaxGeneratedTasks, the authors' seed below 2^32, and the fleet and area as a
+/// scenario's (sim::Validate: finite, > 0, robots 1..kMaxRobots, sides up to kMaxAreaKm).
+std::string CheckGeneratorSpec(const GeneratorSpec& spec);
+
+/// Dispatches on spec.generator; throws std::invalid_argument with CheckGeneratorSpec's
+/// problem before anything is generated.
 std::vector<Scenario> Generate(const GeneratorSpec& spec);
 
 }  // namespace mrta::sim

@@ -50,6 +50,9 @@ bool ParseRuleSet(const std::string& text, RuleSet* out);
 constexpr int kMaxRobots = 100000;
 /// Largest number of tasks (a sanity bound: a step costs O(N), a mission O(N^2)).
 constexpr int kMaxTasks = 100000;
+/// Largest side of the area, km (a sanity bound: 25 times round the Earth; squared
+/// distances stay far from overflowing double).
+constexpr double kMaxAreaKm = 1e6;
 
 /// One problem found by Validate(). `field` is a JSON-style path such as "tasks[3].deadline".
 struct ScenarioIssue {
@@ -60,7 +63,8 @@ struct ScenarioIssue {
 };
 
 /// Checks the semantic constraints of a scenario (finite numbers, positive fleet
-/// parameters, at most kMaxRobots robots, at least one task, positive deadlines, everything inside the area) and
+/// parameters, at most kMaxRobots robots, at least one task, positive deadlines, area
+/// sides up to kMaxAreaKm, everything inside the area) and
 /// warns about tasks whose round trip from the depot exceeds the range (they can never
 /// be served and count as missed from the start). Errors first, then warnings.
 std::vector<ScenarioIssue> Validate(const Scenario& scenario);
