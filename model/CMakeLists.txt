@@ -39,6 +39,7 @@ endif()
 if(NOT EMSCRIPTEN)
   find_package(nlohmann_json 3.10 REQUIRED)
   add_library(mrta_train_io train/src/config.cpp train/src/metrics.cpp train/src/recipe.cpp train/src/recipe_run.cpp
+    train/src/run_lock.cpp
     train/src/trainer_thread.cpp train/src/library_loader.cpp)
   add_library(mrta::train_io ALIAS mrta_train_io)
   target_include_directories(mrta_train_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include)

@@ -169,6 +169,25 @@ TEST(ReadFile, RefusesWhatIsNoRegularFileAndWhatIsTooLarge) {
   EXPECT_FALSE(ReadWholeFile("/proc/self/cmdline").empty());
 }
 
+TEST(StaleTempFiles, OnlyThoseOfDeadProcessesGo) {
+  const std::string d = Dir("stale");
+  const pid_t dead = ::fork();
+  if (dead == 0) ::_exit(0);
+  ::waitpid(dead, nullptr, 0);
+  const std::string self = std::to_string(::getpid());
+  for (const std::string& name : {"checkpoint.bin.tmp" + std::to_string(dead), "policy-best.bin.tmp" + self,
+                                  std::string("metrics.jsonl.tmp1"), std::string("notes.tmp"), std::string("x.tmp12a")}) {
+    WriteFileAtomic(d + "/" + name, "x");
+  }
+  EXPECT_EQ(RemoveStaleTempFiles(d), 1);
+  EXPECT_FALSE(fs::exists(d + "/checkpoint.bin.tmp" + std::to_string(dead)));
+  for (const std::string& kept : {"policy-best.bin.tmp" + self, std::string("metrics.jsonl.tmp1"), std::string("notes.tmp"),
+                                  std::string("x.tmp12a")}) {
+    EXPECT_TRUE(fs::exists(d + "/" + kept)) << kept;
+  }
+  EXPECT_EQ(RemoveStaleTempFiles(d + "/missing"), 0);
+}
+
 TEST(Json, InvalidUtf8IsWrittenReplacedNotThrown) {
   GeneratorSpec spec;
   spec.tasks = 3;

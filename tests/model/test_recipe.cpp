@@ -2,6 +2,8 @@
 // resumed that must equal the uninterrupted run.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -197,6 +199,32 @@ TEST(Recipe, InterruptedAndResumedEqualsStraight) {
   // A second start on the same directory is refused.
   EXPECT_THROW(RecipeRun::Start(file, halves, Library()), std::invalid_argument);
   fs::remove_all(work);
+}
+
+// A recipe run directory is locked as a run directory is: a second RecipeRun is refused
+// with the holder's PID; the [data] sections are checked as sim::Generate checks them.
+TEST(Recipe, OneRecipeRunPerDirectoryAndCheckedData) {
+  const std::string work = Dir("locked");
+  const std::string file = WriteRecipe(work, kTiny);
+  {
+    auto run = RecipeRun::Start(file, work + "/run", Library());
+    try {
+      RecipeRun::Resume(work + "/run", Library());
+      ADD_FAILURE() << "a recipe run in use was resumed";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("in use by another trainer (PID " + std::to_string(::getpid())),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_NO_THROW(RecipeRun::Resume(work + "/run", Library()));
+  try {
+    Recipe::Parse("[data big]\ngenerator=paper\ntasks=100000\ncount=1000\n[stage s]\nepochs=1\n", "big.recipe");
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "big.recipe: [data big] count: tasks x count is at most 5e7 per set (100000 x 1000); generate several sets");
+  }
 }
 
 }  // namespace

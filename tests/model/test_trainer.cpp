@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <dlfcn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -227,6 +229,57 @@ TEST(Trainer, ConfigErrorsAndExistingRuns) {
   { Trainer t(tiny, dir); }
   EXPECT_THROW(Trainer(tiny, dir), std::invalid_argument);
   EXPECT_THROW(Trainer::Resume(Dir("missing")), std::exception);
+}
+
+// One trainer per run directory: a second one (another process, or this one) is refused
+// with the holder's PID until the first is gone; a crash frees it (the kernel's flock).
+TEST(Trainer, OneTrainerPerRunDirectory) {
+  const TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPaper);
+  const std::string dir = Dir("locked");
+  const std::string holder = "in use by another trainer (PID " + std::to_string(::getpid()) + ", which holds " + dir + "/lock)";
+  {
+    Trainer first(c, dir);
+    try {
+      Trainer::Resume(dir, "learning_rate=1e-5\n");
+      ADD_FAILURE() << "a run in use was resumed";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(holder), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(Trainer(c, dir), std::runtime_error);
+  }
+  EXPECT_NO_THROW(Trainer::Resume(dir));
+  EXPECT_THROW(Trainer::Resume(Dir("no-run")), std::invalid_argument);  // and no lock file left in it
+  EXPECT_FALSE(fs::exists(Dir("no-run") + "/lock"));
+}
+
+// A writer killed mid-write leaves NAME.tmpPID; a resume and a finished run remove those
+// of dead processes, never this process's. Policy files record what they were trained on.
+TEST(Trainer, ResumeAndTheEndRemoveDeadWritersTemporaryFiles) {
+  const TrainConfig c = Tiny(infer::ModelKind::kCam, infer::ContextKind::kPooled);
+  const std::string dir = Dir("stale");
+  { Trainer t(c, dir); }
+  auto deadPid = [] {
+    const pid_t pid = ::fork();
+    if (pid == 0) ::_exit(0);
+    ::waitpid(pid, nullptr, 0);
+    return std::to_string(pid);
+  };
+  const std::string mine = dir + "/policy-last.bin.tmp" + std::to_string(::getpid());
+  sim::WriteFileAtomic(dir + "/checkpoint.bin.tmp" + deadPid(), "half");
+  sim::WriteFileAtomic(mine, "in progress");
+  auto t = Trainer::Resume(dir);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 5);  // config, checkpoint, metrics, lock, mine
+  sim::WriteFileAtomic(dir + "/metrics.jsonl.tmp" + deadPid(), "half");
+  t->Run(nullptr);
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name.find(".tmp") == std::string::npos || e.path() == mine) << name;
+  }
+  const infer::WeightFile best = infer::WeightFile::Read(dir + "/policy-best.bin");
+  EXPECT_EQ(best.trained.tasksMin, c.tasksMin);
+  EXPECT_EQ(best.trained.tasksMax, c.tasksMax);
+  EXPECT_EQ(best.trained.robotsMin, c.robotsMin);
+  EXPECT_EQ(best.trained.robotsMax, c.robotsMax);
 }
 
 TEST(Trainer, InitStartsFromAWeightFileWithOtherActions) {

@@ -6,6 +6,7 @@
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/files.h"
 #include "mrta/train/recipe.h"
+#include "mrta/train/run_lock.h"
 
 namespace mrta::train {
 
@@ -32,6 +33,7 @@ struct RecipeRun::Impl {
   Recipe recipe;
   std::string dir;
   std::string resumeOverrides;  // for the stage resumed first and the stages after it
+  std::unique_ptr<RunLock> lock;  // this process's claim on `dir`, for the run's life
 
   void WriteData() const {
     fs::create_directories(dir + "/data");
@@ -67,6 +69,7 @@ std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const
   }
   fs::create_directories(dir);
   std::unique_ptr<RecipeRun> run(new RecipeRun());
+  run->m_impl->lock = std::make_unique<RunLock>(dir);
   run->m_impl->library = &library;
   run->m_impl->recipe = std::move(recipe);
   run->m_impl->dir = dir;
@@ -77,9 +80,12 @@ std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const
 
 std::unique_ptr<RecipeRun> RecipeRun::Resume(const std::string& dir, const TrainingLibrary& library,
                                              const std::string& overrides) {
+  if (!IsRecipeRun(dir)) throw std::invalid_argument(dir + " holds no recipe run (no recipe.txt)");
   std::unique_ptr<RecipeRun> run(new RecipeRun());
+  run->m_impl->lock = std::make_unique<RunLock>(dir);
+  RemoveStale(dir);
   run->m_impl->library = &library;
-  run->m_impl->recipe = Recipe::Parse(sim::ReadWholeFile(dir + "/recipe.txt"), dir + "/recipe.txt");
+  run->m_impl->recipe = Recipe::Parse(ReadRecipeText(dir + "/recipe.txt"), dir + "/recipe.txt");
   run->m_impl->dir = dir;
   run->m_impl->resumeOverrides = overrides;
   run->m_impl->WriteData();
@@ -129,6 +135,7 @@ void RecipeRun::Run(const std::atomic<bool>* stop, const std::function<void(size
     if (trainer->Epoch() < trainer->config().epochs) return;  // stopped: the stage saved its checkpoint
   }
   m.WriteSummary();
+  RemoveStale(m.dir);
 }
 
 void RecipeRun::Impl::WriteSummary() const {

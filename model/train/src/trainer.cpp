@@ -20,6 +20,7 @@
 #include "mrta/infer/policy.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/policy.h"
+#include "mrta/train/run_lock.h"
 #include "nets.h"
 #include "problems.h"
 #include "rollout.h"
@@ -88,6 +89,7 @@ DecisionBatch Decisions(const infer::ModelConfig& model, const RolloutBatch& r, 
 struct Trainer::Impl {
   TrainConfig cfg;
   std::string dir;
+  std::unique_ptr<RunLock> lock;  // this process's claim on `dir`, for the run's life
   PolicyNet net{nullptr};
   std::unique_ptr<torch::optim::Adam> optimizer;
   std::unique_ptr<Baseline> baseline;
@@ -420,6 +422,7 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
   const bool created = fs::create_directories(dir);
   Impl& m = *m_impl;
   try {
+    m.lock = std::make_unique<RunLock>(dir);
     if (fs::exists(dir + "/checkpoint.bin")) {
       throw std::invalid_argument(dir + " already holds a run (use --resume " + dir + ")");
     }
@@ -432,6 +435,10 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
     m.baseline = MakeBaseline(m.cfg, m.net->ToWeights(), m.Threads());
   } catch (...) {
     std::error_code ec;
+    if (created && m.lock) {
+      m.lock.reset();
+      fs::remove(dir + "/" + RunLock::kFileName, ec);
+    }
     if (created && fs::is_empty(dir, ec)) fs::remove(dir, ec);
     throw;
   }
@@ -444,7 +451,13 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
   std::unique_ptr<Trainer> t(new Trainer());
   Impl& m = *t->m_impl;
   m.dir = dir;
-  const std::string problem = m.cfg.Apply(sim::ReadWholeFile(dir + "/config.txt"));
+  if (!fs::exists(dir + "/config.txt")) throw std::invalid_argument(dir + " holds no run (no config.txt)");
+  // Before anything is read: another trainer may be rewriting these files.
+  m.lock = std::make_unique<RunLock>(dir);
+  // A writer killed mid-write left its temporary file; its process is gone.
+  sim::RemoveStaleTempFiles(dir);
+  const std::string problem =
+      m.cfg.Apply(sim::ReadWholeFile(dir + "/config.txt", {sim::kMaxTextFileBytes, sim::Pipes::kRead, "training configuration"}));
   if (!problem.empty()) throw std::invalid_argument(dir + "/config.txt: " + problem);
   bool newSelection = false;  // a selection set given now starts its own record
   if (!overrides.empty()) {
@@ -507,6 +520,8 @@ void Trainer::Run(const std::atomic<bool>* stop, const std::function<void(const 
     m.EndEpoch(metrics, onMetric);
     m.Save();
   }
+  // Finished: what writers killed mid-write (earlier processes) left behind goes.
+  sim::RemoveStaleTempFiles(m.dir);
 }
 
 int Trainer::Epoch() const { return m_impl->epoch; }

@@ -79,39 +79,48 @@ std::shared_ptr<const infer::Network> TrainerThread::Snapshot() const {
 
 void TrainerThread::Work() {
   Shared& s = *m_shared;
-  TrainingRun& trainer = *s.trainer;
+  State last = State::kFailed;
+  std::string error;
   try {
-    for (;;) {
-      // Train until done or interrupted; the snapshot and metrics are built here, on the
-      // training thread, and swapped in under the lock.
-      trainer.Run(&s.interrupt, [&](const Metric& m) {
-        auto net = std::make_shared<const infer::Network>(trainer.CurrentWeights());
-        std::lock_guard<std::mutex> lock(s.mutex);
-        s.metrics.push_back(m.json);
-        s.snapshot = std::move(net);
-      });
-      std::unique_lock<std::mutex> lock(s.mutex);
-      if (!s.interrupt) {
-        s.state = State::kDone;
-        return;
-      }
-      if (s.stopRequested) {
-        s.state = State::kStopped;
-        return;
-      }
-      s.state = State::kPaused;
-      s.wake.wait(lock, [&] { return !s.pauseRequested || s.stopRequested; });
-      if (s.stopRequested) {
-        s.state = State::kStopped;
-        return;
-      }
-      s.interrupt = false;
-      s.state = State::kRunning;
-    }
+    last = Train();
   } catch (const std::exception& e) {
+    error = e.what();
+  }
+  // The run is closed before its final state shows: its directory is unlocked (RunLock),
+  // so that whoever sees kStopped, kDone or kFailed may resume it while this object lives
+  // on to show the metrics.
+  std::unique_ptr<TrainingRun> run;
+  {
     std::lock_guard<std::mutex> lock(s.mutex);
-    s.error = e.what();
-    s.state = State::kFailed;
+    run = std::move(s.trainer);
+  }
+  run.reset();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  s.error = error;
+  s.state = last;
+}
+
+TrainerThread::State TrainerThread::Train() {
+  Shared& s = *m_shared;
+  TrainingRun& trainer = *s.trainer;
+  for (;;) {
+    // Train until done or interrupted; the snapshot and metrics are built here, on the
+    // training thread, and swapped in under the lock.
+    trainer.Run(&s.interrupt, [&](const Metric& m) {
+      auto net = std::make_shared<const infer::Network>(trainer.CurrentWeights());
+      std::lock_guard<std::mutex> lock(s.mutex);
+      s.metrics.push_back(m.json);
+      s.snapshot = std::move(net);
+    });
+    std::unique_lock<std::mutex> lock(s.mutex);
+    if (!s.interrupt) return State::kDone;
+    if (s.stopRequested) return State::kStopped;
+    s.state = State::kPaused;
+    s.wake.wait(lock, [&] { return !s.pauseRequested || s.stopRequested; });
+    if (s.stopRequested) return State::kStopped;
+    s.interrupt = false;
+    s.state = State::kRunning;
   }
 }
+
 }  // namespace mrta::train

@@ -25,6 +25,8 @@ class TrainerThread {
   void Pause();
   void Resume();
   void Stop();    ///< ends the thread; the run can be resumed later from its directory
+  /// Once the state is kStopped, kDone or kFailed the run is closed (its checkpoint
+  /// saved, its directory unlocked): it may be resumed at once, by this process or another.
 
   State state() const;
   std::string Error() const;  ///< what went wrong (kFailed)
@@ -35,6 +37,7 @@ class TrainerThread {
 
  private:
   void Work();
+  State Train();  ///< the training loop; the state it ended in (kDone, kStopped)
   struct Shared;
   std::unique_ptr<Shared> m_shared;
 };
