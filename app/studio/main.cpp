@@ -9,6 +9,7 @@
 #include <string>
 
 #include "capture.h"
+#include "cli_options.h"
 #include "live/job.h"
 #include "mrta/infer/blas.h"
 #include "platform/platform.h"
@@ -42,13 +43,16 @@ int main(int argc, char** argv) {
   studio::CaptureOptions capture;
   std::string size = "1600x900";
   double speed = 0;
-  app.add_option("--scenario", options.scenario, "scenario file to open (.json, or .jsonl with --index)");
-  app.add_option("--index", options.index, "scenario of a .jsonl dataset (0-based)");
+  const CLI::Validator file = mrta::app::NonEmptyPath();
+  app.add_option("--scenario", options.scenario, "scenario file to open (.json, or .jsonl with --index)")->check(file);
+  app.add_option("--index", options.index, "scenario of a .jsonl dataset (0-based)")->check(mrta::app::AtLeast(0));
   app.add_option("--generate", options.generate, "generate instead: GENERATOR:TASKS:UAVS:SEED (e.g. flood:1000:50:1)");
-  app.add_option("--policy", options.policy, "policy spec: cam:FILE, am:FILE[,best=K], edf, slack, ...");
-  app.add_option("--time", options.timeH, "start paused at this mission time (hours)");
+  app.add_option("--policy", options.policy, "policy spec: cam:FILE, am:FILE[,best=K], edf, slack, ...")
+      ->check(CLI::Validator(studio::PolicySpecProblem, "SPEC"));
+  app.add_option("--time", options.timeH, "start paused at this mission time (hours)")->check(mrta::app::AtLeast(0));
   app.add_option("--speed", speed, "start playing at this speed (1 = a mission minute per second)");
-  app.add_option("--screenshot", capture.screenshot, "render one frame to this PNG and exit (also writes PNG.json)");
+  app.add_option("--screenshot", capture.screenshot, "render one frame to this PNG and exit (also writes PNG.json)")
+      ->check(file);
   app.add_option("--size", size, "window size WxH");
   app.add_option("--panel", options.panel, "panel in front: mission, editor, compare, training");
   app.add_option("--capture-delay", capture.captureDelayS, "--screenshot: wait this many seconds first (live charts)");
@@ -59,11 +63,15 @@ int main(int argc, char** argv) {
   app.add_flag("--compare", options.compare, "run the policy comparison at start");
   app.add_option("--measure-frames", capture.measureFrames, "measure the CPU time of this many frames, print it and exit");
   app.add_flag("--measure-train", capture.measureTrain, "--measure-frames: with a training run going on (a temporary directory)");
-  app.add_option("--measure-out", capture.measureOut, "--measure-frames: also write the figures as JSON here");
+  app.add_option("--measure-out", capture.measureOut, "--measure-frames: also write the figures as JSON here")->check(file);
+  mrta::app::StrictNumbers(app);  // after every option: integers and reals read strictly
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "mrta-studio: error: %s (see --help)\n", e.what());  // one line, as mrta's
+    return 2;
   }
   options.ignoreMouse = !capture.screenshot.empty();
   studio::WindowOptions window;

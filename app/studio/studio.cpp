@@ -110,7 +110,12 @@ void Studio::UseChosenFile(const ChosenFile& chosen) {
     case FilePurpose::kOpen: m_model.OpenFile(chosen.path, 0); break;
     case FilePurpose::kSaveAs: m_model.SaveFile(chosen.path); break;
     case FilePurpose::kWeights:
-      m_model.policies.Select(NetworkSpecFor(chosen.path));
+      try {
+        m_model.policies.Select(NetworkSpecFor(chosen.path));
+      } catch (const std::exception& e) {
+        m_model.Refuse(e.what());  // e.g. a file name with a comma, which a spec cannot hold
+        break;
+      }
       m_model.Replan();
       break;
     case FilePurpose::kResumeRun: {

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "mrta/infer/policy.h"
 #include "mrta/infer/weights.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/generators.h"
@@ -68,6 +69,18 @@ std::string NetworkSpecFor(const std::string& weightFile) {
   }
 }
 
+std::string PolicySpecProblem(const std::string& spec) {
+  try {
+    if (infer::ParseNetworkSpec(spec) || sim::MakeClassicalPolicy(spec)) return "";
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  if (spec.size() > 4 && spec.compare(spec.size() - 4, 4, ".bin") == 0) return "";
+  std::string names;
+  for (const std::string& name : sim::ClassicalPolicyNames()) names += name + ", ";
+  return "unknown policy '" + spec + "'; expected " + names + infer::NetworkPolicyHelp() + " or a .bin file";
+}
+
 Focus ParseFocus(const std::string& name) {
   if (name == "mission") return Focus::kMission;
   if (name == "editor") return Focus::kEditor;
@@ -89,13 +102,17 @@ void PolicyList::Load(const std::string& assetsDir) {
 }
 
 void PolicyList::Select(const std::string& spec) {
+  // The one parser of policy specs (infer::ParseNetworkSpec, as mrta eval's): a bad
+  // option, best=0 say, is refused. Best-of-K becomes the list's decoding; the entry is
+  // the spec without it.
   std::string base = spec;
-  const size_t comma = base.rfind(",best=");
-  if (comma != std::string::npos) {
-    const std::string opts = base.substr(comma);
-    base = base.substr(0, comma);
-    const size_t best = opts.find("best=");
-    if (best != std::string::npos) decode = Decode::kBestOf, bestK = std::max(1, std::atoi(opts.c_str() + best + 5));
+  if (const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(spec);
+      network && network->decode.mode == infer::DecodeOptions::Mode::kBestOf) {
+    decode = Decode::kBestOf;
+    bestK = network->decode.samples;
+    infer::NetworkSpec entry = *network;
+    entry.decode.mode = infer::DecodeOptions::Mode::kGreedy;
+    base = entry.ToText();
   }
   auto find = [&](const std::string& s) {
     for (size_t i = 0; i < entries.size(); ++i) {
@@ -172,15 +189,25 @@ StudioModel::StudioModel(const StudioOptions& options)
   }
   policies.Load(assetsDir);
   std::string spec = !options.policy.empty() ? options.policy : settings.policy;
-  if (options.policy.empty() && !spec.empty() && spec.find(':') != std::string::npos) {
-    // The remembered weight file may have moved since: fall back to the default.
-    std::string file = spec.substr(spec.find(':') + 1);
-    file = file.substr(0, file.rfind(",best="));
-    std::error_code ec;
-    if (!fs::exists(file, ec)) spec.clear();
+  if (options.policy.empty() && !spec.empty()) {
+    // The remembered weight file may have moved since (or the setting is garbled): fall
+    // back to the default.
+    try {
+      const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(spec);
+      std::error_code ec;
+      if (network && !fs::exists(network->path, ec)) spec.clear();
+    } catch (const std::exception&) {
+      spec.clear();
+    }
   }
-  if (spec.empty()) spec = policies.entries.empty() ? "slack" : policies.entries.front().spec;
-  policies.Select(spec);
+  const std::string fallback = policies.entries.empty() ? "slack" : policies.entries.front().spec;
+  if (spec.empty()) spec = fallback;
+  try {
+    policies.Select(spec);
+  } catch (const std::exception& e) {
+    errorPopup = std::string("--policy: ") + e.what();
+    policies.Select(fallback);
+  }
   if (!options.scenario.empty()) OpenFile(options.scenario, options.index);
   if (!options.generate.empty()) {
     try {

@@ -60,6 +60,10 @@ struct PolicyList {
 /// Guesses cam/am from a weight file's header (falls back to cam); the path made absolute.
 std::string NetworkSpecFor(const std::string& weightFile);
 
+/// "" if PolicyList::Select takes `spec` (a classical name, a network spec that
+/// infer::ParseNetworkSpec reads, or a .bin path), else the problem (--policy's check).
+std::string PolicySpecProblem(const std::string& spec);
+
 /// The mission clock.
 struct Playback {
   double timeH = 0.0;  ///< mission time shown

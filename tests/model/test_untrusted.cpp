@@ -70,5 +70,40 @@ TEST(Untrusted, AWeightFileMustBeARegularFile) {
   EXPECT_THROW(WeightFile::Read(::testing::TempDir()), WeightError);
 }
 
+TEST(Untrusted, OneParserOfPolicySpecs) {
+  EXPECT_FALSE(ParseNetworkSpec("edf"));
+  EXPECT_FALSE(ParseNetworkSpec("nearest:x"));
+  const NetworkSpec s = *ParseNetworkSpec("am:/x/y.bin,best=32,t=1.5,threads=2,actions=timely");
+  EXPECT_EQ(s.kind, ModelKind::kAm);
+  EXPECT_EQ(s.path, "/x/y.bin");
+  EXPECT_EQ(s.decode.mode, DecodeOptions::Mode::kBestOf);
+  EXPECT_EQ(s.decode.samples, 32);
+  EXPECT_EQ(s.ToText(), "am:/x/y.bin,best=32,t=1.5,threads=2,actions=timely");
+  EXPECT_EQ(ParseNetworkSpec(s.ToText())->ToText(), s.ToText());
+  for (const char* bad : {"cam:F,best=0", "cam:F,best=1e1", "cam:F,best=-1", "cam:F,best=100001", "cam:F,t=0",
+                          "cam:F,t=nan", "cam:F,threads=2000", "cam:F,fast", "cam:", "cam:F,actions=soon"}) {
+    try {
+      ParseNetworkSpec(bad);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(std::string("policy '") + bad + "': ", 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(Untrusted, MemoryIsEstimatedBeforeEncoding) {
+  ModelConfig am;
+  am.kind = ModelKind::kAm;
+  ModelConfig cam;
+  // The AM's attention is quadratic: 100000 tasks need about 80 GB; the CAM's encoder is linear.
+  EXPECT_GT(EncoderMemoryBytes(am, 100000), 7e10);
+  EXPECT_LT(EncoderMemoryBytes(cam, 100000), 1e9);
+  EXPECT_LT(EncoderMemoryBytes(am, 200), 1e7);
+  const std::string problem = EncoderMemoryProblem(am, 100000);
+  EXPECT_EQ(problem.rfind("an AM encoder on 100000 tasks needs about 80", 0), 0u) << problem;
+  EXPECT_NE(problem.find("two 100001 x 100001 float matrices"), std::string::npos);
+  EXPECT_EQ(EncoderMemoryProblem(cam, 100000), "");
+}
+
 }  // namespace
 }  // namespace mrta::infer

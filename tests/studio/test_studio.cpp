@@ -15,6 +15,7 @@
 #include "mrta/sim/generators.h"
 #include "planner.h"
 #include "settings.h"
+#include "studio_model.h"
 #include "panels/training.h"
 #include "mrta/train/config.h"
 
@@ -265,6 +266,35 @@ TEST(Settings, RoundTripAndIgnoreBadValues) {
   EXPECT_EQ(d.theme, "dark");
   EXPECT_EQ(d.speed, 1.0);
   fs::remove_all(dir);
+}
+
+// The command line's values are read as mrta's are: one parser of policy specs (a bad
+// option refused, as eval refuses it), whole numbers in --generate naming the field.
+TEST(StudioModel, RefusesBadOptionsNamingTheField) {
+  EXPECT_EQ(PolicySpecProblem("slack"), "");
+  EXPECT_EQ(PolicySpecProblem("/some/where.bin"), "");
+  EXPECT_EQ(PolicySpecProblem("cam:F,best=16"), "");
+  EXPECT_EQ(PolicySpecProblem("cam:F,best=0"), "policy 'cam:F,best=0': option best=K: 0 is out of range 1..100000");
+  EXPECT_NE(PolicySpecProblem("nope").find("unknown policy 'nope'"), std::string::npos);
+  StudioOptions o;
+  o.settingsDir = TempDir("options");
+  o.assetsDir = std::string(MRTA_SOURCE_DIR) + "/assets";
+  const std::pair<const char*, const char*> cases[] = {
+      {"flood:10:abc:1", "--generate flood:10:abc:1: UAVS: 'abc' is not a whole number (decimal digits)"},
+      {"flood:1e3:5:1", "--generate flood:1e3:5:1: TASKS: '1e3' is not a whole number (decimal digits)"},
+      {"flood:10:0:1", "--generate flood:10:0:1: robots: must be >= 1, got 0"},
+      {"paper:10:5:-1", "--generate paper:10:5:-1: SEED: -1 is negative; expected a whole number in 0..18446744073709551615"},
+      {"flood:10:5:1:2", "--generate flood:10:5:1:2: expected GENERATOR:TASKS:UAVS:SEED"},
+  };
+  for (const auto& [generate, problem] : cases) {
+    o.generate = generate;
+    EXPECT_EQ(StudioModel(o).errorPopup, problem);
+  }
+  o.generate.clear();
+  o.policy = "cam:F,best=0";
+  const StudioModel m(o);
+  EXPECT_EQ(m.errorPopup, "--policy: policy 'cam:F,best=0': option best=K: 0 is out of range 1..100000");
+  EXPECT_EQ(m.policies.decode, Decode::kGreedy);
 }
 
 }  // namespace

@@ -3,11 +3,17 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iomanip>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 
 #include "mrta/eval/parallel.h"
 #include "mrta/sim/evaluate.h"
+#include "mrta/sim/numbers.h"
 
 namespace mrta::infer {
 
@@ -20,7 +26,11 @@ class StepPolicy final : public sim::Policy {
       : m_network(std::move(network)), m_options(options), m_name(std::move(name)) {}
 
   std::string Name() const override { return m_name; }
-  void Begin(const sim::Mission& mission, sim::Rng&) override { m_network->Encode(mission.problem(), &m_encoding); }
+  void Begin(const sim::Mission& mission, sim::Rng&) override {
+    const std::string memory = EncoderMemoryProblem(m_network->config(), mission.problem().NumTasks());
+    if (!memory.empty()) throw std::runtime_error(m_name + ": " + memory);
+    m_network->Encode(mission.problem(), &m_encoding);
+  }
   int Choose(const sim::Mission& mission, sim::Rng& rng) override {
     m_network->LogProbs(mission, &m_encoding, &m_logp);
     return SelectNode(m_logp, m_encoding.Actions().Nodes(), m_options, rng);
@@ -91,13 +101,24 @@ class BestOfPolicy final : public sim::Policy {
   size_t m_step = 0;
 };
 
-double ParseNumber(const std::string& text, const std::string& option) {
+/// `text` with control characters as \xHH, so that a message quoting it stays one line.
+std::string OneLine(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "\\x%02x", static_cast<unsigned char>(c));
+    out += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? std::string(hex) : std::string(1, c);
+  }
+  return out;
+}
+
+/// A finite number written out whole (strtod's syntax), or false.
+bool ParseNumber(const std::string& text, double* out) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0' || !std::isfinite(v)) {
-    throw std::invalid_argument("policy option " + option + ": '" + text + "' is not a number");
-  }
-  return v;
+  if (text.empty() || *end != '\0' || !std::isfinite(v)) return false;
+  *out = v;
+  return true;
 }
 
 }  // namespace
@@ -139,17 +160,49 @@ std::string NetworkPolicyHelp() {
   return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N ,actions=rules|timely (override the file's action set)";
 }
 
-std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) {
+double EncoderMemoryBytes(const ModelConfig& c, int tasks) {
+  const double nodes = tasks + 1.0, d = c.embed, f = 4.0;  // float32
+  // The decoder's precomputed keys, values and context rows, and the node features.
+  const double decoder = 6 * nodes * d * f;
+  if (c.kind == ModelKind::kCam) return decoder + 5 * nodes * d * f + nodes * (c.neighbours * 4.0 + 16.0);
+  // Q, K, V, the heads' concatenation, the residual and the feed-forward hidden layer;
+  // then per head Q_h K_h^T and its scaled copy.
+  return decoder + 6 * nodes * d * f + nodes * c.feedForward * f + 2 * nodes * nodes * f;
+}
+
+std::string EncoderMemoryProblem(const ModelConfig& c, int tasks) {
+  const double need = EncoderMemoryBytes(c, tasks);
+  const long pages = ::sysconf(_SC_PHYS_PAGES), pageSize = ::sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || pageSize <= 0) return "";  // unknown: let the allocation decide
+  const double have = static_cast<double>(pages) * static_cast<double>(pageSize);
+  if (need <= have) return "";
+  char buf[400];
+  if (c.kind == ModelKind::kAm) {
+    ModelConfig cam;
+    cam.embed = c.embed;
+    std::snprintf(buf, sizeof buf,
+                  "an AM encoder on %d tasks needs about %.3g GB (its attention holds two %d x %d float matrices at "
+                  "once), more than this machine's %.3g GB of memory; a CAM encodes them in about %.2g GB",
+                  tasks, need / 1e9, tasks + 1, tasks + 1, have / 1e9, EncoderMemoryBytes(cam, tasks) / 1e9);
+  } else {
+    std::snprintf(buf, sizeof buf, "a CAM encoder on %d tasks needs about %.3g GB, more than this machine's %.3g GB of memory",
+                  tasks, need / 1e9, have / 1e9);
+  }
+  return buf;
+}
+
+std::optional<NetworkSpec> ParseNetworkSpec(const std::string& spec) {
   const size_t colon = spec.find(':');
-  if (colon == std::string::npos) return nullptr;
-  ModelKind kind;
-  if (!ParseModelKind(spec.substr(0, colon), &kind)) return nullptr;
-  std::string rest = spec.substr(colon + 1);
+  if (colon == std::string::npos) return std::nullopt;
+  NetworkSpec out;
+  if (!ParseModelKind(spec.substr(0, colon), &out.kind)) return std::nullopt;
+  const std::string rest = spec.substr(colon + 1);
   const size_t comma = rest.find(',');
-  const std::string path = rest.substr(0, comma);
-  if (path.empty()) throw std::invalid_argument("policy '" + spec + "': no weight file given");
-  DecodeOptions options;
-  std::optional<ActionKind> actions;  // overrides the file's
+  out.path = rest.substr(0, comma);
+  auto bad = [&](const std::string& problem) {
+    return std::invalid_argument(OneLine("policy '" + spec + "': " + problem));
+  };
+  if (out.path.empty()) throw bad("no weight file given");
   for (size_t at = comma; at != std::string::npos;) {
     const size_t end = rest.find(',', at + 1);
     const std::string opt = rest.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
@@ -157,39 +210,60 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) 
     const size_t eq = opt.find('=');
     const std::string key = opt.substr(0, eq), value = eq == std::string::npos ? "" : opt.substr(eq + 1);
     if (key == "greedy" && eq == std::string::npos) {
-      options.mode = DecodeOptions::Mode::kGreedy;
+      out.decode.mode = DecodeOptions::Mode::kGreedy;
     } else if (key == "sample" && eq == std::string::npos) {
-      options.mode = DecodeOptions::Mode::kSample;
+      out.decode.mode = DecodeOptions::Mode::kSample;
     } else if (key == "best") {
-      options.mode = DecodeOptions::Mode::kBestOf;
-      const double k = ParseNumber(value, "best");
-      if (k < 1 || k > 100000 || k != std::floor(k)) throw std::invalid_argument("policy option best=K needs an integer K >= 1");
-      options.samples = static_cast<int>(k);
+      out.decode.mode = DecodeOptions::Mode::kBestOf;
+      int64_t k = 0;
+      const std::string problem = sim::ParseWholeNumber(value, 1, 100000, &k);
+      if (!problem.empty()) throw bad("option best=K: " + problem);
+      out.decode.samples = static_cast<int>(k);
     } else if (key == "t") {
-      options.temperature = ParseNumber(value, "t");
-      if (!(options.temperature > 0)) throw std::invalid_argument("policy option t=T needs T > 0");
+      if (!ParseNumber(value, &out.decode.temperature) || !(out.decode.temperature > 0)) {
+        throw bad("option t=T needs a number T > 0, got '" + value + "'");
+      }
     } else if (key == "threads") {
-      const double n = ParseNumber(value, "threads");
-      if (n < 0 || n > 1024 || n != std::floor(n)) throw std::invalid_argument("policy option threads=N needs an integer in 0..1024");
-      options.threads = static_cast<int>(n);
+      int64_t n = 0;
+      const std::string problem = sim::ParseWholeNumber(value, 0, 1024, &n);
+      if (!problem.empty()) throw bad("option threads=N: " + problem);
+      out.decode.threads = static_cast<int>(n);
     } else if (key == "actions") {
       ActionKind kind;
-      if (!ParseActionKind(value, &kind)) {
-        throw std::invalid_argument("policy option actions=" + value + " is not rules or timely");
-      }
-      actions = kind;
+      if (!ParseActionKind(value, &kind)) throw bad("option actions=" + value + " is not rules or timely");
+      out.actions = kind;
     } else {
-      throw std::invalid_argument("policy '" + spec + "': unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
+      throw bad("unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
     }
   }
-  WeightFile weights = WeightFile::Read(path);
-  if (actions) weights.config.actions = *actions;
+  return out;
+}
+
+std::string NetworkSpec::ToText() const {
+  std::ostringstream o;
+  o << ModelKindName(kind) << ":" << path;
+  if (decode.mode == DecodeOptions::Mode::kSample) o << ",sample";
+  if (decode.mode == DecodeOptions::Mode::kBestOf) o << ",best=" << decode.samples;
+  if (decode.temperature != 1.0) o << ",t=" << std::setprecision(17) << decode.temperature;
+  if (decode.threads != 0) o << ",threads=" << decode.threads;
+  if (actions) o << ",actions=" << ActionKindName(*actions);
+  return o.str();
+}
+
+std::unique_ptr<sim::Policy> MakeNetworkPolicy(const NetworkSpec& spec, const std::string& name) {
+  WeightFile weights = WeightFile::Read(spec.path);
+  if (spec.actions) weights.config.actions = *spec.actions;
   auto network = std::make_shared<const Network>(std::move(weights));
-  if (network->config().kind != kind) {
-    throw WeightError(path + ": holds a " + std::string(ModelKindName(network->config().kind)) + " policy, not " +
-                      ModelKindName(kind));
+  if (network->config().kind != spec.kind) {
+    throw WeightError(spec.path + ": holds a " + std::string(ModelKindName(network->config().kind)) + " policy, not " +
+                      ModelKindName(spec.kind));
   }
-  return MakeNetworkPolicy(std::move(network), options, spec);
+  return MakeNetworkPolicy(std::move(network), spec.decode, name.empty() ? spec.ToText() : name);
+}
+
+std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) {
+  const std::optional<NetworkSpec> parsed = ParseNetworkSpec(spec);
+  return parsed ? MakeNetworkPolicy(*parsed, spec) : nullptr;
 }
 
 }  // namespace mrta::infer

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,13 +33,43 @@ int SelectNode(const std::vector<float>& logProbs, const sim::NodeSpan& feasible
 std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> network, DecodeOptions options,
                                                std::string name);
 
-/// Parses a policy spec "cam:FILE" or "am:FILE" with optional ",sample", ",best=K",
-/// ",t=T", ",threads=N", ",actions=timely" (e.g. "cam:assets/policies/cam.bin,best=32,t=1.5"); nullptr if
-/// the spec does not start with "cam:" or "am:". Throws std::invalid_argument for a bad
-/// option and WeightError for a bad file or a file of the other model kind.
+/// A network policy spec, parsed: "cam:FILE" or "am:FILE" with optional ",greedy",
+/// ",sample", ",best=K" (K in 1..100000), ",t=T" (T > 0), ",threads=N" (0..1024),
+/// ",actions=rules|timely" (e.g. "cam:assets/policies/cam.bin,best=32,t=1.5").
+struct NetworkSpec {
+  ModelKind kind = ModelKind::kCam;
+  std::string path;                   ///< the weight file (not read by the parser)
+  DecodeOptions decode;
+  std::optional<ActionKind> actions;  ///< overrides the file's action set
+
+  /// The spec as text, options in a fixed order ("am:F,best=8,t=1.5"); parses back equal.
+  std::string ToText() const;
+};
+
+/// The one parser of network policy specs (the CLI, the studio, recipes' teachers).
+/// nullopt if `spec` does not start with "cam:" or "am:"; throws std::invalid_argument
+/// naming the spec and the bad option. Reads no file.
+std::optional<NetworkSpec> ParseNetworkSpec(const std::string& spec);
+
+/// A policy from a parsed spec: reads the weight file. Throws WeightError for a bad file
+/// or a file of the other model kind. `name` is the policy's Name() ("" = spec.ToText()).
+std::unique_ptr<sim::Policy> MakeNetworkPolicy(const NetworkSpec& spec, const std::string& name = "");
+
+/// ParseNetworkSpec then MakeNetworkPolicy (named `spec` as given); nullptr if the spec
+/// does not start with "cam:" or "am:".
 std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec);
 
 /// Help text for the spec syntax.
 std::string NetworkPolicyHelp();
+
+/// About how many bytes encoding a mission of `tasks` tasks takes at its peak: for the AM
+/// its attention's two (N + 1) x (N + 1) float matrices (one layer and head at a time) and
+/// the activations, for the CAM the activations and neighbourhoods (O(N)).
+double EncoderMemoryBytes(const ModelConfig& config, int tasks);
+
+/// "" if EncoderMemoryBytes fits in this machine's physical memory, else a one-line
+/// explanation of what is needed and why. Network policies check it before encoding
+/// (std::runtime_error), so that a mission too large says so instead of std::bad_alloc.
+std::string EncoderMemoryProblem(const ModelConfig& config, int tasks);
 
 }  // namespace mrta::infer
