@@ -102,6 +102,27 @@ inline CLI::Validator NonEmptyPath() {
       [](std::string& input) { return input.empty() ? std::string("an empty file name") : std::string(); }, "");
 }
 
+/// A file a command reads or writes, and the option that named it ("--data", "S.json").
+struct NamedPath {
+  std::string option;
+  std::string path;
+};
+
+/// "" unless an output is one of the inputs (the same regular file: device and inode,
+/// through symlinks and hard links), else "--trace S.json is the file of --data S.json;
+/// write the output elsewhere". Every command checks this before it writes anything.
+inline std::string OutputOverInput(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs) {
+  for (const NamedPath& out : outputs) {
+    for (const NamedPath& in : inputs) {
+      if (sim::SameFile(out.path, in.path)) {
+        return out.option + " " + out.path + " is the file of " + in.option + " " + in.path +
+               ", an input of the same command; write the output elsewhere";
+      }
+    }
+  }
+  return "";
+}
+
 /// Adds the strict reading of numbers to every option of `app` and its subcommands,
 /// after their own checks: an integer option (CLI11's INT and UINT) takes decimal digits
 /// only, within the 64-bit range of its sign (an unsigned one nothing negative; CLI11

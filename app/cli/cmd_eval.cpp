@@ -75,7 +75,19 @@ void RegisterEval(CLI::App& app) {
     std::vector<std::unique_ptr<sim::Policy>> policies;
     for (const std::string& spec : opt->policies) policies.push_back(MakePolicy(spec));
     const std::unique_ptr<sim::Policy> reference = opt->against.empty() ? nullptr : MakePolicy(opt->against);
+    std::vector<std::string> specs = opt->policies;
+    if (reference) specs.push_back(opt->against);
+    // Nothing is written onto what is read: the dataset, a policy's weight file.
+    std::vector<mrta::app::NamedPath> inputs = {{"--data", opt->data}};
+    for (const std::string& spec : specs) {
+      if (const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(spec)) {
+        inputs.push_back({"--policy", network->path});
+      }
+    }
+    const std::string overwrite = mrta::app::OutputOverInput({{"--trace", opt->trace}}, inputs);
+    if (!overwrite.empty()) throw std::invalid_argument(overwrite);
     const Dataset d = LoadDataset(opt->data, opt->robots, rules);
+    for (const std::string& spec : specs) WarnOutsideTraining(spec, d.scenarios);
     if (reference && d.problems.size() < 2) {
       throw std::invalid_argument("--against: " + opt->data + " has " + std::to_string(d.problems.size()) +
                                   " scenario; a paired comparison needs at least 2");

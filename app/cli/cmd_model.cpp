@@ -83,9 +83,11 @@ void RegisterModel(CLI::App& app) {
   m->add_option("b", mix->b, "weight file B (t = 1), same architecture; the dynamic features and fleet code may differ")
       ->required()
       ->check(CLI::ExistingFile);
-  m->add_option("-t,--weight", mix->t, "share of B")->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  m->add_option("-o,--out", mix->out, "weight file to write")->required();
+  m->add_option("-t,--weight", mix->t, "share of B")->check(mrta::app::Within(0.0, 1.0))->capture_default_str();
+  m->add_option("-o,--out", mix->out, "weight file to write")->required()->check(mrta::app::NonEmptyPath());
   m->callback([mix]() {
+    const std::string overwrite = mrta::app::OutputOverInput({{"-o", mix->out}}, {{"A", mix->a}, {"B", mix->b}});
+    if (!overwrite.empty()) throw std::invalid_argument(overwrite);
     const infer::WeightFile a = infer::WeightFile::Read(mix->a), b = infer::WeightFile::Read(mix->b);
     infer::WeightFile out;
     try {

@@ -89,12 +89,23 @@ void RegisterTrain(CLI::App& app) {
   cmd->add_option("--set", opt->set,
                   "override a config key: --set epochs=5 (repeatable; with --resume only learning_rate, epochs, threads, "
                   "selection, selection_reference and the imitate_* keys)");
-  cmd->add_option("--out,-o", opt->out, "run directory for a new run");
-  cmd->add_option("--resume", opt->resume, "continue the run (or recipe run) in this directory");
+  cmd->add_option("--out,-o", opt->out, "run directory for a new run")->check(mrta::app::NonEmptyPath());
+  cmd->add_option("--resume", opt->resume, "continue the run (or recipe run) in this directory")
+      ->check(mrta::app::NonEmptyPath());
   cmd->add_option("--recipe", opt->recipe,
                   "run every stage of a recipe (assets/policies/recipes/*.recipe) in --out DIR; --set keys apply to "
-                  "every stage");
+                  "every stage")
+      ->check(mrta::app::NonEmptyPath());
   cmd->callback([opt]() {
+    // The run directory's files are never the configuration or recipe read.
+    const std::string dir = !opt->resume.empty() ? opt->resume : opt->out;
+    std::vector<mrta::app::NamedPath> outputs;
+    for (const char* file : {"config.txt", "checkpoint.bin", "metrics.jsonl", "policy-best.bin", "policy-last.bin",
+                             "recipe.txt", "recipe.json", "policy.bin", "lock"}) {
+      outputs.push_back({"the run's", dir + "/" + file});
+    }
+    const std::string overwrite = mrta::app::OutputOverInput(outputs, {{"--config", opt->config}, {"--recipe", opt->recipe}});
+    if (!overwrite.empty()) throw std::invalid_argument(overwrite);
     if (!opt->recipe.empty() || (!opt->resume.empty() && train::RecipeRun::IsRecipeRun(opt->resume))) {
       RunRecipe(*opt);
       return;
@@ -110,7 +121,6 @@ void RegisterTrain(CLI::App& app) {
       throw std::invalid_argument("give --out DIR for a new run or --resume DIR");
     }
     const train::TrainConfig& c = trainer->config();
-    const std::string dir = !opt->resume.empty() ? opt->resume : opt->out;
     std::signal(SIGINT, OnInterrupt);
     std::signal(SIGTERM, OnInterrupt);
     const int batches = c.instancesPerEpoch / c.batch;

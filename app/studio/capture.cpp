@@ -12,6 +12,8 @@
 #include <imgui.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_options.h"
+#include "mrta/infer/policy.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "platform/platform.h"
@@ -66,6 +68,26 @@ Capture::~Capture() {
 }
 
 std::string Capture::Start(Studio& studio) {
+  // Nothing is written onto what the studio read: the scenario, the policy, the settings.
+  const StudioModel& model = studio.model();
+  std::vector<app::NamedPath> inputs = {{"--scenario", model.doc.path()},
+                                        {"the settings", model.settingsDir + "/settings.ini"}};
+  try {
+    if (const PolicyList::Entry* e = model.policies.current()) {
+      if (const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(e->spec)) {
+        inputs.push_back({"--policy", network->path});
+      }
+    }
+  } catch (const std::exception&) {
+    // A bad spec is the planner's to report.
+  }
+  std::vector<app::NamedPath> outputs = {{"--measure-out", m_options.measureOut}};
+  if (!m_options.screenshot.empty()) {
+    outputs.push_back({"--screenshot", m_options.screenshot});
+    outputs.push_back({"--screenshot's sidecar", m_options.screenshot + ".json"});
+  }
+  const std::string overwrite = app::OutputOverInput(outputs, inputs);
+  if (!overwrite.empty()) return overwrite;
   if (m_options.measureFrames > 0 && m_options.measureTrain) {
     m_trainDir = (fs::temp_directory_path() / ("mrta-studio-measure-" + std::to_string(::getpid()))).string();
     fs::remove_all(m_trainDir);

@@ -127,6 +127,48 @@ head -c 1000 "$work/cam.bin" > "$work/cut.bin"
 expect_error "truncated weights" "cut.bin: truncated" $mrta info "$work/cut.bin"
 expect_error "bad option" "unknown option 'fast'" $mrta eval -p "cam:$work/cam.bin,fast" --data "$work/paper.jsonl"
 
+# Hostile input (docs/scenarios.md#files): numbers read strictly, generator options checked
+# as scenario fields, outputs never onto inputs, special files as they are.
+for value in nan 1e155 -1; do
+  expect_error "gen --width $value" "--width: " $mrta gen -g flood --width $value -o "$work/never.jsonl"
+done
+expect_error "gen --range nan" "'nan' is not a finite number" $mrta gen --range nan -o "$work/never.jsonl"
+expect_error "gen --speed -1" "--speed: must be > 0, got -1" $mrta gen --speed -1 -o "$work/never.jsonl"
+[ ! -e "$work/never.jsonl" ] && ok || fail "a refused gen wrote its output"
+expect_error "seed -1" "--seed: -1 is negative" $mrta eval -p random -d "$work/paper.jsonl" --seed -1
+expect_error "seed 2^64" "--seed: 18446744073709551616 is out of range 0..18446744073709551615" \
+  $mrta gen --seed 18446744073709551616 -o "$work/never.jsonl"
+expect_error "seed 1e20" "--seed: 99999999999999999999 is out of range" $mrta gen --seed 99999999999999999999 -o "$work/never.jsonl"
+expect_error "hex count" "--count: '0x10' is not a whole number" $mrta gen --count 0x10 -o "$work/never.jsonl"
+expect_error "readable bounds" "--win-size: must be in 1..1000000, got '0'" $mrta eval -p edf --against slack -d "$work/paper.jsonl" --win-size 0
+expect_error "empty trace" "--trace: an empty file name" $mrta eval -p edf -d "$work/paper.jsonl" --trace ""
+cp "$work/paper.jsonl" "$work/input.jsonl"
+ln -s input.jsonl "$work/input-link.jsonl"
+before=$(sha256sum < "$work/input.jsonl")
+expect_error "trace onto the dataset" "is the file of --data" $mrta eval -p edf -d "$work/input.jsonl" --trace "$work/input.jsonl"
+expect_error "trace onto the dataset through a link" "is the file of --data" \
+  $mrta eval -p edf -d "$work/input.jsonl" --trace "$work/input-link.jsonl"
+expect_error "trace onto a policy" "is the file of --policy" $mrta eval -p "cam:$work/cam.bin" -d "$work/paper.jsonl" --robots 4 --trace "$work/cam.bin"
+expect_error "mix onto A" "is the file of A" $mrta mix "$work/cam-pooled.bin" "$work/cam-pooled2.bin" -o "$work/cam-pooled.bin"
+[ "$(sha256sum < "$work/input.jsonl")" = "$before" ] && ok || fail "the dataset was overwritten"
+# Writing through a symlink writes its target; a file's mode is kept; - is standard output.
+mkdir -p "$work/real"; echo old > "$work/real/t.jsonl"; chmod 640 "$work/real/t.jsonl"
+ln -s real/t.jsonl "$work/t-link.jsonl"
+expect_ok "trace through a symlink" $mrta eval -p edf -d "$work/paper.jsonl" --trace "$work/t-link.jsonl"
+[ -L "$work/t-link.jsonl" ] && [ "$(stat -c %a "$work/real/t.jsonl")" = 640 ] && grep -q decisions "$work/real/t.jsonl" && ok ||
+  fail "trace through a symlink: the link or the mode was lost"
+expect_ok "gen to stdout" $mrta gen -g paper -n 5 -c 3 -o -
+[ "$(grep -c '"tasks"' "$work/out")" -eq 3 ] && ok || fail "gen -o -: $(head -c 200 "$work/out")"
+mkfifo "$work/w.fifo"
+expect_error "weights from a FIFO" "not a regular file (a FIFO or pipe)" $mrta info "$work/w.fifo"
+expect_error "trace into a FIFO without a reader" "a FIFO without a reader" $mrta eval -p edf -d "$work/paper.jsonl" --trace "$work/w.fifo"
+[ -p "$work/w.fifo" ] && ok || fail "the FIFO was replaced"
+# A network warns where the scenarios lie outside its training.
+printf '{"area":[1,1],"depot":[0.5,0.5],"fleet":{"robots":5,"range":4,"capacity":10,"speed":1000},"tasks":[{"x":0.1,"y":0.2,"deadline":0.5},{"x":0.7,"y":0.4,"deadline":0.9}]}\n' > "$work/fast.json"
+expect_ok "warns outside the training" $mrta eval -p "cam:$here/../../assets/policies/cam-pooled.bin" -d "$work/fast.json"
+grep -q "warning: cam:.*outside its training: deadlines: .* trained on 0.1..1" "$work/err" && grep -q "tasks: 2, trained on 100..500" "$work/err" &&
+  ok || fail "no training-range warning: $(cat "$work/err")"
+
 # The authors' 200-task set (when ../shared is present): EDF at about 99.99 %, 97/100.
 if [ -n "$shared" ] && [ -f "$shared/data/authors/tasks200.jsonl" ]; then
   expect_ok "eval authors 200" $mrta eval -p edf --data "$shared/data/authors/tasks200.jsonl" --trace "$work/a200.jsonl"

@@ -169,6 +169,19 @@ TEST(ReadFile, RefusesWhatIsNoRegularFileAndWhatIsTooLarge) {
   EXPECT_FALSE(ReadWholeFile("/proc/self/cmdline").empty());
 }
 
+TEST(SameFile, FollowsSymlinksAndHardLinksAndIgnoresDevices) {
+  const std::string d = Dir("same");
+  WriteFileAtomic(d + "/a", "x");
+  WriteFileAtomic(d + "/b", "x");
+  fs::create_symlink(d + "/a", d + "/link");
+  fs::create_hard_link(d + "/a", d + "/hard");
+  EXPECT_TRUE(SameFile(d + "/a", d + "/link"));
+  EXPECT_TRUE(SameFile(d + "/hard", d + "/link"));
+  EXPECT_FALSE(SameFile(d + "/a", d + "/b"));
+  EXPECT_FALSE(SameFile(d + "/a", d + "/missing"));
+  EXPECT_FALSE(SameFile("", ""));
+}
+
 TEST(StaleTempFiles, OnlyThoseOfDeadProcessesGo) {
   const std::string d = Dir("stale");
   const pid_t dead = ::fork();

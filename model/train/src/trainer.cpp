@@ -426,6 +426,12 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
     if (fs::exists(dir + "/checkpoint.bin")) {
       throw std::invalid_argument(dir + " already holds a run (use --resume " + dir + ")");
     }
+    for (const char* out : {"/policy-best.bin", "/policy-last.bin", "/checkpoint.bin"}) {
+      if (sim::SameFile(config.init, dir + out)) {
+        throw std::invalid_argument("train config: init=" + config.init + " is " + dir + out +
+                                    ", which the run overwrites; copy it elsewhere first");
+      }
+    }
     m.cfg = config;
     m.dir = dir;
     m.Setup();
