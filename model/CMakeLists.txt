@@ -14,7 +14,8 @@ add_library(mrta_infer
   infer/src/features.cpp
   infer/src/network.cpp
   infer/src/policy.cpp
-  infer/src/timing.cpp)
+  infer/src/timing.cpp
+  infer/src/training_range.cpp)
 add_library(mrta::infer ALIAS mrta_infer)
 target_include_directories(mrta_infer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/infer/include)
 target_link_libraries(mrta_infer PUBLIC mrta::sim mrta::eval PRIVATE Eigen3::Eigen)

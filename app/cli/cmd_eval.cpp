@@ -15,11 +15,23 @@
 #include "mrta/io/trace_io.h"
 #include "mrta/eval/evaluate.h"
 #include "mrta/eval/statistics.h"
+#include "mrta/infer/policy.h"
+#include "mrta/infer/training_range.h"
 #include "mrta/sim/evaluate.h"
 
 namespace mrta::cli {
 
 namespace {
+
+/// Warns, per quantity, where the dataset lies outside what a network policy was trained
+/// on (infer::TrainingRangeWarnings); nothing for a classical policy.
+void WarnOutsideTraining(const std::string& spec, const std::vector<sim::Scenario>& scenarios) {
+  const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(spec);
+  if (!network) return;
+  for (const std::string& w : infer::TrainingRangeWarnings(infer::WeightFile::Read(network->path), scenarios)) {
+    std::fprintf(stderr, "mrta: warning: %s: outside its training: %s\n", spec.c_str(), w.c_str());
+  }
+}
 
 struct EvalOptions {
   std::vector<std::string> policies;

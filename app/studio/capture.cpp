@@ -192,6 +192,7 @@ std::string SidecarJson(const Studio& studio) {
   j["error"] = model.errorPopup;
   j["message"] = model.message;
   if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) j["plan_error"] = raw->error;
+  if (const Plan* raw = model.RawPlan(); raw && !raw->warnings.empty()) j["plan_warnings"] = raw->warnings;
   if (const Plan* p = model.ShownPlan()) {
     j["plan"] = {{"policy", p->policy}, {"completed", p->outcome.completed}, {"cost", p->outcome.cost},
                  {"end_h", p->timeline->EndH()}};

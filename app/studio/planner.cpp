@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "mrta/infer/policy.h"
+#include "mrta/infer/training_range.h"
 #include "mrta/sim/evaluate.h"
 
 namespace mrta::studio {
@@ -32,6 +33,12 @@ std::shared_ptr<const Plan> FlyPlan(const sim::Scenario& scenario, sim::RuleSet 
     plan->msPerDecision = plan->planMs / std::max(1, plan->outcome.decisions);
     plan->problem = problem;
     plan->timeline = std::make_shared<const sim::Timeline>(mission);
+    // A network flies what it was not trained on without a word: say so.
+    if (choice.network) {
+      plan->warnings = infer::TrainingRangeWarnings(choice.network->weights(), {scenario});
+    } else if (const std::optional<infer::NetworkSpec> spec = infer::ParseNetworkSpec(choice.spec)) {
+      plan->warnings = infer::TrainingRangeWarnings(infer::WeightFile::Read(spec->path), {scenario});
+    }
   } catch (const std::exception& e) {
     plan->error = e.what();
   }

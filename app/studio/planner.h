@@ -42,6 +42,9 @@ struct Plan {
   double planMs = 0.0;             ///< wall time of the whole rollout (incl. Begin)
   double msPerDecision = 0.0;
   std::string error;               ///< non-empty: the policy failed, nothing else is set
+  /// A network policy: where the scenario lies outside what it was trained on
+  /// (infer::TrainingRangeWarnings), one line per quantity.
+  std::vector<std::string> warnings;
 };
 
 /// Flies `scenario` with `choice` on the calling thread (paper rules unless told).

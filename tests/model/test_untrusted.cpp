@@ -70,6 +70,86 @@ TEST(Untrusted, AWeightFileMustBeARegularFile) {
   EXPECT_THROW(WeightFile::Read(::testing::TempDir()), WeightError);
 }
 
+TEST(Untrusted, TrainedRangesAreOptionalKeys) {
+  WeightFile w = RandomWeights(ModelKind::kCam, ContextKind::kPooled);
+  const std::string old = w.Serialize();  // none recorded: as every file before them
+  EXPECT_EQ(old.find("trained_"), std::string::npos);
+  EXPECT_FALSE(WeightFile::Parse(old, "old.bin").trained.Recorded());
+  w.trained = {100, 500, 5, 20};
+  const WeightFile back = WeightFile::Parse(w.Serialize(), "new.bin");
+  EXPECT_EQ(back.trained.tasksMin, 100);
+  EXPECT_EQ(back.trained.robotsMax, 20);
+  EXPECT_EQ(back.Serialize(), w.Serialize());
+  EXPECT_EQ(back.config.ToText(), w.config.ToText());  // not part of the architecture
+  // A bad key is an error naming it.
+  std::string text = w.config.ToText() + "trained_tasks=9..3\ntrained_robots=1..2\n";
+  WeightFile bad = w;
+  bad.trained = {};
+  std::string bytes = bad.Serialize();
+  const std::string cfg = bad.config.ToText();
+  bytes.replace(bytes.find(cfg) - 4, 4 + cfg.size(), [&] {
+    std::string s;
+    PutU32(s, static_cast<uint32_t>(text.size()));
+    return s + text;
+  }());
+  bytes.resize(bytes.size() - 4);
+  PutU32(bytes, Crc32(bytes.data(), bytes.size()));
+  EXPECT_NE(ErrorOf(bytes).find("trained_tasks=9..3 is not trained_tasks=MIN..MAX"), std::string::npos) << ErrorOf(bytes);
+  // Interpolation keeps what both were trained on.
+  WeightFile b = w;
+  b.trained = {50, 200, 10, 30};
+  const WeightFile mixed = Interpolate(w, b, 0.5);
+  EXPECT_EQ(mixed.trained.tasksMin, 50);
+  EXPECT_EQ(mixed.trained.tasksMax, 500);
+  EXPECT_EQ(mixed.trained.robotsMax, 30);
+}
+
+sim::Scenario Paper(int tasks, int robots) {
+  sim::GeneratorSpec spec;
+  spec.tasks = tasks;
+  spec.count = 1;
+  spec.fleet.robots = robots;
+  return sim::Generate(spec)[0];
+}
+
+TEST(Untrusted, WarnsWhereAScenarioLiesOutsideTheTraining) {
+  WeightFile pooled = RandomWeights(ModelKind::kCam, ContextKind::kPooled);
+  EXPECT_TRUE(TrainingRangeWarnings(pooled, {Paper(200, 10)}).empty());  // the shipped recipes' defaults
+  // One deadline of 1e20 h; a speed of 1000 km/h.
+  sim::Scenario far = Paper(200, 10);
+  far.tasks[7].deadlineH = 1e20;
+  std::vector<std::string> w = TrainingRangeWarnings(pooled, {far});
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].rfind("deadlines: deadline x speed / (10 x area side), the network's deadline feature, is ", 0), 0u);
+  EXPECT_NE(w[0].find("..1e+20; trained on 0.1..1"), std::string::npos) << w[0];
+  sim::Scenario fast = Paper(200, 10);
+  fast.fleet.speedKmh = 1000;
+  w = TrainingRangeWarnings(pooled, {fast});
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("trained on 0.1..1"), std::string::npos);
+  // Task counts and fleet sizes: the recorded ranges, else the defaults.
+  w = TrainingRangeWarnings(pooled, {Paper(1000, 50)});
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0], "tasks: 1000, trained on 100..500");
+  EXPECT_EQ(w[1], "fleet: 50 UAVs, trained on 5..20");
+  pooled.trained = {20, 1000, 2, 60};
+  EXPECT_TRUE(TrainingRangeWarnings(pooled, {Paper(1000, 50)}).empty());
+  // Over a dataset: the span; a paper context: its own fleet size.
+  const WeightFile paper = RandomWeights(ModelKind::kAm, ContextKind::kPaper);
+  w = TrainingRangeWarnings(paper, {Paper(50, 3), Paper(200, 4)});
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0], "tasks: 50..200, trained on 200");
+  EXPECT_EQ(w[1], "fleet: 3..4 UAVs, trained on 3 (a paper context flies no other fleet size)");
+  // Range and capacity, which the training distribution fixes.
+  sim::Scenario odd = Paper(200, 3);
+  odd.fleet.rangeKm = 8;
+  odd.fleet.capacity = 5;
+  w = TrainingRangeWarnings(paper, {odd});
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0], "range: 8 area sides per tour (fleet.range / area side), trained on 4");
+  EXPECT_EQ(w[1], "capacity: 5 kits per tour, trained on 10");
+}
+
 TEST(Untrusted, OneParserOfPolicySpecs) {
   EXPECT_FALSE(ParseNetworkSpec("edf"));
   EXPECT_FALSE(ParseNetworkSpec("nearest:x"));

@@ -39,6 +39,10 @@ void DrawPolicy(StudioModel& model) {
 
   const Plan* raw = model.RawPlan();
   if (raw && !raw->error.empty()) ImGui::TextColored(kErrorText, "%s: %s", raw->policy.c_str(), raw->error.c_str());
+  if (raw && !raw->warnings.empty()) {
+    ImGui::TextColored(kNoticeText, "Outside this network's training (it may fly badly):");
+    for (const std::string& w : raw->warnings) ImGui::TextWrapped("  %s", w.c_str());
+  }
   if (model.planner.Busy()) ImGui::TextDisabled("planning with %s...", model.requestPolicy.c_str());
   if (model.pinned) {
     ImGui::TextColored(kNoticeText, "Viewing %s from the comparison", model.pinned->policy.c_str());

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <sstream>
 
@@ -75,6 +76,35 @@ class Reader {
   std::string m_source;
 };
 
+/// Takes the optional trained_* lines out of a config text into `trained`; "" or the problem.
+std::string TakeTrainedRanges(std::string* text, TrainedRanges* trained) {
+  std::istringstream in(*text);
+  std::string rest;
+  for (std::string line; std::getline(in, line);) {
+    const size_t eq = line.find('=');
+    const std::string key = line.substr(0, eq);
+    if (key != "trained_tasks" && key != "trained_robots") {
+      rest += line + "\n";
+      continue;
+    }
+    // MIN..MAX, whole numbers, 1 <= MIN <= MAX <= 1e6.
+    const std::string value = eq == std::string::npos ? "" : line.substr(eq + 1);
+    const size_t dots = value.find("..");
+    char* end = nullptr;
+    const long lo = dots == std::string::npos ? -1 : std::strtol(value.c_str(), &end, 10);
+    const bool loOk = dots != std::string::npos && end == value.c_str() + dots;
+    const long hi = loOk ? std::strtol(value.c_str() + dots + 2, &end, 10) : -1;
+    if (!loOk || *end != '\0' || dots + 2 == value.size() || lo < 1 || hi < lo || hi > 1000000) {
+      return "config " + line + " is not " + key + "=MIN..MAX (whole numbers, 1 <= MIN <= MAX)";
+    }
+    (key == "trained_tasks" ? trained->tasksMin : trained->robotsMin) = static_cast<int>(lo);
+    (key == "trained_tasks" ? trained->tasksMax : trained->robotsMax) = static_cast<int>(hi);
+  }
+  if ((trained->tasksMax > 0) != (trained->robotsMax > 0)) return "config has only one of trained_tasks and trained_robots";
+  *text = rest;
+  return "";
+}
+
 std::string ShapeText(const std::vector<int64_t>& shape) {
   std::string s = "[";
   for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
@@ -88,7 +118,9 @@ WeightFile ParseBody(const std::string& bytes, size_t body, const std::string& s
   WeightFile w;
   const uint32_t cfgLen = r.U32("config length");
   if (cfgLen > kMaxConfigBytes) r.Fail("config of " + std::to_string(cfgLen) + " bytes is too large");
-  const std::string problem = w.config.FromText(r.Bytes(cfgLen, "config"));
+  std::string text = r.Bytes(cfgLen, "config");
+  std::string problem = TakeTrainedRanges(&text, &w.trained);
+  if (problem.empty()) problem = w.config.FromText(text);
   if (!problem.empty()) r.Fail(problem);
   const uint32_t count = r.U32("tensor count");
   for (uint32_t i = 0; i < count; ++i) {
@@ -142,6 +174,12 @@ uint32_t Crc32(const void* data, size_t size) {
   return crc ^ 0xFFFFFFFFu;
 }
 
+std::string TrainedRanges::ToText() const {
+  if (!Recorded()) return "";
+  return "trained_tasks=" + std::to_string(tasksMin) + ".." + std::to_string(tasksMax) + "\ntrained_robots=" +
+         std::to_string(robotsMin) + ".." + std::to_string(robotsMax) + "\n";
+}
+
 int64_t Tensor::Size() const {
   int64_t n = 1;
   for (int64_t d : shape) n *= d;
@@ -151,7 +189,7 @@ int64_t Tensor::Size() const {
 std::string WeightFile::Serialize() const {
   std::string out(kMagic, sizeof kMagic);
   PutU32(out, kWeightFormatVersion);
-  const std::string cfg = config.ToText();
+  const std::string cfg = config.ToText() + trained.ToText();
   PutU32(out, static_cast<uint32_t>(cfg.size()));
   out += cfg;
   PutU32(out, static_cast<uint32_t>(tensors.size()));
@@ -289,6 +327,7 @@ WeightFile WidenDynamic(const WeightFile& w, DynamicKind dynamic, FleetCode flee
   if (!problem.empty()) throw WeightError("weights: " + problem);
   WeightFile out;
   out.config = w.config;
+  out.trained = w.trained;
   out.config.dynamic = dynamic;
   out.config.fleet = fleet;  // a gained code's map dec.fleet is created below, all zero
   for (const TensorSpec& s : ArchitectureTensors(out.config)) {
@@ -343,6 +382,12 @@ WeightFile Interpolate(const WeightFile& a, const WeightFile& b, double t) {
     throw WeightError("weights: cannot interpolate between architectures (" + diff + ")");
   }
   WeightFile out = wa;
+  // Trained on what both were (unknown if either is).
+  out.trained = TrainedRanges{};
+  if (a.trained.Recorded() && b.trained.Recorded()) {
+    out.trained = {std::min(a.trained.tasksMin, b.trained.tasksMin), std::max(a.trained.tasksMax, b.trained.tasksMax),
+                   std::min(a.trained.robotsMin, b.trained.robotsMin), std::max(a.trained.robotsMax, b.trained.robotsMax)};
+  }
   const float ta = static_cast<float>(1.0 - t), tb = static_cast<float>(t);
   for (auto& [name, tensor] : out.tensors) {
     const std::vector<float>& y = wb.tensors.at(name).data;

@@ -107,6 +107,12 @@ struct Trainer::Impl {
   double tSample = 0, tBaseline = 0, tForwardBackward = 0, tOptimizer = 0, tBaselineTest = 0;
 
   int Threads() const { return ThreadsOf(cfg); }
+  /// The current weights, with the task counts and fleet sizes they are trained on.
+  infer::WeightFile Weights() {
+    infer::WeightFile w = net->ToWeights();
+    w.trained = {cfg.tasksMin, cfg.tasksMax, cfg.robotsMin, cfg.robotsMax};
+    return w;
+  }
   /// This epoch's learning rate (TrainConfig::LearningRateAt).
   double LearningRate() const { return cfg.LearningRateAt(epoch); }
   void SetLearningRates();
@@ -321,7 +327,7 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   m.step = step;
   // The baseline test: candidate against baseline, greedy, on the baseline's instance set.
   const auto t0 = Clock::now();
-  const infer::WeightFile weights = net->ToWeights();
+  const infer::WeightFile weights = Weights();
   const infer::Network current(weights);
   baseline->EpochCallback(weights, epoch, &m);
   tBaselineTest = Seconds(t0, Clock::now());
@@ -531,7 +537,7 @@ void Trainer::Run(const std::atomic<bool>* stop, const std::function<void(const 
 }
 
 int Trainer::Epoch() const { return m_impl->epoch; }
-infer::WeightFile Trainer::CurrentWeights() const { return m_impl->net->ToWeights(); }
+infer::WeightFile Trainer::CurrentWeights() const { return m_impl->Weights(); }
 const TrainConfig& Trainer::config() const { return m_impl->cfg; }
 
 }  // namespace mrta::train

@@ -31,9 +31,24 @@ struct Tensor {
   int64_t Size() const;
 };
 
+/// What a network was trained on beyond its architecture: the task counts and fleet
+/// sizes of its training instances (the trainer's tasks_min..tasks_max and
+/// robots_min..robots_max). Optional keys of the config text, after the architecture's:
+/// "trained_tasks=MIN..MAX", "trained_robots=MIN..MAX". Files written before them and
+/// untrained files (mrta init) have none (Recorded() false; see training_range.h for
+/// what is assumed then). Not part of the architecture: Interpolate and init= ignore it.
+struct TrainedRanges {
+  int tasksMin = 0, tasksMax = 0;
+  int robotsMin = 0, robotsMax = 0;
+  bool Recorded() const { return tasksMax > 0 && robotsMax > 0; }
+  /// The two lines, or "" when not recorded.
+  std::string ToText() const;
+};
+
 /// Config plus named tensors; a plain value.
 struct WeightFile {
   ModelConfig config;
+  TrainedRanges trained;
   std::map<std::string, Tensor> tensors;
 
   /// Serialised bytes (see the file comment).
