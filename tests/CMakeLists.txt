@@ -86,3 +86,27 @@ if(TARGET mrta-studio)
             ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta-studio ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta)
   set_tests_properties(studio_gui PROPERTIES LABELS "gui" SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
+
+# The standing fuzz and abuse suite (label fuzz; a few minutes on 2 cores; each test prints
+# its counts: cases, accepted, clear errors, unclear errors, crashes, hangs, data lost):
+# mutated inputs of every reader and the special paths of every writer (each case in a
+# forked child under a time and a memory limit), the command line, and killed and
+# concurrent training runs.
+add_executable(mrta_fuzz_inputs fuzz/fuzz_inputs.cpp)
+target_link_libraries(mrta_fuzz_inputs PRIVATE mrta::io mrta::infer mrta::train_io)
+target_compile_definitions(mrta_fuzz_inputs PRIVATE MRTA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(mrta_fuzz_outputs fuzz/fuzz_outputs.cpp)
+target_link_libraries(mrta_fuzz_outputs PRIVATE mrta::io mrta::infer mrta::train_io Threads::Threads)
+set_target_properties(mrta_fuzz_inputs mrta_fuzz_outputs PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME fuzz_inputs COMMAND mrta_fuzz_inputs)
+add_test(NAME fuzz_outputs COMMAND mrta_fuzz_outputs)
+set(fuzz_studio "")
+if(TARGET mrta-studio)
+  set(fuzz_studio $<TARGET_FILE:mrta-studio>)
+endif()
+add_test(NAME fuzz_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/abuse_cli.sh $<TARGET_FILE:mrta> ${fuzz_studio})
+set_tests_properties(fuzz_inputs fuzz_outputs fuzz_cli PROPERTIES LABELS "fuzz" TIMEOUT 600)
+if(MRTA_WITH_TORCH)
+  add_test(NAME fuzz_training COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/abuse_train.sh $<TARGET_FILE:mrta>)
+  set_tests_properties(fuzz_training PROPERTIES LABELS "fuzz" TIMEOUT 600)
+endif()
