@@ -23,6 +23,7 @@ mrta_add_test(test_policies SOURCES sim/test_policies.cpp LABELS unit LIBS mrta:
 mrta_add_test(test_statistics SOURCES eval/test_statistics.cpp LABELS unit LIBS mrta::eval)
 mrta_add_test(test_generators SOURCES sim/test_generators.cpp LABELS unit LIBS mrta::sim mrta::io)
 mrta_add_test(test_timeline SOURCES sim/test_timeline.cpp LABELS unit LIBS mrta::sim)
+mrta_add_test(test_dynamic SOURCES sim/test_dynamic.cpp LABELS unit LIBS mrta::sim mrta::eval mrta::io)
 mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp LABELS unit LIBS mrta::sim mrta::io)
 
 # The command line, end to end.

@@ -24,6 +24,15 @@ void RegisterGen(CLI::App& app) {
   cmd->add_option("--speed", spec->fleet.speedKmh, "speed, km/h")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--width", spec->widthKm, "area width, km")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--height", spec->heightKm, "area height, km")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--known", spec->dynamic.knownShare,
+                  "dynamic missions (paper, flood): share of the victims known at t = 0; the others are reported "
+                  "during the mission (flood: as the water reaches them)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--losses", spec->dynamic.lossesPerMission,
+                  "dynamic missions: expected UAVs lost per mission (each at a uniform time in [0, 1) h)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
   cmd->add_option("-o,--out", *out, "output file (.jsonl for a dataset, .json for one scenario)")->required();
   cmd->callback([spec, out]() {
     constexpr double kMaxTotalTasks = 5e7;  // about 1.2 GB of scenarios in memory

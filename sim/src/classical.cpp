@@ -18,6 +18,7 @@ bool ReachableInTime(const Mission& m, int node) {
 double StraightArrivalH(const Mission& m, int robot, int node) {
   const Problem& p = m.problem();
   const Fleet& fleet = p.scenario().fleet;
+  if (m.Lost(robot)) return std::numeric_limits<double>::infinity();  // decides no more
   const RobotState& o = m.robot(robot);
   const bool atDepot = o.node == 0;
   const double there = p.Dist(o.node, node);

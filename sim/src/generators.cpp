@@ -22,6 +22,19 @@ std::string Label(const char* kind, int tasks, uint64_t seed, int index, bool wi
   return buf;
 }
 
+/// The dynamic suffix of a label: "-k50-l1" (percent known at the start, losses per mission).
+std::string DynamicSuffix(const DynamicSpec& d) {
+  if (d.Static()) return "";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "-k%d-l%g", static_cast<int>(std::lround(d.knownShare * 100)), d.lossesPerMission);
+  return buf;
+}
+
+/// The stream of a scenario's dynamic part, apart from its static part's.
+Rng DynamicStream(const GeneratorSpec& spec, int index) {
+  return Rng::ForStream(spec.seed ^ 0xD7A11C5E5ull, static_cast<uint64_t>(index));
+}
+
 Scenario Blank(const GeneratorSpec& spec) {
   Scenario s;
   s.widthKm = spec.widthKm;
@@ -49,9 +62,32 @@ std::vector<Scenario> GeneratePaper(const GeneratorSpec& spec) {
       t.y = rng.Uniform() * spec.heightKm;
       t.deadlineH = 0.1 + 0.9 * rng.Uniform();
     }
+    if (!spec.dynamic.Static()) {
+      // No flood front here: an unknown task is reported at a uniform share of its deadline.
+      Rng dyn = DynamicStream(spec, s);
+      std::vector<double> report(sc.tasks.size());
+      for (size_t k = 0; k < report.size(); ++k) report[k] = dyn.Uniform() * sc.tasks[k].deadlineH;
+      AddDynamics(&sc, spec.dynamic, dyn, report);
+      sc.name += DynamicSuffix(spec.dynamic);
+    }
     out.push_back(std::move(sc));
   }
   return out;
+}
+
+void AddDynamics(Scenario* sc, const DynamicSpec& d, Rng& rng, const std::vector<double>& reportH) {
+  for (size_t k = 0; k < sc->tasks.size(); ++k) {
+    Task& t = sc->tasks[k];
+    const bool unknown = rng.Uniform() >= d.knownShare;
+    if (unknown) t.releaseH = std::clamp(reportH[k], 0.0, std::max(0.0, t.deadlineH - kReportLeadH));
+  }
+  const int robots = sc->fleet.robots;
+  const double p = robots > 0 ? std::min(1.0, d.lossesPerMission / robots) : 0.0;
+  for (int r = 0; r < robots; ++r) {
+    const bool lost = rng.Uniform() < p;
+    const double at = rng.Uniform();
+    if (lost) sc->losses.push_back({r, at});
+  }
 }
 
 std::vector<Scenario> GenerateAuthors(const GeneratorSpec& spec) {
@@ -152,8 +188,10 @@ FloodGeography FloodRiver(const GeneratorSpec& spec, int index) {
   return g;
 }
 
-bool ParseGeneratedName(const std::string& name, std::string* generator, int* tasks, uint64_t* seed,
-                        int* index) {
+namespace {
+
+/// ParseGeneratedName without a dynamic suffix.
+bool ParseStaticName(const std::string& name, std::string* generator, int* tasks, uint64_t* seed, int* index) {
   char kind[16] = {0};
   int n = 0, i = 0, used = 0;
   unsigned long long sd = 0;
@@ -174,6 +212,29 @@ bool ParseGeneratedName(const std::string& name, std::string* generator, int* ta
   return true;
 }
 
+}  // namespace
+
+bool ParseGeneratedName(const std::string& name, std::string* generator, int* tasks, uint64_t* seed,
+                        int* index, DynamicSpec* dynamic) {
+  // A dynamic variant's suffix "-kK-lL" first.
+  DynamicSpec dyn;
+  std::string base = name;
+  const size_t k = name.rfind("-k");
+  if (k != std::string::npos) {
+    int percent = 0, used = 0;
+    double losses = 0;
+    if (std::sscanf(name.c_str() + k, "-k%d-l%lf%n", &percent, &losses, &used) == 2 &&
+        k + used == name.size() && percent >= 0 && percent <= 100 && losses >= 0) {
+      dyn.knownShare = percent / 100.0;
+      dyn.lossesPerMission = losses;
+      base = name.substr(0, k);
+    }
+  }
+  if (dynamic) *dynamic = dyn;
+  return ParseStaticName(base, generator, tasks, seed, index);
+}
+
+
 std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
   using namespace flood;
   const double w = spec.widthKm, h = spec.heightKm;
@@ -186,6 +247,8 @@ std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
 
     const River river = DrawRiver(rng, w, h);
     const double plain = kPlainWidth * h;
+    std::vector<double> water;  // per victim: when the water reaches them, hours
+    water.reserve(spec.tasks);
 
     // Neighbourhoods: centres on the flood plain on either bank, each with its own
     // ground level (water reaches low ground sooner) and resilience.
@@ -218,6 +281,7 @@ std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
       const double waterH = river.Distance(t.x, t.y) / kWaterSpeedKmh * factor;
       const double holdH = kHoldOutMinH + (kHoldOutMaxH - kHoldOutMinH) * rng.Uniform();
       t.deadlineH = std::clamp(waterH + holdH, 0.1, 0.999);
+      water.push_back(waterH);
     }
 
     // Depot: on dry ground beyond the plain, the candidate with the shortest mean
@@ -238,6 +302,12 @@ std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
       if (sum < bestScore) bestScore = sum, sc.depotX = x, sc.depotY = y, found = true;
     }
     if (!found) sc.depotX = dryX, sc.depotY = dryY;
+    if (!spec.dynamic.Static()) {
+      // Victims not known at the start call when the water reaches them.
+      Rng dyn = DynamicStream(spec, s);
+      AddDynamics(&sc, spec.dynamic, dyn, water);
+      sc.name += DynamicSuffix(spec.dynamic);
+    }
     out.push_back(std::move(sc));
   }
   return out;
@@ -246,8 +316,17 @@ std::vector<Scenario> GenerateFlood(const GeneratorSpec& spec) {
 std::vector<Scenario> Generate(const GeneratorSpec& spec) {
   if (spec.tasks < 1) throw std::invalid_argument("--tasks must be >= 1");
   if (spec.count < 1) throw std::invalid_argument("--count must be >= 1");
+  if (!(spec.dynamic.knownShare >= 0 && spec.dynamic.knownShare <= 1)) {
+    throw std::invalid_argument("the share of victims known at the start must be within 0..1");
+  }
+  if (!(spec.dynamic.lossesPerMission >= 0 && spec.dynamic.lossesPerMission <= 1e6)) {
+    throw std::invalid_argument("the losses per mission must be within 0..1e6");
+  }
   if (spec.generator == "paper") return GeneratePaper(spec);
-  if (spec.generator == "authors") return GenerateAuthors(spec);
+  if (spec.generator == "authors") {
+    if (!spec.dynamic.Static()) throw std::invalid_argument("the authors generator has no dynamic variant");
+    return GenerateAuthors(spec);
+  }
   if (spec.generator == "flood") return GenerateFlood(spec);
   throw std::invalid_argument("unknown generator '" + spec.generator +
                               "' (expected paper, authors or flood)");

@@ -65,6 +65,23 @@ Problem::Problem(Scenario scenario, RuleSet rules)
   }
   std::stable_sort(m_byDeadline.begin(), m_byDeadline.end(),
                    [&](int a, int b) { return m_deadline[a] < m_deadline[b]; });
+  // Dynamic missions: releases after the start, losses, both in time order.
+  m_dynamic = m_scenario.Dynamic();
+  m_release.assign(n + 1, 0.0);
+  for (int k = 1; k <= n; ++k) {
+    m_release[k] = m_scenario.tasks[k - 1].releaseH;
+    if (m_release[k] > 0) m_byRelease.push_back(k);
+  }
+  std::stable_sort(m_byRelease.begin(), m_byRelease.end(),
+                   [&](int a, int b) { return m_release[a] < m_release[b]; });
+  m_losses = m_scenario.losses;
+  std::stable_sort(m_losses.begin(), m_losses.end(), [](const Loss& a, const Loss& b) {
+    return a.timeH < b.timeH || (a.timeH == b.timeH && a.robot < b.robot);
+  });
+  if (!m_losses.empty()) {
+    m_lossH.assign(m_scenario.fleet.robots, kNever);
+    for (const Loss& l : m_losses) m_lossH[l.robot] = l.timeH;
+  }
   // Bound on d(node, k) + d(k, depot) over all tasks k, for the simulator's shortcut:
   // the farthest corner of the tasks' bounding box from the node (no task is farther)
   // plus the farthest task from the depot. O(N); a margin covers rounding, so
@@ -119,8 +136,20 @@ void Mission::Reset() {
   m_active.reserve(n + 1);
   m_scratch.assign(n + 1, 0.0);
   m_expiryCursor = 0;
+  // Dynamic missions: a task released later is unknown until then (not active, and not
+  // missed yet even if no tour can reach it: a policy may not learn of it before).
+  m_dynamic = p.Dynamic();
+  m_known.assign(m_dynamic ? n + 1 : 0, 1);
+  m_lost.assign(m_dynamic ? fleet.robots : 0, 0);
+  m_waiting.assign(m_dynamic ? fleet.robots : 0, 0);
+  m_fromNode.assign(m_dynamic ? fleet.robots : 0, 0);
+  m_departH.assign(m_dynamic ? fleet.robots : 0, 0.0);
+  m_releaseCursor = m_lossCursor = 0;
+  m_knownVersion = 0;
   for (int k = 1; k <= n; ++k) {
-    if (p.Servable(k)) {
+    if (m_dynamic && p.ReleaseH(k) > 0) {
+      m_known[k] = 0;
+    } else if (p.Servable(k)) {
       m_active.push_back(k);
     } else {
       // Feasible actions: never servable, counts as missed from the start.
@@ -134,6 +163,7 @@ void Mission::Reset() {
   m_feasibleFirst = m_feasibleEnd = 0;
   // Each depot decision but the robots' first is followed by a task decision (no idling
   // at the depot), so a mission has at most 2N + R decisions: no growth while stepping.
+  // (A dynamic mission's waits and freed tasks add decisions; it may grow.)
   m_decisions.clear();
   m_decisions.reserve(2 * static_cast<size_t>(n) + fleet.robots + 1);
   m_done = false;
@@ -151,16 +181,37 @@ void Mission::Advance() {
   // Decision events: the robot with the earliest arrival decides; ties go to the lowest index.
   const double* arrival = m_arrivalH.data();
   const int robots = static_cast<int>(m_arrivalH.size());
-  // Branch-free scan (the comparisons are unpredictable): strict < keeps the lowest index.
   int next = 0;
   double earliest = arrival[0];
-  for (int r = 1; r < robots; ++r) {
-    const bool earlier = arrival[r] < earliest;
-    earliest = earlier ? arrival[r] : earliest;
-    next = earlier ? r : next;
+  for (;;) {
+    // Branch-free scan (the comparisons are unpredictable): strict < keeps the lowest index.
+    next = 0;
+    earliest = arrival[0];
+    for (int r = 1; r < robots; ++r) {
+      const bool earlier = arrival[r] < earliest;
+      earliest = earlier ? arrival[r] : earliest;
+      next = earlier ? r : next;
+    }
+    if (!m_dynamic) break;
+    // Dynamic missions: releases and losses at or before the next decision apply first
+    // (lost and waiting robots have no arrival; an availability event wakes the waiting).
+    const double event = NextEventH();
+    if (event < Problem::kNever && event <= earliest) {
+      ApplyEvents(event);
+      continue;
+    }
+    if (!(earliest < Problem::kNever)) {
+      // Nobody will decide again (every robot lost, or waiting with nothing to come).
+      m_mask[0] = 0;
+      m_feasibleInActive = false;
+      m_feasibleFirst = m_feasibleEnd = 0;
+      Finish();
+      return;
+    }
+    break;
   }
   m_robot = next;
-  m_nowH = arrival[next];
+  m_nowH = earliest;
 
   // Transition, depot: range and payload are reset on arrival, for every robot that has
   // arrived by now (so the other robots' states are current too).
@@ -192,8 +243,9 @@ void Mission::Advance() {
   const size_t count = m_active.size() - 1;
 
   // End of the mission: the first decision event at which no task is active
-  // (authors-code: every task visited, i.e. no unvisited task left).
-  if (count == 0) {
+  // (authors-code: every task visited, i.e. no unvisited task left) and, in a dynamic
+  // mission, none may become active later.
+  if (count == 0 && (!m_dynamic || !Pending())) {
     mask[0] = 0;
     m_feasibleInActive = false;
     m_feasibleFirst = m_feasibleEnd = 0;
@@ -266,14 +318,130 @@ void Mission::RemoveActive(int node) {
 void Mission::Finish() {
   const Problem& p = *m_problem;
   m_done = true;
-  // End of the mission: every robot flies home; paper rules count these legs.
+  // End of the mission: every robot not lost flies home; paper rules count these legs.
   if (p.rules() == RuleSet::kPaper) {
-    for (RobotState& rs : m_robots) {
+    for (size_t r = 0; r < m_robots.size(); ++r) {
+      if (Lost(static_cast<int>(r))) continue;
+      RobotState& rs = m_robots[r];
       const double leg = p.HomeKm(rs.node);
       rs.distanceKm += leg;
       m_distanceKm += leg;
     }
   }
+}
+
+void Mission::InsertActive(int node) {
+  auto it = std::lower_bound(m_active.begin() + 1, m_active.end(), node);
+  if (it != m_active.end() && *it == node) return;
+  m_active.insert(it, node);
+  m_mask[node] = 0;
+  // The mask's task part is no longer uniform: the next decision writes it again.
+  if (m_maskTasks == MaskTasks::kAll) m_maskTasks = MaskTasks::kMixed;
+}
+
+// Dynamic missions (docs/rules.md#dynamic).
+
+double Mission::NextEventH() const {
+  const Problem& p = *m_problem;
+  double t = Problem::kNever;
+  if (m_releaseCursor < p.ByRelease().size()) t = p.ReleaseH(p.ByRelease()[m_releaseCursor]);
+  if (m_lossCursor < p.LossesByTime().size()) t = std::min(t, p.LossesByTime()[m_lossCursor].timeH);
+  return t;
+}
+
+bool Mission::ApplyEvents(double timeH) {
+  // Losses, then releases, at this time; an availability event (a task becomes active)
+  // wakes every waiting robot, which then decides at this time.
+  const Problem& p = *m_problem;
+  bool available = false;
+  while (m_lossCursor < p.LossesByTime().size() && p.LossesByTime()[m_lossCursor].timeH <= timeH) {
+    available = LoseRobot(p.LossesByTime()[m_lossCursor++]) || available;
+  }
+  while (m_releaseCursor < p.ByRelease().size() && p.ReleaseH(p.ByRelease()[m_releaseCursor]) <= timeH) {
+    available = ReleaseTask(p.ByRelease()[m_releaseCursor++]) || available;
+  }
+  if (available) {
+    for (size_t r = 0; r < m_robots.size(); ++r) {
+      if (!m_waiting[r]) continue;
+      m_waiting[r] = 0;
+      m_robots[r].arrivalH = timeH;
+      m_arrivalH[r] = timeH;
+    }
+  }
+  return available;
+}
+
+bool Mission::LoseRobot(const Loss& loss) {
+  // Losses: the robot decides no more and flies no final leg home. A leg in flight past
+  // the loss is cut there: the distance counts up to the loss, and a task it was flying
+  // to is unvisited again (active if its deadline is still ahead; missed otherwise).
+  const Problem& p = *m_problem;
+  const int r = loss.robot;
+  const double tau = loss.timeH;
+  RobotState& rs = m_robots[r];
+  m_lost[r] = 1;
+  m_waiting[r] = 0;
+  m_arrivalH[r] = Problem::kNever;
+  bool available = false;
+  if (rs.arrivalH > tau) {
+    const double leg = p.Dist(m_fromNode[r], rs.node);
+    const double flown = std::min(leg, p.scenario().fleet.speedKmh * std::max(0.0, tau - m_departH[r]));
+    rs.distanceKm -= leg - flown;
+    m_distanceKm -= leg - flown;
+    const int k = rs.node;
+    if (k != 0) {
+      if (m_taskState[k] == TaskState::kCompleted) {
+        --m_completed;
+        --rs.delivered;
+      }
+      m_taskRobot[k] = -1;
+      m_taskTimeH[k] = 0.0;
+      m_taskState[k] = TaskState::kUnvisited;
+      if (p.rules() == RuleSet::kAuthorsCode || p.DeadlineH(k) > tau) {
+        InsertActive(k);
+        available = true;
+      } else {
+        m_taskState[k] = TaskState::kMissed;
+        m_taskTimeH[k] = p.DeadlineH(k);
+      }
+    }
+    rs.arrivalH = tau;
+  }
+  const auto home = std::find(m_homebound.begin(), m_homebound.end(), r);
+  if (home != m_homebound.end()) {
+    *home = m_homebound.back();
+    m_homebound.pop_back();
+  }
+  return available;
+}
+
+bool Mission::ReleaseTask(int node) {
+  // Releases: known from now on; active, unless no tour can ever reach it (missed).
+  m_known[node] = 1;
+  ++m_knownVersion;
+  if (!m_problem->Servable(node)) {
+    m_taskState[node] = TaskState::kMissed;
+    return false;
+  }
+  InsertActive(node);
+  return true;
+}
+
+bool Mission::Pending() const {
+  // End, dynamic: a release to come, or a robot to be lost later flying to a task that it
+  // would reach after its loss, whose deadline is still ahead then (it could become active).
+  const Problem& p = *m_problem;
+  if (m_releaseCursor < p.ByRelease().size()) return true;
+  for (size_t r = 0; r < m_robots.size(); ++r) {
+    if (m_lost[r]) continue;
+    const double tau = p.LossH(static_cast<int>(r));
+    const RobotState& rs = m_robots[r];
+    if (tau < Problem::kNever && rs.node != 0 && rs.arrivalH > tau &&
+        (p.rules() == RuleSet::kAuthorsCode || p.DeadlineH(rs.node) > tau)) {
+      return true;
+    }
+  }
+  return false;
 }
 
 void Mission::Step(int node) {
@@ -289,6 +457,13 @@ void Mission::Step(int node) {
   // Transition: leg, arrival = now + leg / speed, distance flown += leg, range -= leg.
   const double leg = p.Dist(rs.node, node);
   const double arrival = m_nowH + leg / p.scenario().fleet.speedKmh;
+  // Waiting (dynamic): the depot chosen at the depot, which the rules allow only when no
+  // task is feasible there; the robot decides again at the next availability event.
+  const bool wait = m_dynamic && node == 0 && rs.node == 0;
+  if (m_dynamic) {
+    m_fromNode[m_robot] = rs.node;
+    m_departH[m_robot] = m_nowH;
+  }
   rs.distanceKm += leg;
   m_distanceKm += leg;
   rs.rangeKm -= leg;
@@ -316,7 +491,12 @@ void Mission::Step(int node) {
   rs.node = node;
   rs.arrivalH = arrival;
   m_arrivalH[m_robot] = arrival;
-  if (node == 0) m_homebound.push_back(m_robot);
+  if (wait) {
+    m_waiting[m_robot] = 1;
+    m_arrivalH[m_robot] = Problem::kNever;
+  } else if (node == 0) {
+    m_homebound.push_back(m_robot);
+  }
   Advance();
 }
 
@@ -330,6 +510,7 @@ std::string Mission::WhyInfeasible(int node) const {
   if (m_mask[node]) return "";
   const RobotState& rs = m_robots[m_robot];
   if (node == 0) return "the robot is at the depot and a task is feasible (no idling)";
+  if (!Known(node)) return "the task is not known yet (released at " + std::to_string(p.ReleaseH(node)) + " h)";
   if (!p.Servable(node)) return "its round trip from the depot exceeds the range";
   if (m_taskRobot[node] >= 0) {
     return "task already assigned to robot " + std::to_string(m_taskRobot[node]);

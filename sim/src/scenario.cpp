@@ -87,6 +87,13 @@ std::vector<ScenarioIssue> Validate(const Scenario& s) {
     } else if (!(t.deadlineH > 0)) {
       error(at + ".deadline", "must be > 0 hours, got " + Num(t.deadlineH));
     }
+    if (!std::isfinite(t.releaseH)) {
+      error(at + ".release", "must be a finite number, got " + Num(t.releaseH));
+    } else if (t.releaseH < 0) {
+      error(at + ".release", "must be >= 0 hours, got " + Num(t.releaseH));
+    } else if (std::isfinite(t.deadlineH) && !(t.releaseH < t.deadlineH)) {
+      error(at + ".release", "must be before the deadline (" + Num(t.deadlineH) + " h), got " + Num(t.releaseH));
+    }
     if (posOk && depotOk && rangeOk) {
       const double dx = t.x - s.depotX, dy = t.y - s.depotY;
       const double home = std::sqrt(dx * dx + dy * dy);
@@ -98,8 +105,36 @@ std::vector<ScenarioIssue> Validate(const Scenario& s) {
       }
     }
   }
+  std::vector<int> lostAt(s.fleet.robots > 0 && s.fleet.robots <= kMaxRobots ? s.fleet.robots : 0, -1);
+  for (size_t j = 0; j < s.losses.size(); ++j) {
+    const Loss& l = s.losses[j];
+    const std::string at = "losses[" + std::to_string(j) + "]";
+    if (l.robot < 0 || l.robot >= s.fleet.robots) {
+      error(at + ".robot", "robot " + std::to_string(l.robot) + " does not exist (the fleet has robots 0.." +
+                               std::to_string(s.fleet.robots - 1) + ")");
+    } else if (static_cast<size_t>(l.robot) < lostAt.size()) {
+      if (lostAt[l.robot] >= 0) {
+        error(at + ".robot", "robot " + std::to_string(l.robot) + " is already lost in losses[" +
+                                 std::to_string(lostAt[l.robot]) + "]");
+      }
+      lostAt[l.robot] = static_cast<int>(j);
+    }
+    if (!std::isfinite(l.timeH)) {
+      error(at + ".time", "must be a finite number, got " + Num(l.timeH));
+    } else if (l.timeH < 0) {
+      error(at + ".time", "must be >= 0 hours, got " + Num(l.timeH));
+    }
+  }
   errors.insert(errors.end(), warnings.begin(), warnings.end());
   return errors;
+}
+
+bool Scenario::Dynamic() const {
+  if (!losses.empty()) return true;
+  for (const Task& t : tasks) {
+    if (t.releaseH > 0) return true;
+  }
+  return false;
 }
 
 bool HasErrors(const std::vector<ScenarioIssue>& issues) {

@@ -2,8 +2,9 @@
 """Independent replay checker for MRTA decision traces.
 
 Replays every trace line through the rules of docs/rules.md ("paper" or
-"authors-code") and checks robot order, feasibility, the end of the mission and the
-outcome (completed, distance, cost). Written from the spec alone, standard library only.
+"authors-code"), dynamic missions (releases, losses, waiting) included, and checks robot
+order, feasibility, the end of the mission and the outcome (completed, distance, cost).
+Written from the spec alone, standard library only.
 
 Usage: check_traces.py --data SCENARIOS.jsonl --trace TRACE.jsonl [--robots R]
   --robots R  fleet size for trace lines without a "robots" field (default: the
@@ -43,6 +44,14 @@ def replay(sc, rules, robots, decisions):
     paper = rules == "paper"
     pts = [tuple(sc["depot"])] + [(t["x"], t["y"]) for t in sc["tasks"]]
     deadline = [None] + [t["deadline"] for t in sc["tasks"]]
+    # Dynamic missions: "task k may have a release time rel_k (default 0)"; "a scenario
+    # may list losses (robot r, time tau_r)".
+    release = [0.0] + [t.get("release", 0.0) for t in sc["tasks"]]
+    loss_at = [math.inf] * robots
+    for loss in sc.get("losses", []):
+        if not 0 <= loss["robot"] < robots:
+            raise ValueError(f"loss of robot {loss['robot']}, fleet of {robots}")
+        loss_at[loss["robot"]] = loss["time"]
     n = len(pts) - 1
     range_full, capacity, speed = (sc["fleet"][k] for k in ("range", "capacity", "speed"))
 
@@ -53,19 +62,73 @@ def replay(sc, rules, robots, decisions):
     # "A task whose round trip from the depot exceeds the full range can never be
     # served: it counts as missed from the start" -> marked visited, never active.
     visited = [True] + [not range_full >= 2 * d(k, 0) for k in range(1, n + 1)]
+    done_ok = [False] * (n + 1)  # visited in time (a completion a loss may undo)
     # "All robots arrive at the depot at t = 0", with full range and payload.
     pos, arr, flown = [0] * robots, [0.0] * robots, [0.0] * robots
-    rng, load, completed = [range_full] * robots, [capacity] * robots, 0
+    rng, load = [range_full] * robots, [capacity] * robots
+    lost, waiting = [False] * robots, [False] * robots
+    frm, dep = [0] * robots, [0.0] * robots  # where and when the current leg began
+    releases = sorted(k for k in range(1, n + 1) if release[k] > 0)
+    releases.sort(key=lambda k: release[k])
+    losses = sorted((loss_at[r], r) for r in range(robots) if loss_at[r] < math.inf)
 
-    def next_event():  # "earliest arr[r]; ties go to the lowest robot index"
-        r = min(range(robots), key=lambda i: (arr[i], i))
-        return r, arr[r]
+    def known(k, now):  # "Before rel_k the task is unknown"
+        return release[k] <= now
 
     def active(k, now):  # paper: unvisited and t_k > now; authors-code 1: expired stay
-        return not visited[k] and (not paper or deadline[k] > now)
+        return known(k, now) and not visited[k] and (not paper or deadline[k] > now)
 
-    def ended(now):  # paper: no task active; authors-code 1: every task visited
-        return not any(active(k, now) for k in range(1, n + 1))
+    def lose(r, tau):
+        """"At tau_r robot r is lost for good"; a leg in flight past tau_r is cut."""
+        lost[r] = True
+        waiting[r] = False
+        freed = False
+        if arr[r] > tau:
+            leg = d(frm[r], pos[r])
+            flown[r] -= leg - min(leg, speed * (tau - dep[r]))
+            k = pos[r]
+            if k != 0:  # "the task is unvisited again (active if t_k > tau_r)"
+                visited[k] = False
+                done_ok[k] = False
+                freed = not paper or deadline[k] > tau
+        return freed
+
+    def next_event():
+        """The next decision event after applying releases and losses up to it."""
+        while True:
+            deciding = [i for i in range(robots) if not lost[i] and not waiting[i]]
+            # "earliest arr[r]; ties go to the lowest robot index"
+            r = min(deciding, key=lambda i: (arr[i], i)) if deciding else None
+            t_next = arr[r] if r is not None else math.inf
+            t_ev = min([release[k] for k in releases] + [t for t, _ in losses] + [math.inf])
+            if t_ev == math.inf or t_ev > t_next:
+                return r, t_next
+            # Events at t_ev, before a decision at t_ev. "A release and a loss that frees
+            # a task are availability events"; "a waiting robot decides again at the next
+            # availability event".
+            avail = False
+            while losses and losses[0][0] == t_ev:
+                avail = lose(losses.pop(0)[1], t_ev) or avail
+            while releases and release[releases[0]] == t_ev:
+                k = releases.pop(0)
+                avail = avail or not visited[k]
+            if avail:
+                for i in range(robots):
+                    if waiting[i]:
+                        waiting[i], arr[i] = False, t_ev
+
+    def pending(now):
+        """A task may still become active: a release to come, or a robot to be lost
+        later flying to a task it reaches after its loss, with t_k still ahead then."""
+        if releases:
+            return True
+        return any(not lost[i] and loss_at[i] > now and pos[i] != 0 and arr[i] > loss_at[i]
+                   and (not paper or deadline[pos[i]] > loss_at[i]) for i in range(robots))
+
+    def ended(r, now):  # paper: no task active; authors-code 1: every task visited
+        if r is None:   # "or when every robot is lost" (or none will decide again)
+            return True
+        return not any(active(k, now) for k in range(1, n + 1)) and not pending(now)
 
     def feasible(r, k, now):
         if k == 0:  # depot feasible unless at the depot with some task feasible
@@ -75,7 +138,7 @@ def replay(sc, rules, robots, decisions):
 
     for i, (rd, k) in enumerate(decisions):
         r, now = next_event()
-        if ended(now):
+        if ended(r, now):
             raise RuleError(f"decisions[{i}]: mission already ended at t={now!r}")
         if rd != r:
             raise RuleError(f"decisions[{i}]: robot {rd} decided, robot {r} is due "
@@ -83,8 +146,12 @@ def replay(sc, rules, robots, decisions):
         if not (0 <= k <= n and feasible(r, k, now)):
             raise RuleError(f"decisions[{i}]: node {k} infeasible for robot {r} at node "
                             f"{pos[r]}, t={now!r}, range={rng[r]!r}, load={load[r]}")
+        if k == 0 and pos[r] == 0:  # "choosing the depot there means waiting"
+            waiting[r] = True
+            continue
         # Transition: leg, arrival, distance flown; range -= leg on every leg.
         leg = d(pos[r], k)
+        frm[r], dep[r] = pos[r], now
         arr[r] = now + leg / speed
         flown[r] += leg
         rng[r] -= leg
@@ -94,17 +161,18 @@ def replay(sc, rules, robots, decisions):
         else:  # visited; completed iff arrival < t_k (strict), payload only then
             visited[k] = True
             if arr[r] < deadline[k]:
-                completed += 1
+                done_ok[k] = True
                 load[r] -= 1
 
     r, now = next_event()
-    if not ended(now):
+    if not ended(r, now):
         left = sum(active(k, now) for k in range(1, n + 1))
         raise RuleError(f"after all {len(decisions)} decisions: mission not ended, "
                         f"robot {r} due at t={now!r}, {left} task(s) still active")
+    completed = sum(done_ok)
     distance = sum(flown)
-    if paper:  # "Every robot then flies home"; authors-code 2 drops these legs
-        distance += sum(d(p, 0) for p in pos)
+    if paper:  # "Every robot then flies home" (not the lost); authors-code 2 drops these legs
+        distance += sum(d(pos[i], 0) for i in range(robots) if not lost[i])
     # Cost: r = (N - N_success)/N, d_r = D/(sqrt(2) N); J = r if a task is missed, else
     # -exp(-d_r^2) (paper) or -exp(-d_r) (authors-code 3).
     r_miss, d_r = (n - completed) / n, distance / (math.sqrt(2) * n)

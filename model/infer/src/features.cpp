@@ -74,6 +74,10 @@ void ComputeDecisionFeatures(const sim::Mission& m, const ModelConfig& config, D
     for (int r = 0; r < robots; ++r) {
       const sim::RobotState& rs = m.robot(r);
       float* f = &out->robots[4 * static_cast<size_t>(r)];
+      if (m.Lost(r)) {  // a lost robot's slot: all zero (docs/model.md#dynamic-missions)
+        std::fill(f, f + 4, 0.0f);
+        continue;
+      }
       f[0] = static_cast<float>(p.X(rs.node) / sc.lengthKm);
       f[1] = static_cast<float>(p.Y(rs.node) / sc.lengthKm);
       f[2] = rangeFrac(rs);
@@ -81,11 +85,14 @@ void ComputeDecisionFeatures(const sim::Mission& m, const ModelConfig& config, D
     }
     return;
   }
-  out->robots.assign(1, static_cast<float>((robots - 1) / 20.0));
-  out->others.resize(static_cast<size_t>(robots - 1) * kOtherFeatures);
+  // The other robots not lost (all of them in a static mission).
+  int others = 0;
+  for (int r = 0; r < robots; ++r) others += r != me && !m.Lost(r);
+  out->robots.assign(1, static_cast<float>(others / 20.0));
+  out->others.resize(static_cast<size_t>(others) * kOtherFeatures);
   size_t o = 0;
   for (int r = 0; r < robots; ++r) {
-    if (r == me) continue;
+    if (r == me || m.Lost(r)) continue;
     const sim::RobotState& rs = m.robot(r);
     float* f = &out->others[o];
     f[0] = static_cast<float>(p.X(rs.node) / sc.lengthKm);
@@ -122,6 +129,7 @@ namespace {
 /// True if robot r (not the deciding one) can reach task j before its deadline:
 /// straight (sim::StraightArrivalH) or through the depot (refilled there).
 bool RobotInTime(const sim::Mission& m, int r, int j) {
+  if (m.Lost(r)) return false;
   const sim::Problem& p = m.problem();
   const double deadline = p.DeadlineH(j), speed = p.scenario().fleet.speedKmh;
   if (sim::StraightArrivalH(m, r, j) < deadline) return true;

@@ -273,6 +273,7 @@ struct Encoding::Impl {
   Floats compactKeys, compactLogitKeys, compactPenalty;
   std::array<Floats, kMaxDynamicFeatures> compactFeatures;
   Mat otherRows;                       // pooled: (R - 1) x D
+  int knownVersion = -1;               // dynamic missions: the known tasks encoded (Mission::KnownVersion)
 };
 
 Encoding::Encoding() : m_impl(std::make_unique<Impl>()) {}
@@ -409,19 +410,63 @@ Mat Network::Impl::EncodeNodes(const sim::Problem& p) const {
 }
 
 void Network::Encode(const sim::Problem& p, Encoding* encoding) const {
-  Mat h = m_impl->EncodeNodes(p);
-  EncodeFrom(p, h.data(), encoding);
+  if (p.Dynamic()) {
+    // Dynamic missions: only the tasks known at the start (LogProbs re-encodes as more are).
+    std::vector<uint8_t> known(static_cast<size_t>(p.NumNodes()), 1);
+    for (int k = 1; k < p.NumNodes(); ++k) known[k] = p.ReleaseH(k) <= 0.0;
+    EncodeKnown(p, known, encoding);
+    encoding->m_impl->knownVersion = 0;
+    return;
+  }
+  const Mat h = m_impl->EncodeNodes(p);
+  Precompute(p, h.data(), nullptr, encoding);
 }
 
 void Network::EncodeFrom(const sim::Problem& p, const float* embeddings, Encoding* encoding) const {
+  if (p.Dynamic()) {
+    throw std::invalid_argument("Network::EncodeFrom: a dynamic mission's known tasks change; encode it with Encode");
+  }
+  Precompute(p, embeddings, nullptr, encoding);
+}
+
+void Network::EncodeKnown(const sim::Problem& p, const std::vector<uint8_t>& known, Encoding* encoding) const {
+  // The encoder sees the depot and the known tasks only (docs/model.md#dynamic-missions):
+  // they are encoded as a scenario of their own, their embeddings put back in their rows;
+  // the rows of unknown tasks stay 0 (they are never feasible, so never attended to).
+  sim::Scenario sub = p.scenario();
+  sub.tasks.clear();
+  sub.losses.clear();
+  std::vector<int> rows;  // node of each sub-task
+  for (int k = 1; k < p.NumNodes(); ++k) {
+    if (!known[k]) continue;
+    sim::Task t = p.scenario().tasks[k - 1];
+    t.releaseH = 0.0;
+    sub.tasks.push_back(t);
+    rows.push_back(k);
+  }
+  const int d = m_impl->cfg.embed;
+  Mat h = Mat::Zero(p.NumNodes(), d);
+  Vec mean = Vec::Zero(d);
+  if (!rows.empty()) {
+    const Mat hs = m_impl->EncodeNodes(sim::Problem(std::move(sub), p.rules()));
+    h.row(0) = hs.row(0);
+    for (size_t i = 0; i < rows.size(); ++i) h.row(rows[i]) = hs.row(static_cast<Eigen::Index>(i) + 1);
+    mean = hs.colwise().mean().transpose();
+  }
+  Precompute(p, h.data(), mean.data(), encoding);
+}
+
+void Network::Precompute(const sim::Problem& p, const float* h, const float* meanData, Encoding* encoding) const {
   const Impl& m = *m_impl;
   Encoding::Impl& e = *encoding->m_impl;
   const int d = m.cfg.embed;
-  e.h = ConstMap(embeddings, p.NumNodes(), d);
+  e.h = ConstMap(h, p.NumNodes(), d);
+  // The mean over every row (static missions), or over the encoded ones (dynamic).
+  const Vec mean = meanData ? Vec(Eigen::Map<const Vec>(meanData, d)) : Vec(e.h.colwise().mean().transpose());
+  e.knownVersion = -1;
   if (m.cfg.dynamic != DynamicKind::kNone) e.nodeFeatures = NodeFeatures(p);
   // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
   // and logit keys from one projection of every node.
-  const Vec mean = e.h.colwise().mean().transpose();
   e.fixedQuery = m.fixed.w * mean;
   const Mat kvl = m.node.Rows(e.h);
   e.nodes = static_cast<int>(kvl.rows());
@@ -445,6 +490,13 @@ void Network::LogProbs(const sim::Mission& mission, Encoding* encoding, std::vec
   const int d = c.embed, heads = c.heads, dk = d / heads;
   if (e.nodes != mission.problem().NumNodes() || e.h.cols() != d) {
     throw std::logic_error("Network::LogProbs: the encoding is not of this mission's problem (call Encode first)");
+  }
+  if (mission.problem().Dynamic() && e.knownVersion != mission.KnownVersion()) {
+    // A task was released since the encoding: encode the known tasks again.
+    std::vector<uint8_t> known(static_cast<size_t>(mission.problem().NumNodes()), 1);
+    for (int k = 1; k < mission.problem().NumNodes(); ++k) known[k] = mission.Known(k);
+    EncodeKnown(mission.problem(), known, encoding);
+    e.knownVersion = mission.KnownVersion();
   }
   DecisionFeatures& f = e.features;
   ComputeDecisionFeatures(mission, c, &f);

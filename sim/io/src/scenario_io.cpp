@@ -14,9 +14,10 @@ using sim::Scenario;
 
 namespace {
 
-const char* const kScenarioFields[] = {"name", "area", "depot", "fleet", "tasks"};
+const char* const kScenarioFields[] = {"name", "area", "depot", "fleet", "tasks", "losses"};
 const char* const kFleetFields[] = {"robots", "range", "capacity", "speed"};
-const char* const kTaskFields[] = {"x", "y", "deadline"};
+const char* const kTaskFields[] = {"x", "y", "deadline", "release"};
+const char* const kLossFields[] = {"robot", "time"};
 
 template <size_t N>
 void WarnUnknown(const json& obj, const char* const (&known)[N], const std::string& prefix,
@@ -69,6 +70,22 @@ Scenario ParseScenario(const std::string& text, const std::string& where,
     s.tasks[i].x = r.Number(r.Require(t, "x", at + ".x"), at + ".x");
     s.tasks[i].y = r.Number(r.Require(t, "y", at + ".y"), at + ".y");
     s.tasks[i].deadlineH = r.Number(r.Require(t, "deadline", at + ".deadline"), at + ".deadline");
+    if (t.contains("release")) s.tasks[i].releaseH = r.Number(t["release"], at + ".release");
+  }
+  // Dynamic missions (docs/scenarios.md#dynamic): the robots lost, and when.
+  if (doc.contains("losses")) {
+    const json& losses = doc["losses"];
+    if (!losses.is_array()) r.Fail("losses", "must be an array of {robot, time}, got " + TypeName(losses));
+    for (size_t i = 0; i < losses.size(); ++i) {
+      const std::string at = "losses[" + std::to_string(i) + "]";
+      const json& l = losses[i];
+      if (!l.is_object()) r.Fail(at, "must be an object {robot, time}, got " + TypeName(l));
+      WarnUnknown(l, kLossFields, at + ".", where, warnings);
+      sim::Loss loss;
+      loss.robot = r.Int(r.Require(l, "robot", at + ".robot"), at + ".robot");
+      loss.timeH = r.Number(r.Require(l, "time", at + ".time"), at + ".time");
+      s.losses.push_back(loss);
+    }
   }
 
   for (const sim::ScenarioIssue& issue : sim::Validate(s)) {
@@ -133,9 +150,23 @@ std::string ScenarioToJson(const Scenario& s) {
     AppendNumber(out, s.tasks[i].y);
     out += ",\"deadline\":";
     AppendNumber(out, s.tasks[i].deadlineH);
+    if (s.tasks[i].releaseH != 0.0) {
+      out += ",\"release\":";
+      AppendNumber(out, s.tasks[i].releaseH);
+    }
     out += '}';
   }
-  out += "]}";
+  out += ']';
+  if (!s.losses.empty()) {
+    out += ",\"losses\":[";
+    for (size_t i = 0; i < s.losses.size(); ++i) {
+      out += (i ? ",{\"robot\":" : "{\"robot\":") + std::to_string(s.losses[i].robot) + ",\"time\":";
+      AppendNumber(out, s.losses[i].timeH);
+      out += '}';
+    }
+    out += ']';
+  }
+  out += '}';
   return out;
 }
 

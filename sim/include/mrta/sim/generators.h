@@ -6,9 +6,23 @@
 #include <string>
 #include <vector>
 
+#include "mrta/sim/rng.h"
 #include "mrta/sim/scenario.h"
 
 namespace mrta::sim {
+
+/// Dynamic missions (docs/scenarios.md#dynamic-missions): a share of the victims known at
+/// t = 0, the others reported during the mission; UAVs lost at random times.
+struct DynamicSpec {
+  double knownShare = 1.0;        ///< in [0, 1]; 1: every victim known at the start
+  /// Expected UAVs lost per mission, >= 0: each UAV is lost with probability
+  /// min(1, this / robots), at a time uniform in [0, 1) h.
+  double lossesPerMission = 0.0;
+  bool Static() const { return knownShare >= 1.0 && lossesPerMission <= 0.0; }
+};
+
+/// A victim is reported at the latest this long before its deadline (hours).
+constexpr double kReportLeadH = 0.05;
 
 /// What to generate. The fleet and area are copied into every scenario.
 struct GeneratorSpec {
@@ -19,6 +33,9 @@ struct GeneratorSpec {
   Fleet fleet;
   double widthKm = 1.0;
   double heightKm = 1.0;
+  /// Dynamic variants (paper and flood): applied after the static scenario is drawn, from
+  /// a stream of its own, so the static part is the static scenario's, bit for bit.
+  DynamicSpec dynamic;
 };
 
 /// "paper", "authors", "flood".
@@ -50,9 +67,17 @@ struct FloodGeography {
 FloodGeography FloodRiver(const GeneratorSpec& spec, int index);
 
 /// Reads back the label a generator gives its scenarios ("flood-200-s7-003",
-/// "authors-200-000"): generator, task count, seed and index; false for any other name.
+/// "authors-200-000", and for dynamic variants "flood-200-s7-003-k50-l1": 50 % known at
+/// the start, one loss per mission on average): generator, task count, seed and index
+/// (and the dynamic spec, when `dynamic` is given); false for any other name.
 bool ParseGeneratedName(const std::string& name, std::string* generator, int* tasks, uint64_t* seed,
-                        int* index);
+                        int* index, DynamicSpec* dynamic = nullptr);
+
+/// Makes `scenario` dynamic: each task is unknown at the start with probability
+/// 1 - knownShare, and then reported at reportH[k - 1] (hours; the flood front's arrival for
+/// flood scenarios), clamped to [0, deadline - kReportLeadH]; losses as DynamicSpec says.
+/// Draws from `rng` only. Used by the generators and the trainer's dynamic mixtures.
+void AddDynamics(Scenario* scenario, const DynamicSpec& dynamic, Rng& rng, const std::vector<double>& reportH);
 
 /// Dispatches on spec.generator; throws std::invalid_argument for an unknown name or
 /// a non-positive task count or scenario count.

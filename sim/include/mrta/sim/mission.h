@@ -51,9 +51,27 @@ class Problem {
   /// The servable tasks in order of deadline (ties by node index).
   const std::vector<int>& ByDeadline() const { return m_byDeadline; }
 
+  /// Dynamic missions (docs/rules.md#dynamic): true if a task is released after the
+  /// start or a robot is lost.
+  bool Dynamic() const { return m_dynamic; }
+  /// Release time of task `node` in hours (0 for the depot and tasks known at the start).
+  double ReleaseH(int node) const { return m_release[node]; }
+  /// The tasks released after the start, by release time (ties by node index).
+  const std::vector<int>& ByRelease() const { return m_byRelease; }
+  /// The losses by time (ties by robot index).
+  const std::vector<Loss>& LossesByTime() const { return m_losses; }
+  /// When robot r is lost (+infinity if never).
+  double LossH(int robot) const { return m_lossH.empty() ? kNever : m_lossH[robot]; }
+
+  static constexpr double kNever = 1e300;  ///< "never" as a time, hours
+
  private:
   Scenario m_scenario;
   RuleSet m_rules;
+  bool m_dynamic = false;
+  std::vector<double> m_release, m_lossH;
+  std::vector<int> m_byRelease;
+  std::vector<Loss> m_losses;
   std::vector<double> m_x, m_y, m_deadline, m_home, m_reachAllKm;
   double m_maxHome = 0.0;
   std::vector<uint8_t> m_servable;
@@ -157,8 +175,19 @@ class Mission {
   /// Robot that visited task `node`, or -1.
   int TaskRobot(int node) const { return m_taskRobot[node]; }
   /// Arrival time at a visited task, the deadline of a task that expired unvisited, 0
-  /// for a task no tour can reach (missed from the start).
+  /// for a task no tour can reach (missed from the start, or from its release).
   double TaskTimeH(int node) const { return m_taskTimeH[node]; }
+
+  /// Dynamic missions (docs/rules.md#dynamic). Whether task `node` is known at NowH()
+  /// (released at or before it); every task of a static scenario is. A policy must not
+  /// read an unknown task.
+  bool Known(int node) const { return !m_dynamic || m_known[node] != 0; }
+  /// Changes whenever a task is released (a network re-encodes the known tasks then).
+  int KnownVersion() const { return m_knownVersion; }
+  /// Whether robot r is lost by NowH(); a lost robot decides no more.
+  bool Lost(int robot) const { return m_dynamic && m_lost[robot] != 0; }
+  /// Whether robot r is waiting at the depot for the next availability event.
+  bool Waiting(int robot) const { return m_dynamic && m_waiting[robot] != 0; }
 
   int Completed() const { return m_completed; }
   double DistanceKm() const { return m_distanceKm; }
@@ -170,7 +199,15 @@ class Mission {
   void Advance();
   void PruneExpired();
   void RemoveActive(int node);
+  void InsertActive(int node);
   void Finish();
+  // Dynamic missions: the next release or loss, applying those at a time (true if a task
+  // became active), and whether a task may still become active.
+  double NextEventH() const;
+  bool ApplyEvents(double timeH);
+  bool LoseRobot(const Loss& loss);
+  bool ReleaseTask(int node);
+  bool Pending() const;
 
   std::shared_ptr<const Problem> m_problem;
   std::vector<RobotState> m_robots;
@@ -196,6 +233,13 @@ class Mission {
   bool m_done = false;
   int m_completed = 0;
   double m_distanceKm = 0.0;
+  // Dynamic missions only (empty otherwise).
+  bool m_dynamic = false;
+  std::vector<uint8_t> m_known, m_lost, m_waiting;
+  std::vector<int> m_fromNode;     // per robot: where its current leg departed
+  std::vector<double> m_departH;   // per robot: when
+  size_t m_releaseCursor = 0, m_lossCursor = 0;
+  int m_knownVersion = 0;
 };
 
 }  // namespace mrta::sim

@@ -11,7 +11,8 @@
 namespace mrta::sim {
 
 /// Decides one robot at a time. A policy sees the whole Mission state (time, every
-/// robot's node, arrival, range and payload, every task's state) and Mask().
+/// robot's node, arrival, range and payload, every task's state) and Mask(); in a dynamic
+/// mission only the known tasks (Mission::Known) and the robots not lost.
 /// Instances are used by one thread at a time; Clone() gives one per thread.
 class Policy {
  public:
@@ -46,7 +47,7 @@ bool ReachableInTime(const Mission& mission, int node);
 /// When robot `robot` would reach task `node` flying straight from its destination (its
 /// current node once arrived) when it arrives there: its arrival plus that flight, if it
 /// is at the depot or has a kit left and its range after its current leg (full at the
-/// depot) covers the flight and home; +infinity if not. O(1).
+/// depot) covers the flight and home; +infinity if not, or if the robot is lost. O(1).
 double StraightArrivalH(const Mission& mission, int robot, int node);
 
 /// The `slack` policy's rival test (also the `rivals` network feature): true if another

@@ -1,4 +1,5 @@
-// Scenario: the static description of one MRTA mission (area, depot, fleet, tasks).
+// Scenario: the description of one MRTA mission (area, depot, fleet, tasks, and for a
+// dynamic mission the tasks' release times and the robots' losses, docs/rules.md#dynamic).
 // Units: kilometres, hours, km/h, kits. Plain values, no I/O (see mrta/io/scenario_io.h).
 #pragma once
 
@@ -7,11 +8,20 @@
 
 namespace mrta::sim {
 
-/// One victim to serve: location in km and deadline in hours from mission start.
+/// One victim to serve: location in km, deadline in hours from mission start, and the
+/// time it is reported (released): unknown to every policy before it (0: known at the start).
 struct Task {
   double x = 0.0;
   double y = 0.0;
   double deadlineH = 0.0;
+  double releaseH = 0.0;  ///< 0 <= releaseH < deadlineH
+};
+
+/// A robot lost for good at a time (docs/rules.md#dynamic): no further decision, its leg
+/// in flight cut there.
+struct Loss {
+  int robot = 0;
+  double timeH = 0.0;  ///< >= 0; 0 removes the robot before the first decision
 };
 
 /// The homogeneous UAV fleet. Every robot starts at the depot at t = 0.
@@ -31,8 +41,11 @@ struct Scenario {
   double depotY = 0.5;
   Fleet fleet;
   std::vector<Task> tasks;
+  std::vector<Loss> losses;      ///< at most one per robot, any order
 
   int NumTasks() const { return static_cast<int>(tasks.size()); }
+  /// True if some task is released after the start or some robot is lost.
+  bool Dynamic() const;
 };
 
 /// Which rule set of docs/rules.md#rule-sets the simulator applies.
@@ -60,7 +73,9 @@ struct ScenarioIssue {
 };
 
 /// Checks the semantic constraints of a scenario (finite numbers, positive fleet
-/// parameters, at most kMaxRobots robots, at least one task, positive deadlines, everything inside the area) and
+/// parameters, at most kMaxRobots robots, at least one task, positive deadlines, releases
+/// in [0, deadline), losses of existing robots at times >= 0, at most one per robot,
+/// everything inside the area) and
 /// warns about tasks whose round trip from the depot exceeds the range (they can never
 /// be served and count as missed from the start). Errors first, then warnings.
 std::vector<ScenarioIssue> Validate(const Scenario& scenario);

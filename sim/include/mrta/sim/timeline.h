@@ -15,6 +15,9 @@ struct Leg {
   double departH = 0.0;
   double arriveH = 0.0;
   int decision = -1;  ///< index into the mission's decisions; -1 for the final flight home
+  /// Dynamic missions: the robot was lost during this leg, which ends there (hours;
+  /// Problem::kNever for a leg flown to its end).
+  double cutH = Problem::kNever;
 };
 
 /// Where a robot is at some time.
@@ -22,6 +25,7 @@ struct RobotPosition {
   double x = 0.0, y = 0.0;  ///< km
   int leg = -1;             ///< index into Legs(robot) of the leg flown or last flown; -1 before any
   bool flying = false;      ///< strictly between departure and arrival of a leg
+  bool lost = false;        ///< the robot is lost by then (it stays where it fell)
 };
 
 class Timeline {
@@ -45,6 +49,10 @@ class Timeline {
   TaskState TaskStateAt(int node, double tH) const;
   /// Number of decisions taken at or before t.
   int DecisionsUpTo(double tH) const;
+  /// Dynamic missions: whether a task is known at t (released at or before it), and when
+  /// robot r is lost (Problem::kNever if it is not).
+  bool KnownAt(int node, double tH) const { return tH >= m_problem->ReleaseH(node); }
+  double LostAtH(int robot) const { return m_lostAtH[robot]; }
   /// Robot that visited a task (-1 if none), and its arrival time there.
   int TaskRobot(int node) const { return m_taskRobot[node]; }
   double TaskArrivalH(int node) const { return m_taskArrivalH[node]; }
@@ -55,6 +63,9 @@ class Timeline {
   std::vector<Decision> m_decisions;
   std::vector<int> m_taskRobot;
   std::vector<double> m_taskDecisionH, m_taskArrivalH;
+  // Visits cut by a loss: per task, the (decision, cut) times of each such visit.
+  std::vector<std::vector<std::pair<double, double>>> m_cutVisits;
+  std::vector<double> m_lostAtH;
   std::vector<TaskState> m_taskOutcome;
   double m_endH = 0.0;
 };

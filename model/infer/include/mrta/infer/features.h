@@ -35,10 +35,11 @@ struct DecisionFeatures {
   int current = 0;           ///< node the deciding robot stands at
   float own[kOwnFeatures];   ///< time / tau, range / full range, payload / capacity
   /// `paper`: per robot in index order (x / s, y / s, range, payload) of its destination
-  /// (its current node once arrived): 4 R values. `pooled`: the others' count / 20.
+  /// (its current node once arrived), all 0 for a lost robot: 4 R values. `pooled`: the
+  /// count of the others not lost / 20.
   std::vector<float> robots;
-  /// `pooled`: per other robot in index order (x / s, y / s, range, payload,
-  /// (arrival - now) / tau): (R - 1) x kOtherFeatures values.
+  /// `pooled`: per other robot not lost, in index order (x / s, y / s, range, payload,
+  /// (arrival - now) / tau): (R - 1 - lost) x kOtherFeatures values.
   std::vector<float> others;
 };
 

@@ -56,11 +56,14 @@ class Network {
   const ModelConfig& config() const;
   const WeightFile& weights() const;
 
-  /// Encodes a problem: once per mission, before its first decision.
+  /// Encodes a problem: once per mission, before its first decision. For a dynamic
+  /// mission only the tasks known at the start; LogProbs encodes the known tasks again
+  /// whenever the mission's KnownVersion() changes (the encoder never sees an unknown task).
   void Encode(const sim::Problem& problem, Encoding* encoding) const;
   /// As Encode, with node embeddings computed elsewhere (row-major (N + 1) x D): the
   /// trainer encodes a batch in LibTorch (batch normalisation in training mode) and
   /// decodes here, so that rollouts sample from the distribution it differentiates.
+  /// Static problems only (std::invalid_argument for a dynamic one).
   void EncodeFrom(const sim::Problem& problem, const float* embeddings, Encoding* encoding) const;
   /// Log-probabilities over nodes 0..N of the decision `mission` is at (its Robot() at
   /// NowH()); -infinity for the nodes it may not choose (encoding->Actions()). `encoding` must come from Encode() of the
@@ -70,6 +73,11 @@ class Network {
 
  private:
   struct Impl;
+  /// The depot and the tasks with known[k]: encoded alone, put back in their rows.
+  void EncodeKnown(const sim::Problem& problem, const std::vector<uint8_t>& known, Encoding* encoding) const;
+  /// Keys, values and the fixed query of embeddings `h` (row-major (N + 1) x D): the
+  /// query from the mean of every row, or from `mean` (D values, the encoded rows') if given.
+  void Precompute(const sim::Problem& problem, const float* h, const float* mean, Encoding* encoding) const;
   std::unique_ptr<Impl> m_impl;
 };
 

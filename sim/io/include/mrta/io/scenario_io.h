@@ -32,7 +32,8 @@ ScenarioFile LoadScenarios(const std::string& path);
 sim::Scenario ParseScenario(const std::string& text, const std::string& where,
                             std::vector<std::string>* warnings);
 
-/// One-line JSON of a scenario, fields in the order name, area, depot, fleet, tasks.
+/// One-line JSON of a scenario, fields in the order name, area, depot, fleet, tasks (a
+/// task's release only when it is after the start), losses (only when there are any).
 std::string ScenarioToJson(const sim::Scenario& scenario);
 
 /// Writes scenarios atomically: JSON Lines for .jsonl/.ndjson, else a single scenario
