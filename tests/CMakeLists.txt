@@ -25,6 +25,10 @@ mrta_add_test(test_generators SOURCES sim/test_generators.cpp LABELS unit LIBS m
 mrta_add_test(test_timeline SOURCES sim/test_timeline.cpp LABELS unit LIBS mrta::sim)
 mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp LABELS unit LIBS mrta::sim mrta::io)
 
+# Share links: the format's round trips, lengths and messages (tests/share).
+mrta_add_test(test_share_link SOURCES share/test_share_link.cpp LABELS unit PREFIX "share."
+              LIBS mrta::share mrta::io)
+
 # The command line, end to end.
 add_test(NAME cli_end_to_end
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
