@@ -19,6 +19,7 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_model.cpp
   cli/cmd_train.cpp
   cli/cmd_report.cpp
+  cli/cmd_share.cpp
   cli/report/evaluate.cpp
   cli/report/figures.cpp
   cli/report/manifest.cpp
@@ -26,7 +27,7 @@ add_library(mrta_cli_lib STATIC
   cli/report/text.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io CLI11::CLI11
+target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share CLI11::CLI11
                       PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json)
 # The WebAssembly twin of `mrta bench infer`, when the Emscripten build is known.
 set(wasm_bench "")

@@ -25,9 +25,14 @@ mrta_add_test(test_generators SOURCES sim/test_generators.cpp LABELS unit LIBS m
 mrta_add_test(test_timeline SOURCES sim/test_timeline.cpp LABELS unit LIBS mrta::sim)
 mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp LABELS unit LIBS mrta::sim mrta::io)
 
-# Share links: the format's round trips, lengths and messages (tests/share).
+# Share links: the format's round trips, lengths and messages (tests/share), and
+# `mrta share` end to end.
 mrta_add_test(test_share_link SOURCES share/test_share_link.cpp LABELS unit PREFIX "share."
               LIBS mrta::share mrta::io)
+add_test(NAME cli_share
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_share.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+          ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
+set_tests_properties(cli_share PROPERTIES LABELS "cli")
 
 # The command line, end to end.
 add_test(NAME cli_end_to_end

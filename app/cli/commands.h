@@ -15,6 +15,8 @@ void RegisterModel(CLI::App& app);
 void RegisterTrain(CLI::App& app);
 /// `mrta report`: the results report (Markdown and gnuplot figures) from the shipped policies.
 void RegisterReport(CLI::App& app);
+/// `mrta share`: a share link for a scenario and a policy, or a link read back.
+void RegisterShare(CLI::App& app);
 
 /// Exit code a subcommand asks for (e.g. replay found rule violations); 0 by default.
 int& ExitCode();

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   mrta::cli::RegisterBench(app);
   mrta::cli::RegisterTrain(app);
   mrta::cli::RegisterReport(app);
+  mrta::cli::RegisterShare(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
