@@ -83,7 +83,7 @@ if(MRTA_BUILD_STUDIO)
     studio/panels/widgets.cpp
     studio/platform/keys_glfw.cpp)
   target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io
+  target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share
                         mrta_imgui_backends nlohmann_json::nlohmann_json)
   target_compile_definitions(mrta_studio_lib PRIVATE MRTA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
   # The desktop app: the main loop, its offline modes, and the GLFW window.

@@ -45,6 +45,11 @@ int main(int argc, char** argv) {
   app.add_option("--scenario", options.scenario, "scenario file to open (.json, or .jsonl with --index)");
   app.add_option("--index", options.index, "scenario of a .jsonl dataset (0-based)");
   app.add_option("--generate", options.generate, "generate instead: GENERATOR:TASKS:UAVS:SEED (e.g. flood:1000:50:1)");
+  app.add_option("--open", options.open, "open a share link (quote it: it holds a '#'), e.g. 'index.html#v1.AQ...'")
+      ->excludes(app.get_option("--scenario"))
+      ->excludes(app.get_option("--generate"));
+  app.add_option("--share-base", options.shareBase, "the page Copy share link links to (its address without '#')")
+      ->capture_default_str();
   app.add_option("--policy", options.policy, "policy spec: cam:FILE, am:FILE[,best=K], edf, slack, ...");
   app.add_option("--time", options.timeH, "start paused at this mission time (hours)");
   app.add_option("--speed", speed, "start playing at this speed (1 = a mission minute per second)");

@@ -1,4 +1,4 @@
-// [SECTION] Policies, [SECTION] Playback, [SECTION] The model
+// [SECTION] Policies, [SECTION] Playback, [SECTION] The model, [SECTION] Share links
 #include "studio_model.h"
 
 #include <algorithm>
@@ -144,7 +144,7 @@ void Playback::Step(const Plan& plan, Direction direction) {
 // [SECTION] The model
 
 StudioModel::StudioModel(const StudioOptions& options)
-    : assetsDir(options.assetsDir), ignoreMouse(options.ignoreMouse) {
+    : assetsDir(options.assetsDir), shareBase(options.shareBase), ignoreMouse(options.ignoreMouse) {
   settingsDir = SettingsDir(options.settingsDir);
   settings = LoadSettings(settingsDir);
   playback.speed = static_cast<float>(settings.speed);
@@ -176,6 +176,7 @@ StudioModel::StudioModel(const StudioOptions& options)
       errorPopup = e.what();
     }
   }
+  if (!options.open.empty()) OpenShareLink(options.open);
   selection.tasks.assign(doc.scenario().NumTasks(), 0);
   if (options.timeH >= 0) {
     playback.timeH = options.timeH;
@@ -215,7 +216,7 @@ void StudioModel::Replan(Pinned keep) {
       m_watchedAtS = nowS;
     }
   }
-  requestId = planner.Request(doc.scenario(), sim::RuleSet::kPaper, choice, 1, doc.revision());
+  requestId = planner.Request(doc.scenario(), rules, choice, seed, doc.revision());
   requestPolicy = choice.Label();
   if (keep == Pinned::kDrop) pinned.reset();
 }
@@ -323,6 +324,98 @@ void StudioModel::SaveSettingsNow() {
   settings.speed = playback.speed;
   if (const PolicyList::Entry* e = policies.current()) settings.policy = e->spec;
   mrta::studio::SaveSettings(settingsDir, settings);
+}
+
+// [SECTION] Share links
+
+namespace {
+
+/// The shipped weight file of a link's network here, and the policies folder as the
+/// policy list names it (absolute, normalised: NetworkSpecFor's form).
+std::string PoliciesDir(const std::string& assetsDir) {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(assetsDir + "/policies", ec);
+  return ec ? assetsDir + "/policies" : abs.lexically_normal().string();
+}
+
+/// The share-link fingerprint of a weight file, 0 if it cannot be read.
+uint32_t FingerprintOf(const std::string& path) {
+  try {
+    return share::WeightsFingerprint(io::ReadFile(path));
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+}  // namespace
+
+void StudioModel::OpenShareLink(const std::string& link) {
+  share::SharedMission m;
+  try {
+    m = share::DecodeShareLink(link);
+  } catch (const std::exception& e) {
+    errorPopup = e.what();
+    return;
+  }
+  doc.Load({m.scenario}, 0, "");
+  ScenarioReplaced();
+  selection.depot = false;
+  rules = m.rules;
+  seed = m.seed;
+  m_linkDatasetSize = m.datasetSize;
+  std::string note = "Opened a share link: " + (m.scenario.name.empty() ? "(unnamed)" : m.scenario.name);
+  if (!m.policy.name.empty()) {
+    const std::string dir = PoliciesDir(assetsDir);
+    const std::string file = dir + "/" + m.policy.name + ".bin";
+    if (m.policy.IsNetwork() && !fs::exists(file)) {
+      note += "; its policy " + m.policy.name + " is not installed here (" + file + ")";
+    } else {
+      policies.decode = Decode::kGreedy;  // a ",best=K" in the spec sets it again
+      policies.Select(share::PolicySpec(m.policy, dir));
+      if (m.policy.weightsFingerprint != 0 && FingerprintOf(file) != m.policy.weightsFingerprint) {
+        note += "; made with other " + m.policy.name + " weights than these: decisions may differ";
+      }
+    }
+  }
+  playback.timeH = m.timeH.value_or(0);
+  playback.playing = !m.timeH;
+  mapRequests.fit = true;
+  mapRequests.view = m.view;
+  Note(note);
+  Replan();
+}
+
+std::string StudioModel::ShareLink(std::string* summary) const {
+  share::SharedMission m;
+  m.scenario = doc.scenario();
+  // An authors scenario's set size: the dataset's, or the link's it came from.
+  m.datasetSize = doc.dataset().size() > 1 ? static_cast<int>(doc.dataset().size()) : m_linkDatasetSize;
+  m.rules = rules;
+  m.seed = seed;
+  m.timeH = playback.timeH;
+  m.view = shownView;
+  std::string leftOut;
+  const PolicyChoice choice = policies.Current();
+  if (training.watching && training.snapshot) {
+    leftOut = "; without its policy (a training snapshot cannot travel in a link)";
+  } else {
+    try {
+      m.policy = share::SharedPolicyFromSpec(choice.spec);
+      if (m.policy.IsNetwork()) m.policy.weightsFingerprint = FingerprintOf(share::WeightFileOf(choice.spec));
+    } catch (const std::exception&) {
+      leftOut = "; without its policy (only the shipped networks and the classical policies can travel in a link)";
+    }
+  }
+  try {
+    const std::string link = shareBase + share::EncodeShareLink(m);
+    const bool exact = share::FormOf(m) == share::ScenarioForm::kGenerated;
+    *summary = "Copied a share link (" + std::to_string(link.size()) + " characters, " +
+               (exact ? "the generated scenario" : "positions and deadlines rounded to the link's grid") + ")" + leftOut;
+    return link;
+  } catch (const std::exception& e) {
+    *summary = e.what();
+    return "";
+  }
 }
 
 }  // namespace mrta::studio

@@ -14,6 +14,7 @@
 #include "mrta/infer/network.h"
 #include "planner.h"
 #include "settings.h"
+#include "share/share_link.h"
 
 namespace mrta::studio {
 
@@ -22,6 +23,8 @@ struct StudioOptions {
   std::string scenario;        ///< scenario file (.json or .jsonl); "" = a generated flood scenario
   int index = 0;               ///< scenario of a dataset
   std::string generate;        ///< "flood:TASKS:UAVS:SEED" (or paper/authors) instead of a file
+  std::string open;            ///< a share link (docs/share-links.md) instead of a file
+  std::string shareBase = "index.html";  ///< the page "Copy share link" links to (its address without '#')
   std::string policy;          ///< policy spec; "" = the last used, else the shipped CAM
   double timeH = -1;           ///< start at this mission time (paused); < 0 = play from 0
   std::string settingsDir;     ///< "" = ~/.config/mrta-studio
@@ -86,6 +89,7 @@ struct Selection {
 struct MapRequests {
   bool fit = true;                  ///< fit the area into the free part of the map
   std::optional<std::array<double, 2>> centerOn;  ///< km
+  std::optional<share::SharedView> view;  ///< a share link's view, applied over the fit of the first frames
   bool showTours = true, showPlanned = true;
   int highlightTask = -1;           ///< task index (0-based) ringed, -1 none
   int highlightUav = -1;            ///< UAV whose row the pointer is on, -1 none
@@ -151,6 +155,12 @@ class StudioModel {
   void Note(const std::string& message);
   /// Opens scenario `index` of a file; problems go to `errorPopup`.
   void OpenFile(const std::string& path, int index);
+  /// Opens a share link: its scenario, rule set, seed, policy, playback time (paused) and
+  /// view; problems go to `errorPopup`, a policy not installed here to the status.
+  void OpenShareLink(const std::string& link);
+  /// The share link of what is on screen (shareBase + "#v1.…"), "" if the scenario cannot
+  /// be shared; `summary` says what the link holds or leaves out (a policy of one's own).
+  std::string ShareLink(std::string* summary) const;
   /// Saves the dataset to `path`; problems go to `errorPopup`.
   void SaveFile(const std::string& path);
   /// Undoes or redoes one edit (a whole drag), if there is one.
@@ -173,17 +183,21 @@ class StudioModel {
   // Fixed at start.
   std::string assetsDir;    ///< where policies/ live
   std::string settingsDir;  ///< settings.ini and imgui.ini
+  std::string shareBase;    ///< the page share links open
   bool ignoreMouse = false;  ///< screenshots: no hover, markers recorded
 
   Settings settings;
   Document doc;                   ///< the scenario being edited
   PolicyList policies;            ///< the policy flying the map's mission
   Playback playback;
+  sim::RuleSet rules = sim::RuleSet::kPaper;  ///< the rule set the map's mission flies (a share link may change it)
+  uint64_t seed = 1;              ///< the map's mission's random stream (a share link may change it)
   Tool tool = Tool::kSelect;      ///< what a click on the map does
   Selection selection;
   float newTaskDeadlineH = 0.5f;  ///< deadline of a task the add tool places
   MapRequests mapRequests;
   FreeRegion freeRegion;       ///< gathered anew each frame
+  std::optional<share::SharedView> shownView;  ///< the map's view, published by the map each frame
   WindowsShown windows;
   Focus focus = Focus::kNone;  ///< applies in the first two frames
   TrainingLink training;       ///< set by the Studio at the start of each frame
@@ -210,6 +224,7 @@ class StudioModel {
   double nowS = 0;              ///< ImGui time of this frame
 
  private:
+  int m_linkDatasetSize = 0;      // the set size the last share link's scenario came from (authors)
   uint64_t m_watchedVersion = 0;  // the training snapshot last planned with, and when
   double m_watchedAtS = -100;
 };

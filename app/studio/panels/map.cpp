@@ -67,6 +67,25 @@ void MapPanel::Draw(StudioModel& model) {
     m_view.Fit(sc.widthKm, sc.heightKm);
     requests.fit = false;
   }
+  // A share link's view is relative to the fit: applied over it, again while the first
+  // frames fit anew (the windows settle), and the view on screen is published for links.
+  const ImVec2 frameCentre((freeMin.x + freeMax.x) / 2, (freeMin.y + freeMax.y) / 2);
+  MapView fitted = m_view;
+  fitted.Fit(sc.widthKm, sc.heightKm);
+  if (requests.view) {
+    m_view = fitted;
+    m_view.ZoomAbout(frameCentre, static_cast<float>(requests.view->zoom));
+    double x, y;
+    m_view.ToWorld(frameCentre, &x, &y);
+    const double px = m_view.PxPerKm();
+    m_view.Pan(ImVec2(static_cast<float>((x - requests.view->centerXKm) * px),
+                      static_cast<float>((requests.view->centerYKm - y) * px)));
+    if (model.frames > 3) requests.view.reset();
+  }
+  share::SharedView shown;
+  m_view.ToWorld(frameCentre, &shown.centerXKm, &shown.centerYKm);
+  shown.zoom = m_view.PxPerKm() / fitted.PxPerKm();
+  model.shownView = shown;
   ImDrawList* dl = ImGui::GetBackgroundDrawList();
   dl->AddRectFilled(canvasMin, canvasMax, IM_COL32(38, 44, 52, 255));
   MapScene scene;

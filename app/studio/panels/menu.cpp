@@ -28,6 +28,17 @@ void DrawFileMenu(StudioModel& model) {
   }
   if (ImGui::MenuItem("Save", "Ctrl+S", false, !model.doc.path().empty())) model.SaveFile(model.doc.path());
   if (ImGui::MenuItem("Save as...", "Ctrl+Shift+S")) model.RequestFile(FilePurpose::kSaveAs);
+  if (ImGui::MenuItem("Copy share link")) {
+    // The scenario, policy, time and view as a link (docs/share-links.md), on the clipboard.
+    std::string summary;
+    const std::string link = model.ShareLink(&summary);
+    if (link.empty()) {
+      model.Refuse(summary);
+    } else {
+      ImGui::SetClipboardText(link.c_str());
+      model.Note(summary);
+    }
+  }
   ImGui::Separator();
   if (ImGui::MenuItem("Quit", "Alt+F4")) model.quit = true;
 }
