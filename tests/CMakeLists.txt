@@ -26,6 +26,15 @@ mrta_add_test(test_timeline SOURCES sim/test_timeline.cpp LABELS unit LIBS mrta:
 mrta_add_test(test_dynamic SOURCES sim/test_dynamic.cpp LABELS unit LIBS mrta::sim mrta::eval mrta::io)
 mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp LABELS unit LIBS mrta::sim mrta::io)
 
+# Share links: the format's round trips, lengths and messages (tests/share), and
+# `mrta share` end to end.
+mrta_add_test(test_share_link SOURCES share/test_share_link.cpp LABELS unit PREFIX "share."
+              LIBS mrta::share mrta::io)
+add_test(NAME cli_share
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_share.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+          ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
+set_tests_properties(cli_share PROPERTIES LABELS "cli")
+
 # The command line, end to end.
 add_test(NAME cli_end_to_end
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
@@ -78,6 +87,8 @@ endif()
 # under Xvfb with real X input (skipped only when no X server can start).
 if(TARGET mrta-studio)
   mrta_add_test(test_studio SOURCES studio/test_studio.cpp LABELS unit LIBS mrta_studio_lib)
+  # Share links in the studio's model: --open and "Copy share link".
+  mrta_add_test(test_studio_share SOURCES share/test_studio_share.cpp LABELS unit PREFIX "share." LIBS mrta_studio_lib)
   # Debian's python3 (with python3-pil), not whatever python3 comes first on PATH.
   find_program(MRTA_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
   add_test(NAME studio_gui
