@@ -27,6 +27,13 @@ void RegisterGen(CLI::App& app) {
   cmd->add_option("--speed", spec->fleet.speedKmh, "speed, km/h")->capture_default_str();
   cmd->add_option("--width", spec->widthKm, "area width, km (at most 1e6)")->capture_default_str();
   cmd->add_option("--height", spec->heightKm, "area height, km (at most 1e6)")->capture_default_str();
+  cmd->add_option("--known", spec->dynamic.knownShare,
+                  "dynamic missions (paper, flood): share of the victims known at t = 0; the others are reported "
+                  "during the mission (flood: as the water reaches them)")
+      ->capture_default_str();
+  cmd->add_option("--losses", spec->dynamic.lossesPerMission,
+                  "dynamic missions: expected UAVs lost per mission (each at a uniform time in [0, 1) h)")
+      ->capture_default_str();
   cmd->add_option("-o,--out", *out, "output file (.jsonl for a dataset, .json for one scenario; - for standard output)")
       ->required()
       ->check(mrta::app::NonEmptyPath());

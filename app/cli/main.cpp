@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   mrta::cli::RegisterBench(app);
   mrta::cli::RegisterTrain(app);
   mrta::cli::RegisterReport(app);
+  mrta::cli::RegisterShare(app);
   mrta::app::StrictNumbers(app);  // after every option: integers and reals read strictly
   try {
     app.parse(argc, argv);

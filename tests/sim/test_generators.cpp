@@ -196,6 +196,9 @@ TEST(Generators, CheckEveryOptionLikeAScenarioField) {
       {[&](GeneratorSpec* s) { s->tasks = kMaxTasks + 1; }, "tasks: must be in 1..100000, got 100001"},
       {[&](GeneratorSpec* s) { s->tasks = 100000, s->count = 501; },
        "count: tasks x count is at most 5e7 per set (100000 x 501); generate several sets"},
+      {[&](GeneratorSpec* s) { s->dynamic.knownShare = nan; },
+       "known: the share of victims known at the start must be in [0, 1], got nan"},
+      {[&](GeneratorSpec* s) { s->dynamic.lossesPerMission = -1; }, "losses: the UAVs lost per mission must be in [0, 1e6], got -1"},
       {[&](GeneratorSpec* s) { s->generator = "authors", s->seed = 1ull << 32; },
        "seed: the authors generator takes numpy's 32-bit seed (< 2^32), got 4294967296"},
   };
