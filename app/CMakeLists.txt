@@ -1,9 +1,10 @@
-# Share links (docs/share-links.md): standard C++ on mrta::sim only, so the web page's
-# em++ build links the same encoder and decoder as mrta and the desktop studio.
+# Share links (docs/share-links.md): standard C++ on mrta::sim and mrta::infer (whose one
+# policy-spec parser it uses), so the web page's em++ build links the same encoder and
+# decoder as mrta and the desktop studio.
 add_library(mrta_share STATIC share/share_link.cpp share/share_bytes.cpp share/share_policy.cpp)
 add_library(mrta::share ALIAS mrta_share)
 target_include_directories(mrta_share PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta_share PUBLIC mrta::sim)
+target_link_libraries(mrta_share PUBLIC mrta::sim mrta::infer)
 
 # The mrta command line: the same libraries as the studio, without ImGui.
 find_package(CLI11 REQUIRED)

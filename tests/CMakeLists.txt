@@ -105,7 +105,7 @@ endif()
 # forked child under a time and a memory limit), the command line, and killed and
 # concurrent training runs.
 add_executable(mrta_fuzz_inputs fuzz/fuzz_inputs.cpp)
-target_link_libraries(mrta_fuzz_inputs PRIVATE mrta::io mrta::infer mrta::train_io)
+target_link_libraries(mrta_fuzz_inputs PRIVATE mrta::io mrta::infer mrta::train_io mrta::share)
 target_compile_definitions(mrta_fuzz_inputs PRIVATE MRTA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(mrta_fuzz_outputs fuzz/fuzz_outputs.cpp)
 target_link_libraries(mrta_fuzz_outputs PRIVATE mrta::io mrta::infer mrta::train_io Threads::Threads)
@@ -117,7 +117,10 @@ if(TARGET mrta-studio)
   set(fuzz_studio $<TARGET_FILE:mrta-studio>)
 endif()
 add_test(NAME fuzz_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/abuse_cli.sh $<TARGET_FILE:mrta> ${fuzz_studio})
-set_tests_properties(fuzz_inputs fuzz_outputs fuzz_cli PROPERTIES LABELS "fuzz" TIMEOUT 600)
+# The time limits allow for a machine shared with other work: on an idle 2-core machine
+# the four take about three minutes of CPU (docs/hardening.md).
+set_tests_properties(fuzz_inputs fuzz_outputs PROPERTIES LABELS "fuzz" TIMEOUT 600)
+set_tests_properties(fuzz_cli PROPERTIES LABELS "fuzz" TIMEOUT 1800)
 if(MRTA_WITH_TORCH)
   add_test(NAME fuzz_training COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/abuse_train.sh $<TARGET_FILE:mrta>)
   set_tests_properties(fuzz_training PROPERTIES LABELS "fuzz" TIMEOUT 600)

@@ -10,6 +10,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli_options.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/evaluate.h"
 #include "share/share_link.h"
@@ -131,7 +132,7 @@ void MakeLink(const ShareOptions& opt) {
   m.seed = opt.seed;
   m.policy = share::SharedPolicyFromSpec(opt.policy);
   MakePolicy(opt.policy);  // the spec must fly (its weight file exists and is of its kind)
-  if (m.policy.IsNetwork()) m.policy.weightsFingerprint = share::WeightsFingerprint(io::ReadFile(share::WeightFileOf(opt.policy)));
+  if (m.policy.IsNetwork()) m.policy.weightsFingerprint = share::WeightFileFingerprint(share::WeightFileOf(opt.policy));
   if (opt.timeH >= 0) m.timeH = opt.timeH;
   if (!opt.view.empty()) {
     share::SharedView v;
@@ -152,13 +153,16 @@ void ReadLink(const ShareOptions& opt) {
   const share::SharedMission m = share::DecodeShareLink(opt.decode);
   const sim::Scenario& s = m.scenario;
   const bool generated = share::FormOf(m) == share::ScenarioForm::kGenerated;
+  const std::string spec = share::PolicySpec(m.policy, opt.policiesDir);
+  // The scenario is never written onto the weight file the link's policy reads here.
+  const std::string overwrite = mrta::app::OutputOverInput({{"-o", opt.out}}, {{"--policies", share::WeightFileOf(spec)}});
+  if (!overwrite.empty()) throw std::invalid_argument(overwrite);
   if (!opt.out.empty()) io::SaveScenarios(opt.out, {s});
   std::printf("scenario: %s (%d tasks, %d UAVs, %g x %g km; %s)%s%s\n", s.name.empty() ? "(unnamed)" : s.name.c_str(),
               s.NumTasks(), s.fleet.robots, s.widthKm, s.heightKm,
               generated ? "a generator reference, exact" : "quantized values", opt.out.empty() ? "" : " -> ",
               opt.out.c_str());
   std::printf("rules: %s\nseed: %llu\n", sim::RuleSetName(m.rules), static_cast<unsigned long long>(m.seed));
-  const std::string spec = share::PolicySpec(m.policy, opt.policiesDir);
   std::printf("policy: %s\n", spec.empty() ? "(none: the opener's choice)" : spec.c_str());
   if (m.timeH) std::printf("time: %.9g h\n", *m.timeH);
   if (m.view) std::printf("view: centre %.6g, %.6g km, zoom %.4g\n", m.view->centerXKm, m.view->centerYKm, m.view->zoom);
@@ -166,14 +170,13 @@ void ReadLink(const ShareOptions& opt) {
   if (m.policy.IsNetwork() && m.policy.weightsFingerprint != 0) {
     const std::string path = share::WeightFileOf(spec);
     try {
-      const uint32_t here = share::WeightsFingerprint(io::ReadFile(path));
+      const uint32_t here = share::WeightFileFingerprint(path);
       if (here != m.policy.weightsFingerprint) {
         std::fprintf(stderr, "mrta share: warning: %s is not the file the link was made with (fingerprint %08x, "
                      "the link's %08x): its decisions may differ\n", path.c_str(), here, m.policy.weightsFingerprint);
       }
-    } catch (const std::exception&) {
-      std::fprintf(stderr, "mrta share: warning: %s not found (--policies DIR: where the shipped networks are)\n",
-                   path.c_str());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "mrta share: warning: %s (--policies DIR: where the shipped networks are)\n", e.what());
     }
   }
 }
@@ -184,20 +187,21 @@ void RegisterShare(CLI::App& app) {
   auto opt = std::make_shared<ShareOptions>();
   CLI::App* cmd = app.add_subcommand("share", "Make a share link for a mission, or read one (docs/share-links.md)");
   CLI::Option* data = cmd->add_option("--data,-d", opt->data, "scenario file (.jsonl or .json)")->check(CLI::ExistingFile);
-  cmd->add_option("--index,-i", opt->index, "scenario of the file (0-based)")->capture_default_str();
+  cmd->add_option("--index,-i", opt->index, "scenario of the file (0-based)")->check(mrta::app::AtLeast(0))->capture_default_str();
   cmd->add_option("--policy,-p", opt->policy, "policy: a classical one or a shipped network (cam:assets/policies/cam.bin"
                                               "[,best=K,t=T,sample]; cam, am, cam-pooled, am-pooled)");
-  cmd->add_option("--time", opt->timeH, "playback time the link opens at, paused (hours)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--time", opt->timeH, "playback time the link opens at, paused (hours)")->check(mrta::app::AtLeast(0));
   cmd->add_option("--view", opt->view, "map view: X,Y,ZOOM (centre in km, zoom 1 = the whole area)");
   cmd->add_option("--rules", opt->rules, "paper | authors-code")->capture_default_str();
   cmd->add_option("--seed", opt->seed, "the mission's random stream (stochastic policies)")->capture_default_str();
   cmd->add_option("--grid-bits", opt->gridBits,
                   "grid of an edited scenario, 12 ... 26 bits (default: 16, or the first finer one on which the policy "
                   "flies the file's decisions, within 2,000 characters)")
-      ->check(CLI::Range(share::kMinGridBits, share::kMaxGridBits));
+      ->check(mrta::app::Within(share::kMinGridBits, share::kMaxGridBits));
   cmd->add_option("--base", opt->base, "the page the link opens (its address without '#')")->capture_default_str();
   CLI::Option* decode = cmd->add_option("--decode", opt->decode, "read this link (or its fragment) instead");
-  cmd->add_option("-o,--out", opt->out, "--decode: write the link's scenario here (.json or .jsonl)");
+  cmd->add_option("-o,--out", opt->out, "--decode: write the link's scenario here (.json or .jsonl; - for standard output)")
+      ->check(mrta::app::NonEmptyPath());
   cmd->add_option("--policies", opt->policiesDir, "--decode: where the shipped networks are")->capture_default_str();
   data->excludes(decode);
   cmd->callback([opt, data, decode]() {

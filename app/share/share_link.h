@@ -137,4 +137,9 @@ std::vector<std::string> ShareablePolicyNames();
 /// FNV-1a (32-bit) of a weight file's bytes, never 0: the fingerprint a link records.
 uint32_t WeightsFingerprint(const std::string& fileBytes);
 
+/// WeightsFingerprint() of the weight file at `path`, read as every weight file is
+/// (sim::ReadWholeFile: a regular file of at most sim::kMaxWeightFileBytes, never a FIFO or
+/// a device). Throws std::runtime_error with one line naming the path.
+uint32_t WeightFileFingerprint(const std::string& path);
+
 }  // namespace mrta::share

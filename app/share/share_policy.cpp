@@ -4,8 +4,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <stdexcept>
 
+#include "mrta/infer/policy.h"
+#include "mrta/sim/files.h"
 #include "mrta/sim/policy.h"
 #include "share/share_link.h"
 #include "shipped_policies.h"
@@ -25,40 +28,6 @@ std::string ShippedList() {
   std::string list;
   for (const app::ShippedPolicy& s : app::kShippedPolicies) list += (list.empty() ? "" : ", ") + std::string(s.role);
   return list;
-}
-
-/// A number option's value, or an error naming the option.
-double Value(const std::string& spec, const std::string& key, const std::string& value) {
-  char* end = nullptr;
-  const double v = std::strtod(value.c_str(), &end);
-  if (value.empty() || *end != '\0' || !std::isfinite(v)) BadSpec(spec, key + "=" + value + " is not a number");
-  return v;
-}
-
-/// Applies one ",option" of a network spec.
-void ApplyOption(const std::string& spec, const std::string& opt, SharedPolicy* p) {
-  const size_t eq = opt.find('=');
-  const std::string key = opt.substr(0, eq), value = eq == std::string::npos ? "" : opt.substr(eq + 1);
-  const bool bare = eq == std::string::npos;
-  if (key == "greedy" && bare) {
-    p->decode = SharedPolicy::Decode::kGreedy;
-  } else if (key == "sample" && bare) {
-    p->decode = SharedPolicy::Decode::kSample;
-  } else if (key == "best" && !bare) {
-    const double k = Value(spec, key, value);
-    if (k < 1 || k > 100000 || k != std::floor(k)) BadSpec(spec, "best=K needs an integer K in 1 ... 100000");
-    p->decode = SharedPolicy::Decode::kBestOf;
-    p->samples = static_cast<int>(k);
-  } else if (key == "t" && !bare) {
-    p->temperature = Value(spec, key, value);
-    if (!(p->temperature > 0)) BadSpec(spec, "t=T needs T > 0");
-  } else if (key == "actions" && (value == "rules" || value == "timely")) {
-    p->actions = value == "rules" ? SharedPolicy::Actions::kRules : SharedPolicy::Actions::kTimely;
-  } else if (key == "threads" && !bare) {
-    // How many cores fly best-of-K changes no decision: a link does not keep it.
-  } else {
-    BadSpec(spec, "unknown option '" + opt + "'");
-  }
 }
 
 /// The fewest significant digits that read back as `v` ("0.5", not "0.50000000000000000").
@@ -92,13 +61,16 @@ SharedPolicy SharedPolicyFromSpec(const std::string& spec) {
     p.name = spec;
     return p;
   }
-  const size_t colon = spec.find(':');
-  const std::string kind = colon == std::string::npos ? "" : spec.substr(0, colon);
-  if (kind != "cam" && kind != "am") BadSpec(spec, "not a policy a link can name (" + ShippedList() + " or a classical one)");
-  const std::string rest = spec.substr(colon + 1);
-  const size_t comma = rest.find(',');
-  const std::string path = rest.substr(0, comma);
+  // The project's one parser of network specs (as `mrta eval` and the studio read them).
+  std::optional<infer::NetworkSpec> network;
+  try {
+    network = infer::ParseNetworkSpec(spec);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("share link: ") + e.what());
+  }
+  if (!network) BadSpec(spec, "not a policy a link can name (" + ShippedList() + " or a classical one)");
   // The file's base name, without ".bin", must be a shipped role.
+  const std::string& path = network->path;
   const size_t slash = path.find_last_of("/\\");
   std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
   const bool bin = base.size() > 4 && base.compare(base.size() - 4, 4, ".bin") == 0;
@@ -109,12 +81,19 @@ SharedPolicy SharedPolicyFromSpec(const std::string& spec) {
     BadSpec(spec, "only the shipped networks (" + ShippedList() +
                       ": assets/policies/NAME.bin) can travel in a link, not another weight file");
   }
+  const std::string kind = infer::ModelKindName(network->kind);
   if (KindOf(base) != kind) BadSpec(spec, base + ".bin is a " + KindOf(base) + " network, not " + kind);
   p.name = base;
-  for (size_t at = comma; at != std::string::npos;) {
-    const size_t end = rest.find(',', at + 1);
-    ApplyOption(spec, rest.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1), &p);
-    at = end;
+  // ",threads=N" changes no decision: a link does not keep it.
+  using Mode = infer::DecodeOptions::Mode;
+  const Mode mode = network->decode.mode;
+  p.decode = mode == Mode::kSample ? SharedPolicy::Decode::kSample
+             : mode == Mode::kBestOf ? SharedPolicy::Decode::kBestOf
+                                     : SharedPolicy::Decode::kGreedy;
+  if (mode == Mode::kBestOf) p.samples = network->decode.samples;
+  p.temperature = network->decode.temperature;
+  if (network->actions) {
+    p.actions = *network->actions == infer::ActionKind::kRules ? SharedPolicy::Actions::kRules : SharedPolicy::Actions::kTimely;
   }
   return p;
 }
@@ -134,16 +113,22 @@ std::string PolicySpec(const SharedPolicy& p, const std::string& policiesDir) {
 }
 
 std::string WeightFileOf(const std::string& spec) {
-  const size_t colon = spec.find(':');
-  if (colon == std::string::npos) return "";
-  const size_t comma = spec.find(',', colon);
-  return spec.substr(colon + 1, comma == std::string::npos ? std::string::npos : comma - colon - 1);
+  try {
+    const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(spec);
+    return network ? network->path : "";
+  } catch (const std::invalid_argument&) {
+    return "";  // not a spec that flies: no file
+  }
 }
 
 uint32_t WeightsFingerprint(const std::string& fileBytes) {
   uint32_t h = 2166136261u;
   for (unsigned char c : fileBytes) h = (h ^ c) * 16777619u;
   return h == 0 ? 1 : h;
+}
+
+uint32_t WeightFileFingerprint(const std::string& path) {
+  return WeightsFingerprint(sim::ReadWholeFile(path, {sim::kMaxWeightFileBytes, sim::Pipes::kRefuse, "weight file"}));
 }
 
 }  // namespace mrta::share

@@ -382,7 +382,7 @@ std::string PoliciesDir(const std::string& assetsDir) {
 /// The share-link fingerprint of a weight file, 0 if it cannot be read.
 uint32_t FingerprintOf(const std::string& path) {
   try {
-    return share::WeightsFingerprint(io::ReadFile(path));
+    return share::WeightFileFingerprint(path);
   } catch (const std::exception&) {
     return 0;
   }

@@ -72,6 +72,23 @@ expect_error "bad view" "expected X,Y,ZOOM" $mrta share --data "$work/edited.jso
 expect_error "bad index" "holds 3 scenarios" $mrta share --data "$work/edited.jsonl" --index 5 --policy slack
 expect_error "nothing" "needs --data FILE" $mrta share
 expect_error "base with #" "must not hold a '#'" $mrta share --data "$work/edited.jsonl" --policy slack --base "a#b"
+# The hardening of every writer (docs/hardening.md): --decode -o never onto the weight file
+# the link's policy reads, through a symlink writes its target, - is standard output.
+mkdir -p "$work/pol" "$work/real"; cp "$policies/cam-pooled.bin" "$work/pol/"
+expect_ok "share a network" $mrta share --data "$work/edited.jsonl" --policy "cam:$work/pol/cam-pooled.bin"
+netlink=$(cat "$work/out")
+before=$(sha256sum < "$work/pol/cam-pooled.bin")
+expect_error "decode onto its weight file" "-o $work/pol/cam-pooled.bin is the file of --policies" \
+  $mrta share --decode "$netlink" --policies "$work/pol" -o "$work/pol/cam-pooled.bin"
+[ "$(sha256sum < "$work/pol/cam-pooled.bin")" = "$before" ] && ok || fail "decode -o overwrote the weight file"
+echo old > "$work/real/s.json"; chmod 640 "$work/real/s.json"; ln -s real/s.json "$work/s-link.json"
+expect_ok "decode through a symlink" $mrta share --decode "$netlink" -o "$work/s-link.json"
+[ -L "$work/s-link.json" ] && [ "$(stat -c %a "$work/real/s.json")" = 640 ] && grep -q '"tasks"' "$work/real/s.json" && ok ||
+  fail "decode -o through a symlink: the link or the mode was lost"
+expect_ok "decode to stdout" $mrta share --decode "$netlink" -o -
+grep -q '"tasks"' "$work/out" && ok || fail "decode -o -: $(head -c 200 "$work/out")"
+expect_error "decode -o ''" "an empty file name" $mrta share --decode "$netlink" -o ""
+expect_error "grid bits nan" "grid-bits" $mrta share --data "$work/edited.jsonl" --policy slack --grid-bits nan
 
 # A file of the authors' set: a generator reference; decoded, it flies the decisions that
 # `mrta eval --trace` flies on the file itself, for slack and for the shipped CAM-pooled.

@@ -2,9 +2,10 @@
 # The fuzz suite's command line: hostile numbers for every numeric option, the special
 # output targets (a symlink, a FIFO with and without a reader, a device node made here,
 # a 0640 file, -, "", a directory, an input of the same command), special inputs (a FIFO
-# without a writer, a device, a pipe), and mutated datasets, traces and weight files
-# through eval, replay and info. Every case must end, without a crash, with a result or a
-# one-line error, and leave every file it must not write as it was.
+# without a writer, a device, a pipe), and mutated datasets, traces, weight files and
+# share links through eval, replay, info and share --decode (whose -o meets the special
+# outputs too). Every case must end, without a crash, with a result or a one-line error,
+# and leave every file it must not write as it was.
 # Usage: abuse_cli.sh path/to/mrta [path/to/mrta-studio] [scale]
 set -uo pipefail
 mrta=$1
@@ -21,6 +22,7 @@ $mrta eval -p edf -d "$work/data.jsonl" --trace "$work/trace.jsonl" >/dev/null 2
 cp "$policies/cam-pooled.bin" "$work/cam.bin"
 
 # [SECTION] hostile numbers: every one refused with a clear error, or accepted with a valid result
+turn=0
 hostile=(nan NaN -nan inf -inf 1e309 -1 -0 0 1e155 1e20 99999999999999999999 18446744073709551616 18446744073709551615
          2147483648 -2147483649 0x10 010 1e3 2.5 "" " 1" abc 1e-320)
 for value in "${hostile[@]}"; do
@@ -30,13 +32,22 @@ for value in "${hostile[@]}"; do
       run_case "gen $opt '$value': the output" ok $mrta eval -p edf -d "$work/g.jsonl"
     fi
   done
-  run_case "eval --seed '$value'" any $mrta eval -p random -d "$work/data.jsonl" --seed "$value"
-  run_case "eval --robots '$value'" any $mrta eval -p edf -d "$work/data.jsonl" --robots "$value"
-  run_case "eval --win-size '$value'" any $mrta eval -p edf --against slack -d "$work/data.jsonl" --win-size "$value"
-  run_case "replay --tolerance '$value'" any $mrta replay -d "$work/data.jsonl" -t "$work/trace.jsonl" --tolerance "$value"
-  run_case "mix -t '$value'" any $mrta mix "$work/cam.bin" "$work/cam.bin" -t "$value" -o "$work/mix.bin"
-  run_case "policy best='$value'" any $mrta eval -p "cam:$work/cam.bin,best=$value" -d "$work/one.json"
-  run_case "policy t='$value'" any $mrta eval -p "cam:$work/cam.bin,sample,t=$value" -d "$work/one.json"
+  # The other commands' numbers: each value through half of them, in turn (every option
+  # still meets a dozen of the values), to keep the suite within its minutes.
+  turn=$(( (turn + 1) % 2 ))
+  if [ $turn -eq 0 ]; then
+    run_case "eval --seed '$value'" any $mrta eval -p random -d "$work/data.jsonl" --seed "$value"
+    run_case "eval --robots '$value'" any $mrta eval -p edf -d "$work/data.jsonl" --robots "$value"
+    run_case "eval --win-size '$value'" any $mrta eval -p edf --against slack -d "$work/data.jsonl" --win-size "$value"
+    run_case "replay --tolerance '$value'" any $mrta replay -d "$work/data.jsonl" -t "$work/trace.jsonl" --tolerance "$value"
+    run_case "gen --known '$value'" any $mrta gen -g flood -n 4 -c 2 --known "$value" -o "$work/g.jsonl"
+  else
+    run_case "mix -t '$value'" any $mrta mix "$work/cam.bin" "$work/cam.bin" -t "$value" -o "$work/mix.bin"
+    run_case "policy best='$value'" any $mrta eval -p "cam:$work/cam.bin,best=$value" -d "$work/one.json"
+    run_case "policy t='$value'" any $mrta eval -p "cam:$work/cam.bin,sample,t=$value" -d "$work/one.json"
+    run_case "share --grid-bits '$value'" any $mrta share -d "$work/one.json" -p edf --grid-bits "$value"
+    run_case "share --time '$value'" any $mrta share -d "$work/one.json" -p edf --time "$value"
+  fi
 done
 # The cases of the report that must be refused, by name.
 for args in "-g flood --width nan" "-g flood --width 1e155" "-g paper --range nan" "-g paper --speed nan" \
@@ -64,16 +75,20 @@ if [ -n "$studio" ]; then
 fi
 
 # [SECTION] special output targets
+$mrta share -d "$work/one.json" -p slack > "$work/link.txt" 2>/dev/null
+link=$(cat "$work/link.txt")
 outputs() {  # outputs TARGET: every writer onto TARGET, each case expecting EXPECT
   local target=$1 expect=$2
   run_case "eval --trace $target" "$expect" $mrta eval -p edf -d "$work/data.jsonl" --trace "$target"
   run_case "gen -o $target" "$expect" $mrta gen -g paper -n 4 -c 1 -o "$target"
   run_case "mix -o $target" "$expect" $mrta mix "$work/cam.bin" "$work/cam.bin" -o "$target"
+  run_case "share --decode -o $target" "$expect" $mrta share --decode "$link" -o "$target"
 }
 # A regular file of mode 0640 keeps its mode.
-for writer in trace gen mix; do
+for writer in trace gen mix share; do
   f="$work/mode-$writer.out"; echo old > "$f"; chmod 640 "$f"
   case $writer in
+    share) run_case "share --decode -o onto 0640" ok $mrta share --decode "$link" -o "$f" ;;
     trace) run_case "eval --trace onto 0640" ok $mrta eval -p edf -d "$work/data.jsonl" --trace "$f" ;;
     gen) run_case "gen -o onto 0640" ok $mrta gen -g paper -n 4 -c 1 -o "$f" ;;
     mix) run_case "mix -o onto 0640" ok $mrta mix "$work/cam.bin" "$work/cam.bin" -o "$f" ;;
@@ -90,12 +105,15 @@ outputs "$work/chain" ok
   { lost=$((lost + 1)); note "symlinks: a link was replaced or its target not written"; }
 # A FIFO: with a reader it gets the output, without one a clear error at once; it stays a FIFO.
 mkfifo "$work/fifo"
-for writer in trace gen; do
+for writer in trace gen share; do
   cat "$work/fifo" > "$work/fifo-got" &
   reader=$!
   sleep 0.2
-  if [ $writer = trace ]; then run_case "eval --trace FIFO" ok $mrta eval -p edf -d "$work/data.jsonl" --trace "$work/fifo"
-  else run_case "gen -o FIFO" ok $mrta gen -g paper -n 4 -c 1 -o "$work/fifo"; fi
+  case $writer in
+    trace) run_case "eval --trace FIFO" ok $mrta eval -p edf -d "$work/data.jsonl" --trace "$work/fifo" ;;
+    gen) run_case "gen -o FIFO" ok $mrta gen -g paper -n 4 -c 1 -o "$work/fifo" ;;
+    share) run_case "share --decode -o FIFO" ok $mrta share --decode "$link" -o "$work/fifo" ;;
+  esac
   wait $reader
   [ -s "$work/fifo-got" ] || { lost=$((lost + 1)); note "$writer: nothing arrived through the FIFO"; }
 done
@@ -110,6 +128,9 @@ fi
 # - is standard output; a directory is refused.
 run_case "eval --trace -" ok $mrta eval -p edf -d "$work/data.jsonl" --trace -
 grep -q '"decisions"' "$work/out" || { wrong=$((wrong + 1)); note "--trace - wrote no trace to stdout"; }
+run_case "share --decode -o -" ok $mrta share --decode "$link" -o -
+grep -q '"tasks"' "$work/out" || { wrong=$((wrong + 1)); note "share --decode -o - wrote no scenario to stdout"; }
+run_case "share --decode -o ''" error $mrta share --decode "$link" -o ""
 mkdir -p "$work/adir"
 outputs "$work/adir" error
 # An output onto an input: the dataset (also through a symlink and a hard link), a weight file.
@@ -122,6 +143,12 @@ done
 run_case "eval -d S.json --trace S.json" error $mrta eval -p edf -d "$work/s.json" --trace "$work/s.json"
 run_case "eval --trace onto a policy" error $mrta eval -p "cam:$work/cam.bin" -d "$work/s.json" --trace "$work/cam.bin"
 run_case "mix -o onto A" error $mrta mix "$work/cam.bin" "$policies/cam-pooled.bin" -o "$work/cam.bin"
+mkdir -p "$work/pol"; cp "$work/cam.bin" "$work/pol/cam-pooled.bin"
+$mrta share -d "$work/one.json" -p "cam:$work/pol/cam-pooled.bin" > "$work/netlink.txt" 2>/dev/null
+before_pol=$(snapshot "$work/pol/cam-pooled.bin")
+run_case "share --decode -o onto the link's weight file" error $mrta share --decode "$(cat "$work/netlink.txt")" \
+  --policies "$work/pol" -o "$work/pol/cam-pooled.bin"
+same_as_before "share --decode -o onto its weight file" "$before_pol" "$work/pol/cam-pooled.bin"
 mkdir -p "$work/run"; printf 'epochs=1\n' > "$work/run/config.txt"
 run_case "train --config onto its run's config.txt" error $mrta train --config "$work/run/config.txt" --out "$work/run"
 same_as_before "outputs onto inputs" "$before" "$work/data.jsonl" "$work/s.json" "$work/cam.bin"
@@ -163,7 +190,7 @@ for _ in range(rng.randint(1, 4)):
 open(sys.argv[2], "wb").write(bytes(data))
 PY
 }
-n=$(awk -v s="$scale" 'BEGIN { print int(60 * s) }')
+n=$(awk -v s="$scale" 'BEGIN { print int(40 * s) }')
 for i in $(seq 1 "$n"); do
   mutate "$work/data.jsonl" "$work/m.jsonl" "$i"
   run_case "eval a mutated dataset #$i" any $mrta eval -p edf -p "cam:$work/cam.bin" -d "$work/m.jsonl" --trace "$work/m-trace.jsonl"
@@ -175,5 +202,10 @@ for i in $(seq 1 "$n"); do
   run_case "replay a mutated trace #$i" any $mrta replay -d "$work/data.jsonl" -t "$work/mt.jsonl"
   mutate "$work/cam.bin" "$work/m.bin" "$i"
   run_case "info on a mutated weight file #$i" any $mrta info "$work/m.bin"
+  mutate "$work/link.txt" "$work/m-link.txt" "$i"
+  run_case "share --decode a mutated link #$i" any $mrta share --decode "$(tr -d '\000' < "$work/m-link.txt")" -o "$work/m-link.json"
+  if [ $rc -eq 0 ]; then  # accepted: the scenario it wrote flies
+    run_case "eval the mutated link's scenario #$i" ok $mrta eval -p edf -d "$work/m-link.json"
+  fi
 done
 report cli

@@ -86,15 +86,18 @@ steps = [json.loads(l)["step"] for l in open(sys.argv[1]) if '"type":"step"' in 
 assert steps == sorted(set(steps)), steps
 PY
 
-# Two new runs started at once in one directory: one trains, the other is refused.
+# Two new runs started at once in one directory: one trains, the other is refused (and
+# exits: on a loaded machine that may take a while after its message, so wait for it).
 $mrta train --config "$long" --out "$work/race" >/dev/null 2>"$work/race1.err" &
 a=$!
 $mrta train --config "$long" --out "$work/race" >/dev/null 2>"$work/race2.err" &
 b=$!
-for _ in $(seq 1 300); do [ -f "$work/race/checkpoint.bin" ] && break; sleep 0.1; done
-sleep 1
-alive=0
-for p in $a $b; do kill -0 $p 2>/dev/null && alive=$((alive + 1)); done
+for _ in $(seq 1 600); do
+  alive=0
+  for p in $a $b; do kill -0 $p 2>/dev/null && alive=$((alive + 1)); done
+  [ $alive -lt 2 ] && break
+  sleep 0.1
+done
 cases=$((cases + 1))
 if [ $alive -eq 1 ] && cat "$work/race1.err" "$work/race2.err" | grep -q "in use by another trainer\|already holds a run"; then
   clear=$((clear + 1))

@@ -1,5 +1,5 @@
 // The fuzz suite's readers: thousands of mutated scenario, dataset, trace, weight-file,
-// recipe, training-configuration, policy-spec, metrics and generator inputs, each in a
+// recipe, training-configuration, policy-spec, metrics, share-link and generator inputs, each in a
 // child process (harness.h). Whatever is accepted must also work downstream (a scenario
 // flies under a classical and a network policy and writes back what it read; a weight
 // file flies a mission; a generated set is valid); whatever is refused must be refused
@@ -31,6 +31,7 @@
 #include "mrta/train/config.h"
 #include "mrta/train/metrics.h"
 #include "mrta/train/recipe.h"
+#include "share/share_link.h"
 
 namespace mrta::fuzz {
 namespace {
@@ -294,6 +295,42 @@ Outcome GenerateHostile(uint64_t seed) {
   return Outcome::kAccepted;
 }
 
+/// Links as `mrta share` and the studio write them: a generator reference, quantized
+/// scenarios (an edited one, a dynamic one) with a network, a view and a playback time.
+std::vector<std::string> ShareLinkSeeds() {
+  std::vector<std::string> links;
+  share::SharedMission m;
+  m.scenario = Generated("flood", 12, 3, 2)[1];
+  links.push_back("index.html" + share::EncodeShareLink(m));
+  m.scenario.name = "edited";
+  m.scenario.tasks[0].x *= 0.5;
+  m.policy = share::SharedPolicyFromSpec("cam:assets/policies/cam-pooled.bin,best=16,t=0.5");
+  m.timeH = 0.25;
+  m.view = share::SharedView{0.4, 0.6, 2.0};
+  links.push_back("https://example.org/mrta/index.html" + share::EncodeShareLink(m));
+  m.scenario = Generated("paper", 8, 2, 1)[0];
+  m.scenario.name = "mine";
+  m.rules = sim::RuleSet::kAuthorsCode;
+  m.policy = share::SharedPolicyFromSpec("slack");
+  links.push_back(share::EncodeShareLink(m));
+  return links;
+}
+
+/// A share link (its text, as `mrta share --decode` and the studio's --open take it):
+/// decoded to a valid scenario that flies and encodes again, or refused with one line.
+Outcome ReadShareLink(const std::string& path) {
+  const std::string link = sim::ReadWholeFile(path);
+  try {
+    const share::SharedMission m = share::DecodeShareLink(link);
+    if (sim::HasErrors(sim::Validate(m.scenario))) return Outcome::kUnclear;
+    if (FlyEverything(m.scenario) != Outcome::kAccepted) return Outcome::kUnclear;
+    const share::SharedMission again = share::DecodeShareLink(share::EncodeShareLink(m));
+    return again.scenario.NumTasks() == m.scenario.NumTasks() ? Outcome::kAccepted : Outcome::kUnclear;
+  } catch (const std::invalid_argument& e) {
+    return OneLineNaming(e.what(), "share link: ") ? Outcome::kClearError : Outcome::kUnclear;
+  }
+}
+
 // [SECTION] main
 
 std::vector<Target> Targets() {
@@ -323,9 +360,7 @@ std::vector<Target> Targets() {
                "metrics.jsonl", text, ReadMetrics, 500});
   t.push_back({"policy-spec", {"cam:x.bin,best=16,t=1.5", "am:y.bin,sample,threads=2,actions=timely", "cam:z.bin"},
                "spec.txt", text, ReadPolicySpec, 1000});
-  // [hook] share links: when app/share/ lands, add its decoder here as one more target:
-  //   t.push_back({"share-link", {<links the encoder writes>}, "link.txt", text, <decode: a scenario or a one-line
-  //                error>, 1000});
+  t.push_back({"share-link", ShareLinkSeeds(), "link.txt", text, ReadShareLink, 1500});
   return t;
 }
 

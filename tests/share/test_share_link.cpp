@@ -335,7 +335,7 @@ TEST(SharePolicy, SpecsThatCanAndCannotTravel) {
   EXPECT_NE(error("cam:runs/mine/best.bin").find("only the shipped networks"), std::string::npos);
   EXPECT_NE(error("am:assets/policies/cam.bin").find("cam.bin is a cam network, not am"), std::string::npos);
   EXPECT_NE(error("cam:cam.bin,greed").find("unknown option 'greed'"), std::string::npos);
-  EXPECT_NE(error("cam:cam.bin,best=0").find("best=K needs"), std::string::npos);
+  EXPECT_NE(error("cam:cam.bin,best=0").find("option best=K: 0 is out of range 1..100000"), std::string::npos);
   EXPECT_NE(error("greedy-ish").find("not a policy a link can name"), std::string::npos);
   EXPECT_NE(WeightsFingerprint("abc"), WeightsFingerprint("abd"));
 }
