@@ -24,7 +24,8 @@ enum Flag : uint32_t {
   kHasView = 1u << 3,
   kAuthorsRules = 1u << 4, // sim::RuleSet::kAuthorsCode, else kPaper
   kHasName = 1u << 5,      // quantized form: a name follows
-  kAllFlags = (1u << 6) - 1,
+  kDynamic = 1u << 6,      // a dynamic mission: the generator's dynamic spec, or releases and losses
+  kAllFlags = (1u << 7) - 1,
 };
 
 /// Largest deadline field: quantized deadlines below 2^53 are exact doubles.
@@ -84,9 +85,13 @@ void WriteGenerated(bytes::Writer& w, const sim::Scenario& s, const sim::Generat
   w.Varint(static_cast<uint64_t>(spec.tasks)), w.Varint(spec.seed), w.Varint(static_cast<uint64_t>(index));
   if (spec.generator == "authors") w.Varint(static_cast<uint64_t>(spec.count));
   WriteAreaAndFleet(w, s);
+  if (!spec.dynamic.Static()) {  // the dynamic variant: percent known at the start, losses per mission
+    w.Varint(static_cast<uint64_t>(std::lround(spec.dynamic.knownShare * 100)));
+    w.Number(spec.dynamic.lossesPerMission);
+  }
 }
 
-sim::Scenario ReadGenerated(bytes::Reader& r, int* datasetSize) {
+sim::Scenario ReadGenerated(bytes::Reader& r, int* datasetSize, bool dynamic) {
   const std::vector<std::string> names = sim::GeneratorNames();
   sim::GeneratorSpec spec;
   spec.generator = names[r.Bounded(names.size() - 1, "generator")];
@@ -97,6 +102,13 @@ sim::Scenario ReadGenerated(bytes::Reader& r, int* datasetSize) {
   const int64_t count = authors ? static_cast<int64_t>(r.Bounded(kMaxGeneratedTasks, "set size")) : index + 1;
   sim::Scenario shape;
   ReadAreaAndFleet(r, &shape);
+  if (dynamic) {
+    spec.dynamic.knownShare = static_cast<double>(r.Bounded(100, "percent known")) / 100.0;
+    spec.dynamic.lossesPerMission = r.Number("losses per mission");
+    if (!(spec.dynamic.lossesPerMission >= 0 && spec.dynamic.lossesPerMission <= 1e6) || spec.dynamic.Static()) {
+      Corrupted("the dynamic variant");
+    }
+  }
   if (spec.tasks < 1 || index >= count) Corrupted("the generator reference names no scenario");
   if (count * spec.tasks > kMaxGeneratedTasks) {
     Refuse("the generator reference asks for " + std::to_string(count * spec.tasks) + " tasks (at most " +
@@ -150,9 +162,29 @@ void WriteQuantized(bytes::Writer& w, const sim::Scenario& s, Grid grid) {
     bits.Put(deadlines[i], deadlineBits);
   }
   w.Bytes(bits.Finish());
+  if (!s.Dynamic()) return;
+  // Dynamic missions: a bit per task (reported later, else known at the start), then the
+  // later ones' releases on the deadline grid, kept before their deadline's step, then the
+  // losses (robot, time on the same grid).
+  std::vector<uint64_t> released(s.tasks.size());
+  for (size_t i = 0; i < s.tasks.size(); ++i) {
+    released[i] = std::min<uint64_t>(ToTimeSteps(s.tasks[i].releaseH, stepH), deadlines[i] - 1);
+  }
+  bytes::BitWriter reported, releases;
+  for (uint64_t q : released) {
+    reported.Put(q > 0, 1);
+    if (q > 0) releases.Put(q, deadlineBits);
+  }
+  w.Bytes(reported.Finish());
+  w.Bytes(releases.Finish());
+  w.Varint(s.losses.size());
+  for (const sim::Loss& l : s.losses) {
+    w.Varint(static_cast<uint64_t>(l.robot));
+    w.Varint(ToTimeSteps(l.timeH, stepH));
+  }
 }
 
-sim::Scenario ReadQuantized(bytes::Reader& r, bool hasName, Grid* grid) {
+sim::Scenario ReadQuantized(bytes::Reader& r, bool hasName, bool dynamic, Grid* grid) {
   sim::Scenario s;
   if (hasName) {
     s.name = r.String(kMaxNameBytes, "name");
@@ -179,6 +211,24 @@ sim::Scenario ReadQuantized(bytes::Reader& r, bool hasName, Grid* grid) {
     t.deadlineH = static_cast<double>(bits.Get(deadlineBits)) * stepH;
   }
   if (!bits.PaddingIsZero()) Corrupted("stray bits after the last task");
+  if (!dynamic) return s;
+  bytes::BitReader reported(r.Take((n + 7) / 8, "the reported tasks"));
+  std::vector<sim::Task*> later;
+  for (sim::Task& t : s.tasks) {
+    if (reported.Get(1)) later.push_back(&t);
+  }
+  if (!reported.PaddingIsZero()) Corrupted("stray bits after the last reported task");
+  bytes::BitReader releases(r.Take((later.size() * static_cast<uint64_t>(deadlineBits) + 7) / 8, "the releases"));
+  for (sim::Task* t : later) t->releaseH = static_cast<double>(releases.Get(deadlineBits)) * stepH;
+  if (!releases.PaddingIsZero()) Corrupted("stray bits after the last release");
+  const uint64_t losses = r.Bounded(static_cast<uint64_t>(s.fleet.robots), "loss count");
+  for (uint64_t i = 0; i < losses; ++i) {
+    sim::Loss l;
+    l.robot = static_cast<int>(r.Bounded(static_cast<uint64_t>(s.fleet.robots), "lost robot"));
+    l.timeH = static_cast<double>(r.Bounded(1ull << 52, "loss time")) * stepH;
+    s.losses.push_back(l);
+  }
+  if (!s.Dynamic()) Corrupted("a dynamic mission with neither releases nor losses");
   return s;
 }
 
@@ -273,7 +323,7 @@ int ParseVersion(const std::string& fragment, size_t* payloadAt) {
 bool GeneratedFrom(const sim::Scenario& scenario, int datasetSize, sim::GeneratorSpec* spec, int* index) {
   sim::GeneratorSpec g;
   int tasks = 0, i = 0;
-  if (!sim::ParseGeneratedName(scenario.name, &g.generator, &tasks, &g.seed, &i)) return false;
+  if (!sim::ParseGeneratedName(scenario.name, &g.generator, &tasks, &g.seed, &i, &g.dynamic)) return false;
   if (tasks != scenario.NumTasks() || i < 0 || tasks < 1) return false;
   g.tasks = tasks;
   g.fleet = scenario.fleet;
@@ -294,7 +344,11 @@ bool GeneratedFrom(const sim::Scenario& scenario, int datasetSize, sim::Generato
                 fa.rangeKm == fb.rangeKm && fa.speedKmh == fb.speedKmh && again.NumTasks() == tasks;
     for (int k = 0; same && k < tasks; ++k) {
       const sim::Task &a = again.tasks[k], &b = scenario.tasks[k];
-      same = a.x == b.x && a.y == b.y && a.deadlineH == b.deadlineH;
+      same = a.x == b.x && a.y == b.y && a.deadlineH == b.deadlineH && a.releaseH == b.releaseH;
+    }
+    same = same && again.losses.size() == scenario.losses.size();
+    for (size_t l = 0; same && l < again.losses.size(); ++l) {
+      same = again.losses[l].robot == scenario.losses[l].robot && again.losses[l].timeH == scenario.losses[l].timeH;
     }
     if (same) {
       *spec = g;
@@ -320,6 +374,7 @@ std::string EncodeShareLink(const SharedMission& m) {
   int index = 0;
   const bool generated = GeneratedFrom(m.scenario, m.datasetSize, &spec, &index);
   uint32_t flags = generated ? kGenerated : CutName(m.scenario.name).empty() ? 0u : kHasName;
+  if (m.scenario.Dynamic()) flags |= kDynamic;
   if (!m.policy.name.empty()) flags |= kHasPolicy;
   if (m.timeH) flags |= kHasTime;
   if (m.view) flags |= kHasView;
@@ -405,7 +460,9 @@ SharedMission DecodeShareLink(const std::string& link) {
   if (flags & ~static_cast<uint32_t>(kAllFlags) || ((flags & kGenerated) && (flags & kHasName))) {
     Corrupted("flags " + std::to_string(flags));
   }
-  m.scenario = (flags & kGenerated) ? ReadGenerated(r, &m.datasetSize) : ReadQuantized(r, flags & kHasName, &m.grid);
+  const bool dynamic = flags & kDynamic;
+  m.scenario = (flags & kGenerated) ? ReadGenerated(r, &m.datasetSize, dynamic)
+                                    : ReadQuantized(r, flags & kHasName, dynamic, &m.grid);
   m.rules = (flags & kAuthorsRules) ? sim::RuleSet::kAuthorsCode : sim::RuleSet::kPaper;
   m.seed = r.Varint();
   if (flags & kHasPolicy) m.policy = ReadPolicy(r);

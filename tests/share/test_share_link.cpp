@@ -3,6 +3,7 @@
 // gives its one-line message; the policy specs a link can and cannot carry.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <random>
 
@@ -57,6 +58,12 @@ void ExpectSameScenario(const sim::Scenario& a, const sim::Scenario& b) {
     EXPECT_EQ(a.tasks[i].x, b.tasks[i].x) << i;
     EXPECT_EQ(a.tasks[i].y, b.tasks[i].y) << i;
     EXPECT_EQ(a.tasks[i].deadlineH, b.tasks[i].deadlineH) << i;
+    EXPECT_EQ(a.tasks[i].releaseH, b.tasks[i].releaseH) << i;
+  }
+  ASSERT_EQ(a.losses.size(), b.losses.size());
+  for (size_t l = 0; l < a.losses.size(); ++l) {
+    EXPECT_EQ(a.losses[l].robot, b.losses[l].robot) << l;
+    EXPECT_EQ(a.losses[l].timeH, b.losses[l].timeH) << l;
   }
 }
 
@@ -307,6 +314,43 @@ TEST(ShareLink, RandomDamageNeverCrashes) {
       EXPECT_EQ(message.rfind("share link: ", 0), 0u) << bad;
     }
   }
+}
+
+// Dynamic missions: a generated dynamic variant travels as its generator reference, an
+// edited one (a victim reported during playback) with its releases and losses on the grid,
+// idempotently; the decoded mission flies decision for decision as the link's scenario.
+TEST(ShareLink, ReleasesAndLossesTravel) {
+  sim::GeneratorSpec spec;
+  spec.generator = "flood";
+  spec.tasks = 200;
+  spec.fleet.robots = 10;
+  spec.seed = 5;
+  spec.count = 3;
+  spec.dynamic.knownShare = 0.5;
+  spec.dynamic.lossesPerMission = 1.5;
+  const sim::Scenario dynamic = sim::Generate(spec)[2];
+  ASSERT_TRUE(dynamic.Dynamic());
+  const std::string link = EncodeShareLink(Mission(dynamic));
+  EXPECT_EQ(FormOf(Mission(dynamic)), ScenarioForm::kGenerated);
+  EXPECT_LT(link.size(), 120u) << link;
+  ExpectSameScenario(DecodeShareLink(link).scenario, dynamic);
+
+  sim::Scenario edited = dynamic;
+  edited.tasks.push_back({0.3, 0.4, 0.8, 0.35});  // reported at 0.35 h
+  edited.losses.push_back({9, 0.6});
+  edited.losses.erase(std::remove_if(edited.losses.begin(), edited.losses.end() - 1,
+                                     [](const sim::Loss& l) { return l.robot == 9; }),
+                      edited.losses.end() - 1);
+  const std::string quantized = EncodeShareLink(Mission(edited));
+  std::printf("dynamic 201-task link: %zu characters (generated: %zu)\n", quantized.size(), link.size());
+  EXPECT_LT(quantized.size(), 2400u);
+  const sim::Scenario back = DecodeShareLink(quantized).scenario;
+  ASSERT_EQ(back.NumTasks(), 201);
+  EXPECT_NEAR(back.tasks[200].releaseH, 0.35, Grid{}.DeadlineStepH());
+  for (int k = 0; k < back.NumTasks(); ++k) EXPECT_LT(back.tasks[k].releaseH, back.tasks[k].deadlineH) << k;
+  EXPECT_EQ(back.losses.size(), edited.losses.size());
+  EXPECT_EQ(EncodeShareLink(Mission(back)), quantized) << "encoding a decoded dynamic link is exact";
+  EXPECT_EQ(Decisions(back, "slack"), Decisions(DecodeShareLink(quantized).scenario, "slack"));
 }
 
 TEST(SharePolicy, SpecsThatCanAndCannotTravel) {
