@@ -22,6 +22,7 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_share.cpp
   cli/report/evaluate.cpp
   cli/report/figures.cpp
+  cli/report/live.cpp
   cli/report/manifest.cpp
   cli/report/markdown.cpp
   cli/report/text.cpp

@@ -1,7 +1,8 @@
 // mrta report: regenerates, from the shipped policies and the authors' test sets, a
 // Markdown report with gnuplot figures: learning curves (the paper's Fig. 4), box plots
 // at 200 tasks (Fig. 5), cost and completion against the task count (Fig. 6), harder
-// settings and decision times; and the policies' MANIFEST.json. The parts are in report/:
+// settings, live missions (dynamic flood sets against their clairvoyant versions) and
+// decision times; and the policies' MANIFEST.json. The parts are in report/:
 // evaluate (the policies and the test sets), figures (gnuplot data and script), markdown
 // (README.md), manifest (MANIFEST.json).
 #include <chrono>
@@ -71,6 +72,7 @@ void RegisterReport(CLI::App& app) {
     writer.Headline();
     writer.Scaling();
     writer.Harder();
+    writer.Live();
     writer.DecisionTime();
     const size_t figures = writer.Finish(gnuplot);
     if (manifest) {

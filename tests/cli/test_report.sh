@@ -38,7 +38,7 @@ check_report() {
   local dir=$1 md=$1/README.md
   [ -f "$md" ] && ok || { fail "$md not written"; return; }
   for heading in "^# MRTA Studio: results" "^## 1\. Learning curves" "^## 2\. Cost and completion at 200 tasks" \
-                 "^## 3\. Against the number of tasks" "^## 4\. Harder settings" "^## 5\. Decision time"; do
+                 "^## 3\. Against the number of tasks" "^## 4\. Harder settings" "^## 5\. Live missions" "^## 6\. Decision time"; do
     grep -q "$heading" "$md" && ok || fail "$md: no heading matching '$heading'"
   done
   grep -q "^Produced by \`.*mrta report .*--scenarios 3" "$md" && ok || fail "$md: the command is not stated"
@@ -55,6 +55,14 @@ check_report() {
   # Results only: a wall time would change the file on every regeneration.
   local header=tasks,robots,policy,scenario,cost,completed,completion_pct,distance_km,decisions
   [ "$(head -1 "$dir/results.csv")" = "$header" ] && ok || fail "results.csv header: $(head -1 "$dir/results.csv")"
+  # Live missions: 4 settings, each flown live and clairvoyant, the sets' rows in live.csv.
+  [ "$(grep -c '^### 200 victims' "$md")" -eq 4 ] && ok || fail "$md: expected 4 live-mission tables"
+  grep -qE '^\| CAM-pooled \| [^|]+%\) \| [^|]+%\) \| [+-][0-9.]+ \| [+-][0-9.]+ \(t = ' "$md" \
+    && ok || fail "$md: no live row for CAM-pooled with clairvoyant cost and paired t"
+  [ "$(head -1 "$dir/live.csv" | cut -d, -f1-5)" = "set,tasks,robots,known_pct,losses_per_mission" ] \
+    && ok || fail "live.csv header: $(head -1 "$dir/live.csv")"
+  grep -q '^clairvoyant,200,10,100,1,"slack",' "$dir/live.csv" && grep -q '^live,200,20,50,0,"edf",' "$dir/live.csv" \
+    && ok || fail "live.csv lacks a clairvoyant or live row"
 }
 
 # A manifest with provenance written by hand (and a stale field): the report keeps the
@@ -75,7 +83,7 @@ grep -q "| CAM-pooled best-of-2 |" "$md" && ok || fail "no best-of-K row: $(cat 
 grep -q "| CAM-pooled best-of-2, t=0.5 |" "$md" && ok || fail "no best-of-K row at t=0.5: $(cat "$md")"
 grep -q "| CAM, timely actions |" "$md" && ok || fail "no timely-actions ablation row: $(cat "$md")"
 grep -qE '^\| AM \| [^|]+ \| n/a \| n/a \| [^|]+ \|$' "$md" && ok || fail "AM (paper context, 20 UAVs) should be n/a with 10 and 5 UAVs"
-row=$(grep -E '^\| AM-pooled \|.*%\)' "$md")
+row=$(sed -n '/^## 4\./,/^## 5\./p' "$md" | grep -E '^\| AM-pooled \|.*%\)')
 [ -n "$row" ] && ! grep -q "n/a" <<<"$row" && [ "$(tr -cd '%' <<<"$row" | wc -c)" -eq 4 ] \
   && ok || fail "AM-pooled should fly every harder setting: $row"
 grep -q '\*\*' "$md" && ok || fail "no best setting marked"

@@ -89,23 +89,44 @@ std::vector<Setting> ReportSettings() {
 
 // [SECTION] the evaluator
 
+Setting Clairvoyant(Setting live) {
+  live.set = SetKind::kClairvoyant;
+  return live;
+}
+
 const std::vector<std::shared_ptr<const sim::Problem>>& Evaluator::Problems(Setting s) {
-  auto& problems = m_problems[{s.tasks, s.robots}];
+  auto& problems = m_problems[KeyOf(s)];
   if (!problems.empty()) return problems;
   sim::GeneratorSpec spec;
-  spec.generator = "authors";
-  spec.seed = 1234;
   spec.tasks = s.tasks;
-  spec.count = std::max(m_opt.scenarios, kAuthorsScenarios);
   spec.fleet.robots = s.robots;
-  std::vector<sim::Scenario> scenarios = sim::GenerateAuthors(spec);
-  scenarios.resize(m_opt.scenarios);
+  std::vector<sim::Scenario> scenarios;
+  if (s.set == SetKind::kAuthors) {
+    spec.generator = "authors";
+    spec.seed = 1234;
+    spec.count = std::max(m_opt.scenarios, kAuthorsScenarios);
+    scenarios = sim::GenerateAuthors(spec);
+    scenarios.resize(m_opt.scenarios);
+  } else {
+    spec.generator = "flood";
+    spec.seed = kLiveSeed;
+    spec.count = m_opt.scenarios;
+    spec.dynamic.knownShare = kLiveKnownShare;
+    spec.dynamic.lossesPerMission = s.losses;
+    scenarios = sim::Generate(spec);
+    // What a clairvoyant dispatcher would fly: every victim known at t = 0, the same losses.
+    if (s.set == SetKind::kClairvoyant) {
+      for (sim::Scenario& sc : scenarios) {
+        for (sim::Task& t : sc.tasks) t.releaseH = 0.0;
+      }
+    }
+  }
   for (sim::Scenario& sc : scenarios) problems.push_back(std::make_shared<const sim::Problem>(sc, sim::RuleSet::kPaper));
   return problems;
 }
 
 const Evaluator::Result& Evaluator::Get(Setting s, const Candidate& c) {
-  Result& r = m_results[{s.tasks, s.robots, c.label}];
+  Result& r = m_results[{KeyOf(s), c.label}];
   if (r.ran || !r.why.empty()) return r;
   // A paper context is tied to its fleet size; the network refuses any other.
   if (c.network && c.network->config.context == infer::ContextKind::kPaper && c.network->config.robots != s.robots) {
@@ -130,10 +151,30 @@ const Evaluator::Result& Evaluator::Get(Setting s, const Candidate& c) {
 std::string Evaluator::Csv() const {
   std::string out = "tasks,robots,policy,scenario,cost,completed,completion_pct,distance_km,decisions\n";
   for (const auto& [key, r] : m_results) {
-    const auto& [tasks, robots, label] = key;
+    const auto& [set, label] = key;
+    const auto& [kind, tasks, robots, losses] = set;
+    if (kind != static_cast<int>(SetKind::kAuthors)) continue;
     for (size_t i = 0; i < r.records.size(); ++i) {
       const sim::Outcome& o = r.records[i].outcome;
       out += Fmt("%d,%d,\"%s\",%zu,%.6f,%d,%.4f,%.4f,%d\n", tasks, robots, label.c_str(), i, o.cost, o.completed,
+                 100.0 * o.completed / o.tasks, o.distanceKm, o.decisions);
+    }
+  }
+  return out;
+}
+
+std::string Evaluator::LiveCsv() const {
+  std::string out = "set,tasks,robots,known_pct,losses_per_mission,policy,scenario,cost,completed,completion_pct,"
+                    "distance_km,decisions\n";
+  for (const auto& [key, r] : m_results) {
+    const auto& [set, label] = key;
+    const auto& [kind, tasks, robots, losses] = set;
+    if (kind == static_cast<int>(SetKind::kAuthors)) continue;
+    const bool live = kind == static_cast<int>(SetKind::kLive);
+    for (size_t i = 0; i < r.records.size(); ++i) {
+      const sim::Outcome& o = r.records[i].outcome;
+      out += Fmt("%s,%d,%d,%g,%g,\"%s\",%zu,%.6f,%d,%.4f,%.4f,%d\n", live ? "live" : "clairvoyant", tasks, robots,
+                 live ? 100.0 * kLiveKnownShare : 100.0, losses, label.c_str(), i, o.cost, o.completed,
                  100.0 * o.completed / o.tasks, o.distanceKm, o.decisions);
     }
   }

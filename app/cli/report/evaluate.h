@@ -49,11 +49,33 @@ struct Candidate {
 std::vector<Candidate> Candidates(const std::vector<NetworkFile>& networks, const ReportOptions& opt, bool bestOf,
                                   int bestThreads);
 
-/// A test set: the authors' scenarios of `tasks` tasks, flown by `robots` UAVs.
+/// Which scenarios a setting flies.
+enum class SetKind {
+  kAuthors,      ///< the authors' test set of `tasks` tasks
+  kLive,         ///< fresh dynamic flood scenarios: half the victims reported during the mission
+  kClairvoyant,  ///< the kLive scenarios with every victim known at t = 0 (losses kept)
+};
+
+/// A test set: `tasks` tasks of `set`, flown by `robots` UAVs.
 struct Setting {
   int tasks = 200;
   int robots = 20;
+  SetKind set = SetKind::kAuthors;
+  double losses = 0.0;  ///< kLive and kClairvoyant: UAVs lost per mission on average
 };
+
+/// The live-mission sets (`mrta gen -g flood -n 200 -s 2407 --known 50 --losses L`):
+/// 10 and 20 UAVs, without losses and with one per mission on average.
+constexpr int kLiveTasks = 200;
+constexpr double kLiveKnownShare = 0.5;
+constexpr uint64_t kLiveSeed = 2407;
+constexpr Setting kLive[] = {{kLiveTasks, 10, SetKind::kLive, 0.0},
+                             {kLiveTasks, 20, SetKind::kLive, 0.0},
+                             {kLiveTasks, 10, SetKind::kLive, 1.0},
+                             {kLiveTasks, 20, SetKind::kLive, 1.0}};
+
+/// `live` flown with every victim known at t = 0.
+Setting Clairvoyant(Setting live);
 
 /// The headline setting (the paper's Fig. 5), the task counts of Fig. 6 (20 UAVs) and
 /// the harder settings beyond the headline.
@@ -86,15 +108,21 @@ class Evaluator {
   /// The result of `c` on `s`, flown on first use.
   const Result& Get(Setting s, const Candidate& c);
 
-  /// Every mission flown, one CSV row each: results only, no wall times (those are in the
-  /// Markdown's decision-time table), so that a regenerated report changes only where the
-  /// results do.
+  /// Every mission flown on the authors' sets, one CSV row each: results only, no wall
+  /// times (those are in the Markdown's decision-time table), so that a regenerated report
+  /// changes only where the results do.
   std::string Csv() const;
+  /// The same for the live-mission sets (and their clairvoyant versions).
+  std::string LiveCsv() const;
 
  private:
+  /// (set, tasks, robots, losses): the authors' sets sort first, by task count.
+  using SetKey = std::tuple<int, int, int, double>;
+  static SetKey KeyOf(Setting s) { return {static_cast<int>(s.set), s.tasks, s.robots, s.losses}; }
+
   const ReportOptions& m_opt;
-  std::map<std::pair<int, int>, std::vector<std::shared_ptr<const sim::Problem>>> m_problems;
-  std::map<std::tuple<int, int, std::string>, Result> m_results;
+  std::map<SetKey, std::vector<std::shared_ptr<const sim::Problem>>> m_problems;
+  std::map<std::tuple<SetKey, std::string>, Result> m_results;
 };
 
 /// Per mission flown: cost, and tasks completed in %.

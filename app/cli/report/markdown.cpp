@@ -238,7 +238,7 @@ void ReportWriter::DecisionTime() {
                     Fmt("%.1f", t.decisions)});
   }
   const std::string cpu = CommandLine("grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'");
-  m_md += "## 5. Decision time\n\n";
+  m_md += "## 6. Decision time\n\n";
   m_md += Fmt("Single thread, 200 tasks and 20 UAVs, medians over %zu missions, on this machine: %u cores%s%s. ",
               timed.size(), std::max(1u, std::thread::hardware_concurrency()), cpu.empty() ? "" : ", ", cpu.c_str());
   if (haveLoad) {
@@ -252,6 +252,7 @@ void ReportWriter::DecisionTime() {
 
 size_t ReportWriter::Finish(const std::string& gnuplot) {
   Write("results.csv", m_eval.Csv());
+  Write("live.csv", m_eval.LiveCsv());
   Write("report.gp", GnuplotScript(m_learning, m_boxLabels, m_scalingLabels, m_opt.scenarios));
   RunGnuplot(gnuplot, m_opt.out);
   std::vector<std::string> pngs{kBoxPng, kScalingPng};
@@ -260,7 +261,7 @@ size_t ReportWriter::Finish(const std::string& gnuplot) {
     const std::string path = m_opt.out + "/" + png;
     if (!fs::is_regular_file(path) || fs::file_size(path) == 0) throw std::runtime_error("gnuplot did not write " + path);
   }
-  m_md += "## Files\n\n`results.csv` (every mission flown: its results, no wall times), `box_cost.dat`, `box_completion.dat`, `scaling.dat`, "
+  m_md += "## Files\n\n`results.csv` (every mission flown on the authors' sets: its results, no wall times), `live.csv` (the same for the live missions), `box_cost.dat`, `box_completion.dat`, `scaling.dat`, "
           "`learning_*.dat` and `report.gp` (run `gnuplot report.gp` here to redraw the figures).\n";
   Write("README.md", m_md);
   return pngs.size();

@@ -24,6 +24,8 @@ class ReportWriter {
   void Headline();
   void Scaling();
   void Harder();
+  /// Live missions: dynamic flood sets, each policy against its clairvoyant self (live.cpp).
+  void Live();
   void DecisionTime();
   /// Returns the number of figures drawn.
   size_t Finish(const std::string& gnuplot);
