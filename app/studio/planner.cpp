@@ -65,6 +65,10 @@ UavState UavStateAt(const Plan& plan, int robot, double tH) {
   s.y = pb.Y(0);
   s.rangeLeftKm = fleet.rangeKm;
   s.payloadLeft = fleet.capacity;
+  // A lost UAV stays where it fell: its state is the one at the loss.
+  const double lostAtH = plan.timeline->LostAtH(robot);
+  s.lost = tH >= lostAtH;
+  tH = std::min(tH, lostAtH);
   const std::vector<sim::Leg>& legs = plan.timeline->Legs(robot);
   for (const sim::Leg& leg : legs) {
     if (leg.departH > tH) break;

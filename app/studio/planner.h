@@ -78,6 +78,7 @@ struct UavState {
   int tours = 0;                ///< tours started
   int delivered = 0;            ///< kits delivered so far
   double distanceKm = 0.0;      ///< flown so far
+  bool lost = false;            ///< dynamic missions: lost by then (it stays where it fell)
 };
 UavState UavStateAt(const Plan& plan, int robot, double tH);
 

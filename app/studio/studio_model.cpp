@@ -2,6 +2,7 @@
 #include "studio_model.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
@@ -313,6 +314,41 @@ void StudioModel::DeleteSelected() {
   s.tasks = std::move(kept);
   Edit(s, "delete " + std::to_string(removed) + " task(s)");
   selection.tasks.assign(doc.scenario().NumTasks(), 0);
+}
+
+namespace {
+
+/// A mission time for status messages: "0.2500 h".
+std::string HoursText(double h) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4f h", h);
+  return text;
+}
+
+}  // namespace
+
+void StudioModel::ReportVictimNow(double xKm, double yKm) {
+  const double t = playback.timeH;
+  sim::Scenario s = doc.scenario();
+  sim::Task task{xKm, yKm, t + newTaskDeadlineH};
+  task.releaseH = t;
+  s.tasks.push_back(task);
+  Edit(s, "a victim reported at " + HoursText(t));
+  selection.tasks.assign(doc.scenario().NumTasks(), 0);
+  if (doc.scenario().NumTasks() == s.NumTasks()) selection.tasks.back() = 1;
+}
+
+void StudioModel::LoseUavNow(int robot) {
+  const double t = playback.timeH;
+  sim::Scenario s = doc.scenario();
+  for (const sim::Loss& l : s.losses) {
+    if (l.robot == robot) {
+      Refuse("Refused (lose UAV " + std::to_string(robot) + "): it is lost at " + HoursText(l.timeH) + " already");
+      return;
+    }
+  }
+  s.losses.push_back({robot, t});
+  Edit(s, "UAV " + std::to_string(robot) + " lost at " + HoursText(t));
 }
 
 std::string StudioModel::DefaultSaveName() const {

@@ -76,8 +76,9 @@ struct Playback {
   void Step(const Plan& plan, Direction direction);
 };
 
-/// The editor's tool and what is selected.
-enum class Tool { kSelect, kAdd, kDelete };
+/// The editor's tool and what is selected. kWhatIf: a live event at the playback time: a
+/// click on the map reports a victim there now, a click on a UAV marks it lost now.
+enum class Tool { kSelect, kAdd, kDelete, kWhatIf };
 struct Selection {
   std::vector<uint8_t> tasks;  ///< per task (0-based): selected
   bool depot = false;
@@ -167,6 +168,11 @@ class StudioModel {
   void UndoRedo(History which);
   /// Deletes the selected tasks (one undoable edit).
   void DeleteSelected();
+  /// What-if at the playback time t: a victim at (x, y) km reported at t, due
+  /// newTaskDeadlineH after it; or UAV `robot` lost at t. One undoable edit each; the
+  /// mission before t is unchanged (the rules guarantee it), so playback goes on from t.
+  void ReportVictimNow(double xKm, double yKm);
+  void LoseUavNow(int robot);
   /// Where "Save as" starts: the document's file, else scenario.json / scenarios.jsonl.
   std::string DefaultSaveName() const;
   /// The document holds another scenario (a file, a dataset entry, a generated set, an

@@ -63,8 +63,13 @@ void EditorPanel::Draw(StudioModel& model) {
   EnumRadio("add (A)", &model.tool, Tool::kAdd);
   ImGui::SameLine();
   EnumRadio("delete (D)", &model.tool, Tool::kDelete);
+  EnumRadio("what-if (R)", &model.tool, Tool::kWhatIf);
+  ImGui::SameLine();
+  ImGui::TextDisabled("at %s: click the map: a victim reported now; a UAV: lost now",
+                      FormatTime(model.playback.timeH).c_str());
   ImGui::SetNextItemWidth(120);
-  ImGui::DragFloat("new task deadline (h)", &model.newTaskDeadlineH, 0.005f, 0.01f, 10.0f, "%.3f");
+  ImGui::DragFloat(model.tool == Tool::kWhatIf ? "new victim's deadline (h after now)" : "new task deadline (h)",
+                   &model.newTaskDeadlineH, 0.005f, 0.01f, 10.0f, "%.3f");
   ImGui::BeginDisabled(!model.doc.CanUndo());
   if (ImGui::Button("Undo")) model.UndoRedo(History::kUndo);
   ImGui::EndDisabled();

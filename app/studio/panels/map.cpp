@@ -167,7 +167,7 @@ void MapPanel::Input(StudioModel& model, const ImVec2& canvasMin, const ImVec2& 
   }
   if (free && m_drag == Drag::kNone) Tooltip(model, mouse);
   if (free) {
-    ImGui::SetMouseCursor(model.tool == Tool::kAdd ? ImGuiMouseCursor_Hand
+    ImGui::SetMouseCursor(model.tool == Tool::kAdd || model.tool == Tool::kWhatIf ? ImGuiMouseCursor_Hand
                           : (m_hoverTask >= 0)       ? ImGuiMouseCursor_ResizeAll
                                                      : ImGuiMouseCursor_Arrow);
   }
@@ -184,7 +184,14 @@ void MapPanel::Click(StudioModel& model, const ImVec2& mouse, float pickPx) {
   m_dragStart = mouse;
   m_dragWorldX = wx, m_dragWorldY = wy;
   model.mapRequests.highlightTask = -1;
-  if (model.tool == Tool::kAdd && task < 0 && !depot) {
+  if (model.tool == Tool::kWhatIf) {
+    if (m_hoverUav >= 0) {
+      model.LoseUavNow(m_hoverUav);
+    } else if (task < 0 && !depot) {
+      model.ReportVictimNow(wx, wy);
+    }
+    m_hoverTask = m_hoverUav = -1;
+  } else if (model.tool == Tool::kAdd && task < 0 && !depot) {
     sim::Scenario s = sc;
     s.tasks.push_back({wx, wy, model.newTaskDeadlineH});
     model.Edit(s, "add a task");
@@ -236,6 +243,12 @@ void MapPanel::Tooltip(const StudioModel& model, const ImVec2& mouse) const {
     if (u.target > 0) ImGui::Text("%s task %d", u.flying ? "flying to" : "at", u.target);
     else if (u.target == 0) ImGui::Text("%s the depot", u.flying ? "flying to" : "at");
     ImGui::Text("tours %d, kits delivered %d, flown %.3f km", u.tours, u.delivered, u.distanceKm);
+    const double lostAt = plan->timeline->LostAtH(m_hoverUav);
+    if (u.lost) {
+      ImGui::TextColored(kErrorText, "lost at %s", FormatTime(lostAt).c_str());
+    } else if (model.tool == Tool::kWhatIf) {
+      ImGui::TextDisabled("click: lost now");
+    }
     ImGui::EndTooltip();
     return;
   }

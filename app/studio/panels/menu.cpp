@@ -52,6 +52,9 @@ void DrawEditMenu(StudioModel& model) {
   if (ImGui::MenuItem("Select tool", "V", model.tool == Tool::kSelect)) model.tool = Tool::kSelect;
   if (ImGui::MenuItem("Add-task tool", "A", model.tool == Tool::kAdd)) model.tool = Tool::kAdd;
   if (ImGui::MenuItem("Delete tool", "D", model.tool == Tool::kDelete)) model.tool = Tool::kDelete;
+  if (ImGui::MenuItem("What-if tool (reported now, lost now)", "R", model.tool == Tool::kWhatIf)) {
+    model.tool = Tool::kWhatIf;
+  }
 }
 
 void DrawViewMenu(StudioModel& model) {
@@ -115,6 +118,7 @@ void MenuBar::HandleShortcuts(StudioModel& model) {
   if (KeyPressed(Key::kV) || KeyPressed(Key::kEscape)) model.tool = Tool::kSelect;
   if (KeyPressed(Key::kA)) model.tool = Tool::kAdd;
   if (KeyPressed(Key::kD)) model.tool = Tool::kDelete;
+  if (KeyPressed(Key::kR)) model.tool = Tool::kWhatIf;
   if (KeyPressed(Key::kDelete) || KeyPressed(Key::kBackspace)) model.DeleteSelected();
 }
 

@@ -8,6 +8,37 @@
 
 namespace mrta::studio {
 
+namespace {
+
+constexpr ImU32 kReportMark = IM_COL32(80, 220, 255, 230);
+constexpr ImU32 kLossMark = IM_COL32(255, 70, 60, 255);
+
+/// Marks on the time slider just drawn: a tick at each victim's report (dynamic missions)
+/// and a taller one at each UAV loss, where ImGui's slider puts the grab for that time.
+void DrawEventMarks(const sim::Scenario& scenario, double endH) {
+  if (!scenario.Dynamic() || endH <= 0) return;
+  const ImVec2 lo = ImGui::GetItemRectMin(), hi = ImGui::GetItemRectMax();
+  const float grab = ImGui::GetStyle().GrabMinSize, pad = 2.0f;  // imgui_widgets.cpp's slider geometry
+  const float x0 = lo.x + pad + 0.5f * grab, width = std::max(1.0f, hi.x - lo.x - 2 * pad - grab);
+  const auto xAt = [&](double tH) { return x0 + width * static_cast<float>(std::clamp(tH / endH, 0.0, 1.0)); };
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  for (const sim::Task& task : scenario.tasks) {
+    if (task.releaseH > 0) dl->AddLine(ImVec2(xAt(task.releaseH), lo.y), ImVec2(xAt(task.releaseH), lo.y + 5), kReportMark, 1.5f);
+  }
+  for (const sim::Loss& loss : scenario.losses) {
+    const float x = xAt(loss.timeH);
+    dl->AddLine(ImVec2(x, lo.y - 2), ImVec2(x, hi.y + 2), kLossMark, 2.5f);
+  }
+  if (ImGui::IsItemHovered()) {
+    int reported = 0;
+    for (const sim::Task& task : scenario.tasks) reported += task.releaseH > 0;
+    ImGui::SetTooltip("%d victims reported during the mission (blue ticks), %zu UAV losses (red)", reported,
+                      scenario.losses.size());
+  }
+}
+
+}  // namespace
+
 void PlaybackPanel::Draw(StudioModel& model) {
   const ImGuiIO& io = ImGui::GetIO();
   ImGui::SetNextWindowPos(ImVec2(380, io.DisplaySize.y - 118), ImGuiCond_FirstUseEver);
@@ -42,6 +73,7 @@ void PlaybackPanel::Draw(StudioModel& model) {
   float t = static_cast<float>(pb.timeH);
   ImGui::SetNextItemWidth(-1);
   if (ImGui::SliderFloat("##time", &t, 0.0f, static_cast<float>(endH), "%.4f h")) pb.timeH = t, pb.playing = false;
+  DrawEventMarks(model.doc.scenario(), endH);
   if (plan) {
     const int d = plan->timeline->DecisionsUpTo(pb.timeH);
     const auto& ds = plan->timeline->Decisions();

@@ -20,6 +20,7 @@ int GlfwKey(Key key) {
     case Key::kV: return GLFW_KEY_V;
     case Key::kY: return GLFW_KEY_Y;
     case Key::kZ: return GLFW_KEY_Z;
+    case Key::kR: return GLFW_KEY_R;
     case Key::kSpace: return GLFW_KEY_SPACE;
     case Key::kLeft: return GLFW_KEY_LEFT;
     case Key::kRight: return GLFW_KEY_RIGHT;
