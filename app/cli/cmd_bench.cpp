@@ -146,6 +146,7 @@ void RegisterBench(CLI::App& app) {
   infer->add_option("--repeats", *inferRepeats, "repeats (the median is reported)")->check(CLI::Range(1, 1000))->capture_default_str();
   infer->add_option("--wasm", *wasm, "the WebAssembly bench (node script); \"\" to skip")->capture_default_str();
   infer->callback([inferRepeats, wasm]() { BenchInfer(*inferRepeats, *wasm); });
+  RegisterBenchStartup(*bench);
 }
 
 }  // namespace mrta::cli

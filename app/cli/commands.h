@@ -10,6 +10,8 @@ void RegisterGen(CLI::App& app);
 void RegisterEval(CLI::App& app);
 void RegisterReplay(CLI::App& app);
 void RegisterBench(CLI::App& app);
+/// Adds `bench startup` to the bench subcommand (bench_startup.cpp).
+void RegisterBenchStartup(CLI::App& bench);
 void RegisterModel(CLI::App& app);
 /// After RegisterBench: adds `bench train` to it.
 void RegisterTrain(CLI::App& app);
