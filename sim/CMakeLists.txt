@@ -8,7 +8,8 @@ add_library(mrta_sim
   src/timeline.cpp
   src/classical.cpp
   src/generators.cpp
-  src/evaluate.cpp)
+  src/evaluate.cpp
+  src/symmetry.cpp)
 add_library(mrta::sim ALIAS mrta_sim)
 target_include_directories(mrta_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 

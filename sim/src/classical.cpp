@@ -38,6 +38,12 @@ bool AnotherRobotSooner(const Mission& m, int node, double mine) {
   return false;
 }
 
+double SlackScoreH(const Mission& m, int node, double travelH) {
+  constexpr double kAlpha = 1.0, kPenaltyH = 0.1;  // the shipped `slack`
+  return m.problem().DeadlineH(node) + kAlpha * travelH +
+         (AnotherRobotSooner(m, node, m.NowH() + travelH) ? kPenaltyH : 0.0);
+}
+
 namespace {
 
 /// Picks the feasible task minimising `score` among those reachable in time; else the
@@ -120,19 +126,11 @@ class Nearest final : public Policy {
 /// the deciding robot then leaves it to that robot unless nothing else is worth flying.
 class Slack final : public Policy {
  public:
-  Slack(double alpha, double penaltyH) : m_alpha(alpha), m_penaltyH(penaltyH) {}
   std::string Name() const override { return "slack"; }
   int Choose(const Mission& m, Rng&) override {
-    const Problem& p = m.problem();
-    return ChooseByScore(m, [&](int k, double travelH) {
-      return p.DeadlineH(k) + m_alpha * travelH + (AnotherRobotSooner(m, k, m.NowH() + travelH) ? m_penaltyH : 0.0);
-    });
+    return ChooseByScore(m, [&](int k, double travelH) { return SlackScoreH(m, k, travelH); });
   }
   std::unique_ptr<Policy> Clone() const override { return std::make_unique<Slack>(*this); }
-
- private:
-  double m_alpha;
-  double m_penaltyH;
 };
 
 }  // namespace
@@ -155,7 +153,7 @@ std::unique_ptr<Policy> MakeClassicalPolicy(const std::string& name) {
   if (name == "feas-rnd") return std::make_unique<FeasRnd>();
   if (name == "edf") return std::make_unique<EarliestDeadline>();
   if (name == "nearest") return std::make_unique<Nearest>();
-  if (name == "slack") return std::make_unique<Slack>(1.0, 0.1);
+  if (name == "slack") return std::make_unique<Slack>();
   return nullptr;
 }
 

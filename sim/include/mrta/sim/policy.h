@@ -56,4 +56,9 @@ double StraightArrivalH(const Mission& mission, int robot, int node);
 /// and before the task's deadline. O(R).
 bool AnotherRobotSooner(const Mission& mission, int node, double arrivalH);
 
+/// The `slack` policy's score of task `node` for the deciding robot, in hours (lower is
+/// better): deadline + travel time, + 0.1 h if AnotherRobotSooner. `travelH` is the
+/// robot's flight there. The policy takes the lowest among the tasks it reaches in time.
+double SlackScoreH(const Mission& mission, int node, double travelH);
+
 }  // namespace mrta::sim
