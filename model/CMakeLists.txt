@@ -14,6 +14,9 @@ add_library(mrta_infer
   infer/src/features.cpp
   infer/src/network.cpp
   infer/src/policy.cpp
+  infer/src/search.cpp
+  infer/src/search_policy.cpp
+  infer/src/search_sweep.cpp
   infer/src/timing.cpp)
 add_library(mrta::infer ALIAS mrta_infer)
 target_include_directories(mrta_infer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/infer/include)

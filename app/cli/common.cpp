@@ -11,6 +11,7 @@ namespace mrta::cli {
 std::unique_ptr<sim::Policy> MakePolicy(const std::string& spec) {
   if (auto p = sim::MakeClassicalPolicy(spec)) return p;
   if (auto p = infer::MakeNetworkPolicyFromSpec(spec)) return p;
+  if (auto p = infer::MakeClassicalSearchFromSpec(spec)) return p;
   throw std::invalid_argument("unknown policy '" + spec + "'; expected one of: " + PolicyHelp());
 }
 

@@ -1,0 +1,403 @@
+// The search engine of search.h: frames (symmetries of the square), greedy rollouts,
+// multiple starts, simulation-guided beam search and branching from the best plan.
+#include "mrta/infer/search.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <deque>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+
+#include "mrta/sim/policy.h"
+#include "mrta/sim/rng.h"
+#include "mrta/sim/symmetry.h"
+
+namespace mrta::infer {
+
+double ThreadSeconds() {
+#if defined(CLOCK_THREAD_CPUTIME_ID)
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) return static_cast<double>(ts.tv_sec) + 1e-9 * ts.tv_nsec;
+#endif
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+bool BetterOutcome(const sim::Outcome& a, const sim::Outcome& b) {
+  if (a.cost != b.cost) return a.cost < b.cost;
+  return a.distanceKm < b.distanceKm;
+}
+
+namespace {
+
+/// A plan's nodes per robot, handed out in order as each robot decides.
+class PlanCursor {
+ public:
+  PlanCursor(const std::vector<sim::Decision>& plan, int robots) : m_queues(static_cast<size_t>(robots)) {
+    for (const sim::Decision& d : plan) {
+      if (d.robot >= 0 && d.robot < robots) m_queues[d.robot].push_back(d.node);
+    }
+  }
+  /// The robot's next planned node the rules allow now (skipping refused ones), else
+  /// the depot if allowed, else the first feasible node.
+  int Next(const sim::Mission& m) {
+    std::deque<int>& q = m_queues[m.Robot()];
+    while (!q.empty()) {
+      const int node = q.front();
+      q.pop_front();
+      if (m.IsFeasible(node)) return node;
+    }
+    return m.IsFeasible(0) ? 0 : m.FeasibleNodes()[0];
+  }
+
+ private:
+  std::vector<std::deque<int>> m_queues;
+};
+
+int Greedy(sim::NodeSpan nodes, const std::vector<float>& score) {
+  int best = nodes[0];
+  for (int k : nodes) {
+    if (score[k] > score[best]) best = k;
+  }
+  return best;
+}
+
+/// A draw from softmax(score / T) over `nodes`, leaving out `excluded` (-1: none);
+/// -1 if nothing is left.
+int Sample(sim::NodeSpan nodes, const std::vector<float>& score, double temperature, int excluded, sim::Rng& rng) {
+  const double invT = 1.0 / temperature;
+  double top = -std::numeric_limits<double>::infinity();
+  for (int k : nodes) {
+    if (k != excluded) top = std::max(top, score[k] * invT);
+  }
+  if (!std::isfinite(top)) return -1;
+  double total = 0.0;
+  for (int k : nodes) {
+    if (k != excluded) total += std::exp(score[k] * invT - top);
+  }
+  double u = rng.Uniform() * total;
+  int last = -1;
+  for (int k : nodes) {
+    if (k == excluded) continue;
+    last = k;
+    u -= std::exp(score[k] * invT - top);
+    if (u < 0) return k;
+  }
+  return last;
+}
+
+class NetworkGuide final : public Guide {
+ public:
+  NetworkGuide(std::shared_ptr<const Network> network, std::string name)
+      : m_network(std::move(network)), m_name(std::move(name)) {}
+  std::string Name() const override { return m_name; }
+  bool SeesCoordinates() const override { return true; }
+  void Prepare(const sim::Problem& problem) override { m_network->Encode(problem, &m_encoding); }
+  sim::NodeSpan Score(const sim::Mission& mission, const std::vector<float>** scores) override {
+    m_network->LogProbs(mission, &m_encoding, &m_logp);
+    *scores = &m_logp;
+    return m_encoding.Actions().Nodes();
+  }
+  std::unique_ptr<Guide> Clone() const override { return std::make_unique<NetworkGuide>(m_network, m_name); }
+
+ private:
+  std::shared_ptr<const Network> m_network;
+  std::string m_name;
+  Encoding m_encoding;
+  std::vector<float> m_logp;
+};
+
+class SlackGuide final : public Guide {
+ public:
+  std::string Name() const override { return "slack"; }
+  bool SeesCoordinates() const override { return false; }
+  void Prepare(const sim::Problem& problem) override {
+    m_score.assign(static_cast<size_t>(problem.NumNodes()), 0.0f);
+    m_nodes.reserve(static_cast<size_t>(problem.NumNodes()));
+  }
+  sim::NodeSpan Score(const sim::Mission& m, const std::vector<float>** scores) override {
+    // The choices of sim's ChooseByScore: the tasks reached in time, else the depot,
+    // else every feasible task.
+    const sim::Problem& p = m.problem();
+    const double speed = p.scenario().fleet.speedKmh;
+    const int from = m.robot(m.Robot()).node;
+    m_nodes.clear();
+    for (int k : m.FeasibleNodes()) {
+      if (k == 0) continue;
+      const double travelH = p.Dist(from, k) / speed;
+      if (m.NowH() + travelH < p.DeadlineH(k)) {
+        m_nodes.push_back(k);
+        m_score[k] = static_cast<float>(-kScale * sim::SlackScoreH(m, k, travelH));
+      }
+    }
+    if (m_nodes.empty() && m.IsFeasible(0)) {
+      m_nodes.push_back(0);
+      m_score[0] = 0.0f;
+    }
+    if (m_nodes.empty()) {
+      for (int k : m.FeasibleNodes()) {
+        m_nodes.push_back(k);
+        m_score[k] = static_cast<float>(-kScale * sim::SlackScoreH(m, k, p.Dist(from, k) / speed));
+      }
+    }
+    *scores = &m_score;
+    return sim::NodeSpan{m_nodes.data(), m_nodes.size()};
+  }
+  std::unique_ptr<Guide> Clone() const override { return std::make_unique<SlackGuide>(); }
+
+ private:
+  static constexpr double kScale = 20.0;  // 0.05 h of score is one e-fold at t = 1
+  std::vector<float> m_score;
+  std::vector<int> m_nodes;
+};
+
+}  // namespace
+
+std::unique_ptr<Guide> MakeNetworkGuide(std::shared_ptr<const Network> network, std::string name) {
+  return std::make_unique<NetworkGuide>(std::move(network), std::move(name));
+}
+
+std::unique_ptr<Guide> MakeSlackGuide() { return std::make_unique<SlackGuide>(); }
+
+sim::Outcome FlyPlan(sim::Mission& mission, const std::vector<sim::Decision>& plan) {
+  mission.Reset();
+  PlanCursor cursor(plan, mission.NumRobots());
+  while (!mission.Done()) mission.Step(cursor.Next(mission));
+  return mission.Result();
+}
+
+// ---------------------------------------------------------------------------------------
+
+struct Search::Impl {
+  /// One symmetry of the square: its problem, its guide, and the best plan flown on it.
+  struct Frame {
+    int symmetry = 0;
+    std::shared_ptr<const sim::Problem> problem;
+    std::unique_ptr<Guide> guide;
+    int replayed = -1;                // Improvements() of the plan in `states`
+    std::vector<sim::Mission> states; // the state before each of its decisions
+    std::vector<int> nodes;           // the node chosen at each
+  };
+  /// A child of simulation-guided beam search: its state and its greedy rollout's outcome.
+  struct Child {
+    sim::Mission state;
+    sim::Outcome outcome;
+  };
+
+  std::shared_ptr<const sim::Problem> problem;
+  SearchOptions options;
+  uint64_t seed = 0;
+  std::unique_ptr<Guide> prototype;
+  std::vector<Frame> frames;
+  SearchBest best;
+  int improvements = 0;
+  int rollouts = 0;
+  double seconds = 0.0;
+  // Schedule: greedy per frame, then starts, then the beam, then branching.
+  int startsDone = 0;
+  bool beamDone = false;
+  std::vector<sim::Mission> beam;
+  std::vector<std::pair<int, int>> pending;  // (beam state, node) still to roll out at this depth
+  std::vector<Child> children;
+
+  Impl(std::shared_ptr<const sim::Problem> p, const Guide& guide, SearchOptions o, uint64_t s)
+      : problem(std::move(p)), options(o), seed(s), prototype(guide.Clone()) {
+    if (!problem) throw std::invalid_argument("search: no problem");
+    const int count = guide.SeesCoordinates() ? std::clamp(options.symmetries, 1, sim::kSquareSymmetries) : 1;
+    frames.resize(static_cast<size_t>(count));
+    for (int f = 0; f < count; ++f) frames[f].symmetry = f;
+    if (options.improve != SearchOptions::Improve::kBeam) beamDone = true;
+  }
+
+  Frame& Ready(int f) {
+    Frame& frame = frames[f];
+    if (!frame.guide) {
+      frame.problem = frame.symmetry == 0 ? problem
+                                          : std::make_shared<const sim::Problem>(
+                                                sim::TransformScenario(problem->scenario(), frame.symmetry),
+                                                problem->rules());
+      frame.guide = prototype->Clone();
+      frame.guide->Prepare(*frame.problem);
+    }
+    return frame;
+  }
+
+  /// The outcome of a finished mission of frame `f` on the original scenario; offers it.
+  sim::Outcome Offer(const Frame& frame, const sim::Mission& done) {
+    ++rollouts;
+    sim::Outcome outcome;
+    const std::vector<sim::Decision>* decisions = &done.Decisions();
+    std::optional<sim::Mission> original;
+    if (frame.symmetry == 0) {
+      outcome = done.Result();
+    } else {
+      original.emplace(problem);
+      outcome = FlyPlan(*original, done.Decisions());
+      decisions = &original->Decisions();
+    }
+    if (best.outcome.tasks == 0 || BetterOutcome(outcome, best.outcome)) {
+      best.decisions = *decisions;
+      best.outcome = outcome;
+      best.rollout = rollouts;
+      best.symmetry = frame.symmetry;
+      ++improvements;
+    }
+    return outcome;
+  }
+
+  /// From `state`, greedily (or sampling at the options' temperature) to the end.
+  sim::Outcome Rollout(Frame& frame, sim::Mission state, bool sample, sim::Rng& rng) {
+    const std::vector<float>* score = nullptr;
+    while (!state.Done()) {
+      const sim::NodeSpan nodes = frame.guide->Score(state, &score);
+      const int node = sample ? Sample(nodes, *score, options.temperature, -1, rng) : Greedy(nodes, *score);
+      state.Step(node);
+    }
+    return Offer(frame, state);
+  }
+
+  /// The best plan flown on frame `f`, with the state before every decision.
+  void Replay(Frame& frame) {
+    if (frame.replayed == improvements) return;
+    frame.states.clear();
+    frame.nodes.clear();
+    sim::Mission m(frame.problem);
+    PlanCursor cursor(best.decisions, m.NumRobots());
+    while (!m.Done()) {
+      frame.states.push_back(m);
+      const int node = cursor.Next(m);
+      frame.nodes.push_back(node);
+      m.Step(node);
+    }
+    frame.replayed = improvements;
+  }
+
+  void Branch(sim::Rng& rng) {
+    Frame& frame = Ready(static_cast<int>(rng.Below(frames.size())));
+    Replay(frame);
+    const bool sample = options.improve == SearchOptions::Improve::kSample;
+    const std::vector<float>* score = nullptr;
+    // A decision with an alternative to the plan's node (a few tries; decisions with one
+    // choice have none).
+    for (int attempt = 0; attempt < 16 && !frame.nodes.empty(); ++attempt) {
+      const size_t at = rng.Below(frame.nodes.size());
+      sim::Mission state = frame.states[at];
+      const sim::NodeSpan nodes = frame.guide->Score(state, &score);
+      const int node = Sample(nodes, *score, options.temperature, sample ? -1 : frame.nodes[at], rng);
+      if (node < 0) continue;
+      state.Step(node);
+      Rollout(frame, std::move(state), sample, rng);
+      return;
+    }
+    Rollout(frame, sim::Mission(frame.problem), true, rng);  // nothing to branch from: a sample
+  }
+
+  /// One child rollout of simulation-guided beam search (frame 0); a new depth when the
+  /// last child of one is done.
+  void BeamStep() {
+    Frame& frame = Ready(0);
+    if (beam.empty() && pending.empty()) beam.emplace_back(frame.problem);
+    if (pending.empty()) {
+      // Expand every beam state into its beamExpand most probable children.
+      const std::vector<float>* score = nullptr;
+      for (size_t b = 0; b < beam.size(); ++b) {
+        const sim::NodeSpan nodes = frame.guide->Score(beam[b], &score);
+        std::vector<int> ranked(nodes.begin(), nodes.end());
+        const size_t keep = std::min(ranked.size(), static_cast<size_t>(std::max(1, options.beamExpand)));
+        std::partial_sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(keep), ranked.end(),
+                          [&](int a, int c) { return (*score)[a] > (*score)[c] || ((*score)[a] == (*score)[c] && a < c); });
+        for (size_t i = 0; i < keep; ++i) pending.emplace_back(static_cast<int>(b), ranked[i]);
+      }
+      std::reverse(pending.begin(), pending.end());  // popped from the back, in order
+      children.clear();
+    }
+    const auto [b, node] = pending.back();
+    pending.pop_back();
+    sim::Mission child = beam[b];
+    child.Step(node);
+    sim::Rng unused(0);
+    const sim::Outcome outcome = Rollout(frame, child, false, unused);
+    if (!child.Done()) children.push_back({std::move(child), outcome});
+    if (!pending.empty()) return;
+    // The depth is done: keep the beamWidth children with the best rollouts.
+    std::stable_sort(children.begin(), children.end(),
+                     [](const Child& a, const Child& c) { return BetterOutcome(a.outcome, c.outcome); });
+    beam.clear();
+    for (size_t i = 0; i < children.size() && i < static_cast<size_t>(std::max(1, options.beamWidth)); ++i) {
+      beam.push_back(std::move(children[i].state));
+    }
+    children.clear();
+    if (beam.empty()) beamDone = true;
+  }
+
+  bool Spent() const {
+    if (options.improve == SearchOptions::Improve::kNone &&
+        rollouts >= static_cast<int>(frames.size()) && startsDone >= options.starts) {
+      return true;  // nothing more to try
+    }
+    if (options.budget.kind == SearchBudget::Kind::kRollouts) return rollouts >= options.budget.rollouts;
+    return rollouts > 0 && seconds >= options.budget.seconds;
+  }
+
+  void Step() {
+    sim::Rng rng = sim::Rng::ForStream(seed, static_cast<uint64_t>(rollouts));
+    const int count = static_cast<int>(frames.size());
+    if (rollouts < count) {
+      Frame& frame = Ready(rollouts);
+      Rollout(frame, sim::Mission(frame.problem), false, rng);
+    } else if (startsDone < options.starts) {
+      // The first decision forced to the (startsDone + 2)-th ranked node, if there is one.
+      ++startsDone;
+      Frame& frame = Ready(0);
+      sim::Mission state(frame.problem);
+      const std::vector<float>* score = nullptr;
+      const sim::NodeSpan nodes = frame.guide->Score(state, &score);
+      std::vector<int> ranked(nodes.begin(), nodes.end());
+      std::stable_sort(ranked.begin(), ranked.end(), [&](int a, int c) { return (*score)[a] > (*score)[c]; });
+      if (static_cast<size_t>(startsDone) < ranked.size()) {
+        state.Step(ranked[startsDone]);
+        Rollout(frame, std::move(state), false, rng);
+      } else {
+        startsDone = options.starts;
+        Branch(rng);
+      }
+    } else if (!beamDone) {
+      BeamStep();
+    } else {
+      Branch(rng);
+    }
+  }
+};
+
+Search::Search(std::shared_ptr<const sim::Problem> problem, const Guide& guide, SearchOptions options, uint64_t seed)
+    : m_impl(std::make_unique<Impl>(std::move(problem), guide, options, seed)) {}
+Search::~Search() = default;
+
+bool Search::Step() {
+  if (m_impl->Spent()) return false;
+  const double t0 = ThreadSeconds();
+  m_impl->Step();
+  m_impl->seconds += ThreadSeconds() - t0;
+  if (m_impl->best.outcome.tasks > 0 && m_impl->best.rollout == m_impl->rollouts) m_impl->best.seconds = m_impl->seconds;
+  return true;
+}
+
+void Search::RunUntil(double seconds) {
+  while (m_impl->seconds < seconds && Step()) {
+  }
+}
+
+void Search::Run() {
+  while (Step()) {
+  }
+}
+
+const SearchBest& Search::Best() const { return m_impl->best; }
+int Search::Improvements() const { return m_impl->improvements; }
+int Search::Rollouts() const { return m_impl->rollouts; }
+double Search::Seconds() const { return m_impl->seconds; }
+bool Search::Spent() const { return m_impl->Spent(); }
+
+}  // namespace mrta::infer
