@@ -14,6 +14,7 @@
 #include "mrta/io/trace_io.h"
 #include "mrta/eval/evaluate.h"
 #include "mrta/eval/statistics.h"
+#include "mrta/infer/policy.h"
 #include "mrta/sim/evaluate.h"
 
 namespace mrta::cli {
@@ -30,6 +31,7 @@ struct EvalOptions {
   int threads = 0;
   std::string against;  // a policy spec: paired comparison columns
   int winSize = 100;    // --against: missions of the bootstrap's draws
+  std::vector<double> budgets;  // --budget: CPU seconds per mission, ascending
 };
 
 void PrintHeader(const std::string& data, const Dataset& d, const std::string& rules, int width, bool against,
@@ -46,6 +48,63 @@ void PrintHeader(const std::string& data, const Dataset& d, const std::string& r
               "-------------:", "----------:", "------------:", "----------:", "-----------:");
   if (against) std::printf("%s|%s|%s|%s|", "----------:", "---------:", "-------------:", "-------------:");
   std::printf("\n");
+}
+
+/// --budget: each search spec searched once per mission and read at every budget; other
+/// policies flown once. One row per (policy, budget).
+void SweepBudgets(const EvalOptions& opt, const Dataset& d) {
+  int width = 10;
+  for (const std::string& spec : opt.policies) width = std::max(width, static_cast<int>(spec.size()));
+  const sim::Scenario& s0 = d.scenarios.front();
+  std::printf("# %s: %zu scenarios, %d tasks, %d UAVs, rules %s; budgets in CPU seconds per mission, one search "
+              "per mission read at each\n",
+              opt.data.c_str(), d.scenarios.size(), s0.NumTasks(), s0.fleet.robots, opt.rules.c_str());
+  std::printf("| %-*s | %8s | %10s | %11s | %12s | %9s | %11s | %9s | %10s |\n", width, "policy", "budget s", "mean cost",
+              "median cost", "completion %", "full", "distance km", "rollouts", "s/mission");
+  std::printf("|%s|---------:|-----------:|------------:|-------------:|----------:|------------:|----------:|-----------:|\n",
+              std::string(width + 2, '-').c_str());
+  auto row = [&](const std::string& name, const std::string& budget, const std::vector<sim::MissionRecord>& records,
+                 double rollouts, double seconds) {
+    const sim::Summary s = sim::Summarize(records);
+    const std::string full = std::to_string(s.fullyCompleted) + "/" + std::to_string(s.missions);
+    std::printf("| %-*s | %8s | %10.5f | %11.5f | %12.3f | %9s | %11.3f | %9.1f | %10.4f |\n", width, name.c_str(),
+                budget.c_str(), s.meanCost, s.medianCost, s.meanCompletionPct, full.c_str(), s.meanDistanceKm, rollouts,
+                seconds);
+    std::fflush(stdout);
+  };
+  for (const std::string& spec : opt.policies) {
+    const std::unique_ptr<sim::Policy> policy = MakePolicy(spec);  // validates the spec
+    infer::SearchSpec search;
+    try {
+      search = infer::ParseSearchSpec(spec);
+    } catch (const std::invalid_argument&) {
+      search.guide = nullptr;  // not a search: flown once
+    }
+    ProgressBar bar(spec, static_cast<int>(d.problems.size()));
+    if (!search.guide) {
+      const std::vector<sim::MissionRecord> records = eval::EvaluatePolicy(
+          d.problems, *policy, opt.seed, opt.threads, eval::DecisionRecord::kDrop, [&](int done, int) { bar.Update(done); });
+      bar.Finish();
+      row(spec, "-", records, 0.0, sim::Summarize(records).meanWallMs / 1000.0);
+      continue;
+    }
+    const auto points = infer::SweepBudgets(d.problems, *search.guide, search.options, opt.budgets, opt.seed,
+                                            opt.threads, [&](int done, int) { bar.Update(done); });
+    bar.Finish();
+    for (size_t b = 0; b < opt.budgets.size(); ++b) {
+      std::vector<sim::MissionRecord> records(points.size());
+      double rollouts = 0, seconds = 0;
+      for (size_t i = 0; i < points.size(); ++i) {
+        records[i].outcome = points[i][b].outcome;
+        rollouts += points[i][b].rollouts;
+        seconds += points[i][b].seconds;
+      }
+      const double n = static_cast<double>(points.size());
+      char budget[32];
+      std::snprintf(budget, sizeof budget, "%g", opt.budgets[b]);
+      row(spec, budget, records, rollouts / n, seconds / n);
+    }
+  }
 }
 
 }  // namespace
@@ -68,8 +127,22 @@ void RegisterEval(CLI::App& app) {
   cmd->add_option("--win-size", opt->winSize, "--against: missions per bootstrap draw (a test set's size)")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
+  cmd->add_option("--budget", opt->budgets,
+                  "search policies (,search=...): CPU seconds per mission, ascending (e.g. 0.1,0.3,1); one search "
+                  "per mission, its best plan read at each budget; the table gets a row per budget")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
   cmd->callback([opt]() {
     const sim::RuleSet rules = ParseRules(opt->rules);
+    if (!opt->budgets.empty()) {
+      if (!opt->against.empty() || !opt->trace.empty()) throw std::invalid_argument("--budget takes no --against or --trace");
+      if (!std::is_sorted(opt->budgets.begin(), opt->budgets.end()) ||
+          std::adjacent_find(opt->budgets.begin(), opt->budgets.end()) != opt->budgets.end()) {
+        throw std::invalid_argument("--budget: the budgets must be ascending");
+      }
+      SweepBudgets(*opt, LoadDataset(opt->data, opt->robots, rules));
+      return;
+    }
     std::vector<std::unique_ptr<sim::Policy>> policies;
     for (const std::string& spec : opt->policies) policies.push_back(MakePolicy(spec));
     const std::unique_ptr<sim::Policy> reference = opt->against.empty() ? nullptr : MakePolicy(opt->against);
