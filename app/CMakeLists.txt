@@ -25,6 +25,7 @@ add_library(mrta_cli_lib STATIC
   cli/report/manifest.cpp
   cli/report/markdown.cpp
   cli/report/text.cpp
+  cli/report/search_section.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share CLI11::CLI11

@@ -38,6 +38,17 @@ void RegisterReport(CLI::App& app) {
       ->delimiter(',')
       ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
+  cmd->add_option("--budgets", opt->budgets, "section 6: the search's CPU budgets per mission, seconds, ascending")
+      ->delimiter(',')
+      ->check(CLI::Range(1e-4, 3600.0))
+      ->capture_default_str();
+  cmd->add_option("--best-ks", opt->bestKs, "section 6: the K of the best-of-K curve")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--search-scenarios", opt->searchScenarios, "section 6: scenarios of the budget curves")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   cmd->add_option("--threads,-j", opt->threads, "worker threads (0 = all cores; timing is single-thread)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
@@ -72,6 +83,7 @@ void RegisterReport(CLI::App& app) {
     writer.Scaling();
     writer.Harder();
     writer.DecisionTime();
+    writer.Search();
     const size_t figures = writer.Finish(gnuplot);
     if (manifest) {
       manifest->Write(writer.evaluator(), writer.greedy());

@@ -38,7 +38,8 @@ check_report() {
   local dir=$1 md=$1/README.md
   [ -f "$md" ] && ok || { fail "$md not written"; return; }
   for heading in "^# MRTA Studio: results" "^## 1\. Learning curves" "^## 2\. Cost and completion at 200 tasks" \
-                 "^## 3\. Against the number of tasks" "^## 4\. Harder settings" "^## 5\. Decision time"; do
+                 "^## 3\. Against the number of tasks" "^## 4\. Harder settings" "^## 5\. Decision time" \
+                 "^## 6\. Test-time search"; do
     grep -q "$heading" "$md" && ok || fail "$md: no heading matching '$heading'"
   done
   grep -q "^Produced by \`.*mrta report .*--scenarios 3" "$md" && ok || fail "$md: the command is not stated"
@@ -67,12 +68,14 @@ cat > "$pol/MANIFEST.json" <<'EOF'
   {"file": "am.bin", "sha256": "stale", "provenance": {"recipe": "recipes/am.recipe", "stage": "x", "epoch": 0, "note": ""}}]}
 EOF
 
-expect_ok "report" $mrta report --policies "$pol" --out "$work/report" --scenarios 3 --best 2 --manifest "$pol/MANIFEST.json"
+expect_ok "report" $mrta report --policies "$pol" --out "$work/report" --scenarios 3 --best 2 --search-scenarios 2 --budgets 0.002,0.005 --best-ks 1,2 --manifest "$pol/MANIFEST.json"
 check_report "$work/report"
 md=$work/report/README.md
-[ "$(grep -o '!\[[^]]*\]([^)]*\.png)' "$md" | wc -l)" -eq 3 ] && ok || fail "expected 3 figures: $(grep png "$md")"
+[ "$(grep -o '!\[[^]]*\]([^)]*\.png)' "$md" | wc -l)" -eq 4 ] && ok || fail "expected 4 figures: $(grep png "$md")"
 grep -q "| CAM-pooled best-of-2 |" "$md" && ok || fail "no best-of-K row: $(cat "$md")"
 grep -q "| CAM-pooled best-of-2, t=0.5 |" "$md" && ok || fail "no best-of-K row at t=0.5: $(cat "$md")"
+grep -q "| CAM-pooled search | 0.005 s |" "$md" && grep -q "| CAM-pooled best-of-2, t=0.5 | - |" "$md" \
+  && [ "$(grep -vc '^#' "$work/report/budget.dat" | tr -d ' ')" -ge 5 ] && ok || fail "no search section: $(cat "$md")"
 grep -q "| CAM, timely actions |" "$md" && ok || fail "no timely-actions ablation row: $(cat "$md")"
 grep -qE '^\| AM \| [^|]+ \| n/a \| n/a \| [^|]+ \|$' "$md" && ok || fail "AM (paper context, 20 UAVs) should be n/a with 10 and 5 UAVs"
 row=$(grep -E '^\| AM-pooled \|.*%\)' "$md")
@@ -110,9 +113,10 @@ then ok; else fail "MANIFEST.json: $(cat "$work/manifest.out")"; fi
 cp "$pol/MANIFEST.json" "$work/manifest.first"
 
 # Regenerated (on one thread): every data file is the same to the byte; only the Markdown,
-# with its date and decision times, may change.
-expect_ok "report again, -j 1" $mrta report --policies "$pol" --out "$work/again" --scenarios 3 --best 2 -j 1
-changed=$(diff -rq --exclude=README.md --exclude='*.png' "$work/report" "$work/again" 2>&1)
+# with its date and decision times, and budget.dat, with CPU times and a search stopped
+# by the clock, may change.
+expect_ok "report again, -j 1" $mrta report --policies "$pol" --out "$work/again" --scenarios 3 --best 2 --search-scenarios 2 --budgets 0.002,0.005 --best-ks 1,2 -j 1
+changed=$(diff -rq --exclude=README.md --exclude='*.png' --exclude=budget.dat "$work/report" "$work/again" 2>&1)
 [ -z "$changed" ] && ok || fail "a regenerated report changed: $changed"
 # Without --manifest, a 3-scenario report leaves the policies' manifest alone.
 grep -q "MANIFEST.json left as it is (--scenarios 3" "$work/err" && cmp -s "$pol/MANIFEST.json" "$work/manifest.first" \
@@ -121,7 +125,7 @@ grep -q "MANIFEST.json left as it is (--scenarios 3" "$work/err" && cmp -s "$pol
 # Only cam-pooled.bin: the missing ones are named, the report still complete.
 mkdir -p "$work/pooled-only"
 cp "$pol/cam-pooled.bin" "$work/pooled-only/"
-expect_ok "report, one policy" $mrta report --policies "$work/pooled-only" --out "$work/report2" --scenarios 3 --best 2
+expect_ok "report, one policy" $mrta report --policies "$work/pooled-only" --out "$work/report2" --scenarios 3 --best 2 --search-scenarios 2 --budgets 0.002,0.005 --best-ks 1,2
 check_report "$work/report2"
 grep -q "Policy \`am.bin\` is missing" "$work/report2/README.md" && grep -q "Policy \`cam.bin\` is missing" "$work/report2/README.md" \
   && ok || fail "missing policies not named: $(head -20 "$work/report2/README.md")"

@@ -14,6 +14,7 @@ namespace mrta::cli::report {
 constexpr const char* kLearningPng = "fig4_learning.png";
 constexpr const char* kBoxPng = "fig5_boxplots.png";
 constexpr const char* kScalingPng = "fig6_scaling.png";
+constexpr const char* kBudgetPng = "fig7_budget.png";
 
 /// One complete epoch of a training log, with the mean cost of its steps.
 struct LearningEpoch {

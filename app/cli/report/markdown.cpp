@@ -252,16 +252,17 @@ void ReportWriter::DecisionTime() {
 
 size_t ReportWriter::Finish(const std::string& gnuplot) {
   Write("results.csv", m_eval.Csv());
-  Write("report.gp", GnuplotScript(m_learning, m_boxLabels, m_scalingLabels, m_opt.scenarios));
+  Write("report.gp", GnuplotScript(m_learning, m_boxLabels, m_scalingLabels, m_opt.scenarios) + m_budgetScript);
   RunGnuplot(gnuplot, m_opt.out);
   std::vector<std::string> pngs{kBoxPng, kScalingPng};
   if (!m_learning.empty()) pngs.push_back(kLearningPng);
+  if (!m_budgetScript.empty()) pngs.push_back(kBudgetPng);
   for (const std::string& png : pngs) {
     const std::string path = m_opt.out + "/" + png;
     if (!fs::is_regular_file(path) || fs::file_size(path) == 0) throw std::runtime_error("gnuplot did not write " + path);
   }
   m_md += "## Files\n\n`results.csv` (every mission flown: its results, no wall times), `box_cost.dat`, `box_completion.dat`, `scaling.dat`, "
-          "`learning_*.dat` and `report.gp` (run `gnuplot report.gp` here to redraw the figures).\n";
+          "`budget.dat`, `learning_*.dat` and `report.gp` (run `gnuplot report.gp` here to redraw the figures).\n";
   Write("README.md", m_md);
   return pngs.size();
 }

@@ -25,6 +25,9 @@ class ReportWriter {
   void Scaling();
   void Harder();
   void DecisionTime();
+  /// Section 6 (search_section.cpp): completion against the CPU budget per mission for
+  /// greedy, best-of-K and the search, 200 tasks and 5 UAVs.
+  void Search();
   /// Returns the number of figures drawn.
   size_t Finish(const std::string& gnuplot);
 
@@ -46,6 +49,7 @@ class ReportWriter {
   // index blocks of scaling.dat.
   std::vector<std::pair<std::string, std::string>> m_learning;
   std::vector<std::string> m_boxLabels, m_scalingLabels;
+  std::string m_budgetScript;  // Search()'s part of report.gp ("" = no figure)
 };
 
 }  // namespace mrta::cli::report

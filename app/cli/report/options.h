@@ -16,6 +16,11 @@ struct ReportOptions {
   /// Sampling temperatures of best-of-K: one row per temperature.
   std::vector<double> temperatures = {1.0, 0.5};
   int threads = 0;  ///< worker threads, 0 = all cores (timing is single-thread)
+  /// Section 6, test-time search (200 tasks, 5 UAVs): the search's budgets (CPU seconds
+  /// per mission, ascending), the K of the best-of-K curve, and how many scenarios.
+  std::vector<double> budgets = {0.01, 0.03, 0.1, 0.3, 1, 3, 10};
+  std::vector<int> bestKs = {4, 16, 64, 256, 1024};
+  int searchScenarios = 20;
   /// The manifest to regenerate ("" = none): by default POLICIES/MANIFEST.json when the
   /// report flies the authors' whole test sets.
   std::string manifest;
