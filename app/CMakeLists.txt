@@ -66,6 +66,7 @@ if(MRTA_BUILD_STUDIO)
     studio/document.cpp
     studio/file_dialog.cpp
     studio/planner.cpp
+    studio/improver.cpp
     studio/settings.cpp
     studio/studio.cpp
     studio/studio_model.cpp

@@ -86,6 +86,8 @@ AfterFrame Capture::EndFrame(Platform& platform, const Studio& studio, int* exit
   ++m_frame;
   if (m_measuring) {
     m_cpuMs.push_back(ThreadCpuMs() - m_cpu0);
+    const Plan* shown = studio.model().ShownPlan();
+    m_costs.push_back(shown ? shown->outcome.cost : 1e9);
     platform.Finish();
     m_wallMs.push_back(WallMs() - m_wall0);
   }
@@ -134,12 +136,15 @@ void Capture::Finish(Studio& studio) {
     std::printf("frames %zu: UI thread CPU per frame median %.2f ms, p90 %.2f ms, max %.2f ms; wall incl. glFinish median %.2f ms%s\n",
                 m_cpuMs.size(), medianCpu, p90, sorted.back(), medianWall, training ? " (training running)" : "");
     if (!m_options.measureOut.empty()) {
-      char buf[512];
-      std::snprintf(buf, sizeof buf,
-                    "{\"frames\":%zu,\"cpu_ms_median\":%.3f,\"cpu_ms_p90\":%.3f,\"cpu_ms_max\":%.3f,\"wall_ms_median\":%.3f,"
-                    "\"training\":%s}\n",
-                    m_cpuMs.size(), medianCpu, p90, sorted.back(), medianWall, training ? "true" : "false");
-      sim::WriteFileAtomic(m_options.measureOut, buf);
+      // The shown plan's cost through the frames: Improve plan lowers it as it runs.
+      int drops = 0;
+      for (size_t i = 1; i < m_costs.size(); ++i) drops += m_costs[i] < m_costs[i - 1];
+      const ImprovedPlan* improved = studio.model().improved ? &*studio.model().improved : nullptr;
+      nlohmann::json j = {{"frames", m_cpuMs.size()},      {"cpu_ms_median", medianCpu}, {"cpu_ms_p90", p90},
+                          {"cpu_ms_max", sorted.back()},   {"wall_ms_median", medianWall}, {"training", training},
+                          {"cost_first", m_costs.front()}, {"cost_last", m_costs.back()}, {"cost_drops", drops},
+                          {"improve_rollouts", improved ? improved->progress.rollouts : 0}};
+      sim::WriteFileAtomic(m_options.measureOut, j.dump() + "\n");
     }
   }
   studio.training().Stop();

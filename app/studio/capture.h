@@ -50,6 +50,7 @@ class Capture {
   bool m_measuring = false;
   double m_cpu0 = 0, m_wall0 = 0;  // at the start of this frame, ms
   std::vector<double> m_cpuMs, m_wallMs;
+  std::vector<double> m_costs;  // the shown plan's cost at each measured frame
 };
 
 /// What the last frame drew where, as JSON: the view, every depot, task and UAV marker

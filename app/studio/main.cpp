@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   app.add_option("--resume-run", options.resumeRun, "resume this training run directory at start");
   app.add_flag("--edit", options.edit, "start with the add-task tool");
   app.add_flag("--compare", options.compare, "run the policy comparison at start");
+  app.add_flag("--improve", options.improve, "start Improve plan once the mission is planned");
   app.add_option("--measure-frames", capture.measureFrames, "measure the CPU time of this many frames, print it and exit");
   app.add_flag("--measure-train", capture.measureTrain, "--measure-frames: with a training run going on (a temporary directory)");
   app.add_option("--measure-out", capture.measureOut, "--measure-frames: also write the figures as JSON here");

@@ -183,6 +183,7 @@ StudioModel::StudioModel(const StudioOptions& options)
     playback.playing = false;
   }
   if (options.edit) tool = Tool::kAdd, focus = Focus::kEditor;
+  m_improveAtStart = options.improve;
   if (!options.panel.empty()) focus = ParseFocus(options.panel);
 }
 
@@ -191,6 +192,11 @@ void StudioModel::BeginFrame(double now) {
   nowS = now;
   auto latest = planner.Latest();
   if (latest && latest != plan) plan = latest;
+  if (const ImprovedPlan* best = improver.Latest()) improved = *best;
+  if (m_improveAtStart && plan && plan->request == requestId && !planner.Busy()) {
+    m_improveAtStart = false;
+    StartImproving();
+  }
   // The trainer's newest snapshot replaces the plan, at most twice a second.
   if (training.watching && training.snapshot && training.version != m_watchedVersion &&
       nowS - m_watchedAtS > kWatchIntervalS && !planner.Busy()) {
@@ -198,7 +204,27 @@ void StudioModel::BeginFrame(double now) {
   }
 }
 
+void StudioModel::StartImproving() {
+  const std::string problem = improver.Start(doc.scenario(), rules, policies.Current(), seed, doc.revision());
+  if (!problem.empty()) {
+    Refuse("Improve plan: " + problem);
+    return;
+  }
+  improved.reset();
+  pinned.reset();
+  Note("Improving the plan with " + policies.Current().Label());
+}
+
+void StudioModel::StopImproving() { improver.Stop(); }
+
+void StudioModel::DropImproved() {
+  improver.Stop();
+  improver.Clear();
+  improved.reset();
+}
+
 void StudioModel::Replan(Pinned keep) {
+  DropImproved();
   PolicyChoice choice = policies.Current();
   if (training.watching) {
     const auto& snap = training.snapshot;
@@ -222,6 +248,10 @@ void StudioModel::Replan(Pinned keep) {
 }
 
 const Plan* StudioModel::ShownPlan() const {
+  if (!pinned && improved && improved->plan->revision == doc.revision() &&
+      improved->plan->problem->NumTasks() == doc.scenario().NumTasks()) {
+    return improved->plan.get();
+  }
   const Plan* p = RawPlan();
   if (!p || !p->error.empty() || !p->problem) return nullptr;
   if (p->problem->NumTasks() != doc.scenario().NumTasks()) return nullptr;
@@ -259,6 +289,7 @@ void StudioModel::Edit(const sim::Scenario& edited, const std::string& what, con
 }
 
 void StudioModel::ScenarioReplaced() {
+  DropImproved();
   structureRevision = doc.revision();
   selection.tasks.assign(doc.scenario().NumTasks(), 0);
 }

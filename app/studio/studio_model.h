@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "document.h"
+#include "improver.h"
 #include "mrta/infer/network.h"
 #include "planner.h"
 #include "settings.h"
@@ -32,6 +33,7 @@ struct StudioOptions {
   std::string panel;           ///< panel to bring to front: mission, editor, compare, training
   std::string resumeRun;       ///< training run directory to resume at start
   bool edit = false;           ///< start with the add-task tool
+  bool improve = false;        ///< start Improve plan once the first plan is there
   bool compare = false;        ///< run the comparison at start
   bool ignoreMouse = false;    ///< screenshots: no hover tooltips from wherever the pointer is
 };
@@ -141,9 +143,15 @@ class StudioModel {
   /// Asks the planner for the current scenario and policy (with the training snapshot
   /// when watching).
   void Replan(Pinned pinned = Pinned::kDrop);
-  /// The plan on the map: the pinned comparison row, else the newest plan, if it
-  /// describes the current scenario; nullptr otherwise.
+  /// The plan on the map: the pinned comparison row, else Improve plan's best plan, else
+  /// the newest plan, if it describes the current scenario; nullptr otherwise.
   const Plan* ShownPlan() const;
+  /// Improve plan: searches the current scenario with the chosen policy in the background
+  /// (improver.h); the map shows its best plan as it improves. Any edit, re-plan or other
+  /// scenario stops it. A problem becomes the status message.
+  void StartImproving();
+  /// Stops Improve plan; its best plan stays on the map until the next edit or re-plan.
+  void StopImproving();
   /// The pinned row or the newest plan, whatever it describes (its error is shown).
   const Plan* RawPlan() const { return pinned ? pinned.get() : plan.get(); }
 
@@ -209,6 +217,8 @@ class StudioModel {
   uint64_t requestId = 0;              ///< the newest request
   std::string requestPolicy;           ///< its policy's label
   uint64_t structureRevision = 0;      ///< plans older than this describe another scenario
+  Improver improver;                   ///< Improve plan's search
+  std::optional<ImprovedPlan> improved;  ///< its newest plan (of document revision improved->plan->revision)
 
   // Messages.
   std::string message;  ///< last refusal or status, shown in the editor
@@ -227,6 +237,8 @@ class StudioModel {
   int m_linkDatasetSize = 0;      // the set size the last share link's scenario came from (authors)
   uint64_t m_watchedVersion = 0;  // the training snapshot last planned with, and when
   double m_watchedAtS = -100;
+  bool m_improveAtStart = false;  // --improve, until the first plan is there
+  void DropImproved();            // stops Improve plan and forgets its plan
 };
 
 }  // namespace mrta::studio

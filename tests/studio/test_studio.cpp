@@ -13,6 +13,7 @@
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
+#include "improver.h"
 #include "planner.h"
 #include "settings.h"
 #include "panels/training.h"
@@ -265,6 +266,44 @@ TEST(Settings, RoundTripAndIgnoreBadValues) {
   EXPECT_EQ(d.theme, "dark");
   EXPECT_EQ(d.speed, 1.0);
   fs::remove_all(dir);
+}
+
+
+// Improve plan: a search in the background hands over better and better plans, stops on
+// request, and refuses policies that cannot guide it.
+TEST(Improver, HandsOverBetterPlansAndStops) {
+  const sim::Scenario tight = Paper(60, 2, 3);  // two UAVs miss many of 60 tasks
+  PolicyChoice choice;
+  choice.spec = "cam:" + std::string(MRTA_SOURCE_DIR) + "/assets/policies/cam-pooled.bin,best=4";
+  std::string why;
+  EXPECT_EQ(ImproveSpec(choice, &why).find(",best"), std::string::npos);
+  Improver improver;
+  ASSERT_EQ(improver.Start(tight, sim::RuleSet::kPaper, choice, 1, 42), "");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  const ImprovedPlan* latest = nullptr;
+  while (std::chrono::steady_clock::now() < deadline) {
+    latest = improver.Latest();
+    if (latest && latest->plan->outcome.cost < latest->progress.startCost) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_NE(latest, nullptr);
+  EXPECT_TRUE(improver.Running());
+  EXPECT_LT(latest->plan->outcome.cost, latest->progress.startCost) << "no cheaper plan within 30 s";
+  EXPECT_GE(latest->progress.improvements, 2);
+  EXPECT_EQ(latest->plan->revision, 42u);
+  EXPECT_EQ(latest->plan->timeline->NumRobots(), 2);
+  improver.Stop();
+  EXPECT_FALSE(improver.Running());
+  for (int i = 0; i < 500 && improver.Busy(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(improver.Busy());
+  const int rollouts = improver.Latest()->progress.rollouts;
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(improver.Latest()->progress.rollouts, rollouts) << "still searching after Stop";
+
+  PolicyChoice edf;
+  edf.spec = "edf";
+  EXPECT_NE(improver.Start(tight, sim::RuleSet::kPaper, edf, 1, 1), "");
+  EXPECT_FALSE(improver.Running());
 }
 
 }  // namespace

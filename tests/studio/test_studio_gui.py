@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """mrta-studio under a virtual X server (Xvfb + Mesa): renders frames and checks what
-they show, drives the editor with real X input (xdotool), and opens bad files.
+they show, drives the editor with real X input (xdotool), opens bad files, and runs
+Improve plan while measuring the frames.
 
 Usage: test_studio_gui.py STUDIO MRTA
 Exit 77 (skipped) only when no X server can be started.
@@ -221,6 +222,20 @@ try:
     check("theme=light" in text and "recent=/nowhere/x.json" in text and "policy=edf" in text,
           "settings survive a run (theme, recent files, policy)")
     check(os.path.exists(os.path.join(cfg, "imgui.ini")), "the window layout is saved (imgui.ini)")
+
+    # 5. Improve plan: the search runs on its own thread; the plan on the map gets better
+    # while the UI thread's frames stay short.
+    cam = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "assets", "policies", "cam-pooled.bin")
+    out = os.path.join(tmp, "improve.json")
+    p = studio("--settings", os.path.join(tmp, "cfg-improve"), "--generate", "paper:100:3:2", "--policy",
+               "cam:" + cam, "--improve", "--measure-frames", "300", "--measure-out", out)
+    check(p.returncode == 0 and os.path.exists(out), "improve: frames measured")
+    if os.path.exists(out):
+        r = json.load(open(out))
+        check(r["cost_drops"] >= 1 and r["cost_last"] < r["cost_first"],
+              f"improve: the plan shown improves ({r['cost_first']:.4f} -> {r['cost_last']:.4f}, "
+              f"{r['cost_drops']} drops, {r['improve_rollouts']} rollouts)")
+        check(r["cpu_ms_median"] < 40, f"improve: UI thread CPU per frame median {r['cpu_ms_median']:.1f} ms < 40 ms")
 finally:
     xvfb.terminate()
     shutil.rmtree(tmp, ignore_errors=True)

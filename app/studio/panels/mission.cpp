@@ -13,6 +13,25 @@ namespace mrta::studio {
 
 namespace {
 
+/// Improve plan's button and how far its search has got.
+void DrawImprove(StudioModel& model) {
+  if (model.improver.Running()) {
+    if (ImGui::Button("Stop improving")) model.StopImproving();
+  } else if (ImGui::Button("Improve plan")) {
+    model.StartImproving();
+  }
+  if (ImGui::IsItemHovered()) {
+    ImGui::SetTooltip("Search for a better plan with the chosen policy in the background (symmetries of the area,\n"
+                      "branching from the best plan); the map shows the best plan so far. Any edit stops it.");
+  }
+  if (!model.improved) return;
+  const ImproveProgress& p = model.improved->progress;
+  const sim::Outcome& o = model.improved->plan->outcome;
+  ImGui::TextColored(kNoticeText, "%s: %d rollouts in %.1f s, %d better plans; J %.5f -> %.5f (%d / %d)",
+                     model.improver.Running() ? "improving" : "improved", p.rollouts, p.seconds, p.improvements - 1,
+                     p.startCost, o.cost, o.completed, o.tasks);
+}
+
 /// The policy list, decoding and the buttons beside them.
 void DrawPolicy(StudioModel& model) {
   PolicyList& policies = model.policies;
@@ -36,6 +55,8 @@ void DrawPolicy(StudioModel& model) {
   if (ImGui::Button("Weight file...")) model.RequestFile(FilePurpose::kWeights);
   ImGui::SameLine();
   if (ImGui::Button("Re-plan")) model.Replan();
+  ImGui::SameLine();
+  DrawImprove(model);
 
   const Plan* raw = model.RawPlan();
   if (raw && !raw->error.empty()) ImGui::TextColored(kErrorText, "%s: %s", raw->policy.c_str(), raw->error.c_str());
