@@ -78,6 +78,26 @@ PY
 printf '%s\n' "$(head -1 "$work/paper.jsonl")" > "$work/single.jsonl"
 expect_error "against one scenario" "a paired comparison needs at least 2" $mrta eval -p edf --against slack --data "$work/single.jsonl"
 
+# Test-time search over slack (docs/search.md): K rollouts are deterministic and never
+# worse than slack; --budget gives a row per budget, a policy that is no search one row.
+expect_ok "eval search" $mrta eval -p slack -p slack,search=12 --data "$work/paper.jsonl" --robots 2 -j 2
+python3 - "$work/out" <<'PY' && ok || fail "search worse than slack: $(cat "$work/out")"
+import sys
+rows = [l.split("|") for l in open(sys.argv[1]) if l.startswith("| ") and "policy" not in l]
+assert [r[1].strip() for r in rows] == ["slack", "slack,search=12"], rows
+assert float(rows[1][2]) <= float(rows[0][2]) and float(rows[1][4]) >= float(rows[0][4]), rows
+PY
+cp "$work/out" "$work/search1.txt"
+expect_ok "eval search, 1 thread" $mrta eval -p slack -p slack,search=12 --data "$work/paper.jsonl" --robots 2 -j 1
+[ "$(grep 'search=12' "$work/out" | cut -d'|' -f2-6)" = "$(grep 'search=12' "$work/search1.txt" | cut -d'|' -f2-6)" ] \
+  && ok || fail "search=12 differs between -j 1 and -j 2"
+expect_ok "eval --budget" $mrta eval --budget 0.002,0.004 -p slack,search=1s -p edf --data "$work/paper.jsonl" --robots 2
+[ "$(grep -c '^| slack,search=1s |' "$work/out")" -eq 2 ] && [ "$(grep -c '^| edf ' "$work/out")" -eq 1 ] \
+  && ok || fail "eval --budget: expected 2 search rows and 1 edf row: $(cat "$work/out")"
+expect_error "budgets descending" "ascending" $mrta eval --budget 0.3,0.1 -p slack,search=1s --data "$work/paper.jsonl"
+expect_error "budget with trace" "no --against or --trace" $mrta eval --budget 0.1 -p slack,search=1s --data "$work/paper.jsonl" --trace "$work/x.jsonl"
+expect_error "search over edf" "only slack can guide a search" $mrta eval -p edf,search=4 --data "$work/paper.jsonl"
+
 # bad input: one-line errors, exit != 0
 printf '{"area":[1,1],"depot":[0.5,0.5],"fleet":{"robots":2,"range":4,"capacity":10,"speed":0},"tasks":[{"x":0.1,"y":0.1,"deadline":0.5}]}\n' > "$work/bad.jsonl"
 expect_error "bad speed" "bad.jsonl:1: fleet.speed: must be > 0" $mrta eval -p edf --data "$work/bad.jsonl"
