@@ -1,3 +1,10 @@
+# The web build has the studio only (web/CMakeLists.txt adds this directory under
+# Emscripten): the page, from the same studio sources as the desktop's.
+if(EMSCRIPTEN)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/studio/web.cmake)
+  return()
+endif()
+
 # The mrta command line: the same libraries as the studio, without ImGui.
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -51,35 +58,22 @@ if(MRTA_BUILD_STUDIO)
   target_compile_options(mrta_imgui_backends PRIVATE -w)
 
   # Everything but main(), so the tests link the same code: the model, the panels, the map
-  # renderer, and the two platform-dependent pieces chosen by source file: how jobs run
-  # (a worker thread each) and how shortcut keys are read (Dear ImGui's GLFW backend).
+  # renderer, and the desktop's pieces chosen by source file: how jobs run (a worker
+  # thread each), the file dialog (ImGui's, over the file system) and the training tab
+  # (the trainer, from the LibTorch plugin).
+  include(${CMAKE_CURRENT_SOURCE_DIR}/studio/sources.cmake)
   add_library(mrta_studio_lib STATIC
-    studio/document.cpp
+    ${MRTA_STUDIO_COMMON_SOURCES}
     studio/file_dialog.cpp
-    studio/planner.cpp
-    studio/settings.cpp
-    studio/studio.cpp
-    studio/studio_model.cpp
-    studio/draw/charts.cpp
-    studio/draw/map_view.cpp
     studio/live/job_thread.cpp
-    studio/panels/compare.cpp
-    studio/panels/dialogs.cpp
-    studio/panels/editor.cpp
-    studio/panels/map.cpp
-    studio/panels/menu.cpp
-    studio/panels/mission.cpp
-    studio/panels/playback.cpp
-    studio/panels/training.cpp
-    studio/panels/uav_table.cpp
-    studio/panels/widgets.cpp
-    studio/platform/keys_glfw.cpp)
+    studio/panels/training.cpp)
   target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io
                         mrta_imgui_backends nlohmann_json::nlohmann_json)
   target_compile_definitions(mrta_studio_lib PRIVATE MRTA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
   # The desktop app: the main loop, its offline modes, and the GLFW window.
-  add_executable(mrta-studio studio/main.cpp studio/capture.cpp studio/platform/platform_glfw.cpp)
+  add_executable(mrta-studio studio/main.cpp studio/capture.cpp studio/platform/platform_glfw.cpp
+                 studio/platform/platform_glfw_gl.cpp)
   target_link_libraries(mrta-studio PRIVATE mrta_studio_lib CLI11::CLI11)
   if(TARGET mrta_train_plugin)
     add_dependencies(mrta-studio mrta_train_plugin)  # loaded when the training tab starts a run

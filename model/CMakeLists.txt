@@ -33,16 +33,30 @@ elseif(MRTA_NATIVE_ARCH)
   target_compile_options(mrta_infer PRIVATE -march=native -ffp-contract=fast -Wno-maybe-uninitialized)
 endif()
 
-# mrta_train_io: what the CLI, the studio and the report know of training without
-# LibTorch: the settings (config.h), the metrics record (metrics.h), recipes (recipe.h),
-# runs on a thread (trainer_thread.h) and the loader of the training library (library.h).
+# mrta_train_metrics: the metrics record of a training run (metrics.h), standard C++ and
+# nlohmann-json only, so the web page reads metrics.jsonl with the trainer's own reader.
 if(NOT EMSCRIPTEN)
-  find_package(nlohmann_json 3.10 REQUIRED)
-  add_library(mrta_train_io train/src/config.cpp train/src/metrics.cpp train/src/recipe.cpp train/src/recipe_run.cpp
+  find_package(nlohmann_json 3.10 REQUIRED)  # under Emscripten: sim/CMakeLists.txt's
+endif()
+add_library(mrta_train_metrics train/src/metrics.cpp)
+add_library(mrta::train_metrics ALIAS mrta_train_metrics)
+target_include_directories(mrta_train_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include)
+target_link_libraries(mrta_train_metrics PRIVATE nlohmann_json::nlohmann_json)
+if(EMSCRIPTEN)
+  target_compile_options(mrta_train_metrics PRIVATE -fwasm-exceptions)  # as mrta_sim's
+endif()
+
+# mrta_train_io: what the CLI, the studio and the report know of training without
+# LibTorch: the settings (config.h), the metrics record (mrta_train_metrics), recipes
+# (recipe.h), runs on a thread (trainer_thread.h) and the loader of the training library
+# (library.h).
+if(NOT EMSCRIPTEN)
+  add_library(mrta_train_io train/src/config.cpp train/src/recipe.cpp train/src/recipe_run.cpp
     train/src/trainer_thread.cpp train/src/library_loader.cpp)
   add_library(mrta::train_io ALIAS mrta_train_io)
   target_include_directories(mrta_train_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include)
-  target_link_libraries(mrta_train_io PUBLIC mrta::infer PRIVATE mrta::io nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  target_link_libraries(mrta_train_io PUBLIC mrta::infer mrta::train_metrics
+                        PRIVATE mrta::io nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 endif()
 
 # mrta_train: LibTorch networks, initialisation, the trainer and recipe runs.

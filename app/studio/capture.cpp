@@ -9,13 +9,12 @@
 #include <cstdio>
 #include <filesystem>
 
-#include <imgui.h>
-#include <nlohmann/json.hpp>
 
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "platform/platform.h"
 #include "studio.h"
+#include "studio_json.h"
 
 namespace mrta::studio {
 
@@ -143,36 +142,6 @@ void Capture::Finish(Studio& studio) {
     }
   }
   studio.training().Stop();
-}
-
-std::string SidecarJson(const Studio& studio) {
-  const StudioModel& model = studio.model();
-  const MapView& view = studio.map().view();
-  nlohmann::json j;
-  const ImGuiIO& io = ImGui::GetIO();
-  j["display"] = {io.DisplaySize.x, io.DisplaySize.y};
-  j["time_h"] = model.playback.timeH;
-  j["scenario"] = model.doc.scenario().name;
-  j["tasks"] = model.doc.scenario().NumTasks();
-  double ox, oy;
-  view.ToWorld(ImVec2(0, 0), &ox, &oy);
-  j["view"] = {{"px_per_km", view.PxPerKm()}, {"x_at_left", ox}, {"y_at_top", oy}};
-  j["frame"] = {view.FrameMin().x, view.FrameMin().y, view.FrameMax().x, view.FrameMax().y};
-  j["error"] = model.errorPopup;
-  j["message"] = model.message;
-  if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) j["plan_error"] = raw->error;
-  if (const Plan* p = model.ShownPlan()) {
-    j["plan"] = {{"policy", p->policy}, {"completed", p->outcome.completed}, {"cost", p->outcome.cost},
-                 {"end_h", p->timeline->EndH()}};
-  }
-  nlohmann::json markers = nlohmann::json::array();
-  for (const DrawnMarker& m : studio.map().markers()) {
-    const ImU32 c = m.color;
-    markers.push_back({{"kind", m.kind}, {"index", m.index}, {"x", m.sx}, {"y", m.sy},
-                       {"rgb", {c & 255, (c >> 8) & 255, (c >> 16) & 255}}, {"state", m.state}});
-  }
-  j["markers"] = markers;
-  return j.dump(1);
 }
 
 }  // namespace mrta::studio

@@ -52,8 +52,4 @@ class Capture {
   std::vector<double> m_cpuMs, m_wallMs;
 };
 
-/// What the last frame drew where, as JSON: the view, every depot, task and UAV marker
-/// with its screen position, colour and state, the plan, and any error message.
-std::string SidecarJson(const Studio& studio);
-
 }  // namespace mrta::studio

@@ -135,4 +135,6 @@ bool FileDialog::Draw() {
   return accepted;
 }
 
+void OfferSavedFile(const std::string& /*path*/) {}
+
 }  // namespace mrta::studio

@@ -1,6 +1,11 @@
 // A file browser in ImGui (no native dialogs on every platform): a path field,
 // directory listing with folders first, filtering by extension, and for saving a
 // file-name field. Opened with Open(); Draw() returns true once when the user accepts.
+//
+// One implementation per platform, chosen in CMake: file_dialog.cpp (the desktop: the
+// browser above, over the real file system) and file_dialog_web.cpp (the page: the
+// browser's own file picker, whose file the page writes into Emscripten's in-memory file
+// system; saving writes there too and the page downloads the file).
 #pragma once
 
 #include <cstdint>
@@ -39,5 +44,9 @@ class FileDialog {
   std::vector<Entry> m_entries;
   int m_selected = -1;
 };
+
+/// Hands a file the studio has just written (a saved scenario) to the user: nothing to
+/// do on the desktop, where it is already where they chose; the web page downloads it.
+void OfferSavedFile(const std::string& path);
 
 }  // namespace mrta::studio

@@ -1,7 +1,6 @@
 // mrta-studio: the desktop app. Parses the command line, opens the platform's window and
 // runs the studio in a plain loop: read input, build the frame, render, capture, swap.
 #include <imgui.h>
-#include <imgui_internal.h>  // ErrorCheckEndFrameRecover
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -18,19 +17,6 @@ namespace {
 
 /// Time the main loop gives job runners without threads each frame.
 constexpr double kJobSliceBudgetMs = 8;
-
-/// Builds one frame of the studio; an exception becomes a message, not the end.
-void BuildFrame(mrta::studio::Studio& studio) {
-  ImGui::NewFrame();
-  try {
-    studio.Frame();
-  } catch (const std::exception& e) {
-    // Nothing a frame does should throw; if it does, say so and keep the session.
-    studio.ShowError(std::string("unexpected error: ") + e.what());
-    ImGui::ErrorCheckEndFrameRecover(nullptr);
-  }
-  ImGui::Render();
-}
 
 }  // namespace
 
@@ -101,7 +87,7 @@ int main(int argc, char** argv) {
       platform->PollEvents();
       capturing.BeginFrame();
       platform->NewFrame();
-      BuildFrame(app);
+      app.BuildFrame();
       platform->Render(ImGui::GetDrawData());
       if (capturing.EndFrame(*platform, app, &exitCode) == studio::AfterFrame::kStop) break;
       studio::RunJobSlices(kJobSliceBudgetMs);

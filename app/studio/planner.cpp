@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "mrta/infer/policy.h"
@@ -17,32 +18,149 @@ std::unique_ptr<sim::Policy> MakePolicy(const PolicyChoice& choice) {
   throw std::invalid_argument("unknown policy '" + choice.spec + "'");
 }
 
+namespace {
+
+/// Milliseconds since an arbitrary start.
+double NowMs() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// K of a network spec's ",best=K" (0 if it has none).
+int BestOfSamples(const std::string& spec) {
+  const size_t at = spec.find(",best=");
+  return at == std::string::npos ? 0 : std::max(1, std::atoi(spec.c_str() + at + 6));
+}
+
+}  // namespace
+
+struct Flight::State {
+  sim::Scenario scenario;
+  sim::RuleSet rules;
+  PolicyChoice choice;
+  uint64_t seed = 1;
+
+  Plan plan;
+  std::shared_ptr<const sim::Problem> problem;
+  std::unique_ptr<sim::Policy> policy;  // flies `mission`: the sampling policy for best-of-K
+  std::unique_ptr<sim::Mission> mission;
+  sim::Rng rng = sim::Rng::ForStream(1, 0);
+  bool started = false;
+  bool begun = false;  // the policy's Begin() ran (best-of-K: each sample begins its own)
+  // Best-of-K: K, the next sample, the streams' base, and the cheapest mission so far.
+  int samples = 0;
+  int sample = 0;
+  uint64_t base = 0;
+  double bestCost = 0;
+  std::unique_ptr<sim::Mission> best;
+};
+
+Flight::Flight(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice, uint64_t seed)
+    : m_state(std::make_unique<State>()) {
+  m_state->scenario = scenario;
+  m_state->rules = rules;
+  m_state->choice = choice;
+  m_state->seed = seed;
+  m_state->plan.policy = choice.Label();
+}
+
+Flight::~Flight() = default;
+
+void Flight::Start() {
+  State& s = *m_state;
+  s.started = true;
+  s.problem = std::make_shared<const sim::Problem>(s.scenario, s.rules);
+  s.mission = std::make_unique<sim::Mission>(s.problem);
+  s.rng = sim::Rng::ForStream(s.seed, 0);
+  // Best-of-K, from a live snapshot or a spec: its sampling policy flies the samples.
+  PolicyChoice sampling = s.choice;
+  if (s.choice.network && s.choice.decode.mode == infer::DecodeOptions::Mode::kBestOf) {
+    s.samples = std::max(1, s.choice.decode.samples);
+    sampling.decode.mode = infer::DecodeOptions::Mode::kSample;
+  } else if (!s.choice.network && (s.samples = BestOfSamples(s.choice.spec)) > 0) {
+    sampling.spec += ",sample";  // the later option wins: the same network, sampling
+  }
+  s.policy = MakePolicy(sampling);
+  if (s.samples == 0) return;
+  // As infer's best-of-K policy at Begin(): the samples' streams derive from one draw.
+  s.base = s.rng.Bits();
+  s.sample = -1;
+}
+
+bool Flight::Advance(double budgetMs) {
+  if (m_result) return true;
+  State& s = *m_state;
+  double t0 = NowMs();
+  try {
+    if (!s.started) {
+      // Reading the weight file is not planning (planMs counts from the policy's Begin),
+      // and takes a slice of its own when it is slow.
+      Start();
+      budgetMs -= NowMs() - t0;
+      if (budgetMs <= 0) return false;
+      t0 = NowMs();
+    }
+    for (bool first = true; first || NowMs() - t0 < budgetMs; first = false) {
+      if (!s.begun && s.samples == 0) {
+        s.policy->Begin(*s.mission, s.rng);
+        s.begun = true;
+        continue;
+      }
+      if (s.samples > 0 && (s.sample < 0 || s.mission->Done())) {
+        // Best-of-K: keep the finished sample if it is the cheapest, start the next one.
+        if (s.sample >= 0) {
+          const double cost = s.mission->Result().cost;
+          if (!s.best || cost < s.bestCost) s.bestCost = cost, s.best = std::move(s.mission);
+        }
+        if (++s.sample == s.samples) {
+          s.mission = std::move(s.best);
+          break;
+        }
+        s.mission = std::make_unique<sim::Mission>(s.problem);
+        sim::Rng stream = sim::Rng::ForStream(s.base, static_cast<uint64_t>(s.sample));
+        s.rng = stream;
+        s.policy->Begin(*s.mission, s.rng);
+        continue;
+      }
+      if (s.mission->Done()) break;
+      s.mission->Step(s.policy->Choose(*s.mission, s.rng));
+    }
+  } catch (const std::exception& e) {
+    s.plan.error = e.what();
+  }
+  s.plan.planMs += NowMs() - t0;
+  const bool finished = !s.plan.error.empty() || (s.mission && s.mission->Done() && (s.samples == 0 || s.sample == s.samples));
+  if (finished) Finish();
+  return finished;
+}
+
+void Flight::Finish() {
+  State& s = *m_state;
+  Plan& plan = s.plan;
+  if (plan.error.empty()) {
+    plan.outcome = s.mission->Result();
+    plan.msPerDecision = plan.planMs / std::max(1, plan.outcome.decisions);
+    plan.problem = s.problem;
+    plan.timeline = std::make_shared<const sim::Timeline>(*s.mission);
+  }
+  m_result = std::make_shared<const Plan>(std::move(plan));
+  m_state.reset();  // the missions and the policy go now, not with the job
+}
+
 std::shared_ptr<const Plan> FlyPlan(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice,
                                     uint64_t seed) {
-  auto plan = std::make_shared<Plan>();
-  plan->policy = choice.Label();
-  try {
-    auto problem = std::make_shared<const sim::Problem>(scenario, rules);
-    std::unique_ptr<sim::Policy> policy = MakePolicy(choice);
-    sim::Mission mission(problem);
-    sim::Rng rng = sim::Rng::ForStream(seed, 0);
-    const auto t0 = std::chrono::steady_clock::now();
-    plan->outcome = sim::FlyMission(mission, *policy, rng);
-    plan->planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    plan->msPerDecision = plan->planMs / std::max(1, plan->outcome.decisions);
-    plan->problem = problem;
-    plan->timeline = std::make_shared<const sim::Timeline>(mission);
-  } catch (const std::exception& e) {
-    plan->error = e.what();
+  Flight flight(scenario, rules, choice, seed);
+  while (!flight.Advance(1e9)) {
   }
-  return plan;
+  return flight.Result();
 }
 
 uint64_t Planner::Request(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice,
                           uint64_t seed, uint64_t revision) {
   const uint64_t id = ++m_next;
-  m_job.Submit([scenario, rules, choice, seed, revision, id](JobOutbox<std::shared_ptr<const Plan>>& out) {
-    Plan plan = *FlyPlan(scenario, rules, choice, seed);
+  auto flight = std::make_shared<Flight>(scenario, rules, choice, seed);
+  m_job.Submit([flight, revision, id](JobOutbox<std::shared_ptr<const Plan>>& out) {
+    if (!flight->Advance(kFlightSliceMs)) return Slice::kMore;
+    Plan plan = *flight->Result();
     plan.request = id;
     plan.revision = revision;
     out.Publish(std::make_shared<const Plan>(std::move(plan)));

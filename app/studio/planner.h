@@ -1,6 +1,7 @@
 // Mission rollouts off the UI thread. The UI asks for a plan (a scenario flown by a
-// policy); a job (live/job.h) flies it and hands over an immutable Plan that the UI reads
-// without locks. A newer request supersedes an older one that has not started.
+// policy); a job (live/job.h) flies it a slice of a few milliseconds at a time (a Flight)
+// and hands over an immutable Plan that the UI reads without locks. A newer request
+// supersedes an older one that has not started.
 #pragma once
 
 #include <memory>
@@ -47,6 +48,36 @@ struct Plan {
 /// Flies `scenario` with `choice` on the calling thread (paper rules unless told).
 std::shared_ptr<const Plan> FlyPlan(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice,
                                     uint64_t seed);
+
+/// A mission flown a slice at a time, so that a runner without threads (the web's) can
+/// spread it over frames: each Advance() flies decisions until its budget is spent. A
+/// policy's Begin() (a network encoding the scenario) is one indivisible piece of a slice.
+/// Best-of-K flies its K sampled missions here, one after another, the way infer's
+/// best-of-K policy does (the same random streams, the cheapest kept, ties to the lower
+/// sample), so the plan is the one `mrta eval` flies. Used by one thread at a time.
+class Flight {
+ public:
+  /// Copies the inputs; the work starts with the first Advance().
+  Flight(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyChoice& choice, uint64_t seed);
+  ~Flight();
+  Flight(const Flight&) = delete;
+  Flight& operator=(const Flight&) = delete;
+
+  /// Flies for about `budgetMs` (at least one decision); true once the plan is finished.
+  bool Advance(double budgetMs);
+  /// The finished plan (its planMs is the time spent in Advance); nullptr before.
+  std::shared_ptr<const Plan> Result() const { return m_result; }
+
+ private:
+  struct State;
+  void Start();
+  void Finish();
+  std::unique_ptr<State> m_state;
+  std::shared_ptr<const Plan> m_result;
+};
+
+/// How long one slice of the studio's jobs flies (ms).
+constexpr double kFlightSliceMs = 4.0;
 
 /// Plans on a job of its own: Request() replaces a request that has not started;
 /// Latest() is the newest finished plan. Owned and called by one thread (the UI's).

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include <imgui.h>
+#include <imgui_internal.h>  // ErrorCheckEndFrameRecover
 
 #include "panels/widgets.h"
 
@@ -42,6 +43,18 @@ bool Studio::Settled() const {
   return m.plan && m.plan->request == m.requestId;
 }
 
+void Studio::BuildFrame() {
+  ImGui::NewFrame();
+  try {
+    Frame();
+  } catch (const std::exception& e) {
+    // Nothing a frame does should throw; if it does, say so and keep the session.
+    ShowError(std::string("unexpected error: ") + e.what());
+    ImGui::ErrorCheckEndFrameRecover(nullptr);
+  }
+  ImGui::Render();
+}
+
 void Studio::Frame() {
   // What the workers finished since the last frame.
   m_training.Poll();
@@ -68,7 +81,7 @@ void Studio::Frame() {
   if (m_model.windows[Window::kDetails]) DrawDetails();
   m_map.Draw(m_model);
 
-  if (m_training.TakeBrowseRequest()) m_model.RequestFile(FilePurpose::kResumeRun);
+  if (std::optional<FilePurpose> request = m_training.TakeFileRequest()) m_model.RequestFile(*request);
   if (std::optional<ChosenFile> chosen = m_dialogs.DrawFileDialog(m_model)) UseChosenFile(*chosen);
   m_dialogs.DrawPopups(m_model);
   if (m_model.frames == 2) m_model.focus = Focus::kNone;
@@ -105,6 +118,11 @@ void Studio::DrawDetails() {
   ImGui::End();
 }
 
+void Studio::SelectPolicy(const std::string& spec) {
+  m_model.policies.Select(spec);
+  m_model.Replan();
+}
+
 void Studio::UseChosenFile(const ChosenFile& chosen) {
   switch (chosen.purpose) {
     case FilePurpose::kOpen: m_model.OpenFile(chosen.path, 0); break;
@@ -119,6 +137,7 @@ void Studio::UseChosenFile(const ChosenFile& chosen) {
       m_training.ResumeDir(dir);
       break;
     }
+    case FilePurpose::kMetrics: m_training.OpenMetrics(chosen.path); break;
   }
 }
 

@@ -28,6 +28,9 @@ class Studio {
 
   /// Builds the UI of one frame (between ImGui::NewFrame and ImGui::Render).
   void Frame();
+  /// ImGui::NewFrame, Frame() and ImGui::Render: what every platform's main loop calls
+  /// between reading input and rendering. An exception becomes a message, not the end.
+  void BuildFrame();
   /// The window should close (File > Quit).
   bool quitRequested() const { return m_model.quit; }
   /// A plan of the current scenario is shown, nothing is being planned or compared,
@@ -37,7 +40,15 @@ class Studio {
   void ShowError(const std::string& message) { m_model.errorPopup = message; }
   /// Starts playing at `speed` (measurement runs).
   void Play(double speed);
+  /// Opens a file the user chose (a dialog) or dropped (the web page) for `purpose`.
+  void UseChosenFile(const ChosenFile& chosen);
+  /// Chooses the policy `spec` (PolicyList::Select) and re-plans (the web page's API).
+  void SelectPolicy(const std::string& spec);
+  /// Opens a share link's fragment (StudioModel::OpenShareFragment).
+  void OpenShareFragment(const std::string& fragment) { m_model.OpenShareFragment(fragment); }
 
+  /// The policy comparison is running.
+  bool Comparing() const { return m_compare.Busy(); }
   const StudioModel& model() const { return m_model; }
   const MapPanel& map() const { return m_map; }
   /// The training dashboard (measurement runs).
@@ -46,7 +57,6 @@ class Studio {
 
  private:
   void DrawDetails();
-  void UseChosenFile(const ChosenFile& chosen);
 
   StudioModel m_model;
   std::string m_iniPath;  // ImGui keeps a pointer to it while the studio lives

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "file_dialog.h"
 #include "mrta/infer/weights.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/generators.h"
@@ -144,7 +145,9 @@ void Playback::Step(const Plan& plan, Direction direction) {
 // [SECTION] The model
 
 StudioModel::StudioModel(const StudioOptions& options)
-    : assetsDir(options.assetsDir), ignoreMouse(options.ignoreMouse) {
+    : assetsDir(options.assetsDir),
+      ignoreMouse(options.ignoreMouse),
+      recordMarkers(options.ignoreMouse || options.recordMarkers) {
   settingsDir = SettingsDir(options.settingsDir);
   settings = LoadSettings(settingsDir);
   playback.speed = static_cast<float>(settings.speed);
@@ -286,6 +289,7 @@ void StudioModel::SaveFile(const std::string& path) {
   try {
     doc.Save(path);
     settings.AddRecent(path);
+    OfferSavedFile(path);
     Note("Saved " + path);
   } catch (const std::exception& e) {
     errorPopup = e.what();
@@ -318,6 +322,14 @@ std::string StudioModel::DefaultSaveName() const {
   if (!doc.path().empty()) return doc.path();
   return doc.dataset().size() > 1 ? "scenarios.jsonl" : "scenario.json";
 }
+
+void StudioModel::OpenShareFragment(const std::string& fragment) {
+  const std::string f = !fragment.empty() && fragment[0] == '#' ? fragment.substr(1) : fragment;
+  if (f.empty()) return;
+  errorPopup = "share links: not in this build yet";
+}
+
+std::string StudioModel::ShareFragment() const { return ""; }
 
 void StudioModel::SaveSettingsNow() {
   settings.speed = playback.speed;

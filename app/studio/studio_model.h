@@ -31,6 +31,7 @@ struct StudioOptions {
   bool edit = false;           ///< start with the add-task tool
   bool compare = false;        ///< run the comparison at start
   bool ignoreMouse = false;    ///< screenshots: no hover tooltips from wherever the pointer is
+  bool recordMarkers = false;  ///< the map notes every marker it draws (implied by ignoreMouse)
 };
 
 /// How a network policy decodes.
@@ -108,8 +109,9 @@ enum class Focus { kNone, kMission, kEditor, kCompare, kTraining };
 /// "mission", "editor", "compare", "training"; anything else is kNone.
 Focus ParseFocus(const std::string& name);
 
-/// What a file dialog is for.
-enum class FilePurpose { kOpen, kSaveAs, kWeights, kResumeRun };
+/// What a file dialog is for: a scenario to open or save, a weight file, a run's
+/// checkpoint to resume, a run's metrics.jsonl to look at.
+enum class FilePurpose { kOpen, kSaveAs, kWeights, kResumeRun, kMetrics };
 
 /// The training dashboard's newest weights, as the rest of the studio sees them.
 struct TrainingLink {
@@ -164,6 +166,14 @@ class StudioModel {
   void ScenarioReplaced();
   /// Writes the settings file (theme, recent files, policy, speed).
   void SaveSettingsNow();
+  /// Opens what a share link's fragment (the part after '#', with or without it)
+  /// describes; "" does nothing. Not wired yet: any fragment is refused with a message in
+  /// the problem popup, and the document stays (app/share/share_link.h's DecodeShareLink
+  /// goes here when the share-links branch lands).
+  void OpenShareFragment(const std::string& fragment);
+  /// The share-link fragment of the current scenario and policy; "" until share links
+  /// are wired (EncodeShareLink goes here).
+  std::string ShareFragment() const;
 
   /// Asks the dialogs for a file (they open it at the end of the frame).
   void RequestFile(FilePurpose purpose) { fileRequest = purpose; }
@@ -174,6 +184,7 @@ class StudioModel {
   std::string assetsDir;    ///< where policies/ live
   std::string settingsDir;  ///< settings.ini and imgui.ini
   bool ignoreMouse = false;  ///< screenshots: no hover, markers recorded
+  bool recordMarkers = false;  ///< the map records its markers (screenshots, the web page's state)
 
   Settings settings;
   Document doc;                   ///< the scenario being edited

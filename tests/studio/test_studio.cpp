@@ -177,6 +177,37 @@ TEST(Plan, ABadPolicyGivesAMessageNotACrash) {
   EXPECT_NE(plan2->error.find("/nonexistent/weights.bin"), std::string::npos) << plan2->error;
 }
 
+TEST(Flight, InTinySlicesFliesWhatTheInferPoliciesFly) {
+  // The web page flies missions a slice at a time; best-of-K flies its samples itself.
+  // Whatever the slicing, the mission is the one infer's policies fly in one go.
+  const std::string weights = std::string(MRTA_SOURCE_DIR) + "/assets/policies/cam-pooled.bin";
+  ASSERT_TRUE(fs::exists(weights)) << weights;
+  const sim::Scenario sc = Paper(40, 4, 11);
+  auto problem = std::make_shared<const sim::Problem>(sc, sim::RuleSet::kPaper);
+  for (const std::string& spec : std::vector<std::string>{"slack", "cam:" + weights, "cam:" + weights + ",best=6"}) {
+    PolicyChoice choice;
+    choice.spec = spec;
+    Flight flight(sc, sim::RuleSet::kPaper, choice, 1);
+    int slices = 1;
+    while (!flight.Advance(1e-6)) ++slices;  // at least one decision per slice
+    const auto plan = flight.Result();
+    ASSERT_TRUE(plan && plan->error.empty()) << spec << ": " << (plan ? plan->error : "");
+    EXPECT_GT(slices, 40) << spec;
+    std::unique_ptr<sim::Policy> policy = MakePolicy(choice);
+    sim::Mission mission(problem);
+    sim::Rng rng = sim::Rng::ForStream(1, 0);
+    const sim::Outcome expected = sim::FlyMission(mission, *policy, rng);
+    EXPECT_EQ(plan->outcome.completed, expected.completed) << spec;
+    EXPECT_EQ(plan->outcome.cost, expected.cost) << spec;
+    const auto& got = plan->timeline->Decisions();
+    ASSERT_EQ(got.size(), mission.Decisions().size()) << spec;
+    for (size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].robot, mission.Decisions()[i].robot) << spec << " decision " << i;
+      EXPECT_EQ(got[i].node, mission.Decisions()[i].node) << spec << " decision " << i;
+    }
+  }
+}
+
 TEST(Planner, PublishesTheNewestRequest) {
   Planner planner;
   PolicyChoice choice;

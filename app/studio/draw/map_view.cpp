@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include <GL/gl.h>
+#include "platform/gl.h"
 
 namespace mrta::studio {
 
@@ -122,7 +122,7 @@ const char* StateName(sim::TaskState s) {
 
 }  // namespace
 
-Terrain MakeTerrain(const sim::Scenario& scenario, uint64_t seed, int maxPixels) {
+Terrain BeginTerrain(const sim::Scenario& scenario, int maxPixels) {
   Terrain t;
   const double w = scenario.widthKm, h = scenario.heightKm;
   const double longer = std::max(w, h);
@@ -131,7 +131,6 @@ Terrain MakeTerrain(const sim::Scenario& scenario, uint64_t seed, int maxPixels)
   t.rgba.resize(static_cast<size_t>(t.width) * t.height);
 
   // The flood generator's river, when the scenario's name says where it came from.
-  double plainKm = 0;
   std::string generator;
   int tasks = 0, index = 0;
   uint64_t genSeed = 0;
@@ -145,13 +144,21 @@ Terrain MakeTerrain(const sim::Scenario& scenario, uint64_t seed, int maxPixels)
     const sim::FloodGeography g = sim::FloodRiver(spec, index);
     t.riverX = g.riverX;
     t.riverY = g.riverY;
-    plainKm = g.plainKm;
+    t.plainKm = g.plainKm;
   }
+  return t;
+}
+
+void PaintTerrainRows(const sim::Scenario& scenario, uint64_t seed, int first, int count, Terrain* terrain) {
+  Terrain& t = *terrain;
+  const double w = scenario.widthKm, h = scenario.heightKm;
+  const double longer = std::max(w, h);
+  const double plainKm = t.plainKm;
   const bool river = !t.riverX.empty();
   const Rgb lowLand{170, 196, 126}, highLand{104, 142, 84}, hill{150, 150, 110};
   const Rgb deep{38, 92, 160}, shallow{112, 164, 196}, mud{150, 160, 135};
   const double cell = longer / 5.0;  // relief features of about a fifth of the area
-  for (int py = 0; py < t.height; ++py) {
+  for (int py = std::max(0, first); py < std::min(t.height, first + count); ++py) {
     const double y = h * (1.0 - (py + 0.5) / t.height);
     for (int px = 0; px < t.width; ++px) {
       const double x = w * (px + 0.5) / t.width;
@@ -181,6 +188,11 @@ Terrain MakeTerrain(const sim::Scenario& scenario, uint64_t seed, int maxPixels)
       t.rgba[static_cast<size_t>(py) * t.width + px] = Pack(c);
     }
   }
+}
+
+Terrain MakeTerrain(const sim::Scenario& scenario, uint64_t seed, int maxPixels) {
+  Terrain t = BeginTerrain(scenario, maxPixels);
+  PaintTerrainRows(scenario, seed, 0, t.height, &t);
   return t;
 }
 

@@ -35,9 +35,15 @@ struct Terrain {
   int width = 0, height = 0;      ///< pixels
   std::vector<uint32_t> rgba;     ///< row 0 = the area's top edge (y = heightKm)
   std::vector<double> riverX, riverY;  ///< river polyline in km (empty if none)
+  double plainKm = 0;             ///< the flood plain's half-width (with a river)
 };
 /// `seed` varies the relief (a hash of the scenario's name, say).
 Terrain MakeTerrain(const sim::Scenario& scenario, uint64_t seed, int maxPixels = 512);
+/// MakeTerrain in pieces, for jobs that work in slices: BeginTerrain sizes the picture
+/// and finds the river (no pixel painted yet), PaintTerrainRows paints rows
+/// [first, first + count) of it.
+Terrain BeginTerrain(const sim::Scenario& scenario, int maxPixels = 512);
+void PaintTerrainRows(const sim::Scenario& scenario, uint64_t seed, int first, int count, Terrain* terrain);
 
 /// What to draw.
 struct MapScene {
@@ -79,7 +85,8 @@ class MapView {
   double PxPerKm() const { return m_pxPerKm; }
   bool fitted() const { return m_fitted; }
 
-  /// Uploads the terrain picture (replacing the previous one). Needs a GL context.
+  /// Uploads the terrain picture (replacing the previous one). Needs a GL context
+  /// (platform/gl.h: desktop OpenGL or WebGL 2).
   void SetTerrain(const Terrain& terrain);
   /// Draws plain ground until the next SetTerrain.
   void ClearTerrain() { m_hasTerrain = false; }

@@ -52,10 +52,16 @@ void ComparePanel::Start(const StudioModel& model) {
   m_rows.clear();
   m_total = static_cast<int>(choices.size());
   m_revision = model.doc.revision();
-  m_job.Submit([choices, scenario = model.doc.scenario(), rows = Rows()](JobOutbox<Rows>& out) mutable {
+  // One slice flies a few milliseconds of the current row's mission (live/job.h).
+  m_job.Submit([choices, scenario = model.doc.scenario(), rows = Rows(),
+                flight = std::shared_ptr<Flight>()](JobOutbox<Rows>& out) mutable {
     if (rows.size() < choices.size()) {
-      rows.push_back(FlyPlan(scenario, sim::RuleSet::kPaper, choices[rows.size()], 1));
-      out.Publish(rows);
+      if (!flight) flight = std::make_shared<Flight>(scenario, sim::RuleSet::kPaper, choices[rows.size()], 1);
+      if (flight->Advance(kFlightSliceMs)) {
+        rows.push_back(flight->Result());
+        flight.reset();
+        out.Publish(rows);
+      }
     }
     return rows.size() < choices.size() ? Slice::kMore : Slice::kDone;
   });

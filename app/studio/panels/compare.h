@@ -1,7 +1,7 @@
 // The policy comparison (a tab of the Details window): every policy of the list (and
 // best-of-K for the networks, and the training snapshot) flown on the scenario on a job,
-// one policy per slice; a sortable table of the results as they arrive; "view" pins a
-// row's mission on the map.
+// a few milliseconds of flying per slice; a sortable table of the results as they
+// arrive; "view" pins a row's mission on the map.
 #pragma once
 
 #include <memory>

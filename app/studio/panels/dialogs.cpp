@@ -20,6 +20,9 @@ void OpenFor(FileDialog* dialog, FilePurpose purpose, const StudioModel& model) 
     case FilePurpose::kResumeRun:
       dialog->Open(FileDialog::Mode::kOpen, "Resume a training run (pick its checkpoint.bin)", "runs/", {".bin"});
       break;
+    case FilePurpose::kMetrics:
+      dialog->Open(FileDialog::Mode::kOpen, "Open a training run's metrics", "runs/", {".jsonl"});
+      break;
   }
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 
 #include "panels/widgets.h"
 
@@ -19,6 +20,9 @@ const char* StateLabel(sim::TaskState s) {
   }
 }
 
+/// Terrain rows painted per slice of its job (a few milliseconds).
+constexpr int kTerrainRowsPerSlice = 4;
+
 uint64_t HashString(const std::string& s) {
   uint64_t h = 1469598103934665603ull;
   for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
@@ -28,7 +32,8 @@ uint64_t HashString(const std::string& s) {
 }  // namespace
 
 void MapPanel::UpdateTerrain(const StudioModel& model) {
-  // The picture is drawn on a job (a few hundred ms) and uploaded here, on the GL thread.
+  // The picture is drawn on a job (a few hundred ms, in bands of rows) and uploaded here,
+  // on the GL thread.
   if (std::optional<TerrainResult> done = m_terrainJob.Poll()) {
     m_makingKey.clear();
     if (done->key == m_wantedKey) {
@@ -43,8 +48,18 @@ void MapPanel::UpdateTerrain(const StudioModel& model) {
   m_wantedKey = key;
   if (m_shownKey == key || !m_makingKey.empty()) return;
   m_makingKey = key;
-  m_terrainJob.Submit([scenario = sc, key = m_makingKey](JobOutbox<TerrainResult>& out) {
-    out.Publish({key, MakeTerrain(scenario, HashString(scenario.name))});
+  // A band of rows per slice (live/job.h): a 512-pixel picture takes a few hundred ms.
+  m_terrainJob.Submit([scenario = sc, key = m_makingKey, terrain = std::make_shared<Terrain>(), row = -1](
+                          JobOutbox<TerrainResult>& out) mutable {
+    if (row < 0) {
+      *terrain = BeginTerrain(scenario);
+      row = 0;
+      return Slice::kMore;
+    }
+    PaintTerrainRows(scenario, HashString(scenario.name), row, kTerrainRowsPerSlice, terrain.get());
+    row += kTerrainRowsPerSlice;
+    if (row < terrain->height) return Slice::kMore;
+    out.Publish({key, std::move(*terrain)});
     return Slice::kDone;
   });
 }
@@ -81,7 +96,7 @@ void MapPanel::Draw(StudioModel& model) {
   scene.showTours = requests.showTours;
   scene.showPlanned = requests.showPlanned;
   m_markers.clear();
-  m_view.Draw(dl, scene, model.ignoreMouse ? &m_markers : nullptr);  // markers: screenshots only
+  m_view.Draw(dl, scene, model.recordMarkers ? &m_markers : nullptr);  // screenshots, the page's state
   // The drag rectangle of a box selection.
   if (m_drag == Drag::kBox) {
     dl->AddRectFilled(m_dragStart, io.MousePos, IM_COL32(0, 200, 255, 40));

@@ -26,7 +26,7 @@ class MapPanel {
   void Draw(StudioModel& model);
 
   const MapView& view() const { return m_view; }
-  /// The markers drawn this frame (recorded only when the model ignores the mouse).
+  /// The markers drawn this frame (recorded only when the model's recordMarkers is set).
   const std::vector<DrawnMarker>& markers() const { return m_markers; }
 
  private:

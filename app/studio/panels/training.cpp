@@ -7,10 +7,10 @@
 #include <fstream>
 
 #include <imgui.h>
-#include <nlohmann/json.hpp>
 
 #include "mrta/train/library.h"
 #include "mrta/train/trainer_thread.h"
+#include "live/job.h"
 #include "panels/widgets.h"
 
 namespace mrta::studio {
@@ -54,50 +54,25 @@ std::string FormatDuration(double s) {
 
 }  // namespace
 
-bool TrainingHistory::Add(const std::string& line) {
-  nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) return false;
-  auto num = [&](const char* key, double fallback = NAN) {
-    auto it = j.find(key);
-    return it != j.end() && it->is_number() ? it->get<double>() : fallback;
-  };
-  const auto typeIt = j.find("type");
-  const std::string type = typeIt != j.end() && typeIt->is_string() ? typeIt->get<std::string>() : "";
-  const double step = num("step", 0);
-  if (type == "step") {
-    cost.x.push_back(step), cost.y.push_back(num("cost"));
-    baseline.x.push_back(step), baseline.y.push_back(num("baseline_cost"));
-    loss.x.push_back(step), loss.y.push_back(num("loss"));
-    gradNorm.x.push_back(step), gradNorm.y.push_back(num("grad_norm"));
-    gradClipped.x.push_back(step), gradClipped.y.push_back(num("grad_norm_clipped"));
-    rate.x.push_back(step), rate.y.push_back(num("instances_per_s"));
-    entropy.x.push_back(step), entropy.y.push_back(num("entropy"));
-    const double accuracy = num("imitation_accuracy");
-    if (std::isfinite(accuracy)) imitation.x.push_back(step), imitation.y.push_back(accuracy);
-    lastEpoch = static_cast<int>(num("epoch", lastEpoch));
-    lastStep = static_cast<int>(step);
-    lastRate = num("instances_per_s", lastRate);
-    return true;
-  }
-  if (type == "epoch") {
-    valCost.x.push_back(step), valCost.y.push_back(num("validation_cost"));
-    valCompletion.x.push_back(step), valCompletion.y.push_back(num("validation_completion"));
-    if (num("baseline_replaced", 0) != 0) replacements.push_back(step);
-    bestValidation = num("best_validation_cost", bestValidation);
-    ++epochs;
-    lastEpoch = static_cast<int>(num("epoch", lastEpoch));
-    return true;
-  }
-  return false;
-}
+/// A prepared run, or why it could not be.
+struct TrainingPanel::Launched {
+  std::unique_ptr<train::TrainerThread> trainer;
+  std::string error;
+};
 
-TrainingPanel::TrainingPanel() = default;
+struct TrainingPanel::Run {
+  std::unique_ptr<train::TrainerThread> thread;
+  Job<Launched> launcher;  // declared last: waits for a run being prepared before the thread stops
+};
 
-TrainingPanel::~TrainingPanel() = default;  // m_launcher waits, then m_thread stops and saves
+TrainingPanel::TrainingPanel() : m_run(std::make_unique<Run>()) {}
+
+TrainingPanel::~TrainingPanel() = default;  // the launcher waits, then the trainer stops and saves
 
 bool TrainingPanel::running() const {
-  return m_launching || (m_thread && (m_thread->state() == train::TrainerThread::State::kRunning ||
-                                      m_thread->state() == train::TrainerThread::State::kIdle));
+  const train::TrainerThread* t = m_run->thread.get();
+  return m_launching ||
+         (t && (t->state() == train::TrainerThread::State::kRunning || t->state() == train::TrainerThread::State::kIdle));
 }
 
 std::shared_ptr<const infer::Network> TrainingPanel::Snapshot(uint64_t* version) const {
@@ -107,13 +82,13 @@ std::shared_ptr<const infer::Network> TrainingPanel::Snapshot(uint64_t* version)
 
 void TrainingPanel::Launch(std::function<std::unique_ptr<train::TrainerThread>()> make) {
   if (m_launching) return;
-  m_thread.reset();
+  m_run->thread.reset();
   m_history = TrainingHistory();
   m_metricsSeen = 0;
   m_snapshot.reset();
   m_error.clear();
   m_launching = true;  // until Poll() adopts the result on the UI thread
-  m_launcher.Submit([make](JobOutbox<Launched>& out) {
+  m_run->launcher.Submit([make](JobOutbox<Launched>& out) {
     Launched launched;
     try {
       launched.trainer = make();
@@ -211,7 +186,7 @@ std::string TrainingPanel::ResumeOverrides(ResumeAs choice) {
 }
 
 void TrainingPanel::Stop() {
-  if (m_thread) m_thread->Stop();
+  if (m_run->thread) m_run->thread->Stop();
 }
 
 void TrainingPanel::Adopt(Launched launched) {
@@ -220,7 +195,7 @@ void TrainingPanel::Adopt(Launched launched) {
     m_error = launched.error;
     return;
   }
-  m_thread = std::move(launched.trainer);
+  m_run->thread = std::move(launched.trainer);
   // The run's history so far (a resumed run): the metrics file as it stands now.
   std::ifstream in(m_runDirUsed + "/metrics.jsonl");
   std::string line;
@@ -239,27 +214,27 @@ void TrainingPanel::Adopt(Launched launched) {
   }
   m_metricsSeen = 0;
   m_startedAt = Now();
-  m_thread->Start();
+  m_run->thread->Start();
 }
 
 void TrainingPanel::Poll() {
-  if (std::optional<Launched> launched = m_launcher.Poll()) Adopt(std::move(*launched));
-  if (!m_thread) return;
+  if (std::optional<Launched> launched = m_run->launcher.Poll()) Adopt(std::move(*launched));
+  if (!m_run->thread) return;
   m_lines.clear();
-  m_metricsSeen = m_thread->MetricsSince(m_metricsSeen, &m_lines);
+  m_metricsSeen = m_run->thread->MetricsSince(m_metricsSeen, &m_lines);
   for (const std::string& l : m_lines) m_history.Add(l);
   if (!m_lines.empty()) {
-    auto snap = m_thread->Snapshot();
+    auto snap = m_run->thread->Snapshot();
     if (snap && snap != m_snapshot) {
       m_snapshot = std::move(snap);
       ++m_snapshotVersion;
     }
   }
-  if (m_thread->state() == train::TrainerThread::State::kFailed && m_error.empty()) m_error = m_thread->Error();
+  if (m_run->thread->state() == train::TrainerThread::State::kFailed && m_error.empty()) m_error = m_run->thread->Error();
 }
 
 void TrainingPanel::Draw() {
-  const bool active = running() || (m_thread && m_thread->state() == train::TrainerThread::State::kPaused);
+  const bool active = running() || (m_run->thread && m_run->thread->state() == train::TrainerThread::State::kPaused);
   if (ImGui::CollapsingHeader("Run configuration", active ? 0 : ImGuiTreeNodeFlags_DefaultOpen)) {
     ImGui::BeginDisabled(active);
     DrawConfiguration();
@@ -280,20 +255,20 @@ void TrainingPanel::Draw() {
                    "of a classical policy at the network's states (DAgger), or of the\n"
                    "network's own cheapest of greedy + 8 sampled missions (t = 0.5)");
   ImGui::SameLine();
-  if (ImGui::Button("Browse...")) m_browse = true;
+  if (ImGui::Button("Browse...")) m_fileRequest = FilePurpose::kResumeRun;
   ImGui::EndDisabled();
-  if (m_thread) {
-    const auto state = m_thread->state();
+  if (m_run->thread) {
+    const auto state = m_run->thread->state();
     ImGui::SameLine();
     if (state == train::TrainerThread::State::kRunning) {
-      if (ImGui::Button("Pause")) m_thread->Pause();
+      if (ImGui::Button("Pause")) m_run->thread->Pause();
     } else if (state == train::TrainerThread::State::kPaused) {
-      if (ImGui::Button("Resume")) m_thread->Resume();
+      if (ImGui::Button("Resume")) m_run->thread->Resume();
     }
     ImGui::SameLine();
     ImGui::BeginDisabled(state == train::TrainerThread::State::kStopped || state == train::TrainerThread::State::kDone ||
                          state == train::TrainerThread::State::kFailed);
-    if (ImGui::Button("Stop")) m_thread->Stop();
+    if (ImGui::Button("Stop")) m_run->thread->Stop();
     ImGui::EndDisabled();
     ImGui::Text("%s: %s", m_runDirUsed.c_str(), StateName(state));
   } else if (m_launching) {
@@ -405,20 +380,7 @@ void TrainingPanel::DrawProgress() {
   ImGui::Text("%.1f instances/s   best validation cost %.5f   baseline replaced %zu times", h.lastRate,
               h.bestValidation, h.replacements.size());
 
-  const float w = ImGui::GetContentRegionAvail().x;
-  const float ch = 150;
-  LineChart("cost", "training cost vs baseline (per step)", {&h.cost, &h.baseline}, ImVec2(w, ch), h.replacements, "step");
-  LineChart("val", "validation cost (per epoch)", {&h.valCost}, ImVec2(w, ch), h.replacements, "step");
-  LineChart("valc", "validation completion % (per epoch)", {&h.valCompletion}, ImVec2(w, ch), h.replacements, "step");
-  LineChart("loss", "loss", {&h.loss}, ImVec2(w, ch), h.replacements, "step");
-  LineChart("grad", "gradient norm (before and after clipping)", {&h.gradNorm, &h.gradClipped}, ImVec2(w, ch), {}, "step");
-  LineChart("entropy", "policy entropy (nats per decision)", {&h.entropy}, ImVec2(w, ch), h.replacements, "step");
-  if (!h.imitation.y.empty()) {
-    LineChart("imitation", "imitation accuracy (greedy choice = the teacher's label)", {&h.imitation}, ImVec2(w, ch), {},
-              "step");
-  }
-  LineChart("rate", "instances per second", {&h.rate}, ImVec2(w, ch), {}, "step");
-  ImGui::TextDisabled("Orange dashes: baseline replaced (one-sided paired t-test).");
+  DrawTrainingCharts(h);
 }
 
 }  // namespace mrta::studio

@@ -2,21 +2,28 @@
 // resume and stop it on the trainer's own thread (or resume a run directory), and watch
 // its metrics as live charts. The run's Trainer is built on a job (a few seconds); the UI
 // thread only copies new metric lines and the latest weight snapshot.
+//
+// Two implementations, chosen in CMake: training.cpp (the desktop: the trainer, loaded
+// from the LibTorch plugin) and training_viewer.cpp (the web: no trainer, the charts of
+// a metrics.jsonl the user opens, and how to train on the desktop). The metric history
+// and the charts are common (training_history.cpp).
 #pragma once
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "draw/charts.h"
-#include "live/job.h"
 #include "mrta/infer/config.h"
 #include "mrta/infer/network.h"
+#include "studio_model.h"
 
 namespace mrta::train {
 class TrainerThread;
+struct Metric;
 }
 
 namespace mrta::studio {
@@ -41,7 +48,12 @@ struct TrainingHistory {
 
   /// Adds one metrics.jsonl line (bad lines are ignored); returns false if unparsable.
   bool Add(const std::string& jsonLine);
+  /// Adds one metric record (train::ParseMetric's).
+  void Add(const train::Metric& metric);
 };
+
+/// The run's charts (cost, validation, loss, gradient norm, entropy, imitation, rate).
+void DrawTrainingCharts(const TrainingHistory& history);
 
 class TrainingPanel {
  public:
@@ -74,18 +86,20 @@ class TrainingPanel {
   const TrainingHistory& history() const { return m_history; }
   /// Sets the run directory field.
   void SetRunDir(const std::string& dir);
-  /// The user asked to browse for a run to resume (the studio opens its file dialog and
-  /// calls ResumeDir with the chosen checkpoint's directory). Reading clears it.
-  bool TakeBrowseRequest() { return std::exchange(m_browse, false); }
+  /// A file the panel asked for (reading clears it): kResumeRun, a run's checkpoint.bin
+  /// (the studio calls ResumeDir with its directory), or kMetrics (OpenMetrics).
+  std::optional<FilePurpose> TakeFileRequest() { return std::exchange(m_fileRequest, std::nullopt); }
+  /// Shows the metrics file `path` (a run's metrics.jsonl) without a run: "" or the
+  /// problem (also shown in the panel). Refused while a run is active.
+  std::string OpenMetrics(const std::string& path);
 
  private:
   /// What the trainer learns from (the "imitate" combo box, in its order).
   enum class Imitation { kNone, kSlack, kEdf, kNearest, kRepairs };
-  /// A prepared run, or why it could not be.
-  struct Launched {
-    std::unique_ptr<train::TrainerThread> trainer;
-    std::string error;
-  };
+  /// A prepared run, or why it could not be (training.cpp).
+  struct Launched;
+  /// The run's trainer and the job preparing it (training.cpp), or nothing (the viewer).
+  struct Run;
   static std::string ImitationText(Imitation imitation);
   void Launch(std::function<std::unique_ptr<train::TrainerThread>()> make);
   void Adopt(Launched launched);
@@ -109,8 +123,7 @@ class TrainingPanel {
   char m_dir[512] = "runs/studio";
 
   // The run.
-  std::unique_ptr<train::TrainerThread> m_thread;
-  bool m_launching = false;  // a run is being prepared on m_launcher
+  bool m_launching = false;  // a run is being prepared
   std::string m_error, m_runDirUsed;
   size_t m_metricsSeen = 0;
   TrainingHistory m_history;
@@ -118,11 +131,11 @@ class TrainingPanel {
   double m_startedAt = 0;
   int m_stepsAtStart = 0;
   bool m_watch = false;
-  bool m_browse = false;
+  std::optional<FilePurpose> m_fileRequest;
   std::shared_ptr<const infer::Network> m_snapshot;
   uint64_t m_snapshotVersion = 0;
   std::vector<std::string> m_lines;
-  Job<Launched> m_launcher;  // declared last: waits for a run being prepared before the rest goes
+  std::unique_ptr<Run> m_run;  // declared last: waits for a run being prepared before the rest goes
 };
 
 }  // namespace mrta::studio
