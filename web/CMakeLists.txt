@@ -14,3 +14,9 @@ if(EMSCRIPTEN)
     target_link_options(${t} PRIVATE -sENVIRONMENT=node -sEXIT_RUNTIME=1 -sNODERAWFS=1 -sALLOW_MEMORY_GROWTH=1)
   endforeach()
 endif()
+
+# The studio's own UI as a web page (app/studio/web.cmake): under Emscripten the app
+# directory holds only it (the top level adds app/ for the native command line).
+if(EMSCRIPTEN)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/app ${CMAKE_BINARY_DIR}/app)
+endif()

@@ -5,20 +5,37 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 
 namespace mrta::io {
+
+/// The shortest digits that read back as `v`, in scientific form ("1.5e-03").
+inline std::string ShortestScientific(double v) {
+  char buf[64];
+#if defined(__EMSCRIPTEN__)
+  // Emscripten's libc++ has no floating-point to_chars: the fewest correctly rounded
+  // digits that read back exactly (the same digits but in rare ties at a power of two).
+  for (int precision = 0; precision < 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*e", precision, v);
+    if (std::strtod(buf, nullptr) == v) return buf;
+  }
+  std::snprintf(buf, sizeof buf, "%.16e", v);
+  return buf;
+#else
+  const auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::scientific);
+  return std::string(buf, res.ptr);
+#endif
+}
 
 inline void AppendNumber(std::string& out, double v) {
   if (!std::isfinite(v)) {  // not JSON; never produced for validated data
     out += "null";
     return;
   }
-  char buf[64];
   // Shortest round-trip digits in scientific form: [-]d[.ddd]e[+-]XX
-  const auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::scientific);
-  std::string sci(buf, res.ptr);
+  const std::string sci = ShortestScientific(v);
   const size_t e = sci.find('e');
   const int exp = std::atoi(sci.c_str() + e + 1);
   std::string mant = sci.substr(0, e);

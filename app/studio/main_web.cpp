@@ -1,0 +1,176 @@
+// mrta-studio.js: the studio in a web page. The same studio, panels and loop steps as
+// the desktop's main.cpp (input, frame, render, job slices), driven by the browser's
+// animation frames through emscripten_set_main_loop instead of a while loop, and with
+// jobs run inside the frame (live/job_frames.cpp) since the page has no threads. The page
+// (web/site/) loads the policies and the font into the in-memory file system first, then
+// talks to the studio through the exported mrta_* functions below.
+//
+// Options come as "name=value" arguments (the page passes its URL's query):
+// generate=GEN:TASKS:UAVS:SEED, policy=SPEC, time=H, speed=S, panel=NAME, edit=1,
+// compare=1 (run the policy comparison at start).
+#include <emscripten.h>
+#include <imgui.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "live/job.h"
+#include "mrta/train/metrics.h"
+#include "platform/platform.h"
+#include "studio.h"
+#include "studio_json.h"
+
+namespace {
+
+namespace studio = mrta::studio;
+
+/// The frame time the loop aims at (ms): jobs get what the UI leaves of it, at least
+/// kMinJobBudgetMs, and overrun it by at most one slice (a few ms).
+constexpr double kFrameTargetMs = 14;
+constexpr double kMinJobBudgetMs = 2;
+/// Frame times kept for mrta_frame_stats().
+constexpr size_t kFrameTimesKept = 4096;
+
+struct Page {
+  std::unique_ptr<studio::Platform> platform;
+  std::unique_ptr<studio::Studio> studio;
+  std::vector<double> frameMs;  // the main thread's time per frame, oldest first
+  std::string reply;            // what the last mrta_* call returned (valid until the next)
+  bool planShown = false;       // a frame has shown the first plan
+};
+
+/// The page's studio; lives until the page goes (the runtime never exits).
+Page& ThePage() {
+  static Page page;
+  return page;
+}
+
+/// Reads "name=value" arguments into the studio's options.
+studio::StudioOptions ParseOptions(int argc, char** argv, double* speed) {
+  studio::StudioOptions options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const size_t eq = arg.find('=');
+    const std::string key = arg.substr(0, eq), value = eq == std::string::npos ? "1" : arg.substr(eq + 1);
+    if (key == "generate") options.generate = value;
+    else if (key == "policy") options.policy = value;
+    else if (key == "time") options.timeH = std::atof(value.c_str());
+    else if (key == "speed") *speed = std::atof(value.c_str());
+    else if (key == "panel") options.panel = value;
+    else if (key == "edit") options.edit = value != "0";
+    else if (key == "compare") options.compare = value != "0";
+    else std::fprintf(stderr, "mrta-studio: ignoring unknown option '%s'\n", arg.c_str());
+  }
+  return options;
+}
+
+/// One turn of the loop: input, the studio's frame, render, then jobs in what is left.
+void Frame() {
+  Page& page = ThePage();
+  const double t0 = emscripten_get_now();
+  page.platform->PollEvents();
+  page.platform->NewFrame();
+  page.studio->BuildFrame();
+  page.platform->Render(ImGui::GetDrawData());
+  studio::RunJobSlices(std::max(kMinJobBudgetMs, kFrameTargetMs - (emscripten_get_now() - t0)));
+  if (page.frameMs.size() == kFrameTimesKept) page.frameMs.erase(page.frameMs.begin());
+  page.frameMs.push_back(emscripten_get_now() - t0);
+  // The page notes when the first frame, and the first frame with the mission planned,
+  // were drawn (the time-to-first-frame figure).
+  if (!page.planShown) {
+    const studio::StudioModel& model = page.studio->model();
+    page.planShown = model.ShownPlan() && model.ShownPlan()->request == model.requestId;
+    EM_ASM({ if (Module.mrtaPage) Module.mrtaPage.frameDrawn($0); }, page.planShown ? 1 : 0);
+  }
+}
+
+/// What a file dropped on the page (or opened with the page's own button) is for.
+studio::FilePurpose GuessPurpose(const std::string& path) {
+  const size_t dot = path.rfind('.');
+  const std::string ext = dot == std::string::npos ? "" : path.substr(dot);
+  if (ext == ".bin") return studio::FilePurpose::kWeights;
+  // A run's metrics.jsonl is JSON Lines too: told apart by its first line.
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line) && line.find_first_not_of(" \t\r") == std::string::npos) {
+  }
+  mrta::train::Metric metric;
+  if (mrta::train::ParseMetric(line, &metric)) return studio::FilePurpose::kMetrics;
+  return studio::FilePurpose::kOpen;
+}
+
+const char* Reply(std::string text) {
+  ThePage().reply = std::move(text);
+  return ThePage().reply.c_str();
+}
+
+}  // namespace
+
+extern "C" {
+
+/// window.mrta.state(): what is on screen (studio_json.h).
+EMSCRIPTEN_KEEPALIVE const char* mrta_state() { return Reply(studio::StateJson(*ThePage().studio)); }
+
+/// window.mrta.view(): what the last frame drew where (the desktop's screenshot sidecar).
+EMSCRIPTEN_KEEPALIVE const char* mrta_view() { return Reply(studio::SidecarJson(*ThePage().studio)); }
+
+/// Opens a file the page wrote into the in-memory file system (dropped or picked with the
+/// page's button): a scenario (.json, .jsonl), a weight file (.bin) or a run's metrics.
+EMSCRIPTEN_KEEPALIVE void mrta_open_file(const char* path) {
+  ThePage().studio->UseChosenFile({GuessPurpose(path), path});
+}
+
+/// Chooses a policy by spec ("slack", "cam:/assets/policies/cam.bin", ...) and re-plans.
+EMSCRIPTEN_KEEPALIVE void mrta_set_policy(const char* spec) { ThePage().studio->SelectPolicy(spec); }
+
+/// The page's location.hash, on load and on every hashchange.
+EMSCRIPTEN_KEEPALIVE void mrta_open_link(const char* hash) { ThePage().studio->OpenShareFragment(hash); }
+
+/// The fragment of a link to what is on screen ("" while share links are not wired).
+EMSCRIPTEN_KEEPALIVE const char* mrta_share_link() { return Reply(ThePage().studio->model().ShareFragment()); }
+
+/// The main thread's time per frame so far, measured inside the frame (JSON: frames,
+/// median, p90, max ms); `reset` != 0 starts counting anew.
+EMSCRIPTEN_KEEPALIVE const char* mrta_frame_stats(int reset) {
+  std::vector<double> ms = ThePage().frameMs;
+  if (reset) ThePage().frameMs.clear();
+  std::sort(ms.begin(), ms.end());
+  auto at = [&](double q) { return ms.empty() ? 0.0 : ms[static_cast<size_t>(q * (ms.size() - 1))]; };
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "{\"frames\":%zu,\"median_ms\":%.3f,\"p90_ms\":%.3f,\"max_ms\":%.3f}", ms.size(), at(0.5),
+                at(0.9), ms.empty() ? 0.0 : ms.back());
+  return Reply(buf);
+}
+
+}  // extern "C"
+
+int main(int argc, char** argv) {
+  double speed = 0;
+  studio::StudioOptions options = ParseOptions(argc, argv, &speed);
+  options.assetsDir = "/assets";       // the page's loader puts the shipped policies here
+  options.settingsDir = "/settings";   // in memory: the page starts afresh each time
+  options.recordMarkers = true;        // window.mrta.view() lists them
+  std::string error;
+  Page& page = ThePage();
+  page.platform = studio::Platform::Open(studio::WindowOptions{}, &error);
+  if (!page.platform) {
+    std::fprintf(stderr, "mrta-studio: error: %s\n", error.c_str());
+    EM_ASM({ if (Module.mrtaPage) Module.mrtaPage.fatal(UTF8ToString($0)); }, error.c_str());
+    return 1;
+  }
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  page.studio = std::make_unique<studio::Studio>(options);
+  page.platform->LoadFont(page.studio->model().settings.fontSize);
+  page.platform->InitImGui();
+  if (speed > 0) page.studio->Play(speed);
+  EM_ASM({ if (Module.mrtaPage) Module.mrtaPage.started(); });
+  // The browser calls Frame() before each repaint; main returns, the page lives on.
+  emscripten_set_main_loop(Frame, 0, false);
+  return 0;
+}
