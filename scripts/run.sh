@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-bash scripts/build.sh
+bash scripts/build.sh native  # the desktop studio needs no WebAssembly toolchain
 if [[ -n "${DISPLAY:-}" ]]; then
   exec ./build/bin/mrta-studio "$@"
 fi

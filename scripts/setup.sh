@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs every Debian package MRTA Studio needs. Idempotent: packages already present
-# are skipped, so the two README commands can both call it on every run.
+# Installs every Debian package MRTA Studio needs, the Dear ImGui sources of the web build
+# (apt-get source) and the browser tests' npm package. Idempotent: what is present already
+# is skipped, so the two README commands can both call it on every run.
 set -euo pipefail
 
 packages=(
@@ -16,8 +17,11 @@ packages=(
   libboost-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
-  # WebAssembly build of the core and its node smoke tests
-  emscripten nodejs
+  # WebAssembly build of the core and its node smoke tests; apt-get source (dpkg-dev)
+  # unpacks the Dear ImGui sources the web studio is built from
+  emscripten nodejs dpkg-dev
+  # the web studio's tests: Debian's Chromium, driven by playwright-core (npm)
+  chromium
   # mrta report: the figures; the SHA-256 in the policies' MANIFEST.json (OpenSSL's libcrypto)
   gnuplot-nox libssl-dev
   # mrta-studio: Dear ImGui (+ the GLFW/OpenGL3 backend sources it ships), GLFW, OpenGL,
@@ -36,14 +40,48 @@ for p in "${packages[@]}"; do
   fi
 done
 
-if ((${#missing[@]} == 0)); then
-  echo "setup: all ${#packages[@]} packages present"
-  exit 0
-fi
-
-echo "setup: installing ${missing[*]}"
 SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+if ((${#missing[@]} == 0)); then
+  echo "setup: all ${#packages[@]} packages present"
+else
+  echo "setup: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# npm for the browser tests' package, if the node on the machine came without it.
+if ! command -v npm > /dev/null; then
+  $SUDO apt-get install -y -qq --no-install-recommends npm
+fi
+
+# Dear ImGui 1.86's sources for the web build (the desktop links Debian's libimgui-dev),
+# unpacked outside the repository where app/studio/web.cmake looks (MRTA_IMGUI_SOURCE_DIR).
+imgui_parent=/usr/local/src/mrta-imgui
+if [[ ! -f $imgui_parent/imgui-1.86+ds/imgui.cpp ]]; then
+  # apt-get source needs a deb-src entry for the archive the binary packages come from.
+  if ! grep -rqs '^Types:.*deb-src' /etc/apt/sources.list.d/ && ! grep -qs '^deb-src ' /etc/apt/sources.list; then
+    echo "setup: adding a deb-src entry (bookworm main) for apt-get source"
+    $SUDO tee /etc/apt/sources.list.d/mrta-deb-src.sources > /dev/null <<'SOURCES'
+Types: deb-src
+URIs: http://deb.debian.org/debian
+Suites: bookworm
+Components: main
+Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
+SOURCES
+    $SUDO apt-get update -qq
+  fi
+  echo "setup: unpacking the Dear ImGui sources into $imgui_parent"
+  $SUDO mkdir -p "$imgui_parent"
+  (cd "$imgui_parent" && $SUDO apt-get source -qq imgui)
+  [[ -f $imgui_parent/imgui-1.86+ds/imgui.cpp ]] || { echo "setup: apt-get source imgui gave no imgui-1.86+ds/" >&2; exit 1; }
+fi
+
+# playwright-core, as pinned by tests/web/package-lock.json (it uses Debian's chromium).
+web_tests="$(dirname "$0")/../tests/web"
+if ! cmp -s "$web_tests/package-lock.json" "$web_tests/node_modules/.mrta-installed-lock.json"; then
+  echo "setup: npm ci in tests/web (playwright-core)"
+  (cd "$web_tests" && npm ci --no-audit --no-fund --loglevel=error &&
+   cp package-lock.json node_modules/.mrta-installed-lock.json)
+fi
