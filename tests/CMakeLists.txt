@@ -50,6 +50,15 @@ if(MRTA_WASM_DIR)
               ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_infer_smoke ${MRTA_WASM_DIR}/bin/mrta_infer_smoke.js)
     set_tests_properties(web_infer_trace PROPERTIES LABELS "web;parity")
   endif()
+  # The studio's page in Debian's Chromium (playwright-core from tests/web/node_modules,
+  # installed by scripts/setup.sh), served on 127.0.0.1; skipped (77) only where Chromium
+  # cannot start.
+  set(MRTA_WEB_SITE_DIR "${MRTA_WASM_DIR}/site" CACHE PATH "The web studio's site (scripts/build.sh: build-web/site)")
+  find_program(MRTA_NODE node REQUIRED)
+  add_test(NAME web_studio_browser
+    COMMAND ${MRTA_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/test_studio_web.mjs ${MRTA_WEB_SITE_DIR}
+            ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta)
+  set_tests_properties(web_studio_browser PROPERTIES LABELS "web;gui" SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
 # The independent Python implementation of the rules (used by cli_end_to_end) checks
