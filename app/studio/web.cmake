@@ -22,6 +22,9 @@ target_include_directories(mrta_imgui_web PUBLIC ${imgui} ${imgui}/backends)
 target_compile_definitions(mrta_imgui_web PUBLIC IMGUI_IMPL_OPENGL_ES3)
 target_compile_options(mrta_imgui_web PRIVATE -w)
 target_link_options(mrta_imgui_web INTERFACE -sUSE_GLFW=3 -sUSE_WEBGL2=1 -sFULL_ES3=1)
+# No reading back of GL state each frame: a synchronous round trip in a browser.
+set_source_files_properties(${imgui}/backends/imgui_impl_opengl3.cpp PROPERTIES
+  COMPILE_OPTIONS "-include;${CMAKE_CURRENT_SOURCE_DIR}/studio/platform/gl_state_web.h")
 
 include(${CMAKE_CURRENT_LIST_DIR}/sources.cmake)
 add_executable(mrta-studio-web
