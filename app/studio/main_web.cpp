@@ -30,8 +30,13 @@ namespace {
 namespace studio = mrta::studio;
 
 /// The frame time the loop aims at (ms): jobs get what the UI leaves of it, at least
-/// kMinJobBudgetMs, and overrun it by at most one slice (a few ms).
+/// kMinJobBudgetMs, and overrun it by at most one slice (a few ms). When the browser
+/// draws slower than every kSlowIntervalMs (a software renderer, a busy machine), the
+/// main thread waits between frames anyway: jobs may then fill a frame up to
+/// kSlowFrameTargetMs, still under the 50 ms that keeps the page responsive.
 constexpr double kFrameTargetMs = 14;
+constexpr double kSlowIntervalMs = 40;
+constexpr double kSlowFrameTargetMs = 35;
 constexpr double kMinJobBudgetMs = 2;
 /// Frame times kept for mrta_frame_stats().
 constexpr size_t kFrameTimesKept = 4096;
@@ -42,6 +47,7 @@ struct Page {
   std::vector<double> frameMs;  // the main thread's time per frame, oldest first
   std::string reply;            // what the last mrta_* call returned (valid until the next)
   bool planShown = false;       // a frame has shown the first plan
+  double lastFrameStart = 0;    // emscripten_get_now() at the start of the last frame
 };
 
 /// The page's studio; lives until the page goes (the runtime never exits).
@@ -77,7 +83,9 @@ void Frame() {
   page.platform->NewFrame();
   page.studio->BuildFrame();
   page.platform->Render(ImGui::GetDrawData());
-  studio::RunJobSlices(std::max(kMinJobBudgetMs, kFrameTargetMs - (emscripten_get_now() - t0)));
+  const double target = t0 - page.lastFrameStart > kSlowIntervalMs ? kSlowFrameTargetMs : kFrameTargetMs;
+  page.lastFrameStart = t0;
+  studio::RunJobSlices(std::max(kMinJobBudgetMs, target - (emscripten_get_now() - t0)));
   if (page.frameMs.size() == kFrameTimesKept) page.frameMs.erase(page.frameMs.begin());
   page.frameMs.push_back(emscripten_get_now() - t0);
   // The page notes when the first frame, and the first frame with the mission planned,

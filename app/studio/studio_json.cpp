@@ -74,6 +74,8 @@ std::string StateJson(const Studio& studio) {
     j["plan_current"] = false;
   }
   if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) j["plan_error"] = raw->error;
+  const TrainingHistory& h = studio.training().history();
+  j["training"] = {{"steps", h.lastStep + 1}, {"epochs", h.epochs}};
   j["decisions"] = decisions;
   return j.dump();
 }

@@ -18,7 +18,8 @@ std::string SidecarJson(const Studio& studio);
 /// "cost", "distance" (km; the whole mission of the plan shown), "decisions":
 /// [[robot, node], ...] (the plan's, as `mrta eval --trace` writes them), and what is
 /// going on: "frame" (frames begun), "planning", "comparing", "plan_ms", "at" (counts at the playback time), "error" (the
-/// problem popup), "message" (the status line), "revision". No plan shown: policy "",
+/// problem popup), "message" (the status line), "revision", "training" (steps and
+/// epochs of the run the training tab shows). No plan shown: policy "",
 /// no decisions.
 std::string StateJson(const Studio& studio);
 

@@ -147,6 +147,16 @@ try {
   const colours = new Set();
   for (let y = 40; y < shot.height; y += 37) for (let x = 0; x < shot.width; x += 41) colours.add(shot.pixel(x, y).join());
   check(colours.size > 50, `the page is not blank behind the message (${colours.size} colours sampled)`);
+
+  // A run's metrics.jsonl, dropped: the training tab charts it (the scenario stays).
+  const metrics = readFileSync(join(assets, 'cam-pooled.metrics.jsonl'), 'utf8');
+  const lines = metrics.trim().split('\n').map((l) => JSON.parse(l));
+  await dropFile(page, 'cam-pooled.metrics.jsonl', metrics);
+  await page.waitForFunction(() => window.mrta.state().training.epochs > 0, null, { timeout: 30000 });
+  const trained = await page.evaluate(() => window.mrta.state());
+  const epochs = lines.filter((l) => l.type === 'epoch').length;
+  check(trained.training.epochs === epochs && trained.tasks === 30,
+        `a dropped metrics.jsonl shows ${trained.training.epochs}/${epochs} epochs, ${trained.training.steps} steps in the training tab`);
   await page.close();
 
   // A bad share link: a message, and the default scenario.

@@ -38,7 +38,7 @@ void TrainingPanel::Draw() {
   ImGui::TextWrapped(
       "Training needs LibTorch, which runs on the desktop only. Train there with the command line "
       "or the desktop studio's training tab, then open the run's metrics.jsonl here to see its "
-      "learning curves, and its policy.bin (File > Open weight file) to fly it.");
+      "learning curves, and its weight file (the Mission panel's Weight file...) to fly it.");
   ImGui::Spacing();
   ImGui::TextDisabled("mrta train --out runs/my-cam --set epochs=10");
   ImGui::TextDisabled("mrta train --recipe assets/policies/recipes/cam.recipe --out runs/cam");
