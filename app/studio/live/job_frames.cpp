@@ -1,9 +1,10 @@
 // The web's job runner: no threads. Every job's slices run on the UI thread, inside
-// RunJobSlices(), which the main loop calls once per frame with a time budget: jobs with
-// work take turns, one slice at a time, until the budget is spent. A slice is the
-// work's own unit (a few milliseconds of flying, a band of terrain rows), so a frame
-// overruns its budget by at most one slice.
-#include <algorithm>
+// RunJobSlices(), which the main loop calls once per frame with a time budget: the job
+// created first that has work runs a slice, again and again, until the budget is spent.
+// Creation order is priority order: the planner (the map's mission, what the user waits
+// for) comes before the comparison and the terrain picture. A slice is the work's own
+// unit (a few milliseconds of flying, a band of terrain rows), so a frame overruns its
+// budget by at most one slice.
 #include <chrono>
 #include <vector>
 
@@ -95,17 +96,12 @@ bool JobRunner::Busy() const { return m_impl->running != nullptr || m_impl->wait
 
 void RunJobSlices(double budgetMs) {
   const double start = NowMs();
-  // Round robin over the runners, so that a long comparison does not starve the planner.
-  static size_t next = 0;
   for (;;) {
-    std::vector<Slot*>& runners = Runners();
     bool ran = false;
-    for (size_t n = 0; n < runners.size(); ++n) {
-      Slot* impl = runners[(next + n) % runners.size()];
-      if (impl->RunOneSlice()) {
+    for (Slot* slot : Runners()) {
+      if (slot->RunOneSlice()) {
         ran = true;
-        next = (next + n + 1) % std::max<size_t>(1, Runners().size());
-        break;
+        break;  // a slice may create or end runners: look again from the first
       }
     }
     if (!ran || NowMs() - start >= budgetMs) return;
