@@ -23,7 +23,17 @@ mrta_add_test(test_policies SOURCES sim/test_policies.cpp LABELS unit LIBS mrta:
 mrta_add_test(test_statistics SOURCES eval/test_statistics.cpp LABELS unit LIBS mrta::eval)
 mrta_add_test(test_generators SOURCES sim/test_generators.cpp LABELS unit LIBS mrta::sim mrta::io)
 mrta_add_test(test_timeline SOURCES sim/test_timeline.cpp LABELS unit LIBS mrta::sim)
+mrta_add_test(test_dynamic SOURCES sim/test_dynamic.cpp LABELS unit LIBS mrta::sim mrta::eval mrta::io)
 mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp LABELS unit LIBS mrta::sim mrta::io)
+
+# Share links: the format's round trips, lengths and messages (tests/share), and
+# `mrta share` end to end.
+mrta_add_test(test_share_link SOURCES share/test_share_link.cpp LABELS unit PREFIX "share."
+              LIBS mrta::share mrta::io)
+add_test(NAME cli_share
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_share.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+          ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
+set_tests_properties(cli_share PROPERTIES LABELS "cli")
 
 # The command line, end to end.
 add_test(NAME cli_end_to_end
@@ -71,10 +81,11 @@ mrta_add_test(test_weights SOURCES model/test_weights.cpp LABELS unit LIBS mrta:
 mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
-  mrta_add_test(test_parity SOURCES model/test_parity.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})
+  mrta_add_test(test_parity SOURCES model/test_parity.cpp model/test_parity_batched.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})
   target_include_directories(test_parity PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
   target_compile_options(test_parity PRIVATE -Wno-unused-parameter)
-  mrta_add_test(test_trainer SOURCES model/test_trainer.cpp LABELS unit LIBS mrta::infer mrta::train mrta::io)
+  mrta_add_test(test_trainer SOURCES model/test_trainer.cpp model/test_imitation.cpp model/test_selection.cpp
+                LABELS unit LIBS mrta::infer mrta::train mrta::io)
   mrta_add_test(test_recipe SOURCES model/test_recipe.cpp LABELS unit LIBS mrta::infer mrta::train)
   mrta_add_test(test_nets SOURCES model/test_nets.cpp LABELS unit LIBS mrta::train ${TORCH_LIBRARIES})
   target_include_directories(test_nets PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
@@ -85,6 +96,8 @@ endif()
 # under Xvfb with real X input (skipped only when no X server can start).
 if(TARGET mrta-studio)
   mrta_add_test(test_studio SOURCES studio/test_studio.cpp LABELS unit LIBS mrta_studio_lib)
+  # Share links in the studio's model: --open and "Copy share link".
+  mrta_add_test(test_studio_share SOURCES share/test_studio_share.cpp LABELS unit PREFIX "share." LIBS mrta_studio_lib)
   # Debian's python3 (with python3-pil), not whatever python3 comes first on PATH.
   find_program(MRTA_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
   add_test(NAME studio_gui

@@ -36,7 +36,7 @@ add_executable(mrta-studio-web
   studio/platform/platform_glfw_gl.cpp
   studio/main_web.cpp)
 target_include_directories(mrta-studio-web PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta-studio-web PRIVATE mrta::sim mrta::eval mrta::io mrta::infer mrta::train_metrics
+target_link_libraries(mrta-studio-web PRIVATE mrta::sim mrta::eval mrta::io mrta::infer mrta::train_metrics mrta::share
                       mrta_imgui_web nlohmann_json::nlohmann_json)
 # -o mrta-studio.js: Debian's html minifier crashes on -o page.html; web/site/index.html
 # is the page. The runtime stays alive after main() returns (the browser drives frames).
