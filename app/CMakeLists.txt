@@ -12,9 +12,21 @@ if(EMSCRIPTEN)
   return()
 endif()
 
+# Static web demos (mrta export-web, the studio's File > Export web demo...): the built
+# site copied with a scenario and a policy. Native only: it reads the site from disk.
+find_package(nlohmann_json 3.10 REQUIRED)
+set(MRTA_EXPORT_SITE_DIR "${PROJECT_SOURCE_DIR}/build-web/site")
+if(MRTA_WEB_SITE_DIR)
+  set(MRTA_EXPORT_SITE_DIR "${MRTA_WEB_SITE_DIR}")
+endif()
+add_library(mrta_export STATIC export/web_demo.cpp)
+add_library(mrta::export ALIAS mrta_export)
+target_include_directories(mrta_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mrta_export PUBLIC mrta::sim PRIVATE mrta::io nlohmann_json::nlohmann_json)
+target_compile_definitions(mrta_export PRIVATE MRTA_DEFAULT_SITE_DIR="${MRTA_EXPORT_SITE_DIR}")
+
 # The mrta command line: the same libraries as the studio, without ImGui.
 find_package(CLI11 REQUIRED)
-find_package(nlohmann_json 3.10 REQUIRED)
 # mrta report: the SHA-256 of the shipped policies in their MANIFEST.json (libcrypto's EVP).
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 add_library(mrta_cli_lib STATIC
@@ -27,6 +39,7 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_train.cpp
   cli/cmd_report.cpp
   cli/cmd_share.cpp
+  cli/cmd_export_web.cpp
   cli/report/evaluate.cpp
   cli/report/figures.cpp
   cli/report/manifest.cpp
@@ -34,7 +47,7 @@ add_library(mrta_cli_lib STATIC
   cli/report/text.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share CLI11::CLI11
+target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share mrta::export CLI11::CLI11
                       PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json)
 # The WebAssembly twin of `mrta bench infer`, when the Emscripten build is known.
 set(wasm_bench "")
@@ -72,12 +85,13 @@ if(MRTA_BUILD_STUDIO)
   include(${CMAKE_CURRENT_SOURCE_DIR}/studio/sources.cmake)
   add_library(mrta_studio_lib STATIC
     ${MRTA_STUDIO_COMMON_SOURCES}
+    studio/export_demo.cpp
     studio/file_dialog.cpp
     studio/live/job_thread.cpp
     studio/panels/training.cpp)
   target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share
-                        mrta_imgui_backends nlohmann_json::nlohmann_json)
+                        mrta::export mrta_imgui_backends nlohmann_json::nlohmann_json)
   target_compile_definitions(mrta_studio_lib PRIVATE MRTA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
   # The desktop app: the main loop, its offline modes, and the GLFW window.
   add_executable(mrta-studio studio/main.cpp studio/capture.cpp studio/platform/platform_glfw.cpp

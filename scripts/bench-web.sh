@@ -9,4 +9,4 @@ bash scripts/build.sh
 echo "== native: mrta bench infer (CAM row: the greedy mission to compare with)"
 ./build/bin/mrta bench infer --wasm ""
 echo "== the page, in headless Chromium"
-node tests/web/bench_web.mjs build-web/site "${1:-9}"
+node tests/web/bench_web.mjs build-web/site "${1:-9}" ./build/bin/mrta

@@ -17,6 +17,8 @@ void RegisterTrain(CLI::App& app);
 void RegisterReport(CLI::App& app);
 /// `mrta share`: a share link for a scenario and a policy, or a link read back.
 void RegisterShare(CLI::App& app);
+/// `mrta export-web`: a static web demo folder opening on a mission.
+void RegisterExportWeb(CLI::App& app);
 
 /// Exit code a subcommand asks for (e.g. replay found rule violations); 0 by default.
 int& ExitCode();

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   mrta::cli::RegisterTrain(app);
   mrta::cli::RegisterReport(app);
   mrta::cli::RegisterShare(app);
+  mrta::cli::RegisterExportWeb(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -137,4 +137,6 @@ bool FileDialog::Draw() {
 
 void OfferSavedFile(const std::string& /*path*/) {}
 
+void OfferShareLink(const std::string& link) { ImGui::SetClipboardText(link.c_str()); }
+
 }  // namespace mrta::studio

@@ -49,4 +49,8 @@ class FileDialog {
 /// do on the desktop, where it is already where they chose; the web page downloads it.
 void OfferSavedFile(const std::string& path);
 
+/// Puts a share link where the user can paste it: the clipboard on the desktop; in the
+/// page, the browser's clipboard, or a text box to copy it from where that is refused.
+void OfferShareLink(const std::string& link);
+
 }  // namespace mrta::studio

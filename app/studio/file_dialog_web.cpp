@@ -28,6 +28,10 @@ EM_JS(void, PageDownload, (const char* path), {
   if (Module.mrtaPage) Module.mrtaPage.download(UTF8ToString(path));
 });
 
+EM_JS(void, PageCopyLink, (const char* link), {
+  if (Module.mrtaPage) Module.mrtaPage.copyLink(UTF8ToString(link));
+});
+
 }  // namespace
 
 void FileDialog::Open(Mode mode, const std::string& title, const std::string& startPath,
@@ -73,6 +77,8 @@ bool FileDialog::Draw() {
 void FileDialog::List() {}
 
 void OfferSavedFile(const std::string& path) { PageDownload(path.c_str()); }
+
+void OfferShareLink(const std::string& link) { PageCopyLink(link.c_str()); }
 
 }  // namespace mrta::studio
 

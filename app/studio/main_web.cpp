@@ -6,8 +6,10 @@
 // talks to the studio through the exported mrta_* functions below.
 //
 // Options come as "name=value" arguments (the page passes its URL's query):
+// scenario=PATH (in the in-memory file system: an exported demo's), index=I,
 // generate=GEN:TASKS:UAVS:SEED, policy=SPEC, time=H, speed=S, panel=NAME, edit=1,
-// compare=1 (run the policy comparison at start).
+// compare=1 (run the policy comparison at start), and from the page itself share-base=URL
+// (its own address without '#': what share links link to).
 #include <emscripten.h>
 #include <imgui.h>
 
@@ -18,6 +20,8 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "live/job.h"
 #include "mrta/train/metrics.h"
@@ -63,13 +67,16 @@ studio::StudioOptions ParseOptions(int argc, char** argv, double* speed) {
     const std::string arg = argv[i];
     const size_t eq = arg.find('=');
     const std::string key = arg.substr(0, eq), value = eq == std::string::npos ? "1" : arg.substr(eq + 1);
-    if (key == "generate") options.generate = value;
+    if (key == "scenario") options.scenario = value;
+    else if (key == "index") options.index = std::atoi(value.c_str());
+    else if (key == "generate") options.generate = value;
     else if (key == "policy") options.policy = value;
     else if (key == "time") options.timeH = std::atof(value.c_str());
     else if (key == "speed") *speed = std::atof(value.c_str());
     else if (key == "panel") options.panel = value;
     else if (key == "edit") options.edit = value != "0";
     else if (key == "compare") options.compare = value != "0";
+    else if (key == "share-base") options.shareBase = value;
     else std::fprintf(stderr, "mrta-studio: ignoring unknown option '%s'\n", arg.c_str());
   }
   return options;
@@ -136,11 +143,20 @@ EMSCRIPTEN_KEEPALIVE void mrta_open_file(const char* path) {
 /// Chooses a policy by spec ("slack", "cam:/assets/policies/cam.bin", ...) and re-plans.
 EMSCRIPTEN_KEEPALIVE void mrta_set_policy(const char* spec) { ThePage().studio->SelectPolicy(spec); }
 
-/// The page's location.hash, on load and on every hashchange.
-EMSCRIPTEN_KEEPALIVE void mrta_open_link(const char* hash) { ThePage().studio->OpenShareFragment(hash); }
+/// Opens the page's location.hash (on load and on every hashchange): "" once opened, else
+/// the message of a bad link (also in the problem popup; the scenario stays).
+EMSCRIPTEN_KEEPALIVE const char* mrta_open_link(const char* hash) {
+  studio::Studio& s = *ThePage().studio;
+  return Reply(s.OpenShareLink(hash) ? "" : s.model().errorPopup);
+}
 
-/// The fragment of a link to what is on screen ("" while share links are not wired).
-EMSCRIPTEN_KEEPALIVE const char* mrta_share_link() { return Reply(ThePage().studio->model().ShareFragment()); }
+/// A link to what is on screen, as JSON {"link", "summary"}: the link ("" if the scenario
+/// cannot travel in one) and what it holds or leaves out, or why there is none.
+EMSCRIPTEN_KEEPALIVE const char* mrta_share_link() {
+  std::string summary;
+  const std::string link = ThePage().studio->model().ShareLink(&summary);
+  return Reply(nlohmann::json{{"link", link}, {"summary", summary}}.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+}
 
 /// The main thread's time per frame so far, measured inside the frame (JSON: frames,
 /// median, p90, max ms); `reset` != 0 starts counting anew.

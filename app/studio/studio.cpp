@@ -6,6 +6,7 @@
 #include <imgui.h>
 #include <imgui_internal.h>  // ErrorCheckEndFrameRecover
 
+#include "export_demo.h"
 #include "panels/widgets.h"
 
 namespace mrta::studio {
@@ -138,6 +139,7 @@ void Studio::UseChosenFile(const ChosenFile& chosen) {
       break;
     }
     case FilePurpose::kMetrics: m_training.OpenMetrics(chosen.path); break;
+    case FilePurpose::kExportWeb: ExportWebDemo(m_model, chosen.path); break;
   }
 }
 

@@ -44,8 +44,9 @@ class Studio {
   void UseChosenFile(const ChosenFile& chosen);
   /// Chooses the policy `spec` (PolicyList::Select) and re-plans (the web page's API).
   void SelectPolicy(const std::string& spec);
-  /// Opens a share link's fragment (StudioModel::OpenShareFragment).
-  void OpenShareFragment(const std::string& fragment) { m_model.OpenShareFragment(fragment); }
+  /// Opens a share link (StudioModel::OpenShareLink); false for a bad one (its message in
+  /// the problem popup).
+  bool OpenShareLink(const std::string& link) { return m_model.OpenShareLink(link); }
 
   /// The policy comparison is running.
   bool Comparing() const { return m_compare.Busy(); }

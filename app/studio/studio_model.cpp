@@ -325,14 +325,6 @@ std::string StudioModel::DefaultSaveName() const {
   return doc.dataset().size() > 1 ? "scenarios.jsonl" : "scenario.json";
 }
 
-void StudioModel::OpenShareFragment(const std::string& fragment) {
-  const std::string f = !fragment.empty() && fragment[0] == '#' ? fragment.substr(1) : fragment;
-  if (f.empty()) return;
-  errorPopup = "share links: not in this build yet";
-}
-
-std::string StudioModel::ShareFragment() const { return ""; }
-
 void StudioModel::SaveSettingsNow() {
   settings.speed = playback.speed;
   if (const PolicyList::Entry* e = policies.current()) settings.policy = e->spec;
@@ -362,13 +354,13 @@ uint32_t FingerprintOf(const std::string& path) {
 
 }  // namespace
 
-void StudioModel::OpenShareLink(const std::string& link) {
+bool StudioModel::OpenShareLink(const std::string& link) {
   share::SharedMission m;
   try {
     m = share::DecodeShareLink(link);
   } catch (const std::exception& e) {
     errorPopup = e.what();
-    return;
+    return false;
   }
   doc.Load({m.scenario}, 0, "");
   ScenarioReplaced();
@@ -396,6 +388,7 @@ void StudioModel::OpenShareLink(const std::string& link) {
   mapRequests.view = m.view;
   Note(note);
   Replan();
+  return true;
 }
 
 std::string StudioModel::ShareLink(std::string* summary) const {

@@ -115,7 +115,7 @@ Focus ParseFocus(const std::string& name);
 
 /// What a file dialog is for: a scenario to open or save, a weight file, a run's
 /// checkpoint to resume, a run's metrics.jsonl to look at.
-enum class FilePurpose { kOpen, kSaveAs, kWeights, kResumeRun, kMetrics };
+enum class FilePurpose { kOpen, kSaveAs, kWeights, kResumeRun, kMetrics, kExportWeb };
 
 /// The training dashboard's newest weights, as the rest of the studio sees them.
 struct TrainingLink {
@@ -157,9 +157,10 @@ class StudioModel {
   void Note(const std::string& message);
   /// Opens scenario `index` of a file; problems go to `errorPopup`.
   void OpenFile(const std::string& path, int index);
-  /// Opens a share link: its scenario, rule set, seed, policy, playback time (paused) and
-  /// view; problems go to `errorPopup`, a policy not installed here to the status.
-  void OpenShareLink(const std::string& link);
+  /// Opens a share link (a whole URL, "#v1.…" or "v1.…"): its scenario, rule set, seed,
+  /// policy, playback time (paused) and view. False for a bad link: the message goes to
+  /// `errorPopup` and the document stays. A policy not installed here goes to the status.
+  bool OpenShareLink(const std::string& link);
   /// The share link of what is on screen (shareBase + "#v1.…"), "" if the scenario cannot
   /// be shared; `summary` says what the link holds or leaves out (a policy of one's own).
   std::string ShareLink(std::string* summary) const;
@@ -176,14 +177,6 @@ class StudioModel {
   void ScenarioReplaced();
   /// Writes the settings file (theme, recent files, policy, speed).
   void SaveSettingsNow();
-  /// Opens what a share link's fragment (the part after '#', with or without it)
-  /// describes; "" does nothing. Not wired yet: any fragment is refused with a message in
-  /// the problem popup, and the document stays (app/share/share_link.h's DecodeShareLink
-  /// goes here when the share-links branch lands).
-  void OpenShareFragment(const std::string& fragment);
-  /// The share-link fragment of the current scenario and policy; "" until share links
-  /// are wired (EncodeShareLink goes here).
-  std::string ShareFragment() const;
 
   /// Asks the dialogs for a file (they open it at the end of the frame).
   void RequestFile(FilePurpose purpose) { fileRequest = purpose; }

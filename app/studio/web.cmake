@@ -29,6 +29,7 @@ set_source_files_properties(${imgui}/backends/imgui_impl_opengl3.cpp PROPERTIES
 include(${CMAKE_CURRENT_LIST_DIR}/sources.cmake)
 add_executable(mrta-studio-web
   ${MRTA_STUDIO_COMMON_SOURCES}
+  studio/export_demo_web.cpp
   studio/file_dialog_web.cpp
   studio/live/job_frames.cpp
   studio/panels/training_viewer.cpp

@@ -5,12 +5,14 @@
 // 200-task scenario, the main thread's time per frame (measured inside the frame) while
 // 1,000 tasks and 50 UAVs play, the longest frame while such a mission is planned with
 // the pooled CAM and compared, and the site's size.
-// Usage: node bench_web.mjs SITE_DIR [REPEATS]
-import { readdirSync, statSync } from 'node:fs';
+// Usage: node bench_web.mjs SITE_DIR [REPEATS [MRTA]]  (MRTA: makes the shared link of 2.)
+import { execFileSync } from 'node:child_process';
+import { mkdtempSync, readdirSync, rmSync, statSync } from 'node:fs';
+import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { launch, openStudio, serve, waitForPlan } from './lib.mjs';
+import { launch, openStudio, serve, waitForPlan, writeEditedScenario } from './lib.mjs';
 
-const [siteDir, repeatsArg] = process.argv.slice(2);
+const [siteDir, repeatsArg, mrta] = process.argv.slice(2);
 const repeats = Number(repeatsArg || 9);
 const median = (v) => { const s = [...v].sort((a, b) => a - b); return s[Math.floor((s.length - 1) / 2)]; };
 const server = await serve(siteDir);
@@ -39,18 +41,31 @@ const cam = 'cam:/assets/policies/cam.bin';
   await page.close();
 }
 
-// 2. Navigation to the first frame, and to the first frame showing the plan (200 tasks).
+// 2. Navigation to the first frame, and to the first frame showing the plan, of a shared
+//    link to an edited 200-task scenario (quantized values, `mrta share`) with the pooled
+//    CAM; without MRTA, of the generated default scenario.
 {
   const first = [], planned = [];
+  let url = server.url + '?generate=flood:200:20:1234', what = 'flood 200 tasks / 20 UAVs, generated';
+  if (mrta) {
+    const work = mkdtempSync(join(tmpdir(), 'mrta-bench-web-'));
+    const file = join(work, 'shared.json');
+    writeEditedScenario(mrta, file, 'shared flood', 1234);
+    const policy = 'cam:' + new URL('../../assets/policies/cam-pooled.bin', import.meta.url).pathname;
+    url = execFileSync(mrta, ['share', '--data', file, '--policy', policy, '--base', server.url + 'index.html'],
+                       { stdio: ['ignore', 'pipe', 'pipe'] }).toString().trim();
+    rmSync(work, { recursive: true, force: true });
+    what = `a shared link (${url.length} characters) to an edited flood 200 tasks / 20 UAVs, pooled CAM`;
+  }
   for (let i = 0; i < 3; ++i) {
-    const { page } = await openStudio(browser.context, server.url + '?generate=flood:200:20:1234');
+    const { page } = await openStudio(browser.context, url);
     await waitForPlan(page);
     const t = await page.evaluate(() => window.mrta.timings);
     first.push(t.firstFrame);
     planned.push(t.firstPlan);
     await page.close();
   }
-  console.log(`navigation to the first frame (flood 200 tasks / 20 UAVs, shipped CAM): ${median(first).toFixed(0)} ms, ` +
+  console.log(`navigation to the first frame (${what}): ${median(first).toFixed(0)} ms, ` +
               `to the first frame with the mission planned: ${median(planned).toFixed(0)} ms (median of 3)`);
 }
 

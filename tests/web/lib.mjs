@@ -2,8 +2,9 @@
 // 127.0.0.1, Debian's Chromium through playwright-core (spec/toolchain.md's flags, a
 // fresh profile), a page of the web studio that records console errors, waiting for the
 // studio's state, and reading a screenshot's pixels.
+import { execFileSync } from 'node:child_process';
 import { createServer } from 'node:http';
-import { mkdtempSync, readFileSync, rmSync, statSync } from 'node:fs';
+import { mkdtempSync, readFileSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { extname, join, normalize } from 'node:path';
 import { inflateSync } from 'node:zlib';
@@ -170,4 +171,14 @@ export function nearColour(img, x, y, rgb, radius = 1, tol = 40) {
     }
   }
   return false;
+}
+
+/// Writes `file`: a flood scenario of 200 tasks and 20 UAVs (`mrta gen`, `seed`) renamed
+/// `name`, so that it is no longer a generator's and a share link carries its values.
+export function writeEditedScenario(mrta, file, name, seed) {
+  execFileSync(mrta, ['gen', '--generator', 'flood', '--tasks', '200', '--robots', '20', '--count', '1', '--seed',
+                      String(seed), '--out', file], { stdio: 'pipe' });
+  const scenario = JSON.parse(readFileSync(file, 'utf8'));
+  scenario.name = name;
+  writeFileSync(file, JSON.stringify(scenario));
 }

@@ -5,15 +5,20 @@
 //     `mrta eval --trace` natively for a classical policy, the CAM and the pooled CAM;
 //  3. a real click with the add tool adds a task there, and the mission is re-planned;
 //  4. a dropped scenario file and a file-picked one load;
-//  5. a bad file and a bad share link each give a message, the scenario stays;
-//  6. the depot, tasks and UAVs appear in their colours at their projected positions.
+//  5. a bad file gives a message, the scenario stays; a share link made by `mrta share`
+//     opens its scenario with the decisions of `mrta eval --trace`, for slack, the CAM and
+//     the pooled CAM, fetching nothing off the page's origin; Copy share link round-trips;
+//     a foreign, truncated or future-version link gives a message and the default scenario;
+//  6. the depot, tasks and UAVs appear in their colours at their projected positions;
+//  7. a demo folder written by `mrta export-web`, served from another folder, opens on its
+//     mission with the decisions of `mrta eval --trace`.
 // Usage: node test_studio_web.mjs SITE_DIR MRTA   (exit 77: Chromium cannot start)
 import { execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { decodePng, launch, nearColour, openStudio, pressKeys, serve, waitForPlan } from './lib.mjs';
+import { decodePng, launch, nearColour, openStudio, pressKeys, serve, waitForPlan, writeEditedScenario } from './lib.mjs';
 
 const [siteDir, mrta] = process.argv.slice(2);
 if (!siteDir || !mrta) {
@@ -159,16 +164,75 @@ try {
         `a dropped metrics.jsonl shows ${trained.training.epochs}/${epochs} epochs, ${trained.training.steps} steps in the training tab`);
   await page.close();
 
-  // A bad share link: a message, and the default scenario.
-  const linked = await openStudio(browser.context, server.url + '#not-a-share-link');
-  const s = await waitForPlan(linked.page);
-  check(/share links/.test(s.error) && s.tasks === 200 && /flood/.test(s.scenario),
-        `a bad link gives "${s.error}" and leaves the default scenario`);
-  await linked.page.evaluate(() => { location.hash = '#another'; });
-  await linked.page.waitForTimeout(300);
-  check(/share links/.test((await linked.page.evaluate(() => window.mrta.state())).error), 'hashchange reaches the studio too');
-  check((await linked.page.evaluate(() => window.mrta.shareLink())) === '', 'mrta_share_link() answers "" for now');
-  await linked.page.close();
+  // 5b. Share links made by `mrta share` for an edited scenario file (quantized values, not
+  // a generator reference): the page opens the scenario and flies the decisions that
+  // `mrta eval --trace` flies on the file, for a classical policy, the CAM and the pooled CAM.
+  const edited = join(work, 'edited.json');
+  writeEditedScenario(mrta, edited, 'edited flood', 31);
+  for (const [label, cli] of [['slack', 'slack'], ['CAM', `cam:${assets}/cam.bin`],
+                              ['pooled CAM', `cam:${assets}/cam-pooled.bin`]]) {
+    const link = execFileSync(mrta, ['share', '--data', edited, '--policy', cli, '--base',
+                                     server.url + 'index.html'], { stdio: ['ignore', 'pipe', 'pipe'] }).toString().trim();
+    const opened = await openStudio(browser.context, link);
+    const foreign = [];
+    opened.page.on('request', (r) => { if (!r.url().startsWith(server.url) && !r.url().startsWith('data:')) foreign.push(r.url()); });
+    const st = await waitForPlan(opened.page, (x) => x.scenario === 'edited flood');
+    const native = nativeTrace(edited, cli);
+    // The link's positions are rounded to its grid (docs/share-links.md): the decisions are
+    // the file's, the distance (and so the cost) differs in the 7th digit.
+    check(st.tasks === 200 && st.robots === 20 && !st.error &&
+          JSON.stringify(st.decisions) === JSON.stringify(native.decisions) && st.completed === native.completed &&
+          Math.abs(st.cost - native.cost) < 1e-5,
+          `a ${link.length}-character link for ${label}: the page's ${st.decisions.length} decisions equal mrta eval` +
+          ` --trace's ${native.decisions.length} on the file (cost ${st.cost}/${native.cost})`);
+    check(foreign.length === 0 && opened.errors.length === 0,
+          `${label}'s link: no request off the page's origin, no console errors${foreign.concat(opened.errors).join(' | ')}`);
+    if (label === 'pooled CAM') {
+      // Copy share link in the page: the clipboard, or the text box where the browser
+      // refuses (both stubbed, to see what is written); the copied link opens the same
+      // mission in another page.
+      await opened.page.evaluate(() => {
+        navigator.clipboard.writeText = async (text) => { window.copiedLink = text; };
+      });
+      await opened.page.click('#share');
+      await opened.page.waitForFunction(() => window.copiedLink, null, { timeout: 10000 });
+      const copied = await opened.page.evaluate(() => window.copiedLink);
+      check(copied.startsWith(server.url + 'index.html#v1.'), `Copy share link writes ${copied.slice(0, 60)}...`);
+      await opened.page.evaluate(() => {
+        navigator.clipboard.writeText = async () => { throw new DOMException('denied', 'NotAllowedError'); };
+      });
+      await opened.page.click('#share');
+      await opened.page.waitForFunction(() => document.getElementById('linkbox').classList.contains('shown'), null,
+                                        { timeout: 10000 });
+      const boxed = await opened.page.evaluate(() => document.getElementById('linktext').value);
+      // (Not equal to the first: the mission plays on, and the link holds the time.)
+      check(boxed.startsWith(server.url + 'index.html#v1.'), 'where the clipboard is refused, the link shows in a text box');
+      const again = await openStudio(browser.context, copied);
+      const st2 = await waitForPlan(again.page, (x) => x.scenario === 'edited flood');
+      check(JSON.stringify(st2.decisions) === JSON.stringify(st.decisions) && st2.policy === st.policy,
+            `the copied link opens the same mission (${st2.policy}, ${st2.decisions.length} decisions)`);
+      // A bad link, and a truncated and a future-version copy of a good one: a message in
+      // the page, and the default scenario.
+      const body = copied.slice(copied.indexOf('#v1.') + 4);
+      for (const [what, hash, expect] of [['a foreign', '#not-a-share-link', /not an MRTA Studio share link/],
+                                          ['a truncated', '#v1.' + body.slice(0, body.length - 40), /truncated|corrupt/],
+                                          ['a future-version', '#v7.' + body, /newer MRTA Studio/]]) {
+        const bad = await openStudio(browser.context, server.url + 'index.html' + hash);
+        const sb = await waitForPlan(bad.page);
+        const noteText = await bad.page.evaluate(() => document.getElementById('note').textContent);
+        check(expect.test(sb.error) && expect.test(noteText) && sb.tasks === 200 && /flood/.test(sb.scenario) &&
+              sb.scenario !== 'edited flood',
+              `${what} link: "${noteText.slice(0, 110)}", and the default scenario (${sb.scenario})`);
+        await bad.page.close();
+      }
+      // hashchange opens a link in a page already running.
+      await again.page.evaluate((h) => { location.hash = h; }, '#v7.' + body);
+      await again.page.waitForFunction(() => /newer/.test(window.mrta.state().error), null, { timeout: 10000 });
+      check(true, 'hashchange reaches the studio');
+      await again.page.close();
+    }
+    await opened.page.close();
+  }
 
   // 6. Pixels: markers at their projected positions, paused early in the mission.
   const still = await openStudio(browser.context, server.url + '?time=0.04&policy=edf');
@@ -193,6 +257,24 @@ try {
   check(Number.isFinite(tx) && Number.isFinite(ty), 'view() gives the map transform');
   check(still.errors.length === 0, `no console errors on the still page${still.errors.length ? ': ' + still.errors.join(' | ') : ''}`);
   await still.page.close();
+
+  // 7. An exported demo (mrta export-web), served from another folder, opens on its
+  // mission: the scenario of the file and the pooled CAM's decisions on it.
+  const demoDir = join(work, 'demo');
+  execFileSync(mrta, ['export-web', '--out', demoDir, '--policy', `cam:${assets}/cam-pooled.bin`, '--data', edited,
+                      '--site', siteDir], { stdio: 'pipe' });
+  const demoServer = await serve(demoDir);
+  try {
+    const demo = await openStudio(browser.context, demoServer.url);
+    const ds = await waitForPlan(demo.page, (x) => x.scenario === 'edited flood');
+    const native = nativeTrace(edited, `cam:${assets}/cam-pooled.bin`);
+    check(JSON.stringify(ds.decisions) === JSON.stringify(native.decisions) && /CAM pooled/.test(ds.policy),
+          `the exported demo opens on its mission: ${ds.scenario}, ${ds.policy}, ${ds.decisions.length} decisions as natively`);
+    check(demo.errors.length === 0, `no console errors in the demo${demo.errors.length ? ': ' + demo.errors.join(' | ') : ''}`);
+    await demo.page.close();
+  } finally {
+    demoServer.close();
+  }
 } catch (e) {
   check(false, `unexpected: ${e.stack || e}`);
 } finally {

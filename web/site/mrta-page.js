@@ -9,6 +9,8 @@
 //   mrta.setPolicy(spec)  choose a policy ("slack", "cam:/assets/policies/cam.bin")
 //   mrta.openFile(name, bytes)  as if the file were dropped on the page
 //   mrta.frameStats(reset)      the main thread's time per frame, measured in the frame
+//   mrta.openLink()       opens location.hash ("" or the bad link's message)
+//   mrta.shareLink()      {link, summary}: a share link to what is on screen
 //   mrta.timings          ms from navigation to the first frame and to the first plan
 //   mrta.ready            a promise, resolved when the studio runs
 'use strict';
@@ -34,14 +36,18 @@
     $('status').textContent = 'MRTA Studio cannot run here: ' + text;
   }
 
-  /// Options for main(): the URL's query, "name=value" each.
+  /// Options for main(): the URL's query, "name=value" each, and the page's own address
+  /// (what share links link to).
   function argumentsFromQuery() {
     const args = [];
     for (const [k, v] of new URLSearchParams(location.search)) args.push(k + '=' + v);
+    args.push('share-base=' + location.origin + location.pathname + location.search);
     return args;
   }
 
-  /// Fetches the font and the shipped policies into the file system (same origin).
+  /// Fetches the font and the policies into the file system (same origin, the files the
+  /// site's policies/policies.json lists). An exported demo's manifest also names its
+  /// scenario file and policy (mrta export-web): the studio opens on that mission.
   async function loadAssets() {
     const FS = Module.FS;
     FS.mkdirTree('/assets/policies');
@@ -52,9 +58,21 @@
       if (!r.ok) throw new Error(url + ': HTTP ' + r.status);
       return new Uint8Array(await r.arrayBuffer());
     };
-    const names = await (await fetch('policies/policies.json')).json();
+    const manifest = await (await fetch('policies/policies.json')).json();
+    const names = Array.isArray(manifest) ? manifest : manifest.policies;
     const files = [['fonts/DejaVuSans.ttf', '/fonts/DejaVuSans.ttf']];
-    for (const n of names) files.push(['policies/' + n, '/assets/policies/' + n]);
+    const plain = (n) => typeof n === 'string' && /^[\w.-]+$/.test(n);  // a file beside the page, nothing else
+    for (const n of names.filter(plain)) files.push(['policies/' + n, '/assets/policies/' + n]);
+    const demo = manifest.demo;
+    if (demo && plain(demo.scenario)) {
+      FS.mkdirTree('/demo');
+      files.push([demo.scenario, '/demo/' + demo.scenario]);
+      const given = new Set(Module.arguments.map((a) => a.split('=')[0]));
+      const add = (k, v) => { if (!given.has(k)) Module.arguments.push(k + '=' + v); };
+      add('scenario', '/demo/' + demo.scenario);
+      add('index', String(demo.index | 0));
+      if (typeof demo.policy === 'string') add('policy', demo.policy);
+    }
     await Promise.all(files.map(async ([url, path]) => {
       try {
         FS.writeFile(path, await get(url));
@@ -121,25 +139,38 @@
     openFile(file.name, await readFile(file));
   });
 
-  // Share links: the studio decodes location.hash (mrta_open_link) and encodes what is on
-  // screen (mrta_share_link; "" while share links are not in this build).
+  // Share links (docs/share-links.md): the studio decodes location.hash (mrta_open_link)
+  // and encodes what is on screen (mrta_share_link). A link is only data, decoded by the
+  // studio: nothing in it makes the page fetch anything or run anything.
   function openLink() {
-    if (started && location.hash.length > 1) Module.ccall('mrta_open_link', null, ['string'], [location.hash]);
+    if (!started || location.hash.length <= 1) return '';
+    const problem = Module.ccall('mrta_open_link', 'string', ['string'], [location.hash]);
+    if (problem) note(problem + ' (the scenario shown stays)', true);
+    return problem;
   }
   window.addEventListener('hashchange', openLink);
-  $('share').addEventListener('click', async () => {
-    const fragment = Module.ccall('mrta_share_link', 'string', [], []);
-    if (!fragment) {
-      note('share links: not in this build yet', true);
-      return;
-    }
-    const link = location.origin + location.pathname + location.search + '#' + fragment;
+
+  /// Puts `link` on the clipboard, or, where the browser refuses, into a text box to copy.
+  async function copyLink(link) {
     try {
       await navigator.clipboard.writeText(link);
-      note('link copied', false);
+      note('share link copied (' + link.length + ' characters)', false);
     } catch (e) {
-      note(link, false);
+      $('linktext').value = link;
+      $('linkbox').classList.add('shown');
+      $('linktext').focus();
+      $('linktext').select();
+      note('copy the link from the box', false);
     }
+  }
+  $('linkclose').addEventListener('click', () => { $('linkbox').classList.remove('shown'); canvas.focus(); });
+  $('share').addEventListener('click', () => {
+    const made = JSON.parse(Module.ccall('mrta_share_link', 'string', [], []));
+    if (!made.link) {
+      note(made.summary, true);
+      return;
+    }
+    copyLink(made.link);
   });
 
   // Saved scenarios (file_dialog_web.cpp's OfferSavedFile) become downloads.
@@ -172,6 +203,7 @@
     mrtaPage: {
       showPicker: (accept) => showPicker(accept, true),
       download,
+      copyLink,
       fatal,
       started() {
         started = true;
@@ -197,7 +229,7 @@
     setPolicy: (spec) => Module.ccall('mrta_set_policy', null, ['string'], [spec]),
     openFile,
     openLink,
-    shareLink: () => Module.ccall('mrta_share_link', 'string', [], []),
+    shareLink: () => JSON.parse(Module.ccall('mrta_share_link', 'string', [], [])),
     frameStats: (reset) => JSON.parse(Module.ccall('mrta_frame_stats', 'string', ['number'], [reset ? 1 : 0])),
   };
 

@@ -23,6 +23,9 @@ void OpenFor(FileDialog* dialog, FilePurpose purpose, const StudioModel& model) 
     case FilePurpose::kMetrics:
       dialog->Open(FileDialog::Mode::kOpen, "Open a training run's metrics", "runs/", {".jsonl"});
       break;
+    case FilePurpose::kExportWeb:
+      dialog->Open(FileDialog::Mode::kSave, "Export web demo (a new folder)", "mrta-demo", {});
+      break;
   }
 }
 

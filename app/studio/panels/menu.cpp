@@ -5,6 +5,8 @@
 
 #include <imgui.h>
 
+#include "export_demo.h"
+#include "file_dialog.h"
 #include "panels/widgets.h"
 #include "platform/keys.h"
 
@@ -35,10 +37,11 @@ void DrawFileMenu(StudioModel& model) {
     if (link.empty()) {
       model.Refuse(summary);
     } else {
-      ImGui::SetClipboardText(link.c_str());
+      OfferShareLink(link);
       model.Note(summary);
     }
   }
+  if (CanExportWebDemo() && ImGui::MenuItem("Export web demo...")) model.RequestFile(FilePurpose::kExportWeb);
   ImGui::Separator();
   if (ImGui::MenuItem("Quit", "Alt+F4")) model.quit = true;
 }
