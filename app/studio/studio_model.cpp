@@ -75,6 +75,19 @@ void PolicyList::Load(const std::string& assetsDir) {
   for (const std::string& name : sim::ClassicalPolicyNames()) entries.push_back({name, name, false});
 }
 
+std::string PolicyList::DefaultSpec() const {
+  const std::string best = "/cam-pooled.bin";
+  for (const Entry& e : entries) {
+    if (e.network && e.spec.size() > best.size() && e.spec.compare(e.spec.size() - best.size(), best.size(), best) == 0) {
+      return e.spec;
+    }
+  }
+  for (const Entry& e : entries) {
+    if (e.network) return e.spec;
+  }
+  return "slack";
+}
+
 void PolicyList::Select(const std::string& spec) {
   std::string base = spec;
   const size_t comma = base.rfind(",best=");
@@ -169,7 +182,7 @@ StudioModel::StudioModel(const StudioOptions& options)
     std::error_code ec;
     if (!fs::exists(file, ec)) spec.clear();
   }
-  if (spec.empty()) spec = policies.entries.empty() ? "slack" : policies.entries.front().spec;
+  if (spec.empty()) spec = policies.DefaultSpec();
   policies.Select(spec);
   if (!options.scenario.empty()) OpenFile(options.scenario, options.index);
   if (!options.generate.empty()) {

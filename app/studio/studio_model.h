@@ -55,6 +55,10 @@ struct PolicyList {
   void Load(const std::string& assetsDir);
   /// Chooses `spec` ("slack", "cam:FILE,best=8", a bare .bin path), adding it if new.
   void Select(const std::string& spec);
+  /// The policy the studio opens with when none is asked for or remembered: the best
+  /// shipped one, the pooled CAM (cam-pooled.bin: the shortest tours of every network on
+  /// the default scenario), else the first network installed, else slack.
+  std::string DefaultSpec() const;
   /// The chosen entry, or nullptr when the list is empty.
   const Entry* current() const;
   /// The chosen policy with its decoding.
@@ -91,7 +95,7 @@ struct MapRequests {
   bool fit = true;                  ///< fit the area into the free part of the map
   std::optional<std::array<double, 2>> centerOn;  ///< km
   std::optional<share::SharedView> view;  ///< a share link's view, applied over the fit of the first frames
-  bool showTours = true, showPlanned = true;
+  bool showTours = false, showPlanned = true;  ///< MapScene's: whole tours for every UAV, planned legs
   int highlightTask = -1;           ///< task index (0-based) ringed, -1 none
   int highlightUav = -1;            ///< UAV whose row the pointer is on, -1 none
 };

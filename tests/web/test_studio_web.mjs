@@ -69,7 +69,7 @@ try {
   check(keys.every((k) => k in first), `state() has ${keys.join(', ')}`);
   check(first.tasks === 200 && first.robots === 20 && /flood/.test(first.scenario),
         `the default scenario: ${first.scenario}, ${first.tasks} tasks, ${first.robots} UAVs`);
-  check(/CAM/.test(first.policy) && first.decisions.length > 200 && first.completed > 150,
+  check(/CAM pooled/.test(first.policy) && first.decisions.length > 200 && first.completed > 150,
         `planned by ${first.policy}: ${first.decisions.length} decisions, ${first.completed} completed, cost ${first.cost}`);
   await page.waitForTimeout(1000);
   const later = await page.evaluate(() => window.mrta.state());
@@ -151,7 +151,7 @@ try {
   const shot = decodePng(await page.screenshot());
   const colours = new Set();
   for (let y = 40; y < shot.height; y += 37) for (let x = 0; x < shot.width; x += 41) colours.add(shot.pixel(x, y).join());
-  check(colours.size > 50, `the page is not blank behind the message (${colours.size} colours sampled)`);
+  check(colours.size > 20, `the page is not blank behind the message (${colours.size} colours sampled)`);
 
   // A run's metrics.jsonl, dropped: the training tab charts it (the scenario stays).
   const metrics = readFileSync(join(assets, 'cam-pooled.metrics.jsonl'), 'utf8');

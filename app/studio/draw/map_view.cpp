@@ -35,6 +35,11 @@ ImU32 Uav(int robot) {
 
 namespace {
 
+/// Legs before the current one that a UAV's trail shows (fading), tours toggle off.
+constexpr int kTrailLegs = 3;
+/// Above this many tasks, tasks that share a cell of the screen are drawn as one marker.
+constexpr int kAggregateAbove = 2000;
+
 uint64_t Mix(uint64_t x) {
   x ^= x >> 33;
   x *= 0xff51afd7ed558ccdull;
@@ -292,21 +297,41 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
   double minD = 1e300, maxD = -1e300;
   for (const sim::Task& task : sc.tasks) minD = std::min(minD, task.deadlineH), maxD = std::max(maxD, task.deadlineH);
 
-  // Tours: the planned part faded and dashed, the flown part solid.
-  if (plan && scene.showTours) {
+  // Tours. At a glance each UAV shows its current leg and a short trail of its last legs,
+  // fading; the whole tour (flown solid, planned dashed) is drawn for the hovered or
+  // selected UAV, or for every UAV with the tours toggle. Legs wholly outside the view are
+  // skipped.
+  if (plan) {
     const sim::Problem& pb = *plan->problem;
+    const ImVec2 viewLo(m_origin.x - 4, m_origin.y - 4), viewHi(m_origin.x + m_size.x + 4, m_origin.y + m_size.y + 4);
     for (int robot = 0; robot < plan->timeline->NumRobots(); ++robot) {
       const ImU32 col = colors::Uav(robot);
+      const bool whole = scene.showTours || scene.highlightUav == robot;
       const bool dim = scene.highlightUav >= 0 && scene.highlightUav != robot;
       const float width = scene.highlightUav == robot ? 3.0f : 1.8f;
-      for (const sim::Leg& leg : plan->timeline->Legs(robot)) {
+      const std::vector<sim::Leg>& legs = plan->timeline->Legs(robot);
+      // The current leg: the first one not yet arrived at time t (legs are in time order).
+      const int current = static_cast<int>(
+          std::partition_point(legs.begin(), legs.end(), [&](const sim::Leg& l) { return l.arriveH <= t; }) -
+          legs.begin());
+      const int first = whole ? 0 : std::max(0, current - kTrailLegs);
+      const int last = whole ? static_cast<int>(legs.size()) : std::min(current + 1, static_cast<int>(legs.size()));
+      for (int k = first; k < last; ++k) {
+        const sim::Leg& leg = legs[k];
         const ImVec2 a = ToScreen(pb.X(leg.from), pb.Y(leg.from)), b = ToScreen(pb.X(leg.to), pb.Y(leg.to));
+        if (std::max(a.x, b.x) < viewLo.x || std::min(a.x, b.x) > viewHi.x || std::max(a.y, b.y) < viewLo.y ||
+            std::min(a.y, b.y) > viewHi.y) {
+          continue;
+        }
+        // A trail leg fades with its age (legs before the current one); the tour is even.
+        const int age = current - k;
+        const int alpha = dim ? 60 : (whole || age <= 0) ? 220 : 200 * (kTrailLegs + 1 - age) / (kTrailLegs + 1);
         if (leg.arriveH <= t) {
-          dl->AddLine(a, b, WithAlpha(col, dim ? 60 : 220), width);
+          dl->AddLine(a, b, WithAlpha(col, alpha), width);
         } else if (leg.departH < t) {
           const float u = static_cast<float>((t - leg.departH) / std::max(1e-12, leg.arriveH - leg.departH));
           const ImVec2 m(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y));
-          dl->AddLine(a, m, WithAlpha(col, dim ? 60 : 220), width);
+          dl->AddLine(a, m, WithAlpha(col, alpha), width);
           if (scene.showPlanned) AddDashedLine(dl, m, b, WithAlpha(col, dim ? 30 : 110), 1.3f, 7, 5);
         } else if (scene.showPlanned) {
           AddDashedLine(dl, a, b, WithAlpha(col, dim ? 30 : 110), 1.3f, 7, 5);
@@ -315,44 +340,95 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
     }
   }
 
-  // Tasks.
+  // Tasks: those in the view. Where the markers would pile up (many tasks, zoomed out),
+  // one marker stands for every task in a cell of the screen, that of the task whose state
+  // matters most (assigned, then pending, missed, completed; the earliest deadline among
+  // equals), so a frame draws at most one marker per cell.
+  const bool aggregate = n > kAggregateAbove;
+  const float cellPx = std::max(2.0f * r, 8.0f);
+  // Aggregate only: the task drawn in each cell of the canvas (and its 20 px margin), -1 none.
+  const int cols = aggregate ? static_cast<int>((m_size.x + 40) / cellPx) + 1 : 0;
+  const int rows = aggregate ? static_cast<int>((m_size.y + 40) / cellPx) + 1 : 0;
+  std::vector<int> cellTask(static_cast<size_t>(cols) * rows, -1);
+  std::vector<int> drawn;
+  drawn.reserve(aggregate ? 0 : n);
+  const auto stateOf = [&](int i) { return plan ? plan->timeline->TaskStateAt(i + 1, t) : sim::TaskState::kUnvisited; };
+  const auto rank = [](sim::TaskState s) {
+    switch (s) {
+      case sim::TaskState::kAssigned: return 0;
+      case sim::TaskState::kUnvisited: return 1;
+      case sim::TaskState::kMissed: return 2;
+      default: return 3;
+    }
+  };
+  std::vector<sim::TaskState> states;
+  if (aggregate) states.resize(n);
   for (int i = 0; i < n; ++i) {
-    const sim::Task& task = sc.tasks[i];
-    const ImVec2 p = ToScreen(task.x, task.y);
+    const ImVec2 p = ToScreen(sc.tasks[i].x, sc.tasks[i].y);
     if (p.x < m_origin.x - 20 || p.y < m_origin.y - 20 || p.x > m_origin.x + m_size.x + 20 ||
         p.y > m_origin.y + m_size.y + 20) {
       continue;
     }
-    const ImU32 deadline = colors::Deadline(task.deadlineH, minD, maxD);
-    sim::TaskState state = sim::TaskState::kUnvisited;
-    int robot = -1;
-    if (plan) {
-      state = plan->timeline->TaskStateAt(i + 1, t);
-      robot = plan->timeline->TaskRobot(i + 1);
+    if (!aggregate) {
+      drawn.push_back(i);
+      continue;
     }
+    states[i] = stateOf(i);
+    const int cx = std::clamp(static_cast<int>((p.x - m_origin.x + 20) / cellPx), 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>((p.y - m_origin.y + 20) / cellPx), 0, rows - 1);
+    int& j = cellTask[static_cast<size_t>(cy) * cols + cx];
+    if (j < 0 || rank(states[i]) < rank(states[j]) ||
+        (rank(states[i]) == rank(states[j]) && sc.tasks[i].deadlineH < sc.tasks[j].deadlineH)) {
+      j = i;
+    }
+  }
+  for (const int i : cellTask) {
+    if (i >= 0) drawn.push_back(i);
+  }
+  std::sort(drawn.begin(), drawn.end());
+  for (const int i : drawn) {
+    const sim::Task& task = sc.tasks[i];
+    const ImVec2 p = ToScreen(task.x, task.y);
+    const ImU32 deadline = colors::Deadline(task.deadlineH, minD, maxD);
+    const sim::TaskState state = aggregate ? states[i] : stateOf(i);
+    const int robot = plan ? plan->timeline->TaskRobot(i + 1) : -1;
     ImU32 centre = deadline;
-    switch (state) {
-      case sim::TaskState::kUnvisited:
-        dl->AddCircleFilled(p, r, deadline, seg);
-        dl->AddCircle(p, r, IM_COL32(30, 30, 30, 200), seg, 1.0f);
-        break;
-      case sim::TaskState::kAssigned:
-        dl->AddCircleFilled(p, r, deadline, seg);
-        dl->AddCircle(p, r + 2.0f, robot >= 0 ? colors::Uav(robot) : IM_COL32(255, 255, 255, 255), 16, 2.5f);
-        break;
-      case sim::TaskState::kCompleted:
-        centre = colors::kCompleted;
-        dl->AddCircleFilled(p, r, colors::kCompleted, seg);
-        dl->AddCircle(p, r, deadline, seg, 2.0f);
-        break;
-      case sim::TaskState::kMissed: {
-        centre = colors::kMissed;
-        dl->AddCircleFilled(p, r, colors::kMissed, seg);
-        const float c = r * 0.75f;
-        dl->AddLine(ImVec2(p.x - c, p.y - c), ImVec2(p.x + c, p.y + c), colors::kMissedCross, 2.0f);
-        dl->AddLine(ImVec2(p.x - c, p.y + c), ImVec2(p.x + c, p.y - c), colors::kMissedCross, 2.0f);
-        centre = colors::kMissedCross;  // the cross covers the centre pixel
-        break;
+    if (aggregate) {
+      // A square of the cell per marker: four vertices, where a ringed circle takes about
+      // fifty (which the GL driver has to process too). Filled in the state's colour
+      // (pending and assigned: the deadline's), an assigned one framed in its UAV's.
+      const float h = cellPx * 0.42f;
+      centre = state == sim::TaskState::kCompleted ? colors::kCompleted
+               : state == sim::TaskState::kMissed  ? colors::kMissed
+                                                   : deadline;
+      dl->AddRectFilled(ImVec2(p.x - h, p.y - h), ImVec2(p.x + h, p.y + h), centre);
+      if (state == sim::TaskState::kAssigned && robot >= 0) {
+        dl->AddRect(ImVec2(p.x - h - 1, p.y - h - 1), ImVec2(p.x + h + 1, p.y + h + 1), colors::Uav(robot), 0, 0, 1.5f);
+      }
+    } else {
+      switch (state) {
+        case sim::TaskState::kUnvisited:
+          dl->AddCircleFilled(p, r, deadline, seg);
+          dl->AddCircle(p, r, IM_COL32(30, 30, 30, 200), seg, 1.0f);
+          break;
+        case sim::TaskState::kAssigned:
+          dl->AddCircleFilled(p, r, deadline, seg);
+          dl->AddCircle(p, r + 2.0f, robot >= 0 ? colors::Uav(robot) : IM_COL32(255, 255, 255, 255), 16, 2.5f);
+          break;
+        case sim::TaskState::kCompleted:
+          centre = colors::kCompleted;
+          dl->AddCircleFilled(p, r, colors::kCompleted, seg);
+          dl->AddCircle(p, r, deadline, seg, 2.0f);
+          break;
+        case sim::TaskState::kMissed: {
+          centre = colors::kMissed;
+          dl->AddCircleFilled(p, r, colors::kMissed, seg);
+          const float c = r * 0.75f;
+          dl->AddLine(ImVec2(p.x - c, p.y - c), ImVec2(p.x + c, p.y + c), colors::kMissedCross, 2.0f);
+          dl->AddLine(ImVec2(p.x - c, p.y + c), ImVec2(p.x + c, p.y - c), colors::kMissedCross, 2.0f);
+          centre = colors::kMissedCross;  // the cross covers the centre pixel
+          break;
+        }
       }
     }
     if (scene.selected && (*scene.selected)[i]) dl->AddCircle(p, r + 4.0f, colors::kSelection, 20, 2.5f);

@@ -54,7 +54,9 @@ struct MapScene {
   bool depotSelected = false;
   int highlightTask = -1;                   ///< task index (0-based) to ring, -1 none
   int highlightUav = -1;
-  bool showTours = true;
+  /// Every UAV's whole tour; off: each UAV's current leg and a short fading trail, the
+  /// whole tour for the highlighted one only.
+  bool showTours = false;
   bool showPlanned = true;
 };
 

@@ -64,23 +64,31 @@ void DrawMetrics(const Plan& plan, double timeH) {
 }
 
 /// The tasks missed by the playback time; a click rings one and centres the map on it.
-void DrawMissed(StudioModel& model, const Plan& plan) {
+void DrawMissed(StudioModel& model, const Plan& plan, MissionPanel::MissedCache* cache) {
   const double timeH = model.playback.timeH;
-  const std::vector<int> missed = MissedTasks(plan);
-  int missedNow = 0;
-  for (int k : missed) missedNow += plan.timeline->TaskStateAt(k, timeH) == sim::TaskState::kMissed;
-  if (!ImGui::TreeNodeEx("missed", ImGuiTreeNodeFlags_DefaultOpen, "Missed tasks so far (%d of %zu)", missedNow,
-                         missed.size())) {
+  if (cache->plan != plan.timeline) cache->plan = plan.timeline, cache->tasks = MissedTasks(plan);
+  // Missed by now: those whose deadline has passed unserved (the cache is in deadline order).
+  std::vector<int> now;
+  for (int k : cache->tasks) {
+    if (plan.timeline->TaskStateAt(k, timeH) == sim::TaskState::kMissed) now.push_back(k);
+  }
+  if (!ImGui::TreeNodeEx("missed", ImGuiTreeNodeFlags_DefaultOpen, "Missed tasks so far (%zu of %zu)", now.size(),
+                         cache->tasks.size())) {
     return;
   }
   if (ImGui::BeginChild("missedlist", ImVec2(0, 90), true)) {
-    for (int k : missed) {
-      if (plan.timeline->TaskStateAt(k, timeH) != sim::TaskState::kMissed) continue;
-      char label[96];
-      std::snprintf(label, sizeof label, "task %d  deadline %.3f h", k, plan.problem->DeadlineH(k));
-      if (ImGui::Selectable(label, model.mapRequests.highlightTask == k - 1)) {
-        model.mapRequests.highlightTask = k - 1;
-        model.mapRequests.centerOn = {plan.problem->X(k), plan.problem->Y(k)};
+    // Only the rows in sight are laid out (thousands may be missed).
+    ImGuiListClipper clipper;
+    clipper.Begin(static_cast<int>(now.size()));
+    while (clipper.Step()) {
+      for (int row = clipper.DisplayStart; row < clipper.DisplayEnd; ++row) {
+        const int k = now[row];
+        char label[96];
+        std::snprintf(label, sizeof label, "task %d  deadline %.3f h", k, plan.problem->DeadlineH(k));
+        if (ImGui::Selectable(label, model.mapRequests.highlightTask == k - 1)) {
+          model.mapRequests.highlightTask = k - 1;
+          model.mapRequests.centerOn = {plan.problem->X(k), plan.problem->Y(k)};
+        }
       }
     }
   }
@@ -108,7 +116,7 @@ void MissionPanel::Draw(StudioModel& model) {
   Section("Metrics");
   if (const Plan* plan = model.ShownPlan()) {
     DrawMetrics(*plan, model.playback.timeH);
-    DrawMissed(model, *plan);
+    DrawMissed(model, *plan, &missed);
   } else {
     ImGui::TextDisabled("no mission planned for this scenario yet");
   }
