@@ -34,6 +34,9 @@ add_test(NAME cli_share
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_share.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
           ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(cli_share PROPERTIES LABELS "cli")
+# Static web demo folders (app/export): what they hold and what is refused.
+mrta_add_test(test_web_demo SOURCES export/test_web_demo.cpp LABELS unit PREFIX "export."
+              LIBS mrta::export mrta::io nlohmann_json::nlohmann_json)
 
 # The command line, end to end.
 add_test(NAME cli_end_to_end
