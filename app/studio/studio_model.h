@@ -98,6 +98,7 @@ struct MapRequests {
   bool showTours = false, showPlanned = true;  ///< MapScene's: whole tours for every UAV, planned legs
   int highlightTask = -1;           ///< task index (0-based) ringed, -1 none
   int highlightUav = -1;            ///< UAV whose row the pointer is on, -1 none
+  int selectedUav = -1;             ///< UAV whose row was clicked (its tour stays shown), -1 none
 };
 
 /// The part of the screen no panel covers (pixels), gathered while the panels draw.

@@ -111,7 +111,12 @@ void MapPanel::Draw(StudioModel& model) {
   scene.selected = &model.selection.tasks;
   scene.depotSelected = model.selection.depot;
   scene.highlightTask = requests.highlightTask;
-  scene.highlightUav = requests.highlightUav >= 0 ? requests.highlightUav : m_hoverUav;
+  // The UAV whose whole tour is drawn: the hovered one (its table row, or on the map),
+  // else the one selected in the table.
+  scene.highlightUav = requests.highlightUav >= 0 ? requests.highlightUav
+                       : m_hoverUav >= 0          ? m_hoverUav
+                                                  : requests.selectedUav;
+  if (scene.highlightUav >= sc.fleet.robots) scene.highlightUav = requests.selectedUav = -1;  // another fleet now
   scene.showTours = requests.showTours;
   scene.showPlanned = requests.showPlanned;
   m_markers.clear();

@@ -46,7 +46,13 @@ void UavTablePanel::Draw(StudioModel& model) {
       if (u.target < 0) std::snprintf(doing, sizeof doing, "depot");
       else if (u.target == 0) std::snprintf(doing, sizeof doing, u.flying ? "-> depot" : "depot");
       else std::snprintf(doing, sizeof doing, u.flying ? "-> task %d" : "at %d", u.target);
-      if (ImGui::Selectable(doing, false, ImGuiSelectableFlags_SpanAllColumns)) model.mapRequests.centerOn = {u.x, u.y};
+      // A click centres the map on the UAV and selects it (its whole tour stays drawn);
+      // a second click lets it go.
+      int& selected = model.mapRequests.selectedUav;
+      if (ImGui::Selectable(doing, selected == r, ImGuiSelectableFlags_SpanAllColumns)) {
+        model.mapRequests.centerOn = {u.x, u.y};
+        selected = selected == r ? -1 : r;
+      }
       if (ImGui::IsItemHovered()) model.mapRequests.highlightUav = r;
       ImGui::TableNextColumn();
       char buf[32];
