@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "file_dialog.h"
 #include "mrta/infer/weights.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/generators.h"
@@ -73,6 +74,19 @@ void PolicyList::Load(const std::string& assetsDir) {
     if (fs::exists(file)) entries.push_back({s.description, NetworkSpecFor(file), true});
   }
   for (const std::string& name : sim::ClassicalPolicyNames()) entries.push_back({name, name, false});
+}
+
+std::string PolicyList::DefaultSpec() const {
+  const std::string best = "/cam-pooled.bin";
+  for (const Entry& e : entries) {
+    if (e.network && e.spec.size() > best.size() && e.spec.compare(e.spec.size() - best.size(), best.size(), best) == 0) {
+      return e.spec;
+    }
+  }
+  for (const Entry& e : entries) {
+    if (e.network) return e.spec;
+  }
+  return "slack";
 }
 
 void PolicyList::Select(const std::string& spec) {
@@ -145,7 +159,10 @@ void Playback::Step(const Plan& plan, Direction direction) {
 // [SECTION] The model
 
 StudioModel::StudioModel(const StudioOptions& options)
-    : assetsDir(options.assetsDir), shareBase(options.shareBase), ignoreMouse(options.ignoreMouse) {
+    : assetsDir(options.assetsDir),
+      shareBase(options.shareBase),
+      ignoreMouse(options.ignoreMouse),
+      recordMarkers(options.ignoreMouse || options.recordMarkers) {
   settingsDir = SettingsDir(options.settingsDir);
   settings = LoadSettings(settingsDir);
   playback.speed = static_cast<float>(settings.speed);
@@ -166,7 +183,7 @@ StudioModel::StudioModel(const StudioOptions& options)
     std::error_code ec;
     if (!fs::exists(file, ec)) spec.clear();
   }
-  if (spec.empty()) spec = policies.entries.empty() ? "slack" : policies.entries.front().spec;
+  if (spec.empty()) spec = policies.DefaultSpec();
   policies.Select(spec);
   if (!options.scenario.empty()) OpenFile(options.scenario, options.index);
   if (!options.generate.empty()) {
@@ -319,6 +336,7 @@ void StudioModel::SaveFile(const std::string& path) {
   try {
     doc.Save(path);
     settings.AddRecent(path);
+    OfferSavedFile(path);
     Note("Saved " + path);
   } catch (const std::exception& e) {
     errorPopup = e.what();
@@ -416,13 +434,13 @@ uint32_t FingerprintOf(const std::string& path) {
 
 }  // namespace
 
-void StudioModel::OpenShareLink(const std::string& link) {
+bool StudioModel::OpenShareLink(const std::string& link) {
   share::SharedMission m;
   try {
     m = share::DecodeShareLink(link);
   } catch (const std::exception& e) {
     errorPopup = e.what();
-    return;
+    return false;
   }
   doc.Load({m.scenario}, 0, "");
   ScenarioReplaced();
@@ -450,6 +468,7 @@ void StudioModel::OpenShareLink(const std::string& link) {
   mapRequests.view = m.view;
   Note(note);
   Replan();
+  return true;
 }
 
 std::string StudioModel::ShareLink(std::string* summary) const {

@@ -36,6 +36,7 @@ struct StudioOptions {
   bool improve = false;        ///< start Improve plan once the first plan is there
   bool compare = false;        ///< run the comparison at start
   bool ignoreMouse = false;    ///< screenshots: no hover tooltips from wherever the pointer is
+  bool recordMarkers = false;  ///< the map notes every marker it draws (implied by ignoreMouse)
 };
 
 /// How a network policy decodes.
@@ -56,6 +57,10 @@ struct PolicyList {
   void Load(const std::string& assetsDir);
   /// Chooses `spec` ("slack", "cam:FILE,best=8", a bare .bin path), adding it if new.
   void Select(const std::string& spec);
+  /// The policy the studio opens with when none is asked for or remembered: the best
+  /// shipped one, the pooled CAM (cam-pooled.bin: the shortest tours of every network on
+  /// the default scenario), else the first network installed, else slack.
+  std::string DefaultSpec() const;
   /// The chosen entry, or nullptr when the list is empty.
   const Entry* current() const;
   /// The chosen policy with its decoding.
@@ -93,9 +98,10 @@ struct MapRequests {
   bool fit = true;                  ///< fit the area into the free part of the map
   std::optional<std::array<double, 2>> centerOn;  ///< km
   std::optional<share::SharedView> view;  ///< a share link's view, applied over the fit of the first frames
-  bool showTours = true, showPlanned = true;
+  bool showTours = false, showPlanned = true;  ///< MapScene's: whole tours for every UAV, planned legs
   int highlightTask = -1;           ///< task index (0-based) ringed, -1 none
   int highlightUav = -1;            ///< UAV whose row the pointer is on, -1 none
+  int selectedUav = -1;             ///< UAV whose row was clicked (its tour stays shown), -1 none
 };
 
 /// The part of the screen no panel covers (pixels), gathered while the panels draw.
@@ -115,8 +121,9 @@ enum class Focus { kNone, kMission, kEditor, kCompare, kTraining };
 /// "mission", "editor", "compare", "training"; anything else is kNone.
 Focus ParseFocus(const std::string& name);
 
-/// What a file dialog is for.
-enum class FilePurpose { kOpen, kSaveAs, kWeights, kResumeRun };
+/// What a file dialog is for: a scenario to open or save, a weight file, a run's
+/// checkpoint to resume, a run's metrics.jsonl to look at.
+enum class FilePurpose { kOpen, kSaveAs, kWeights, kResumeRun, kMetrics, kExportWeb };
 
 /// The training dashboard's newest weights, as the rest of the studio sees them.
 struct TrainingLink {
@@ -164,9 +171,10 @@ class StudioModel {
   void Note(const std::string& message);
   /// Opens scenario `index` of a file; problems go to `errorPopup`.
   void OpenFile(const std::string& path, int index);
-  /// Opens a share link: its scenario, rule set, seed, policy, playback time (paused) and
-  /// view; problems go to `errorPopup`, a policy not installed here to the status.
-  void OpenShareLink(const std::string& link);
+  /// Opens a share link (a whole URL, "#v1.…" or "v1.…"): its scenario, rule set, seed,
+  /// policy, playback time (paused) and view. False for a bad link: the message goes to
+  /// `errorPopup` and the document stays. A policy not installed here goes to the status.
+  bool OpenShareLink(const std::string& link);
   /// The share link of what is on screen (shareBase + "#v1.…"), "" if the scenario cannot
   /// be shared; `summary` says what the link holds or leaves out (a policy of one's own).
   std::string ShareLink(std::string* summary) const;
@@ -199,6 +207,7 @@ class StudioModel {
   std::string settingsDir;  ///< settings.ini and imgui.ini
   std::string shareBase;    ///< the page share links open
   bool ignoreMouse = false;  ///< screenshots: no hover, markers recorded
+  bool recordMarkers = false;  ///< the map records its markers (screenshots, the web page's state)
 
   Settings settings;
   Document doc;                   ///< the scenario being edited
