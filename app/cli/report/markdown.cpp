@@ -262,12 +262,9 @@ size_t ReportWriter::Finish(const std::string& gnuplot) {
     const std::string path = m_opt.out + "/" + png;
     if (!fs::is_regular_file(path) || fs::file_size(path) == 0) throw std::runtime_error("gnuplot did not write " + path);
   }
-  m_md += "## Files
-
-`results.csv` (every mission flown on the authors' sets: its results, no wall times), `live.csv` "
+  m_md += "## Files\n\n`results.csv` (every mission flown on the authors' sets: its results, no wall times), `live.csv` "
           "(the same for the live missions), `box_cost.dat`, `box_completion.dat`, `scaling.dat`, `budget.dat`, "
-          "`learning_*.dat` and `report.gp` (run `gnuplot report.gp` here to redraw the figures).
-";
+          "`learning_*.dat` and `report.gp` (run `gnuplot report.gp` here to redraw the figures).\n";
   Write("README.md", m_md);
   return pngs.size();
 }
