@@ -1,5 +1,6 @@
 #include "capture.h"
 
+#include <nlohmann/json.hpp>
 #include <stb/stb_image_write.h>
 #include <time.h>
 #include <unistd.h>
