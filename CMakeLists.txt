@@ -13,7 +13,10 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(MRTA_BUILD_CLI "Build the mrta command line" ON)
 option(MRTA_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MRTA_WITH_TORCH "Build the LibTorch half (training, mrta init)" ON)
-option(MRTA_NATIVE_ARCH "Compile the inference core for this machine's CPU (AVX2/FMA)" ON)
+# Off: portable binaries (the toolchain's baseline, x86-64 on Debian) whose hot kernels
+# come in generic, AVX2 and AVX-512 variants chosen at run time (docs/model.md,
+# "Instruction sets"). On: the inference core and kernels for this machine only.
+option(MRTA_NATIVE_ARCH "Compile the inference core and kernels for this machine's CPU only (-march=native)" OFF)
 set(MRTA_WASM_DIR "" CACHE PATH "Build directory of the Emscripten build (enables the web smoke tests)")
 
 if(EMSCRIPTEN)

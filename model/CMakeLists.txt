@@ -7,17 +7,89 @@ if(EMSCRIPTEN)
 else()
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 endif()
+
+# The hot kernels come in instruction-set variants (docs/model.md, "Instruction sets"),
+# one of which a process runs (infer/src/isa.cpp). A portable build (the default) holds
+# three: generic, for the toolchain's baseline (Debian's: x86-64, SSE2), avx2
+# (x86-64-v3) and avx512 (x86-64-v4); MRTA_NATIVE_ARCH builds one for this machine, the
+# web build one for SIMD128.
+if(EMSCRIPTEN)
+  set(MRTA_ISAS generic)
+elseif(MRTA_NATIVE_ARCH)
+  set(MRTA_ISAS native)
+else()
+  set(MRTA_ISAS generic avx2 avx512)
+endif()
+set(MRTA_ISA_FLAGS_generic "")
+set(MRTA_ISA_FLAGS_avx2 -march=x86-64-v3)
+set(MRTA_ISA_FLAGS_avx512 -march=x86-64-v4)
+set(MRTA_ISA_FLAGS_native -march=native)
+
+# mrta_add_isa_kernels(TARGET SOURCE [FP_CONTRACT off|fast] [LIBS lib...]): SOURCE compiled
+# once per variant in MRTA_ISAS, into namespace mrta::<...>::isa_<variant>
+# (MRTA_ISA_NAMESPACE), with that variant's -march, -ffp-contract (default fast: fused
+# multiply-adds where the variant has them; x86-64 itself has none), TARGET's include
+# directories and the usage requirements of LIBS, and added to TARGET, which gets
+# MRTA_HAS_ISA_<VARIANT> for its dispatch.
+#
+# Each variant's object is then partially linked with its COMDAT groups dissolved
+# (ld -r --force-group-allocation) and every symbol made local but its namespace's
+# entry points (objcopy -G). Without that, the inline functions and template instances a
+# variant shares with the other variants and the rest of the program (Eigen's products,
+# std::vector<float>'s members, the project's inline functions) are merged by the linker,
+# which keeps one copy of each: an AVX-512 one called from generic code on a CPU without
+# AVX-512 (SIGILL), or a generic one in the AVX-512 path. A namespace renames only our
+# own code, and -fvisibility=hidden does not stop a static link's merging (nor apply to
+# namespace std, declared visible). So each variant keeps private copies of what it uses.
+function(mrta_add_isa_kernels target source)
+  cmake_parse_arguments(K "" "FP_CONTRACT" "LIBS" ${ARGN})
+  if(NOT DEFINED K_FP_CONTRACT)
+    set(K_FP_CONTRACT fast)
+  endif()
+  get_filename_component(name ${source} NAME_WE)
+  foreach(isa ${MRTA_ISAS})
+    string(TOUPPER ${isa} upper)
+    target_compile_definitions(${target} PRIVATE MRTA_HAS_ISA_${upper})
+    if(EMSCRIPTEN)
+      # One variant and nothing to keep apart: compiled as part of TARGET, with its options.
+      target_sources(${target} PRIVATE ${source})
+      set_source_files_properties(${source} PROPERTIES COMPILE_DEFINITIONS MRTA_ISA_NAMESPACE=isa_${isa})
+      continue()
+    endif()
+    set(objects ${target}_${name}_${isa})
+    add_library(${objects} OBJECT ${source})
+    target_include_directories(${objects} PRIVATE $<TARGET_PROPERTY:${target},INCLUDE_DIRECTORIES>)
+    target_link_libraries(${objects} PRIVATE ${K_LIBS})
+    target_compile_definitions(${objects} PRIVATE MRTA_ISA_NAMESPACE=isa_${isa})
+    # -fno-gnu-unique: the static variables of inline functions (Eigen's cache
+    # sizes) become weak symbols, which objcopy makes local, instead of "unique" ones,
+    # which it leaves global. Eigen's AVX code warns of maybe-uninitialised packets.
+    target_compile_options(${objects} PRIVATE ${MRTA_ISA_FLAGS_${isa}} -ffp-contract=${K_FP_CONTRACT} -fno-gnu-unique
+                                              -Wno-maybe-uninitialized)
+    set(private ${CMAKE_CURRENT_BINARY_DIR}/${objects}.o)
+    add_custom_command(OUTPUT ${private}
+      COMMAND ${CMAKE_LINKER} -r --force-group-allocation $<TARGET_OBJECTS:${objects}> -o ${private}.r
+      COMMAND ${CMAKE_OBJCOPY} --wildcard --keep-global-symbol=_ZN4mrta*isa_${isa}* ${private}.r ${private}
+      DEPENDS $<TARGET_OBJECTS:${objects}>
+      COMMENT "Keeping the ${isa} variant of ${source} to itself"
+      VERBATIM COMMAND_EXPAND_LISTS)
+    target_sources(${target} PRIVATE ${private})
+  endforeach()
+endfunction()
+
 add_library(mrta_infer
   infer/src/blas.cpp
   infer/src/config.cpp
   infer/src/weights.cpp
   infer/src/features.cpp
+  infer/src/isa.cpp
   infer/src/network.cpp
   infer/src/policy.cpp
   infer/src/timing.cpp)
 add_library(mrta::infer ALIAS mrta_infer)
 target_include_directories(mrta_infer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/infer/include)
 target_link_libraries(mrta_infer PUBLIC mrta::sim mrta::eval PRIVATE Eigen3::Eigen)
+mrta_add_isa_kernels(mrta_infer infer/src/network_kernels.cpp LIBS Eigen3::Eigen)
 if(NOT EMSCRIPTEN)
   target_link_libraries(mrta_infer PRIVATE ${CMAKE_DL_LIBS})  # dlsym: the process's OpenBLAS, if any
 endif()
@@ -29,7 +101,7 @@ if(EMSCRIPTEN)
   target_compile_definitions(mrta_infer PRIVATE EIGEN_DONT_VECTORIZE)
   target_link_options(mrta_infer INTERFACE -msimd128)
 elseif(MRTA_NATIVE_ARCH)
-  # Eigen picks AVX2/FMA kernels when the compiler may use them.
+  # For this machine only, as its kernels.
   target_compile_options(mrta_infer PRIVATE -march=native -ffp-contract=fast -Wno-maybe-uninitialized)
 endif()
 
@@ -62,14 +134,12 @@ if(MRTA_WITH_TORCH)
   # LibTorch's headers warn a lot under -Wextra; they are not ours.
   target_compile_options(mrta_train PRIVATE -Wno-unused-parameter)
   # The batched products (bmm.cpp): at::parallel_for is inlined from LibTorch's headers
-  # and needs OpenMP (LibTorch's own backend) to run on more than one thread; Eigen's
-  # kernels there are serial and, like mrta_infer's, vectorised for this machine.
-  target_link_libraries(mrta_train PRIVATE ${OpenMP_CXX_LIBRARIES} Eigen3::Eigen)
-  set(bmm_options ${OpenMP_CXX_FLAGS})
-  if(MRTA_NATIVE_ARCH)
-    list(APPEND bmm_options -march=native -Wno-maybe-uninitialized)
-  endif()
-  set_source_files_properties(train/src/bmm.cpp PROPERTIES COMPILE_OPTIONS "${bmm_options}")
+  # and needs OpenMP (LibTorch's own backend) to run on more than one thread. The Eigen
+  # kernels each thread runs there (bmm_kernels.cpp) are serial, in variants as mrta_infer's,
+  # and as before without contraction of the scalar code (Eigen's own FMA packets remain).
+  target_link_libraries(mrta_train PRIVATE ${OpenMP_CXX_LIBRARIES})
+  set_source_files_properties(train/src/bmm.cpp PROPERTIES COMPILE_OPTIONS "${OpenMP_CXX_FLAGS}")
+  mrta_add_isa_kernels(mrta_train train/src/bmm_kernels.cpp FP_CONTRACT off LIBS Eigen3::Eigen mrta::infer)
 endif()
 
 # libmrta_train_plugin.so: the LibTorch half, which `mrta` and the studio load only for

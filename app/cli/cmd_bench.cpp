@@ -2,10 +2,12 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <string>
 
 #include <unistd.h>
 
 #include "cli/commands.h"
+#include "mrta/infer/isa.h"
 #include "mrta/infer/timing.h"
 #include "mrta/train/library.h"
 #include "mrta/sim/batch.h"
@@ -86,6 +88,10 @@ void BenchSim(int repeats) {
 void BenchInfer(int repeats, const std::string& wasmJs) {
   std::printf("mrta bench infer: single thread, median of %d repeats, 10 of the authors' 200-task scenarios, 20 UAVs,\n"
               "randomly initialised policies (speed does not depend on the weights)\n", repeats);
+  // The kernels' instruction-set variant (MRTA_ISA forces one): the native rows' build.
+  const infer::Isa isa = infer::ActiveIsa();
+  std::printf("native kernels: %s\n", infer::DescribeActiveIsa().c_str());
+  const std::string nativeBuild = std::string("native, ") + infer::IsaName(isa);
   std::printf("| model | build | encoder per mission | per decision | greedy mission | decisions |\n");
   std::printf("|-------|-------|--------------------:|-------------:|---------------:|----------:|\n");
   const auto problems = AuthorsProblems(10, 200, 20);
@@ -95,8 +101,8 @@ void BenchInfer(int repeats, const std::string& wasmJs) {
     const infer::WeightFile weights = train::LoadTrainingLibrary().RandomWeights(config, 1);
     const infer::Network network(weights);
     const infer::InferTiming t = infer::TimeInference(network, problems, repeats);
-    std::printf("| %-5s | native | %16.1f us | %9.2f us | %11.0f us | %9.1f |\n", kind, t.encodeUs, t.decisionUs,
-                t.missionUs, t.decisions);
+    std::printf("| %-5s | %s | %16.1f us | %9.2f us | %11.0f us | %9.1f |\n", kind, nativeBuild.c_str(), t.encodeUs,
+                t.decisionUs, t.missionUs, t.decisions);
     std::fflush(stdout);
     if (wasmJs.empty()) continue;
     // The WebAssembly build of the same measurement, under node.

@@ -1,25 +1,45 @@
 // Compiled with OpenMP (model/CMakeLists.txt): at::parallel_for is inlined from LibTorch's
-// headers and, without it, runs on the calling thread only. Eigen itself stays serial.
-#define EIGEN_DONT_PARALLELIZE
+// headers and, without it, runs on the calling thread only. The Eigen kernels each thread
+// runs are bmm_kernels.cpp, in the instruction-set variant this process runs (isa.h).
 #include "bmm.h"
 
 #include <ATen/Parallel.h>
-#include <Eigen/Dense>
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
-#include "mrta/infer/blas.h"
+#include "bmm_kernels.h"
+#include "mrta/infer/isa.h"
 
 namespace mrta::train {
 
 namespace {
 
-using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using ColMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
-using RowMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
-using ColMap = Eigen::Map<const ColMat, 0, Eigen::OuterStride<>>;
+/// The kernels of infer::ActiveIsa(), among those this build compiled (MRTA_HAS_ISA_*).
+const BmmKernels& Kernels() {
+  static const BmmKernels* const kernels = []() -> const BmmKernels* {
+    switch (infer::ActiveIsa()) {
+#if defined(MRTA_HAS_ISA_GENERIC)
+      case infer::Isa::kGeneric: return &isa_generic::Kernels();
+#endif
+#if defined(MRTA_HAS_ISA_AVX2)
+      case infer::Isa::kAvx2: return &isa_avx2::Kernels();
+#endif
+#if defined(MRTA_HAS_ISA_AVX512)
+      case infer::Isa::kAvx512: return &isa_avx512::Kernels();
+#endif
+#if defined(MRTA_HAS_ISA_NATIVE)
+      case infer::Isa::kNative: return &isa_native::Kernels();
+#endif
+      default: throw std::logic_error(std::string("no batched-product kernels for the variant ") +
+                                      infer::IsaName(infer::ActiveIsa()));
+    }
+  }();
+  return *kernels;
+}
 
 /// Whether the matrices of x [..., rows, cols] are each densely packed, row- or
 /// column-major. Eigen's products run at about a third of their speed on matrices with
@@ -37,57 +57,28 @@ torch::Tensor Dense(const torch::Tensor& x) { return RowMajorDense(x) || ColMajo
 
 /// One operand (Dense()): the matrices of a [..., rows, cols] tensor, optionally
 /// transposed; the batch dimensions may have any strides.
-struct Operand {
-  const float* data = nullptr;
-  int64_t rows = 0, cols = 0;
-  bool rowMajor = true;
-  std::vector<int64_t> batchSizes, batchStrides;
-
-  Operand(const torch::Tensor& x, bool transpose) {
-    const int64_t d = x.dim();
-    data = x.data_ptr<float>();
-    rows = x.size(d - 2);
-    cols = x.size(d - 1);
-    rowMajor = RowMajorDense(x);
-    TORCH_CHECK(rowMajor || ColMajorDense(x), "BatchedMatmul: operand not dense");
-    for (int64_t i = 0; i < d - 2; ++i) {
-      batchSizes.push_back(x.size(i));
-      batchStrides.push_back(x.stride(i));
-    }
-    if (transpose) {
-      std::swap(rows, cols);
-      rowMajor = !rowMajor;
-    }
+BatchOperand MakeOperand(const torch::Tensor& x, bool transpose) {
+  BatchOperand o;
+  const int64_t d = x.dim();
+  o.data = x.data_ptr<float>();
+  o.rows = x.size(d - 2);
+  o.cols = x.size(d - 1);
+  o.rowMajor = RowMajorDense(x);
+  TORCH_CHECK(o.rowMajor || ColMajorDense(x), "BatchedMatmul: operand not dense");
+  for (int64_t i = 0; i < d - 2; ++i) {
+    o.batchSizes.push_back(x.size(i));
+    o.batchStrides.push_back(x.stride(i));
   }
-  bool RowMajor() const { return rowMajor; }
-  /// The first element of matrix `index` of the flattened batch.
-  const float* Matrix(int64_t index) const {
-    int64_t offset = 0;
-    for (int64_t i = static_cast<int64_t>(batchSizes.size()) - 1; i >= 0; --i) {
-      offset += (index % batchSizes[i]) * batchStrides[i];
-      index /= batchSizes[i];
-    }
-    return data + offset;
+  if (transpose) {
+    std::swap(o.rows, o.cols);
+    o.rowMajor = !o.rowMajor;
   }
-};
-
-template <class MapA, class MapB>
-void Multiply(const Operand& a, const Operand& b, float* out, int64_t count) {
-  const int64_t m = a.rows, k = a.cols, n = b.cols;
-  const int64_t strideA = a.RowMajor() ? k : m, strideB = b.RowMajor() ? n : k;
-  at::parallel_for(0, count, 1, [&](int64_t begin, int64_t end) {
-    for (int64_t i = begin; i < end; ++i) {
-      const MapA ma(a.Matrix(i), m, k, Eigen::OuterStride<>(strideA));
-      const MapB mb(b.Matrix(i), k, n, Eigen::OuterStride<>(strideB));
-      Eigen::Map<RowMat> mo(out + i * m * n, m, n);
-      mo.noalias() = ma * mb;
-    }
-  });
+  return o;
 }
 
 /// op(a) x op(b) for Dense() float32 CPU tensors of equal batch dimensions, contiguous output.
 torch::Tensor Product(const torch::Tensor& a, bool transposeA, const torch::Tensor& b, bool transposeB) {
-  const Operand oa(a, transposeA), ob(b, transposeB);
+  const BatchOperand oa = MakeOperand(a, transposeA), ob = MakeOperand(b, transposeB);
   TORCH_CHECK(oa.cols == ob.rows, "BatchedMatmul: inner dimensions ", oa.cols, " and ", ob.rows, " differ");
   std::vector<int64_t> shape = oa.batchSizes;
   shape.push_back(oa.rows);
@@ -98,10 +89,8 @@ torch::Tensor Product(const torch::Tensor& a, bool transposeA, const torch::Tens
   if (out.numel() == 0) return out;
   if (oa.cols == 0) return out.zero_();
   float* o = out.data_ptr<float>();
-  if (oa.RowMajor() && ob.RowMajor()) Multiply<RowMap, RowMap>(oa, ob, o, count);
-  else if (oa.RowMajor()) Multiply<RowMap, ColMap>(oa, ob, o, count);
-  else if (ob.RowMajor()) Multiply<ColMap, RowMap>(oa, ob, o, count);
-  else Multiply<ColMap, ColMap>(oa, ob, o, count);
+  const BmmKernels& kernels = Kernels();
+  at::parallel_for(0, count, 1, [&](int64_t begin, int64_t end) { kernels.multiply(oa, ob, o, begin, end); });
   return out;
 }
 
@@ -124,113 +113,20 @@ struct BatchedMatmulFunction : torch::autograd::Function<BatchedMatmulFunction> 
   }
 };
 
-using StridedMap = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
-using StridedOut = Eigen::Map<RowMat, 0, Eigen::OuterStride<>>;
-
-/// out = a b, or a^T b, for a head's [m, n] probabilities (or their gradient) `a`, dense
-/// row-major, and b [n, dk] (or [m, dk]). Single-threaded OpenBLAS computes these products
-/// of a long inner dimension and dk = 16 columns at 1.3-1.45 times Eigen's speed on this
-/// machine (infer::BlasGemm), Eigen the ones of inner dimension dk (q k^T, g v^T).
-void TimesHead(const float* a, bool transposeA, int64_t m, int64_t n, const RowMat& b, RowMat* out) {
-  const int64_t rows = transposeA ? n : m, inner = transposeA ? m : n;
-  out->resize(rows, b.cols());
-  const int cols = static_cast<int>(b.cols());
-  if (infer::BlasGemm(transposeA, false, static_cast<int>(rows), cols, static_cast<int>(inner), a, static_cast<int>(n),
-                      b.data(), cols, out->data(), cols)) {
-    return;
-  }
-  const Eigen::Map<const RowMat> ma(a, m, n);
-  if (transposeA) out->noalias() = ma.transpose() * b;
-  else out->noalias() = ma * b;
-}
-
-/// A head's dynamic score terms (the dynamic glimpse): score(r, j) gains
-/// sum_f coefficients[r F + f] * values[(f m + r) n + j] for m rows, n nodes, F features.
-struct DynamicTerms {
-  int64_t features = 0;
-  const float* coefficients = nullptr;  ///< m x F (this head's)
-  const float* values = nullptr;        ///< F x m x n (the mission's)
-};
-
-/// One head's attention: p = softmax(q k^T + dynamic + mask) by rows, out = p v. `mask` (m x n,
-/// 0 or -inf; may be null) gives exact zeros: Eigen's exp(-inf) is about 3e-39, not 0.
-/// Each head's scores stay in the cache: only the probabilities (kept for the backward)
-/// go to memory, and the backward reads them once. Unfused, the scores, the
-/// probabilities and their gradients each make a pass through memory.
-void HeadForward(const RowMat& q, const RowMat& k, const RowMat& v, const float* mask, float* p, RowMat* out,
-                 const DynamicTerms& dynamic = {}) {
-  const int64_t m = q.rows(), n = k.rows();
-  Eigen::Map<RowMat> mp(p, m, n);
-  mp.noalias() = q * k.transpose();
-  for (int64_t r = 0; r < m; ++r) {
-    float* row = p + r * n;
-    auto a = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>(row, n);
-    for (int64_t f = 0; f < dynamic.features; ++f) {
-      a += dynamic.coefficients[r * dynamic.features + f] *
-           Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>(dynamic.values + (f * m + r) * n, n);
-    }
-    if (mask) {
-      const float* mr = mask + r * n;
-      a += Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>(mr, n);
-      a = (a - a.maxCoeff()).exp();
-      for (int64_t j = 0; j < n; ++j) row[j] = mr[j] < 0 ? 0.0f : row[j];
-    } else {
-      a = (a - a.maxCoeff()).exp();
-    }
-    a /= a.sum();
-  }
-  TimesHead(p, false, m, n, v, out);
-}
-
-/// The gradients of HeadForward's inputs from its output's `g` (`gs`: scratch, m x n).
-/// With dynamic terms, `gc` (m x F) receives the coefficients' gradient.
-void HeadBackward(const RowMat& q, const RowMat& k, const RowMat& v, const float* p, const RowMat& g, RowMat* gs,
-                  RowMat* gq, RowMat* gk, RowMat* gv, const DynamicTerms& dynamic = {}, float* gc = nullptr) {
-  const int64_t m = q.rows(), n = k.rows();
-  const Eigen::Map<const RowMat> mp(p, m, n);
-  TimesHead(p, true, m, n, g, gv);
-  gs->noalias() = g * v.transpose();  // d/dp
-  for (int64_t r = 0; r < m; ++r) {
-    const float dot = gs->row(r).dot(mp.row(r));
-    gs->row(r).array() = mp.row(r).array() * (gs->row(r).array() - dot);
-    for (int64_t f = 0; f < dynamic.features; ++f) {
-      gc[r * dynamic.features + f] =
-          gs->row(r).dot(Eigen::Map<const Eigen::Matrix<float, 1, Eigen::Dynamic>>(dynamic.values + (f * m + r) * n, n));
-    }
-  }
-  TimesHead(gs->data(), false, m, n, k, gq);
-  TimesHead(gs->data(), true, m, n, q, gk);
-}
-
-/// Rows [rows] x cols at `data` with `stride` between rows, copied densely (Eigen's
-/// products are about three times slower on rows with gaps; a head is a few KB).
-void Gather(const float* data, int64_t rows, int64_t cols, int64_t stride, RowMat* to) {
-  *to = StridedMap(data, rows, cols, Eigen::OuterStride<>(stride));
-}
-void Scatter(const RowMat& from, float* data, int64_t stride) {
-  StridedOut(data, from.rows(), from.cols(), Eigen::OuterStride<>(stride)) = from;
-}
-
 /// MultiHeadAttention: qkv [B, n, 3D] -> [B, n, D], head h on columns h dk.. of each third.
 struct MultiHeadAttentionFunction : torch::autograd::Function<MultiHeadAttentionFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& qkv, int64_t heads) {
     const torch::Tensor x = qkv.contiguous();
-    const int64_t b = x.size(0), n = x.size(1), d = x.size(2) / 3, dk = d / heads;
+    const int64_t b = x.size(0), n = x.size(1), d = x.size(2) / 3;
     torch::Tensor p = torch::empty({b, heads, n, n}, x.options());
     torch::Tensor out = torch::empty({b, n, d}, x.options());
-    const float* px = x.data_ptr<float>();
-    float *pp = p.data_ptr<float>(), *po = out.data_ptr<float>();
-    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
-      RowMat q, k, v, o;
-      for (int64_t i = begin; i < end; ++i) {
-        const float* base = px + (i / heads) * n * 3 * d + (i % heads) * dk;
-        Gather(base, n, dk, 3 * d, &q);
-        Gather(base + d, n, dk, 3 * d, &k);
-        Gather(base + 2 * d, n, dk, 3 * d, &v);
-        HeadForward(q, k, v, nullptr, pp + i * n * n, &o);
-        Scatter(o, po + (i / heads) * n * d + (i % heads) * dk, d);
-      }
-    });
+    AttentionArgs args;
+    args.qkv = x.data_ptr<float>();
+    args.probabilities = p.data_ptr<float>();
+    args.out = out.data_ptr<float>();
+    args.n = n, args.d = d, args.heads = heads;
+    const BmmKernels& kernels = Kernels();
+    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) { kernels.attentionForward(args, begin, end); });
     ctx->save_for_backward({x, p});
     ctx->saved_data["heads"] = heads;
     return out;
@@ -240,28 +136,33 @@ struct MultiHeadAttentionFunction : torch::autograd::Function<MultiHeadAttention
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &x = saved[0], &p = saved[1];
     const int64_t heads = ctx->saved_data["heads"].toInt();
-    const int64_t b = x.size(0), n = x.size(1), d = x.size(2) / 3, dk = d / heads;
+    const int64_t b = x.size(0), n = x.size(1), d = x.size(2) / 3;
     const torch::Tensor g = grads[0].contiguous();
     torch::Tensor gx = torch::empty_like(x);
-    const float *px = x.data_ptr<float>(), *pp = p.data_ptr<float>(), *pg = g.data_ptr<float>();
-    float* pgx = gx.data_ptr<float>();
-    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
-      RowMat q, k, v, gh, gs(n, n), gq, gk, gv;
-      for (int64_t i = begin; i < end; ++i) {
-        const int64_t offset = (i / heads) * n * 3 * d + (i % heads) * dk;
-        Gather(px + offset, n, dk, 3 * d, &q);
-        Gather(px + offset + d, n, dk, 3 * d, &k);
-        Gather(px + offset + 2 * d, n, dk, 3 * d, &v);
-        Gather(pg + (i / heads) * n * d + (i % heads) * dk, n, dk, d, &gh);
-        HeadBackward(q, k, v, pp + i * n * n, gh, &gs, &gq, &gk, &gv);
-        Scatter(gq, pgx + offset, 3 * d);
-        Scatter(gk, pgx + offset + d, 3 * d);
-        Scatter(gv, pgx + offset + 2 * d, 3 * d);
-      }
-    });
+    AttentionArgs args;
+    args.qkv = x.data_ptr<float>();
+    args.probabilities = p.data_ptr<float>();
+    args.grad = g.data_ptr<float>();
+    args.gradQkv = gx.data_ptr<float>();
+    args.n = n, args.d = d, args.heads = heads;
+    const BmmKernels& kernels = Kernels();
+    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) { kernels.attentionBackward(args, begin, end); });
     return {gx, torch::Tensor()};
   }
 };
+
+/// A glimpse's query, keys and values and its shape: q [B, T, D] contiguous, keys and
+/// values [B, N, D] with rows of any stride.
+GlimpseArgs Strides(const torch::Tensor& q, const torch::Tensor& keys, const torch::Tensor& values, int64_t heads) {
+  GlimpseArgs args;
+  args.query = q.data_ptr<float>();
+  args.keys = keys.data_ptr<float>();
+  args.values = values.data_ptr<float>();
+  args.keysBatchStride = keys.stride(0), args.keysRowStride = keys.stride(1);
+  args.valuesBatchStride = values.stride(0), args.valuesRowStride = values.stride(1);
+  args.t = q.size(1), args.n = keys.size(1), args.d = q.size(2), args.heads = heads;
+  return args;
+}
 
 /// Glimpse: q [B, T, D], keys and values [B, N, D] (rows with any stride), mask [B, T, N],
 /// and optionally (dynamic decoders; else empty tensors) coefficients [B, H, T, F] and
@@ -274,25 +175,19 @@ struct GlimpseFunction : torch::autograd::Function<GlimpseFunction> {
     const torch::Tensor kc = keys.stride(2) == 1 ? keys : keys.contiguous();
     const torch::Tensor vc = values.stride(2) == 1 ? values : values.contiguous();
     const torch::Tensor cc = coefficients.contiguous(), fc = features.contiguous();
-    const int64_t b = qc.size(0), t = qc.size(1), d = qc.size(2), n = kc.size(1), dk = d / heads;
+    const int64_t b = qc.size(0), t = qc.size(1), d = qc.size(2), n = kc.size(1);
     const int64_t nf = cc.numel() > 0 ? cc.size(3) : 0;
     torch::Tensor p = torch::empty({b, heads, t, n}, qc.options());
     torch::Tensor out = torch::empty({b, t, d}, qc.options());
-    const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>(), *pm = mc.data_ptr<float>();
-    const float *pc = nf > 0 ? cc.data_ptr<float>() : nullptr, *pf = nf > 0 ? fc.data_ptr<float>() : nullptr;
-    float *pp = p.data_ptr<float>(), *po = out.data_ptr<float>();
-    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
-      RowMat q, k, v, o;
-      for (int64_t i = begin; i < end; ++i) {
-        const int64_t m = i / heads, h = i % heads;
-        Gather(pq + m * t * d + h * dk, t, dk, d, &q);
-        Gather(pk + m * kc.stride(0) + h * dk, n, dk, kc.stride(1), &k);
-        Gather(pv + m * vc.stride(0) + h * dk, n, dk, vc.stride(1), &v);
-        const DynamicTerms dyn{nf, nf > 0 ? pc + i * t * nf : nullptr, nf > 0 ? pf + m * nf * t * n : nullptr};
-        HeadForward(q, k, v, pm + m * t * n, pp + i * t * n, &o, dyn);
-        Scatter(o, po + m * t * d + h * dk, d);
-      }
-    });
+    GlimpseArgs args = Strides(qc, kc, vc, heads);
+    args.mask = mc.data_ptr<float>();
+    args.features = nf;
+    args.coefficients = nf > 0 ? cc.data_ptr<float>() : nullptr;
+    args.featureValues = nf > 0 ? fc.data_ptr<float>() : nullptr;
+    args.probabilities = p.data_ptr<float>();
+    args.out = out.data_ptr<float>();
+    const BmmKernels& kernels = Kernels();
+    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) { kernels.glimpseForward(args, begin, end); });
     ctx->save_for_backward({qc, kc, vc, p, fc});
     ctx->saved_data["heads"] = heads;
     ctx->saved_data["features"] = nf;
@@ -303,29 +198,21 @@ struct GlimpseFunction : torch::autograd::Function<GlimpseFunction> {
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &qc = saved[0], &kc = saved[1], &vc = saved[2], &p = saved[3], &fc = saved[4];
     const int64_t heads = ctx->saved_data["heads"].toInt(), nf = ctx->saved_data["features"].toInt();
-    const int64_t b = qc.size(0), t = qc.size(1), d = qc.size(2), n = kc.size(1), dk = d / heads;
+    const int64_t b = qc.size(0), t = qc.size(1), d = qc.size(2), n = kc.size(1);
     const torch::Tensor g = grads[0].contiguous();
     torch::Tensor gq = torch::empty_like(qc), gk = torch::empty({b, n, d}, qc.options()), gv = torch::empty({b, n, d}, qc.options());
     torch::Tensor gc = nf > 0 ? torch::empty({b, heads, t, nf}, qc.options()) : torch::Tensor();
-    const float *pq = qc.data_ptr<float>(), *pk = kc.data_ptr<float>(), *pv = vc.data_ptr<float>();
-    const float *pp = p.data_ptr<float>(), *pg = g.data_ptr<float>(), *pf = nf > 0 ? fc.data_ptr<float>() : nullptr;
-    float *pgq = gq.data_ptr<float>(), *pgk = gk.data_ptr<float>(), *pgv = gv.data_ptr<float>();
-    float* pgc = nf > 0 ? gc.data_ptr<float>() : nullptr;
-    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) {
-      RowMat q, k, v, gh, gs(t, n), gqh, gkh, gvh;
-      for (int64_t i = begin; i < end; ++i) {
-        const int64_t m = i / heads, h = i % heads;
-        Gather(pq + m * t * d + h * dk, t, dk, d, &q);
-        Gather(pk + m * kc.stride(0) + h * dk, n, dk, kc.stride(1), &k);
-        Gather(pv + m * vc.stride(0) + h * dk, n, dk, vc.stride(1), &v);
-        Gather(pg + m * t * d + h * dk, t, dk, d, &gh);
-        const DynamicTerms dyn{nf, nullptr, nf > 0 ? pf + m * nf * t * n : nullptr};
-        HeadBackward(q, k, v, pp + i * t * n, gh, &gs, &gqh, &gkh, &gvh, dyn, nf > 0 ? pgc + i * t * nf : nullptr);
-        Scatter(gqh, pgq + m * t * d + h * dk, d);
-        Scatter(gkh, pgk + m * n * d + h * dk, d);
-        Scatter(gvh, pgv + m * n * d + h * dk, d);
-      }
-    });
+    GlimpseArgs args = Strides(qc, kc, vc, heads);
+    args.features = nf;
+    args.featureValues = nf > 0 ? fc.data_ptr<float>() : nullptr;
+    args.probabilities = p.data_ptr<float>();
+    args.grad = g.data_ptr<float>();
+    args.gradQuery = gq.data_ptr<float>();
+    args.gradKeys = gk.data_ptr<float>();
+    args.gradValues = gv.data_ptr<float>();
+    args.gradCoefficients = nf > 0 ? gc.data_ptr<float>() : nullptr;
+    const BmmKernels& kernels = Kernels();
+    at::parallel_for(0, b * heads, 1, [&](int64_t begin, int64_t end) { kernels.glimpseBackward(args, begin, end); });
     return {gq, gk, gv, torch::Tensor(), gc, torch::Tensor(), torch::Tensor()};
   }
 };

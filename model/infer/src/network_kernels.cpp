@@ -1,0 +1,662 @@
+// Eigen forward pass of CAM and AM (docs/model.md). Matrices are row-major so that a
+// node's row (an embedding, a key, a value) is contiguous; a Linear layer stores
+// weight [out, in] as torch does, so y = W x and Y = X W^T.
+//
+// Compiled once per instruction-set variant, into namespace MRTA_ISA_NAMESPACE
+// (isa_generic, isa_avx2, ...) with that variant's -march (model/CMakeLists.txt); the
+// public classes (network.cpp) call it through network_kernels.h. Everything here but
+// Kernels() is in an anonymous namespace, and the build makes every other symbol of the
+// variant's object local, Eigen's and the standard library's inline code included: two
+// variants' copies of one template never meet at link time (docs/model.md, "Instruction
+// sets").
+#include "network_kernels.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#if defined(__wasm_simd128__)
+#include <wasm_simd128.h>
+#endif
+
+#include "mrta/infer/blas.h"
+#include "mrta/infer/features.h"
+
+#if !defined(MRTA_ISA_NAMESPACE)
+#error "compile network_kernels.cpp through mrta_add_isa_kernels (model/CMakeLists.txt)"
+#endif
+
+namespace mrta::infer::MRTA_ISA_NAMESPACE {
+
+namespace {
+
+using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Vec = Eigen::VectorXf;
+using ConstMap = Eigen::Map<const Mat>;
+
+/// Y = X W^T for row-major X [m, k], W [n, k], Y [m, n]: by the process's OpenBLAS when
+/// it may (blas.h; about 1.25 times Eigen's speed for the encoders' [201, 128] x
+/// [128, 128..512] products on this machine, with both cores busy), otherwise, and for
+/// inner dimensions below 16 (where Eigen is the faster), by Eigen.
+void TimesTransposed(const Mat& x, const Mat& w, Mat* y) {
+  if (x.cols() != w.cols()) throw std::logic_error("TimesTransposed: inner dimensions differ");  // BLAS would not check
+  y->resize(x.rows(), w.rows());
+  const int m = static_cast<int>(x.rows()), n = static_cast<int>(w.rows()), k = static_cast<int>(x.cols());
+  if (k >= 16 && BlasGemm(false, true, m, n, k, x.data(), k, w.data(), k, y->data(), n)) return;
+  y->noalias() = x * w.transpose();
+}
+
+struct Linear {
+  Mat w;  // [out, in]
+  Vec b;  // [out], empty without bias
+
+  /// Y = X W^T (+ b per row).
+  Mat Rows(const Mat& x) const {
+    Mat y;
+    TimesTransposed(x, w, &y);
+    if (b.size()) y.rowwise() += b.transpose();
+    return y;
+  }
+};
+
+Linear GetLinear(const WeightFile& wf, const std::string& name, bool bias) {
+  const Tensor& w = wf.Get(name + ".weight");
+  Linear l;
+  l.w = ConstMap(w.data.data(), w.shape[0], w.shape[1]);
+  if (bias) l.b = Eigen::Map<const Vec>(wf.Get(name + ".bias").data.data(), w.shape[0]);
+  return l;
+}
+
+/// Batch normalisation with running statistics, folded to y = x * scale + shift.
+struct Norm {
+  Eigen::RowVectorXf scale, shift;
+  void Apply(Mat* x) const {
+    x->array().rowwise() *= scale.array();
+    x->rowwise() += shift;
+  }
+};
+
+Norm GetNorm(const WeightFile& wf, const std::string& name) {
+  constexpr float kEps = 1e-5f;  // torch::nn::BatchNorm1d's default
+  const int64_t d = wf.Get(name + ".weight").shape[0];
+  auto row = [&](const char* part) {
+    return Eigen::Map<const Eigen::RowVectorXf>(wf.Get(name + part).data.data(), d);
+  };
+  Norm n;
+  n.scale = row(".weight").array() / (row(".running_var").array() + kEps).sqrt();
+  n.shift = row(".bias").array() - row(".running_mean").array() * n.scale.array();
+  return n;
+}
+
+struct AttentionLayer {
+  Linear wq, wk, wv, wo, ff1, ff2;
+  Norm bn1, bn2;
+};
+
+#if defined(__wasm_simd128__)
+// WebAssembly: Eigen runs scalar here (see CMakeLists.txt), so the decision's few hot
+// loops are written with SIMD128 intrinsics. Cephes' single-precision exp polynomial
+// (relative error ~1e-7); -inf gives exactly 0.
+inline v128_t ExpLanes(v128_t in) {
+  const v128_t v = wasm_f32x4_min(wasm_f32x4_max(in, wasm_f32x4_splat(-87.3f)), wasm_f32x4_splat(88.3f));
+  const v128_t fx = wasm_f32x4_floor(wasm_f32x4_add(wasm_f32x4_mul(v, wasm_f32x4_splat(1.44269504088896341f)),
+                                                    wasm_f32x4_splat(0.5f)));
+  v128_t r = wasm_f32x4_sub(v, wasm_f32x4_mul(fx, wasm_f32x4_splat(0.693359375f)));
+  r = wasm_f32x4_add(r, wasm_f32x4_mul(fx, wasm_f32x4_splat(2.12194440e-4f)));
+  const v128_t z = wasm_f32x4_mul(r, r);
+  v128_t y = wasm_f32x4_splat(1.9875691500e-4f);
+  for (float k : {1.3981999507e-3f, 8.3334519073e-3f, 4.1665795894e-2f, 1.6666665459e-1f, 5.0000001201e-1f}) {
+    y = wasm_f32x4_add(wasm_f32x4_mul(y, r), wasm_f32x4_splat(k));
+  }
+  y = wasm_f32x4_add(wasm_f32x4_add(wasm_f32x4_mul(y, z), r), wasm_f32x4_splat(1.0f));
+  const v128_t scale = wasm_i32x4_shl(wasm_i32x4_add(wasm_i32x4_trunc_sat_f32x4(fx), wasm_i32x4_splat(127)), 23);
+  const v128_t out = wasm_f32x4_mul(y, scale);
+  return wasm_v128_andnot(out, wasm_f32x4_lt(in, wasm_f32x4_splat(-87.3f)));  // zero where in < -87.3
+}
+void Exp(float* x, int n) {  // n % 4 == 0
+  for (int i = 0; i < n; i += 4) wasm_v128_store(x + i, ExpLanes(wasm_v128_load(x + i)));
+}
+void Tanh(float* x, int n) {  // tanh(x) = 1 - 2 / (exp(2x) + 1)
+  const v128_t one = wasm_f32x4_splat(1.0f), two = wasm_f32x4_splat(2.0f);
+  for (int i = 0; i < n; i += 4) {
+    const v128_t e = ExpLanes(wasm_f32x4_mul(two, wasm_v128_load(x + i)));
+    wasm_v128_store(x + i, wasm_f32x4_sub(one, wasm_f32x4_div(two, wasm_f32x4_add(e, one))));
+  }
+}
+/// y = W x for row-major W (rows x cols).
+void MatVec(const float* w, int rows, int cols, const float* x, float* y) {
+  for (int r = 0; r < rows; ++r) {
+    const float* row = w + static_cast<size_t>(r) * cols;
+    v128_t s0 = wasm_f32x4_splat(0.0f), s1 = s0;
+    int c = 0;
+    for (; c + 8 <= cols; c += 8) {
+      s0 = wasm_f32x4_add(s0, wasm_f32x4_mul(wasm_v128_load(row + c), wasm_v128_load(x + c)));
+      s1 = wasm_f32x4_add(s1, wasm_f32x4_mul(wasm_v128_load(row + c + 4), wasm_v128_load(x + c + 4)));
+    }
+    const v128_t s = wasm_f32x4_add(s0, s1);
+    float t = wasm_f32x4_extract_lane(s, 0) + wasm_f32x4_extract_lane(s, 1) + wasm_f32x4_extract_lane(s, 2) +
+              wasm_f32x4_extract_lane(s, 3);
+    for (; c < cols; ++c) t += row[c] * x[c];
+    y[r] = t;
+  }
+}
+#else
+void Exp(float* x, int n) {
+  Eigen::Map<Eigen::ArrayXf> a(x, n);
+  a = a.exp();
+}
+void Tanh(float* x, int n) {
+  Eigen::Map<Eigen::ArrayXf> a(x, n);
+  a = a.tanh();
+}
+#endif
+
+/// Nodes per SIMD block of the decision kernels (a multiple of every vector width).
+constexpr int kBlock = 32;
+/// n rounded up to whole blocks.
+int RoundUp(int n) { return (n + kBlock - 1) / kBlock * kBlock; }
+/// A decision with at most this many feasible nodes runs its kernels over them alone.
+constexpr int kCompactNodes = 2 * kBlock;
+
+/// out[j] = scale * sum_c w[c] * cols[c * stride + j] (+ add[j]) for j < stride: a
+/// matrix-vector product over feature-major columns, a block of nodes at a time so that
+/// the accumulators stay in registers.
+void ProjectBlocks(const float* cols, int stride, const float* w, int n, float scale, const float* add, float* out) {
+#if defined(__wasm_simd128__)
+  constexpr int kLanes = kBlock / 4;
+  for (int j0 = 0; j0 < stride; j0 += kBlock) {
+    v128_t acc[kLanes];
+    for (v128_t& a : acc) a = wasm_f32x4_splat(0.0f);
+    for (int c = 0; c < n; ++c) {
+      const v128_t wc = wasm_f32x4_splat(w[c]);
+      const float* col = cols + static_cast<size_t>(c) * stride + j0;
+      for (int k = 0; k < kLanes; ++k) acc[k] = wasm_f32x4_add(acc[k], wasm_f32x4_mul(wc, wasm_v128_load(col + 4 * k)));
+    }
+    const v128_t sc = wasm_f32x4_splat(scale);
+    for (int k = 0; k < kLanes; ++k) {
+      v128_t o = wasm_f32x4_mul(acc[k], sc);
+      if (add) o = wasm_f32x4_add(o, wasm_v128_load(add + j0 + 4 * k));
+      wasm_v128_store(out + j0 + 4 * k, o);
+    }
+  }
+  return;
+#endif
+  using Block = Eigen::Array<float, kBlock, 1>;
+  auto col = [&](int c, int j0) { return Eigen::Map<const Block>(cols + static_cast<size_t>(c) * stride + j0); };
+  for (int j0 = 0; j0 < stride; j0 += kBlock) {
+    // Four partial sums: independent chains of fused multiply-adds.
+    Block a0 = Block::Zero(), a1 = Block::Zero(), a2 = Block::Zero(), a3 = Block::Zero();
+    int c = 0;
+    for (; c + 4 <= n; c += 4) {
+      a0 += w[c] * col(c, j0);
+      a1 += w[c + 1] * col(c + 1, j0);
+      a2 += w[c + 2] * col(c + 2, j0);
+      a3 += w[c + 3] * col(c + 3, j0);
+    }
+    for (; c < n; ++c) a0 += w[c] * col(c, j0);
+    Eigen::Map<Block> o(out + j0);
+    o = ((a0 + a1) + (a2 + a3)) * scale;
+    if (add) o += Eigen::Map<const Block>(add + j0);
+  }
+}
+
+/// The glimpse's compatibilities for every head at once, for H heads of DK dimensions
+/// known at compile time (the default 8 x 16): a block of nodes keeps H accumulators in
+/// registers. compat[h * stride + j] = scale * q_h . K_h[j] + penalty[j].
+template <int H, int DK>
+void CompatFixed(const float* keys, int stride, const float* q, float scale, const float* penalty, float* compat) {
+  using Block = Eigen::Array<float, kBlock, 1>;
+  for (int j0 = 0; j0 < stride; j0 += kBlock) {
+    Block acc[H];
+    for (int h = 0; h < H; ++h) acc[h].setZero();
+    for (int dd = 0; dd < DK; ++dd) {
+      for (int h = 0; h < H; ++h) {
+        acc[h] += q[h * DK + dd] * Eigen::Map<const Block>(keys + static_cast<size_t>(h * DK + dd) * stride + j0);
+      }
+    }
+    const Eigen::Map<const Block> pen(penalty + j0);
+    for (int h = 0; h < H; ++h) Eigen::Map<Block>(compat + static_cast<size_t>(h) * stride + j0) = acc[h] * scale + pen;
+  }
+}
+
+/// heads_h = sum over the feasible j of attention_h[j] V_h[j], H accumulators in registers.
+/// `compact`: attention column i belongs to node feasible[i]; otherwise column j to node j.
+template <int H, int DK>
+void WeightedValuesFixed(const float* values, const float* attention, int stride, const sim::NodeSpan& feasible,
+                         bool compact, float* out) {
+  using Seg = Eigen::Array<float, DK, 1>;
+  Seg acc[H];
+  for (int h = 0; h < H; ++h) acc[h].setZero();
+  for (size_t i = 0; i < feasible.size(); ++i) {
+    const int j = feasible[i];
+    const size_t column = compact ? i : static_cast<size_t>(j);
+    const float* v = values + static_cast<size_t>(j) * H * DK;
+    for (int h = 0; h < H; ++h) acc[h] += attention[static_cast<size_t>(h) * stride + column] * Eigen::Map<const Seg>(v + h * DK);
+  }
+  for (int h = 0; h < H; ++h) Eigen::Map<Seg>(out + h * DK) = acc[h];
+}
+
+/// Row-wise softmax in place.
+void SoftmaxRows(Mat* a) {
+  for (Eigen::Index i = 0; i < a->rows(); ++i) {
+    auto row = a->row(i);
+    row.array() -= row.maxCoeff();
+    row = row.array().exp().matrix();
+    row /= row.sum();
+  }
+}
+
+/// A decision's buffers: aligned as Eigen's own vectors, so that its vectorised sums
+/// over them (the softmax denominators) group the same elements on every allocation. Over
+/// std::vector's 16-byte alignment they peeled a varying head off, and a policy's
+/// log-probabilities changed in the last bits from one mission to the next.
+using Floats = std::vector<float, Eigen::aligned_allocator<float>>;
+
+/// An Encoding's state (network_kernels.h).
+class EncodingState final : public EncodingCore {
+ public:
+  std::vector<float> NodeEmbeddings() const override { return std::vector<float>(h.data(), h.data() + h.size()); }
+  const ActionSet& Actions() const override { return actions; }
+  const float* Rivals() const override { return rival.empty() ? nullptr : rival.data(); }
+  const float* LastChance() const override { return last.empty() ? nullptr : last.data(); }
+  const float* Cover() const override { return cover.empty() ? nullptr : cover.data(); }
+
+  Mat h;                 // node embeddings (N + 1) x D
+  // Glimpse and logit keys feature-major: column d holds every node's value, padded to
+  // `stride` (a multiple of kBlock) nodes, so a decision runs along the nodes in SIMD
+  // blocks with no horizontal sums. Values node-major: (N + 1) x D.
+  int nodes = 0, stride = 0;
+  Floats keys, logitKeys;  // D x stride
+  Mat values;
+  Mat ctxRows;           // (N + 1) x D: h W_ctx[h-part]^T, a row per node
+  Vec fixedQuery;        // W_fixed mean(h)
+  // Scratch for decisions.
+  DecisionFeatures features;
+  ActionSet actions;
+  std::vector<float> nodeFeatures;     // dynamic decoders: NodeFeatures of the problem
+  Floats distance, slack;  // dynamic decoders: this decision's, padded to stride with 0
+  Floats rival;            // `rivals`, `last`: this decision's RivalFeatures, padded with 0
+  Floats last;             // `last`, `cover`: this decision's LastChanceFeatures, padded with 0
+  Floats cover;            // `cover`: this decision's CoverFeatures, padded with 0
+  Vec query, glimpse, heads, pooled;
+  Floats penalty, logits, expScratch;  // stride
+  Floats compat;           // H x stride (or x width, compact)
+  // Compact decisions (few feasible nodes): their keys, logit keys, penalty and dynamic
+  // features, feature-major, width = the feasible nodes rounded up to a block.
+  Floats compactKeys, compactLogitKeys, compactPenalty;
+  std::array<Floats, kMaxDynamicFeatures> compactFeatures;
+  Mat otherRows;                       // pooled: (R - 1) x D
+};
+
+/// A Network's matrices and forward pass (network_kernels.h).
+class NetworkImpl final : public NetworkCore {
+ public:
+  explicit NetworkImpl(const WeightFile& weights);
+  void Encode(const sim::Problem& p, EncodingCore* encoding) const override;
+  void EncodeFrom(const sim::Problem& p, const float* embeddings, EncodingCore* encoding) const override;
+  void LogProbs(const sim::Mission& mission, EncodingCore* encoding, std::vector<float>* logProbs) const override;
+
+ private:
+  ModelConfig cfg;
+  // Encoder.
+  Linear depot, camD, camNb, camF, amInit;
+  std::vector<AttentionLayer> layers;
+  // Decoder.
+  Linear fixed, node, out, other;
+  Mat fleet;                  // D x kFleetCodes: `hat` fleet code
+  Mat dynGlimpse, dynLogit;   // D x F: `slack` 2, `rivals` 3, `last` 4, `cover` 5
+  Mat ctxOwn, ctxH, ctxRest;  // column blocks of W_ctx: [own 3 | h D | rest]
+
+  Mat EncodeNodes(const sim::Problem& p) const;
+  Mat Attention(const AttentionLayer& l, const Mat& h) const;
+};
+
+NetworkImpl::NetworkImpl(const WeightFile& w) {
+  NetworkImpl& m = *this;
+  m.cfg = w.config;
+  m.depot = GetLinear(w, "enc.depot", true);
+  if (m.cfg.kind == ModelKind::kCam) {
+    m.camD = GetLinear(w, "enc.d", true);
+    m.camNb = GetLinear(w, "enc.nb", true);
+    m.camF = GetLinear(w, "enc.f", true);
+  } else {
+    m.amInit = GetLinear(w, "enc.init", true);
+    for (int l = 0; l < m.cfg.layers; ++l) {
+      const std::string p = "enc.layers." + std::to_string(l) + ".";
+      m.layers.push_back({GetLinear(w, p + "wq", false), GetLinear(w, p + "wk", false),
+                          GetLinear(w, p + "wv", false), GetLinear(w, p + "wo", false),
+                          GetLinear(w, p + "ff1", true), GetLinear(w, p + "ff2", true),
+                          GetNorm(w, p + "bn1"), GetNorm(w, p + "bn2")});
+    }
+  }
+  m.fixed = GetLinear(w, "dec.fixed", false);
+  m.node = GetLinear(w, "dec.node", false);
+  m.out = GetLinear(w, "dec.out", false);
+  const Mat ctx = GetLinear(w, "dec.ctx", false).w;
+  const int d = m.cfg.embed;
+  m.ctxOwn = ctx.leftCols(kOwnFeatures);
+  m.ctxH = ctx.middleCols(kOwnFeatures, d);
+  m.ctxRest = ctx.rightCols(ctx.cols() - kOwnFeatures - d);
+  if (m.cfg.context == ContextKind::kPooled) m.other = GetLinear(w, "dec.other", true);
+  if (m.cfg.fleet == FleetCode::kHat) m.fleet = GetLinear(w, "dec.fleet", false).w;
+  if (m.cfg.dynamic != DynamicKind::kNone) {
+    m.dynGlimpse = GetLinear(w, "dec.dyn_glimpse", false).w;
+    m.dynLogit = GetLinear(w, "dec.dyn_logit", false).w;
+  }
+}
+
+Mat NetworkImpl::Attention(const AttentionLayer& l, const Mat& h) const {
+  // Kool's multi-head attention: per head softmax(Q K^T / sqrt(dk)) V, concatenated, W_o.
+  const int heads = cfg.heads, dk = cfg.embed / cfg.heads;
+  const Mat q = l.wq.Rows(h), k = l.wk.Rows(h), v = l.wv.Rows(h);
+  Mat cat(h.rows(), cfg.embed);
+  const float norm = 1.0f / std::sqrt(static_cast<float>(dk));
+  const int n = static_cast<int>(h.rows()), d = cfg.embed;
+  for (int hd = 0; hd < heads; ++hd) {
+    Mat a = (q.middleCols(hd * dk, dk) * k.middleCols(hd * dk, dk).transpose()) * norm;
+    SoftmaxRows(&a);
+    // A V_h (inner dimension n, dk columns): OpenBLAS when it may, reading and writing the
+    // head's columns in place (blas.h); Eigen for Q_h K_h^T, of inner dimension dk.
+    if (!BlasGemm(false, false, n, dk, n, a.data(), n, v.data() + hd * dk, d, cat.data() + hd * dk, d)) {
+      cat.middleCols(hd * dk, dk) = a * v.middleCols(hd * dk, dk);
+    }
+  }
+  return l.wo.Rows(cat);
+}
+
+Mat NetworkImpl::EncodeNodes(const sim::Problem& p) const {
+  const int n = p.NumTasks();
+  const std::vector<float> f = NodeFeatures(p);
+  const ConstMap feats(f.data(), n + 1, 3);
+  Mat h(n + 1, cfg.embed);
+  h.row(0) = depot.Rows(feats.topLeftCorner(1, 2));
+  const Mat tasks = feats.bottomRows(n);
+  if (cfg.kind == ModelKind::kCam) {
+    // F_i = sum over {F^d_i, F^Nb_ij (j in Nb_i)} of (W_f v + b_f). W_f and W_Nb are
+    // affine, so this equals W_f (F^d_i + W_Nb S_i + k b_Nb) + (k + 1) b_f with
+    // S_i = sum_j (d_j - d_i): one product per node instead of k + 1.
+    const int k = EffectiveNeighbours(cfg.neighbours, n);
+    const std::vector<int> nb = Neighbours(p, cfg.neighbours);
+    Mat s = Mat::Zero(n, 3);
+    for (int i = 0; i < n; ++i) {
+      for (int m = 0; m < k; ++m) s.row(i) += feats.row(nb[static_cast<size_t>(i) * k + m]) - tasks.row(i);
+    }
+    Mat inner = camD.Rows(tasks) + s * camNb.w.transpose();
+    inner.rowwise() += static_cast<float>(k) * camNb.b.transpose();
+    Mat fi = inner * camF.w.transpose();
+    fi.rowwise() += static_cast<float>(k + 1) * camF.b.transpose();
+    h.bottomRows(n) = fi;
+    return h;
+  }
+  h.bottomRows(n) = amInit.Rows(tasks);
+  for (const AttentionLayer& l : layers) {
+    // h = BN(h + MHA(h)); h = BN(h + FF(h))
+    Mat x = h + Attention(l, h);
+    l.bn1.Apply(&x);
+    Mat hidden = l.ff1.Rows(x).cwiseMax(0.0f);
+    h = x + l.ff2.Rows(hidden);
+    l.bn2.Apply(&h);
+  }
+  return h;
+}
+
+void NetworkImpl::Encode(const sim::Problem& p, EncodingCore* encoding) const {
+  Mat h = EncodeNodes(p);
+  EncodeFrom(p, h.data(), encoding);
+}
+
+void NetworkImpl::EncodeFrom(const sim::Problem& p, const float* embeddings, EncodingCore* encoding) const {
+  const NetworkImpl& m = *this;
+  EncodingState& e = static_cast<EncodingState&>(*encoding);
+  const int d = m.cfg.embed;
+  e.h = ConstMap(embeddings, p.NumNodes(), d);
+  if (m.cfg.dynamic != DynamicKind::kNone) e.nodeFeatures = NodeFeatures(p);
+  // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
+  // and logit keys from one projection of every node.
+  const Vec mean = e.h.colwise().mean().transpose();
+  e.fixedQuery = m.fixed.w * mean;
+  const Mat kvl = m.node.Rows(e.h);
+  e.nodes = static_cast<int>(kvl.rows());
+  e.stride = (e.nodes + kBlock - 1) / kBlock * kBlock;
+  e.keys.assign(static_cast<size_t>(d) * e.stride, 0.0f);
+  e.logitKeys.assign(static_cast<size_t>(d) * e.stride, 0.0f);
+  for (int j = 0; j < e.nodes; ++j) {
+    for (int c = 0; c < d; ++c) {
+      e.keys[static_cast<size_t>(c) * e.stride + j] = kvl(j, c);
+      e.logitKeys[static_cast<size_t>(c) * e.stride + j] = kvl(j, 2 * d + c);
+    }
+  }
+  e.values = kvl.middleCols(d, d);
+  TimesTransposed(e.h, m.ctxH, &e.ctxRows);
+}
+
+void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, std::vector<float>* logProbs) const {
+  const NetworkImpl& m = *this;
+  EncodingState& e = static_cast<EncodingState&>(*encoding);
+  const ModelConfig& c = m.cfg;
+  const int d = c.embed, heads = c.heads, dk = d / heads;
+  if (e.nodes != mission.problem().NumNodes() || e.h.cols() != d) {
+    throw std::logic_error("Network::LogProbs: the encoding is not of this mission's problem (call Encode first)");
+  }
+  DecisionFeatures& f = e.features;
+  ComputeDecisionFeatures(mission, c, &f);
+  e.actions.Compute(mission, c.actions);
+
+  // Query: fixed part + W_ctx [own | h[current] | rest]. Every product goes into a
+  // preallocated vector (noalias), so a decision allocates nothing once warmed up.
+  Vec& q = e.query;
+  q = e.fixedQuery + e.ctxRows.row(f.current).transpose();
+  q.noalias() += m.ctxOwn * Eigen::Map<const Vec>(f.own, kOwnFeatures);
+  if (c.context == ContextKind::kPaper) {
+#if defined(__wasm_simd128__)
+    e.pooled.resize(d);
+    MatVec(m.ctxRest.data(), d, static_cast<int>(m.ctxRest.cols()), f.robots.data(), e.pooled.data());
+    q += e.pooled;
+#else
+    q.noalias() += m.ctxRest * Eigen::Map<const Vec>(f.robots.data(), static_cast<Eigen::Index>(f.robots.size()));
+#endif
+  } else {
+    const Eigen::Index others = static_cast<Eigen::Index>(f.others.size() / kOtherFeatures);
+    e.pooled.setZero(d);
+    if (others > 0) {
+      const ConstMap o(f.others.data(), others, kOtherFeatures);
+      e.otherRows.noalias() = o * m.other.w.transpose();
+      e.otherRows.rowwise() += m.other.b.transpose();
+      e.pooled.noalias() = e.otherRows.cwiseMax(0.0f).colwise().mean().transpose();
+    }
+    q.noalias() += m.ctxRest.leftCols(d) * e.pooled;
+    q += m.ctxRest.col(d) * f.robots[0];
+    if (c.fleet == FleetCode::kHat) {
+      std::array<float, kFleetCodes> hats;
+      FleetHats(mission.NumRobots(), hats.data());
+      q.noalias() += m.fleet * Eigen::Map<const Vec>(hats.data(), kFleetCodes);
+    }
+  }
+
+  // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over the feasible nodes, then
+  // W_out. Infeasible (and padding) nodes get -inf through `penalty`.
+  const int nodes = e.nodes, stride = e.stride;
+  const uint8_t* mask = e.actions.Mask();
+  const sim::NodeSpan feasible = e.actions.Nodes();
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  e.penalty.assign(static_cast<size_t>(stride), -kInf);
+  for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
+  const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
+  // The decoder's features in their columns (config.h): distance and slack, then the
+  // rival flag, the last-chance flag and the cover fraction.
+  const DynamicFeatureSet named = FeaturesOf(c.dynamic);
+  const int features = named.Columns();
+  const bool dynamic = named.Any(), rivals = named.rival, last = named.lastChance, cover = named.cover;
+  if (dynamic) {
+    e.distance.assign(static_cast<size_t>(stride), 0.0f);
+    e.slack.assign(static_cast<size_t>(stride), 0.0f);
+    DynamicFeatures(e.nodeFeatures.data(), nodes, f.current, f.own[0], e.distance.data(), e.slack.data());
+  }
+  // Flag features, padded to stride with 0; left empty (Rivals(), LastChance() nullptr)
+  // when the decoder has none.
+  auto flags = [&](bool wanted, void (*compute)(const sim::Mission&, const uint8_t*, float*), Floats* v) {
+    if (!wanted) return v->clear();
+    v->assign(static_cast<size_t>(stride), 0.0f);
+    compute(mission, mask, v->data());
+  };
+  flags(rivals, RivalFeatures, &e.rival);
+  flags(cover, CoverFeatures, &e.cover);
+  if (cover) {
+    // The last-chance flag is the cover fraction's 1 (no other robot in time): read it off
+    // instead of running the same O(N R) test again.
+    e.last.resize(static_cast<size_t>(stride));
+    for (int j = 0; j < stride; ++j) e.last[j] = e.cover[j] == 1.0f ? 1.0f : 0.0f;
+  } else {
+    flags(last, LastChanceFeatures, &e.last);
+  }
+  // Few feasible nodes (late in a mission; 37 % of the decisions of EDF's greedy missions on
+  // the authors' 200-task set have fewer than 32 of 201): the kernels below run over a
+  // compact copy of just their keys and features, `width` columns instead of `stride`.
+  // Column i is node feasible[i]; the per-node arithmetic is the same as over all nodes.
+  const int count = static_cast<int>(feasible.size());
+  const bool compact = count > 0 && count <= kCompactNodes && RoundUp(count) < stride;
+  const int width = compact ? RoundUp(count) : stride;
+  const float *keys = e.keys.data(), *logitKeys = e.logitKeys.data(), *penalty = e.penalty.data();
+  const float *distance = e.distance.data(), *slack = e.slack.data(), *rival = e.rival.data(), *lastChance = e.last.data(),
+              *coverFraction = e.cover.data();
+  if (compact) {
+    // `columns` feature-major columns of `from` (stride apart) at the feasible nodes, width
+    // apart in `to`, padded with `pad`.
+    auto gather = [&](const float* from, int columns, float pad, Floats* to) {
+      to->resize(static_cast<size_t>(columns) * width);
+      for (int col = 0; col < columns; ++col) {
+        const float* src = from + static_cast<size_t>(col) * stride;
+        float* dst = to->data() + static_cast<size_t>(col) * width;
+        for (int i = 0; i < count; ++i) dst[i] = src[feasible[i]];
+        std::fill(dst + count, dst + width, pad);
+      }
+      return to->data();
+    };
+    keys = gather(keys, d, 0.0f, &e.compactKeys);
+    logitKeys = gather(logitKeys, d, 0.0f, &e.compactLogitKeys);
+    penalty = gather(penalty, 1, -kInf, &e.compactPenalty);
+    // The dynamic features, in their columns' order.
+    const float** dynamicColumns[kMaxDynamicFeatures] = {&distance, &slack, &rival, &lastChance, &coverFraction};
+    for (int i = 0; i < features; ++i) *dynamicColumns[i] = gather(*dynamicColumns[i], 1, 0.0f, &e.compactFeatures[i]);
+  }
+
+  // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
+  // The coefficients c = W^T x of a D x F map W, one dot product per feature.
+  using DynCoeffs = std::array<float, kMaxDynamicFeatures>;
+  auto coefficients = [&](const Mat& w, Eigen::Index row0, Eigen::Index rows, const Vec& x, Eigen::Index x0, float scale) {
+    DynCoeffs cf{};
+    for (int i = 0; i < features; ++i) cf[i] = scale * w.col(i).segment(row0, rows).dot(x.segment(x0, rows));
+    return cf;
+  };
+  auto addDynamic = [&](const DynCoeffs& cf, Eigen::Map<Eigen::ArrayXf>& row) {
+    row += cf[0] * Eigen::Map<const Eigen::ArrayXf>(distance, width) + cf[1] * Eigen::Map<const Eigen::ArrayXf>(slack, width);
+    if (rivals) row += cf[2] * Eigen::Map<const Eigen::ArrayXf>(rival, width);
+    if (last) row += cf[3] * Eigen::Map<const Eigen::ArrayXf>(lastChance, width);
+    if (cover) row += cf[4] * Eigen::Map<const Eigen::ArrayXf>(coverFraction, width);
+  };
+  e.compat.resize(static_cast<size_t>(heads) * width);
+#if defined(__wasm_simd128__)
+  const bool fixedShape = false;  // the SIMD128 ProjectBlocks per head
+#else
+  const bool fixedShape = heads == 8 && dk == 16;  // the default: kernels with registers for every head
+#endif
+  if (fixedShape) {
+    CompatFixed<8, 16>(keys, width, q.data(), glimpseNorm, penalty, e.compat.data());
+  }
+  for (int hd = 0; hd < heads; ++hd) {
+    float* row = e.compat.data() + static_cast<size_t>(hd) * width;
+    if (!fixedShape) {
+      ProjectBlocks(keys + static_cast<size_t>(hd) * dk * width, width, q.data() + hd * dk, dk, glimpseNorm, penalty, row);
+    }
+    Eigen::Map<Eigen::ArrayXf> a(row, width);
+    if (dynamic) {
+      // Keys K_j + A [distance_j, slack_j(, rival_j(, last_j(, cover_j)))]: q_h . A_h [...] / sqrt(dk) more.
+      const DynCoeffs cq = coefficients(m.dynGlimpse, hd * dk, dk, q, hd * dk, glimpseNorm);
+      addDynamic(cq, a);
+    }
+    a -= a.maxCoeff();
+    Exp(row, width);
+    a /= a.sum();
+  }
+  // heads_h = sum over feasible j of a_h[j] V_h[j]
+  e.heads.resize(d);
+  if (fixedShape) {
+    WeightedValuesFixed<8, 16>(e.values.data(), e.compat.data(), width, feasible, compact, e.heads.data());
+  } else {
+    e.heads.setZero();
+    for (int hd = 0; hd < heads; ++hd) {
+      const float* a = e.compat.data() + static_cast<size_t>(hd) * width;
+#if defined(__wasm_simd128__)
+      if (dk == 16) {  // the default: four accumulators in registers
+        v128_t a0 = wasm_f32x4_splat(0.0f), a1 = a0, a2 = a0, a3 = a0;
+        for (int i = 0; i < count; ++i) {
+          const int j = feasible[i];
+          const v128_t aj = wasm_f32x4_splat(a[compact ? i : j]);
+          const float* v = e.values.row(j).data() + hd * dk;
+          a0 = wasm_f32x4_add(a0, wasm_f32x4_mul(aj, wasm_v128_load(v)));
+          a1 = wasm_f32x4_add(a1, wasm_f32x4_mul(aj, wasm_v128_load(v + 4)));
+          a2 = wasm_f32x4_add(a2, wasm_f32x4_mul(aj, wasm_v128_load(v + 8)));
+          a3 = wasm_f32x4_add(a3, wasm_f32x4_mul(aj, wasm_v128_load(v + 12)));
+        }
+        float* out = e.heads.data() + hd * dk;
+        wasm_v128_store(out, a0);
+        wasm_v128_store(out + 4, a1);
+        wasm_v128_store(out + 8, a2);
+        wasm_v128_store(out + 12, a3);
+        continue;
+      }
+#endif
+      auto acc = e.heads.segment(hd * dk, dk);
+      for (int i = 0; i < count; ++i) {
+        const int j = feasible[i];
+        acc += a[compact ? i : j] * Eigen::Map<const Vec>(e.values.row(j).data() + hd * dk, dk);
+      }
+    }
+  }
+#if defined(__wasm_simd128__)
+  e.glimpse.resize(d);
+  MatVec(m.out.w.data(), d, d, e.heads.data(), e.glimpse.data());
+#else
+  e.glimpse.noalias() = m.out.w * e.heads;
+#endif
+
+  // Logits: C tanh(g . K_logit / sqrt(D)), log-softmax over the feasible nodes.
+  e.logits.resize(static_cast<size_t>(width));
+  ProjectBlocks(logitKeys, width, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr, e.logits.data());
+  Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), width);
+  if (dynamic) {
+    const DynCoeffs cg = coefficients(m.dynLogit, 0, d, e.glimpse, 0, 1.0f / std::sqrt(static_cast<float>(d)));
+    addDynamic(cg, u);
+  }
+  Tanh(e.logits.data(), width);
+  u = static_cast<float>(c.tanhClip) * u + Eigen::Map<const Eigen::ArrayXf>(penalty, width);
+  const float maxLogit = u.maxCoeff();
+  e.expScratch.resize(static_cast<size_t>(width));
+  Eigen::Map<Eigen::ArrayXf> shifted(e.expScratch.data(), width);
+  shifted = u - maxLogit;
+  Exp(e.expScratch.data(), width);
+  const float logSum = maxLogit + std::log(shifted.sum());
+  logProbs->resize(static_cast<size_t>(nodes));
+  if (compact) {
+    std::fill(logProbs->begin(), logProbs->end(), -kInf);
+    for (int i = 0; i < count; ++i) (*logProbs)[feasible[i]] = u[i] - logSum;
+  } else {
+    Eigen::Map<Eigen::ArrayXf>(logProbs->data(), nodes) = u.head(nodes) - logSum;
+  }
+}
+
+}  // namespace
+
+const NetworkKernels& Kernels() {
+  static const NetworkKernels kernels{
+      [](const WeightFile& weights) -> std::unique_ptr<NetworkCore> { return std::make_unique<NetworkImpl>(weights); },
+      []() -> std::unique_ptr<EncodingCore> { return std::make_unique<EncodingState>(); }};
+  return kernels;
+}
+
+}  // namespace mrta::infer::MRTA_ISA_NAMESPACE
