@@ -72,6 +72,33 @@ if(MRTA_WITH_TORCH)
   target_compile_options(test_nets PRIVATE -Wno-unused-parameter)
 endif()
 
+# The kernels' narrower variants, forced (MRTA_ISA; docs/model.md, "Instruction sets"):
+# the runs above use the widest variant this CPU has. Eigen against LibTorch (the
+# inference kernels and the trainer's), the trainer's fused kernels against LibTorch's
+# unfused ops, the greedy traces of every variant against each other and against
+# WebAssembly's. A variant this CPU cannot run is skipped.
+if(NOT MRTA_NATIVE_ARCH)
+  add_test(NAME isa_traces
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/model/test_isa_traces.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+            ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_infer_smoke)
+  set_tests_properties(isa_traces PROPERTIES LABELS "parity")
+endif()
+if(NOT MRTA_NATIVE_ARCH AND MRTA_WITH_TORCH)
+  foreach(isa generic avx2)
+    add_test(NAME parity_isa_${isa} COMMAND test_parity)
+    add_test(NAME nets_isa_${isa} COMMAND test_nets)
+    set_tests_properties(parity_isa_${isa} nets_isa_${isa} PROPERTIES LABELS "parity" ENVIRONMENT MRTA_ISA=${isa}
+                         SKIP_REGULAR_EXPRESSION "this CPU lacks")
+    if(MRTA_WASM_DIR)
+      add_test(NAME web_infer_trace_isa_${isa}
+        COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/test_wasm_infer.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+                ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_infer_smoke ${MRTA_WASM_DIR}/bin/mrta_infer_smoke.js)
+      set_tests_properties(web_infer_trace_isa_${isa} PROPERTIES LABELS "web;parity" ENVIRONMENT MRTA_ISA=${isa}
+                           SKIP_REGULAR_EXPRESSION "this CPU lacks")
+    endif()
+  endforeach()
+endif()
+
 # The studio: its model (document, planner, settings) in GoogleTest, and the app itself
 # under Xvfb with real X input (skipped only when no X server can start).
 if(TARGET mrta-studio)
