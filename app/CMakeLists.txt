@@ -1,3 +1,10 @@
+# Share links (docs/share-links.md): standard C++ on mrta::sim only, so the web page's
+# em++ build links the same encoder and decoder as mrta and the desktop studio.
+add_library(mrta_share STATIC share/share_link.cpp share/share_bytes.cpp share/share_policy.cpp)
+add_library(mrta::share ALIAS mrta_share)
+target_include_directories(mrta_share PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mrta_share PUBLIC mrta::sim)
+
 # The mrta command line: the same libraries as the studio, without ImGui.
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -12,6 +19,7 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_model.cpp
   cli/cmd_train.cpp
   cli/cmd_report.cpp
+  cli/cmd_share.cpp
   cli/report/evaluate.cpp
   cli/report/figures.cpp
   cli/report/manifest.cpp
@@ -19,7 +27,7 @@ add_library(mrta_cli_lib STATIC
   cli/report/text.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io CLI11::CLI11
+target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share CLI11::CLI11
                       PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json)
 # The WebAssembly twin of `mrta bench infer`, when the Emscripten build is known.
 set(wasm_bench "")
@@ -75,7 +83,7 @@ if(MRTA_BUILD_STUDIO)
     studio/panels/widgets.cpp
     studio/platform/keys_glfw.cpp)
   target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io
+  target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share
                         mrta_imgui_backends nlohmann_json::nlohmann_json)
   target_compile_definitions(mrta_studio_lib PRIVATE MRTA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
   # The desktop app: the main loop, its offline modes, and the GLFW window.
