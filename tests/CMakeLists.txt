@@ -70,6 +70,7 @@ set_tests_properties(check_traces_selftest PROPERTIES LABELS "unit")
 # The networks: weight files, Eigen against LibTorch; the training files.
 mrta_add_test(test_weights SOURCES model/test_weights.cpp LABELS unit LIBS mrta::infer)
 mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
+mrta_add_test(test_scale_features SOURCES model/test_scale_features.cpp LABELS unit LIBS mrta::infer)
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
   mrta_add_test(test_parity SOURCES model/test_parity.cpp model/test_parity_batched.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})

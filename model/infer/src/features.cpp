@@ -29,17 +29,101 @@ std::vector<float> NodeFeatures(const sim::Problem& p) {
 
 int EffectiveNeighbours(int k, int tasks) { return std::max(0, std::min(k, tasks - 1)); }
 
+namespace {
+
+/// The tasks in square cells of a grid over their bounding box, about two a cell; each
+/// cell's tasks in ascending order.
+class TaskGrid {
+ public:
+  explicit TaskGrid(const sim::Problem& p) {
+    const int n = p.NumTasks();
+    double minX = p.X(1), maxX = minX, minY = p.Y(1), maxY = minY;
+    for (int j = 2; j <= n; ++j) {
+      minX = std::min(minX, p.X(j)), maxX = std::max(maxX, p.X(j));
+      minY = std::min(minY, p.Y(j)), maxY = std::max(maxY, p.Y(j));
+    }
+    m_minX = minX, m_minY = minY;
+    const double extent = std::max(maxX - minX, maxY - minY);
+    const double area = std::max((maxX - minX) * (maxY - minY), extent * extent / 1024.0);
+    m_cellKm = extent > 0 ? std::sqrt(2.0 * area / n) : 1.0;
+    // At most about 4 N cells however thin the box (the area's floor above).
+    m_nx = std::min(n + 1, static_cast<int>((maxX - minX) / m_cellKm) + 1);
+    m_ny = std::min(n + 1, static_cast<int>((maxY - minY) / m_cellKm) + 1);
+    // Counting sort of the tasks by cell; ascending within a cell.
+    m_start.assign(static_cast<size_t>(m_nx) * m_ny + 1, 0);
+    m_cell.resize(n + 1);
+    for (int j = 1; j <= n; ++j) {
+      m_cell[j] = Cell(p.X(j), p.Y(j));
+      ++m_start[m_cell[j] + 1];
+    }
+    for (size_t c = 1; c < m_start.size(); ++c) m_start[c] += m_start[c - 1];
+    m_tasks.resize(n);
+    std::vector<int> fill(m_start.begin(), m_start.end() - 1);
+    for (int j = 1; j <= n; ++j) m_tasks[fill[m_cell[j]]++] = j;
+  }
+
+  int Column(int cell) const { return cell % m_nx; }
+  int Row(int cell) const { return cell / m_nx; }
+  int Columns() const { return m_nx; }
+  int Rows() const { return m_ny; }
+  int CellOf(int task) const { return m_cell[task]; }
+  double CellKm() const { return m_cellKm; }
+  /// The tasks of the cell at (column, row).
+  const int* Begin(int column, int row) const { return m_tasks.data() + m_start[Index(column, row)]; }
+  const int* End(int column, int row) const { return m_tasks.data() + m_start[Index(column, row) + 1]; }
+
+ private:
+  int Index(int column, int row) const { return row * m_nx + column; }
+  int Cell(double x, double y) const {
+    const int cx = std::min(m_nx - 1, std::max(0, static_cast<int>((x - m_minX) / m_cellKm)));
+    const int cy = std::min(m_ny - 1, std::max(0, static_cast<int>((y - m_minY) / m_cellKm)));
+    return Index(cx, cy);
+  }
+
+  double m_minX = 0, m_minY = 0, m_cellKm = 1;
+  int m_nx = 1, m_ny = 1;
+  std::vector<int> m_start, m_cell, m_tasks;
+};
+
+}  // namespace
+
 std::vector<int> Neighbours(const sim::Problem& p, int k) {
   const int n = p.NumTasks();
   const int ke = EffectiveNeighbours(k, n);
   std::vector<int> out(static_cast<size_t>(n) * ke);
-  std::vector<std::pair<double, int>> cand(n > 0 ? n - 1 : 0);
+  if (ke == 0) return out;
+  const TaskGrid grid(p);
+  // Per task, the (squared distance, index) pairs of the cells in rings 0, 1, 2, ... around
+  // its own, until the k-th smallest is nearer than anything outside them: a task outside
+  // ring r lies at least r cells' widths away (less a margin for the rounding of the cell
+  // arithmetic), so it could not be among the k smallest pairs, ties included. The pairs
+  // and their order are then those of a sort of all N - 1 (the definition).
+  std::vector<std::pair<double, int>> cand, scratch;
   for (int i = 1; i <= n; ++i) {
-    size_t c = 0;
-    for (int j = 1; j <= n; ++j) {
-      if (j == i) continue;
-      const double dx = p.X(i) - p.X(j), dy = p.Y(i) - p.Y(j);
-      cand[c++] = {dx * dx + dy * dy, j};
+    const int cx = grid.Column(grid.CellOf(i)), cy = grid.Row(grid.CellOf(i));
+    cand.clear();
+    for (int r = 0;; ++r) {
+      for (int y = cy - r; y <= cy + r; ++y) {
+        if (y < 0 || y >= grid.Rows()) continue;
+        const bool edge = y == cy - r || y == cy + r;
+        for (int x = cx - r; x <= cx + r; x += edge ? 1 : 2 * r) {
+          if (x >= 0 && x < grid.Columns()) {
+            for (const int* t = grid.Begin(x, y); t != grid.End(x, y); ++t) {
+              const int j = *t;
+              if (j == i) continue;
+              const double dx = p.X(i) - p.X(j), dy = p.Y(i) - p.Y(j);
+              cand.push_back({dx * dx + dy * dy, j});
+            }
+          }
+        }
+      }
+      const bool everything = cx - r <= 0 && cy - r <= 0 && cx + r >= grid.Columns() - 1 && cy + r >= grid.Rows() - 1;
+      if (everything) break;
+      if (static_cast<int>(cand.size()) < ke) continue;
+      scratch = cand;
+      std::nth_element(scratch.begin(), scratch.begin() + (ke - 1), scratch.end());
+      const double outside = r * grid.CellKm() * (1.0 - 1e-9);
+      if (scratch[ke - 1].first < outside * outside) break;
     }
     std::partial_sort(cand.begin(), cand.begin() + ke, cand.end());
     for (int m = 0; m < ke; ++m) out[static_cast<size_t>(i - 1) * ke + m] = cand[m].second;

@@ -26,6 +26,8 @@ std::vector<float> NodeFeatures(const sim::Problem& problem);
 
 /// CAM neighbourhoods: for each task i (row i - 1), the min(k, N - 1) nearest other tasks
 /// by location, nearest first, ties to the lower index; row-major N x k_eff node indices (1..N).
+/// Exactly the k_eff smallest (squared distance, index) pairs, found through a grid of
+/// cells over the tasks: O(N k) for spread tasks instead of O(N^2).
 std::vector<int> Neighbours(const sim::Problem& problem, int k);
 /// min(k, N - 1) for N tasks.
 int EffectiveNeighbours(int k, int tasks);
@@ -80,6 +82,7 @@ void LastChanceFeatures(const sim::Mission& mission, const uint8_t* mask, float*
 /// the feature also carries the fleet size, per task. The depot, unmasked tasks and
 /// tasks the deciding robot reaches late: 0. O(N R) per decision; `out` has NumNodes() entries.
 void CoverFeatures(const sim::Mission& mission, const uint8_t* mask, float* out);
+
 /// The cover fraction for c other robots (1 / (1 + c)), and back: the count code 1 + c of
 /// a fraction (0 for 0), as the trainer's rollouts store it (uint8, c capped at 254).
 float CoverFraction(int others);

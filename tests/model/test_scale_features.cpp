@@ -1,0 +1,75 @@
+// The encoder's large-N shortcuts give exactly the definitions' results: Neighbours
+// through a grid against a sort of all pairs, ties included (docs/benchmarks.md#scale).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "mrta/infer/features.h"
+#include "mrta/sim/generators.h"
+#include "mrta/sim/rng.h"
+
+namespace mrta::infer {
+namespace {
+
+/// The definition: per task the k smallest (squared distance, index) pairs of all others.
+std::vector<int> NeighboursBySort(const sim::Problem& p, int k) {
+  const int n = p.NumTasks(), ke = EffectiveNeighbours(k, n);
+  std::vector<int> out;
+  for (int i = 1; i <= n; ++i) {
+    std::vector<std::pair<double, int>> all;
+    for (int j = 1; j <= n; ++j) {
+      if (j == i) continue;
+      const double dx = p.X(i) - p.X(j), dy = p.Y(i) - p.Y(j);
+      all.push_back({dx * dx + dy * dy, j});
+    }
+    std::sort(all.begin(), all.end());
+    for (int m = 0; m < ke; ++m) out.push_back(all[m].second);
+  }
+  return out;
+}
+
+sim::Problem ProblemAt(const std::vector<std::pair<double, double>>& points, double width, double height) {
+  sim::Scenario s;
+  s.widthKm = width, s.heightKm = height;
+  s.depotX = s.depotY = 0.0;
+  for (const auto& [x, y] : points) s.tasks.push_back({x, y, 1.0});
+  return sim::Problem(s, sim::RuleSet::kPaper);
+}
+
+TEST(ScaleFeatures, GridNeighboursEqualTheSortOfAllPairs) {
+  sim::Rng rng(7);
+  std::vector<std::vector<std::pair<double, double>>> cases;
+  for (int n : {2, 3, 4, 6, 7, 50, 600, 3000}) {  // uniform
+    std::vector<std::pair<double, double>> pts;
+    for (int i = 0; i < n; ++i) pts.push_back({rng.Uniform(), rng.Uniform()});
+    cases.push_back(pts);
+  }
+  {  // a lattice: many equal distances (ties to the lower index)
+    std::vector<std::pair<double, double>> pts;
+    for (int i = 0; i < 40; ++i) {
+      for (int j = 0; j < 25; ++j) pts.push_back({i / 40.0, j / 40.0});
+    }
+    cases.push_back(pts);
+  }
+  {  // duplicates, a line (no height), and one far cluster
+    std::vector<std::pair<double, double>> dup(30, {0.5, 0.5}), line, cluster;
+    for (int i = 0; i < 30; ++i) dup.push_back({0.5, 0.5 + (i % 3) * 0.01});
+    for (int i = 0; i < 200; ++i) line.push_back({rng.Uniform(), 0.25});
+    for (int i = 0; i < 300; ++i) cluster.push_back({0.001 * rng.Uniform(), 0.001 * rng.Uniform()});
+    cluster.push_back({0.999, 0.999});
+    cases.push_back(dup), cases.push_back(line), cases.push_back(cluster);
+    cases.push_back(std::vector<std::pair<double, double>>(12, {0.3, 0.7}));  // all one point
+  }
+  for (size_t c = 0; c < cases.size(); ++c) {
+    const sim::Problem p = ProblemAt(cases[c], 1.0, 1.0);
+    for (int k : {1, 5, 10}) {
+      ASSERT_EQ(Neighbours(p, k), NeighboursBySort(p, k)) << "case " << c << ", k " << k;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace mrta::infer
