@@ -1,5 +1,7 @@
-// The encoder's large-N shortcuts give exactly the definitions' results: Neighbours
-// through a grid against a sort of all pairs, ties included (docs/benchmarks.md#scale).
+// The encoder's and the decision's large-N shortcuts give exactly the definitions' results:
+// Neighbours through a grid against a sort of all pairs, ties included; the cover and
+// last-chance features from counts kept across decisions (RobotsInTime) against testing
+// every robot at every task (docs/benchmarks.md#scale).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,6 +11,7 @@
 
 #include "mrta/infer/features.h"
 #include "mrta/sim/generators.h"
+#include "mrta/sim/policy.h"
 #include "mrta/sim/rng.h"
 
 namespace mrta::infer {
@@ -69,6 +72,50 @@ TEST(ScaleFeatures, GridNeighboursEqualTheSortOfAllPairs) {
       ASSERT_EQ(Neighbours(p, k), NeighboursBySort(p, k)) << "case " << c << ", k " << k;
     }
   }
+}
+
+/// Flies `scenario` with `policy`, comparing the features at every decision.
+void ExpectSameFlagsAtEveryDecision(const sim::Scenario& scenario, const std::string& policy) {
+  const auto problem = std::make_shared<const sim::Problem>(scenario, sim::RuleSet::kPaper);
+  sim::Mission m(problem);
+  const auto chooser = sim::MakeClassicalPolicy(policy);
+  sim::Rng rng(3);
+  RobotsInTime counts;
+  const size_t nodes = static_cast<size_t>(problem->NumNodes());
+  std::vector<float> cover(nodes), coverFast(nodes), last(nodes), lastFast(nodes);
+  int decisions = 0;
+  while (!m.Done()) {
+    counts.Update(m);
+    CoverFeatures(m, m.Mask(), cover.data());
+    CoverFeatures(m, counts, m.Mask(), coverFast.data());
+    LastChanceFeatures(m, m.Mask(), last.data());
+    LastChanceFeatures(m, counts, m.Mask(), lastFast.data());
+    ASSERT_EQ(cover, coverFast) << policy << ", decision " << decisions;
+    ASSERT_EQ(last, lastFast) << policy << ", decision " << decisions;
+    m.Step(chooser->Choose(m, rng));
+    ++decisions;
+  }
+  EXPECT_GT(decisions, scenario.NumTasks() / 2);
+}
+
+TEST(ScaleFeatures, KeptCountsGiveTheCoverAndLastChanceFlags) {
+  for (const char* generator : {"paper", "flood"}) {
+    sim::GeneratorSpec spec;
+    spec.generator = generator;
+    spec.tasks = 150;
+    spec.count = 1;
+    spec.fleet.robots = 12;
+    for (const char* policy : {"edf", "random"}) ExpectSameFlagsAtEveryDecision(sim::Generate(spec)[0], policy);
+  }
+  // A dynamic flood mission: releases and losses.
+  sim::GeneratorSpec spec;
+  spec.generator = "flood";
+  spec.tasks = 120;
+  spec.count = 1;
+  spec.fleet.robots = 8;
+  spec.dynamic.knownShare = 0.5;
+  spec.dynamic.lossesPerMission = 2.0;
+  ExpectSameFlagsAtEveryDecision(sim::Generate(spec)[0], "edf");
 }
 
 }  // namespace

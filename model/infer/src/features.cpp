@@ -260,6 +260,92 @@ void CoverFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
   }
 }
 
+namespace {
+
+/// in[j] = whether a robot in state (x, y, arrival, range, ...) reaches task j in time, for
+/// j = 1..n: RobotInTime's tests with its expressions (sim::StraightArrivalH, Dist), lane by
+/// lane. sqrt, + and / are correctly rounded in every lane and FMA contraction is off, so
+/// the wider clones give the same flags (as sim's NeedKm).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__EMSCRIPTEN__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void InTimeColumn(const double* __restrict xs, const double* __restrict ys, const double* __restrict home,
+                  const double* __restrict deadline, const uint8_t* __restrict servable, int n, double x, double y,
+                  double arrivalH, double rangeKm, bool loaded, bool atDepot, double homeKm, double speed,
+                  uint8_t* __restrict in) {
+  for (int j = 1; j <= n; ++j) {
+    const double dx = x - xs[j], dy = y - ys[j];
+    const double there = std::sqrt(dx * dx + dy * dy);
+    const bool straight = loaded && !(rangeKm < there + home[j]) && arrivalH + there / speed < deadline[j];
+    const bool depot = !atDepot && servable[j] && arrivalH + (homeKm + home[j]) / speed < deadline[j];
+    in[j] = straight | depot;
+  }
+}
+
+}  // namespace
+
+void RobotsInTime::Reset() {
+  m_problem = nullptr;
+  m_robots.clear();
+}
+
+void RobotsInTime::Update(const sim::Mission& m) {
+  const sim::Problem& p = m.problem();
+  const int robots = m.NumRobots(), n = p.NumTasks();
+  if (m_problem != &p || m_nodes != p.NumNodes() || static_cast<int>(m_robots.size()) != robots) {
+    m_problem = &p;
+    m_nodes = p.NumNodes();
+    m_robots.assign(robots, Snapshot{});
+    m_in.assign(static_cast<size_t>(robots) * m_nodes, 0);
+    m_count.assign(m_nodes, 0);
+    m_servable.resize(m_nodes);
+    for (int j = 0; j < m_nodes; ++j) m_servable[j] = p.Servable(j);
+  }
+  const sim::Fleet& fleet = p.scenario().fleet;
+  std::vector<double> deadline;  // filled on the first recount only
+  for (int r = 0; r < robots; ++r) {
+    const sim::RobotState& o = m.robot(r);
+    Snapshot now{o.node, o.load, o.arrivalH, o.rangeKm, m.Lost(r)};
+    Snapshot& was = m_robots[r];
+    if (now.node == was.node && now.load == was.load && now.arrivalH == was.arrivalH && now.rangeKm == was.rangeKm &&
+        now.lost == was.lost) {
+      continue;
+    }
+    was = now;
+    uint8_t* in = m_in.data() + static_cast<size_t>(r) * m_nodes;
+    for (int j = 1; j <= n; ++j) m_count[j] -= in[j];
+    if (now.lost) {  // decides no more, reaches nothing
+      std::fill(in, in + m_nodes, 0);
+      continue;
+    }
+    if (deadline.empty()) {
+      deadline.resize(m_nodes);
+      for (int j = 0; j < m_nodes; ++j) deadline[j] = p.DeadlineH(j);
+    }
+    const bool atDepot = o.node == 0;
+    InTimeColumn(p.Xs(), p.Ys(), p.HomesKm(), deadline.data(), m_servable.data(), n, p.X(o.node), p.Y(o.node),
+                 o.arrivalH, atDepot ? fleet.rangeKm : o.rangeKm, atDepot || o.load >= 1, atDepot, p.HomeKm(o.node),
+                 fleet.speedKmh, in);
+    for (int j = 1; j <= n; ++j) m_count[j] += in[j];
+  }
+}
+
+void LastChanceFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
+  out[0] = 0.0f;
+  for (int j = 1; j < m.problem().NumNodes(); ++j) {
+    out[j] = mask[j] && sim::ReachableInTime(m, j) && counts.Others(m.Robot(), j) == 0 ? 1.0f : 0.0f;
+  }
+}
+
+void CoverFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
+  out[0] = 0.0f;
+  for (int j = 1; j < m.problem().NumNodes(); ++j) {
+    out[j] = 0.0f;
+    if (!mask[j] || !sim::ReachableInTime(m, j)) continue;
+    out[j] = CoverFraction(std::min(counts.Others(m.Robot(), j), 254));
+  }
+}
+
 void ActionSet::Compute(const sim::Mission& m, ActionKind kind) {
   const sim::NodeSpan feasible = m.FeasibleNodes();
   m_mask = m.Mask();

@@ -292,6 +292,7 @@ class EncodingState final : public EncodingCore {
   std::array<Floats, kMaxDynamicFeatures> compactFeatures;
   Mat otherRows;                       // pooled: (R - 1) x D
   int knownVersion = -1;               // dynamic missions: the known tasks encoded (Mission::KnownVersion)
+  RobotsInTime inTime;                 // `last`, `cover`: the robots in time per task, across decisions
 };
 
 /// A Network's matrices and forward pass (network_kernels.h).
@@ -466,6 +467,7 @@ void NetworkImpl::Precompute(const sim::Problem& p, const float* h, const float*
   // The mean over every row (static missions), or over the encoded ones (dynamic).
   const Vec mean = meanData ? Vec(Eigen::Map<const Vec>(meanData, d)) : Vec(e.h.colwise().mean().transpose());
   e.knownVersion = -1;
+  e.inTime.Reset();
   if (m.cfg.dynamic != DynamicKind::kNone) e.nodeFeatures = NodeFeatures(p);
   // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
   // and logit keys from one projection of every node.
@@ -556,20 +558,22 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   }
   // Flag features, padded to stride with 0; left empty (Rivals(), LastChance() nullptr)
   // when the decoder has none.
-  auto flags = [&](bool wanted, void (*compute)(const sim::Mission&, const uint8_t*, float*), Floats* v) {
+  // The cover and last-chance flags count the other robots in time from counts kept
+  // across decisions (RobotsInTime: O(N) per decision instead of O(N R)).
+  if (cover || last) e.inTime.Update(mission);
+  auto flags = [&](bool wanted, auto compute, Floats* v) {
     if (!wanted) return v->clear();
     v->assign(static_cast<size_t>(stride), 0.0f);
-    compute(mission, mask, v->data());
+    compute(v->data());
   };
-  flags(rivals, RivalFeatures, &e.rival);
-  flags(cover, CoverFeatures, &e.cover);
+  flags(rivals, [&](float* out) { RivalFeatures(mission, mask, out); }, &e.rival);
+  flags(cover, [&](float* out) { CoverFeatures(mission, e.inTime, mask, out); }, &e.cover);
   if (cover) {
-    // The last-chance flag is the cover fraction's 1 (no other robot in time): read it off
-    // instead of running the same O(N R) test again.
+    // The last-chance flag is the cover fraction's 1 (no other robot in time): read it off.
     e.last.resize(static_cast<size_t>(stride));
     for (int j = 0; j < stride; ++j) e.last[j] = e.cover[j] == 1.0f ? 1.0f : 0.0f;
   } else {
-    flags(last, LastChanceFeatures, &e.last);
+    flags(last, [&](float* out) { LastChanceFeatures(mission, e.inTime, mask, out); }, &e.last);
   }
   // Few feasible nodes (late in a mission; 37 % of the decisions of EDF's greedy missions on
   // the authors' 200-task set have fewer than 32 of 201): the kernels below run over a

@@ -83,6 +83,39 @@ void LastChanceFeatures(const sim::Mission& mission, const uint8_t* mask, float*
 /// tasks the deciding robot reaches late: 0. O(N R) per decision; `out` has NumNodes() entries.
 void CoverFeatures(const sim::Mission& mission, const uint8_t* mask, float* out);
 
+/// Per robot and task, whether the robot can reach the task before its deadline as
+/// LastChanceFeatures tests it (straight, or through the depot), and per task how many
+/// robots can: kept from one decision to the next, so that a decision tests only the
+/// robots whose state changed since the previous one (one, in a mission flown decision by
+/// decision), O(N) each, instead of every other robot at every task, O(N R). The same
+/// counts as the tests themselves, so the same features. One per mission being flown
+/// (the networks' Encoding holds one); not thread-safe.
+class RobotsInTime {
+ public:
+  /// Forgets everything (a new problem).
+  void Reset();
+  /// Brings the counts up to the robots of `mission` (any state of any mission).
+  void Update(const sim::Mission& mission);
+  /// After Update: how many robots other than `robot` can reach task j in time.
+  int Others(int robot, int j) const { return m_count[j] - m_in[static_cast<size_t>(robot) * m_nodes + j]; }
+
+ private:
+  struct Snapshot {
+    int node = -1, load = 0;
+    double arrivalH = 0, rangeKm = 0;
+    bool lost = false;
+  };
+  const sim::Problem* m_problem = nullptr;
+  int m_nodes = 0;
+  std::vector<Snapshot> m_robots;
+  std::vector<uint8_t> m_in, m_servable;  // m_in: robot-major R x (N + 1)
+  std::vector<int> m_count;
+};
+
+/// LastChanceFeatures and CoverFeatures from counts Update()d to `mission`: the same values.
+void LastChanceFeatures(const sim::Mission& mission, const RobotsInTime& counts, const uint8_t* mask, float* out);
+void CoverFeatures(const sim::Mission& mission, const RobotsInTime& counts, const uint8_t* mask, float* out);
+
 /// The cover fraction for c other robots (1 / (1 + c)), and back: the count code 1 + c of
 /// a fraction (0 for 0), as the trainer's rollouts store it (uint8, c capped at 254).
 float CoverFraction(int others);
