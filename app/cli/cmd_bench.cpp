@@ -1,13 +1,17 @@
 // mrta bench sim: single-thread simulator speed (median over repeats).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
 #include "cli/commands.h"
 #include "mrta/infer/isa.h"
+#include "mrta/infer/network.h"
+#include "mrta/infer/policy.h"
 #include "mrta/infer/timing.h"
 #include "mrta/train/library.h"
 #include "mrta/sim/batch.h"
@@ -137,6 +141,50 @@ void BenchInfer(int repeats, const std::string& wasmJs) {
   }
 }
 
+/// A greedy network mission on one large flood scenario per size: the times from the
+/// scenario to the last decision, single thread (docs/benchmarks.md#scale).
+void BenchScale(const std::string& weights, const std::vector<int>& sizes, int robots) {
+  std::printf("mrta bench scale: single thread, one greedy mission per size, flood scenarios (seed 1), %d UAVs, %s\n",
+              robots, weights.c_str());
+  std::printf("native kernels: %s\n", infer::DescribeActiveIsa().c_str());
+  const auto network = infer::Network::Load(weights);
+  std::printf("| tasks | problem | encoder | decisions | per decision | feasible per decision | mission | goal |\n");
+  std::printf("|------:|--------:|--------:|----------:|-------------:|----------------------:|--------:|-----:|\n");
+  for (int tasks : sizes) {
+    sim::GeneratorSpec spec;
+    spec.generator = "flood";
+    spec.tasks = tasks;
+    spec.count = 1;
+    spec.seed = 1;
+    spec.fleet.robots = robots;
+    sim::Scenario scenario = sim::Generate(spec)[0];
+    const auto t0 = Clock::now();
+    const auto problem = std::make_shared<const sim::Problem>(std::move(scenario), sim::RuleSet::kPaper);
+    const auto t1 = Clock::now();
+    infer::Encoding encoding;
+    network->Encode(*problem, &encoding);
+    const auto t2 = Clock::now();
+    sim::Mission mission(problem);
+    std::vector<float> logProbs;
+    sim::Rng rng(1);
+    const infer::DecodeOptions greedy;
+    long decisions = 0;
+    double feasible = 0;
+    while (!mission.Done()) {
+      network->LogProbs(mission, &encoding, &logProbs);
+      feasible += static_cast<double>(encoding.Actions().size());
+      mission.Step(infer::SelectNode(logProbs, encoding.Actions().Nodes(), greedy, rng));
+      ++decisions;
+    }
+    const auto t3 = Clock::now();
+    const double total = Seconds(t0, t3);
+    std::printf("| %5d | %6.3f s | %6.3f s | %9ld | %9.1f us | %21.0f | %6.2f s | %s |\n", tasks, Seconds(t0, t1),
+                Seconds(t1, t2), decisions, 1e6 * Seconds(t2, t3) / std::max(1L, decisions),
+                feasible / std::max(1L, decisions), total, tasks >= 20000 ? (total <= 5.0 ? "<= 5 s met" : "<= 5 s NOT met") : "");
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 void RegisterBench(CLI::App& app) {
@@ -152,6 +200,14 @@ void RegisterBench(CLI::App& app) {
   infer->add_option("--repeats", *inferRepeats, "repeats (the median is reported)")->check(CLI::Range(1, 1000))->capture_default_str();
   infer->add_option("--wasm", *wasm, "the WebAssembly bench (node script); \"\" to skip")->capture_default_str();
   infer->callback([inferRepeats, wasm]() { BenchInfer(*inferRepeats, *wasm); });
+  auto scaleWeights = std::make_shared<std::string>("assets/policies/cam-pooled.bin");
+  auto scaleSizes = std::make_shared<std::vector<int>>(std::vector<int>{2500, 5000, 10000, 20000});
+  auto scaleRobots = std::make_shared<int>(100);
+  CLI::App* scale = bench->add_subcommand("scale", "A greedy network mission on flood scenarios of up to 20,000 tasks");
+  scale->add_option("--weights", *scaleWeights, "the network's weight file")->capture_default_str();
+  scale->add_option("--tasks", *scaleSizes, "scenario sizes (tasks)")->check(CLI::Range(2, 1000000))->capture_default_str();
+  scale->add_option("--robots", *scaleRobots, "UAVs")->check(CLI::Range(1, 10000))->capture_default_str();
+  scale->callback([scaleWeights, scaleSizes, scaleRobots]() { BenchScale(*scaleWeights, *scaleSizes, *scaleRobots); });
 }
 
 }  // namespace mrta::cli
