@@ -1,11 +1,18 @@
 // mrta bench sim: single-thread simulator speed (median over repeats).
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <unistd.h>
 
 #include "cli/commands.h"
+#include "mrta/infer/isa.h"
+#include "mrta/infer/network.h"
+#include "mrta/infer/policy.h"
 #include "mrta/infer/timing.h"
 #include "mrta/train/library.h"
 #include "mrta/sim/batch.h"
@@ -86,6 +93,10 @@ void BenchSim(int repeats) {
 void BenchInfer(int repeats, const std::string& wasmJs) {
   std::printf("mrta bench infer: single thread, median of %d repeats, 10 of the authors' 200-task scenarios, 20 UAVs,\n"
               "randomly initialised policies (speed does not depend on the weights)\n", repeats);
+  // The kernels' instruction-set variant (MRTA_ISA forces one): the native rows' build.
+  const infer::Isa isa = infer::ActiveIsa();
+  std::printf("native kernels: %s\n", infer::DescribeActiveIsa().c_str());
+  const std::string nativeBuild = std::string("native, ") + infer::IsaName(isa);
   std::printf("| model | build | encoder per mission | per decision | greedy mission | decisions |\n");
   std::printf("|-------|-------|--------------------:|-------------:|---------------:|----------:|\n");
   const auto problems = AuthorsProblems(10, 200, 20);
@@ -95,8 +106,8 @@ void BenchInfer(int repeats, const std::string& wasmJs) {
     const infer::WeightFile weights = train::LoadTrainingLibrary().RandomWeights(config, 1);
     const infer::Network network(weights);
     const infer::InferTiming t = infer::TimeInference(network, problems, repeats);
-    std::printf("| %-5s | native | %16.1f us | %9.2f us | %11.0f us | %9.1f |\n", kind, t.encodeUs, t.decisionUs,
-                t.missionUs, t.decisions);
+    std::printf("| %-5s | %s | %16.1f us | %9.2f us | %11.0f us | %9.1f |\n", kind, nativeBuild.c_str(), t.encodeUs,
+                t.decisionUs, t.missionUs, t.decisions);
     std::fflush(stdout);
     if (wasmJs.empty()) continue;
     // The WebAssembly build of the same measurement, under node.
@@ -131,6 +142,59 @@ void BenchInfer(int repeats, const std::string& wasmJs) {
   }
 }
 
+/// CPU time of the calling thread, in seconds: on a shared host, what one core spent.
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+/// A greedy network mission on one large flood scenario per size: the times from the
+/// scenario to the last decision, single thread (docs/benchmarks.md#scale).
+void BenchScale(const std::string& weights, const std::vector<int>& sizes, int robots) {
+  std::printf("mrta bench scale: single thread, one greedy mission per size, flood scenarios (seed 1), %d UAVs, %s\n",
+              robots, weights.c_str());
+  std::printf("native kernels: %s\n", infer::DescribeActiveIsa().c_str());
+  const auto network = infer::Network::Load(weights);
+  std::printf("| tasks | problem | encoder | decisions | per decision | feasible per decision | mission | mission CPU | goal (CPU) |\n");
+  std::printf("|------:|--------:|--------:|----------:|-------------:|----------------------:|--------:|------------:|-----:|\n");
+  for (int tasks : sizes) {
+    sim::GeneratorSpec spec;
+    spec.generator = "flood";
+    spec.tasks = tasks;
+    spec.count = 1;
+    spec.seed = 1;
+    spec.fleet.robots = robots;
+    sim::Scenario scenario = sim::Generate(spec)[0];
+    const double cpu0 = ThreadCpuSeconds();
+    const auto t0 = Clock::now();
+    const auto problem = std::make_shared<const sim::Problem>(std::move(scenario), sim::RuleSet::kPaper);
+    const auto t1 = Clock::now();
+    infer::Encoding encoding;
+    network->Encode(*problem, &encoding);
+    const auto t2 = Clock::now();
+    sim::Mission mission(problem);
+    std::vector<float> logProbs;
+    sim::Rng rng(1);
+    const infer::DecodeOptions greedy;
+    long decisions = 0;
+    double feasible = 0;
+    while (!mission.Done()) {
+      network->LogProbs(mission, &encoding, &logProbs);
+      feasible += static_cast<double>(encoding.Actions().size());
+      mission.Step(infer::SelectNode(logProbs, encoding.Actions().Nodes(), greedy, rng));
+      ++decisions;
+    }
+    const auto t3 = Clock::now();
+    const double cpu = ThreadCpuSeconds() - cpu0;
+    std::printf("| %5d | %6.3f s | %6.3f s | %9ld | %9.1f us | %21.0f | %6.2f s | %9.2f s | %s |\n", tasks,
+                Seconds(t0, t1), Seconds(t1, t2), decisions, 1e6 * Seconds(t2, t3) / std::max(1L, decisions),
+                feasible / std::max(1L, decisions), Seconds(t0, t3), cpu,
+                tasks >= 20000 ? (cpu <= 5.0 ? "<= 5 s met" : "<= 5 s NOT met") : "");
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 void RegisterBench(CLI::App& app) {
@@ -147,6 +211,14 @@ void RegisterBench(CLI::App& app) {
   infer->add_option("--wasm", *wasm, "the WebAssembly bench (node script); \"\" to skip")->capture_default_str();
   infer->callback([inferRepeats, wasm]() { BenchInfer(*inferRepeats, *wasm); });
   RegisterBenchStartup(*bench);
+  auto scaleWeights = std::make_shared<std::string>("assets/policies/cam-pooled.bin");
+  auto scaleSizes = std::make_shared<std::vector<int>>(std::vector<int>{2500, 5000, 10000, 20000});
+  auto scaleRobots = std::make_shared<int>(100);
+  CLI::App* scale = bench->add_subcommand("scale", "A greedy network mission on flood scenarios of up to 20,000 tasks");
+  scale->add_option("--weights", *scaleWeights, "the network's weight file")->capture_default_str();
+  scale->add_option("--tasks", *scaleSizes, "scenario sizes (tasks)")->check(CLI::Range(2, 1000000))->capture_default_str();
+  scale->add_option("--robots", *scaleRobots, "UAVs")->check(CLI::Range(1, 10000))->capture_default_str();
+  scale->callback([scaleWeights, scaleSizes, scaleRobots]() { BenchScale(*scaleWeights, *scaleSizes, *scaleRobots); });
 }
 
 }  // namespace mrta::cli

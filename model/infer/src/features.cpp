@@ -29,17 +29,101 @@ std::vector<float> NodeFeatures(const sim::Problem& p) {
 
 int EffectiveNeighbours(int k, int tasks) { return std::max(0, std::min(k, tasks - 1)); }
 
+namespace {
+
+/// The tasks in square cells of a grid over their bounding box, about two a cell; each
+/// cell's tasks in ascending order.
+class TaskGrid {
+ public:
+  explicit TaskGrid(const sim::Problem& p) {
+    const int n = p.NumTasks();
+    double minX = p.X(1), maxX = minX, minY = p.Y(1), maxY = minY;
+    for (int j = 2; j <= n; ++j) {
+      minX = std::min(minX, p.X(j)), maxX = std::max(maxX, p.X(j));
+      minY = std::min(minY, p.Y(j)), maxY = std::max(maxY, p.Y(j));
+    }
+    m_minX = minX, m_minY = minY;
+    const double extent = std::max(maxX - minX, maxY - minY);
+    const double area = std::max((maxX - minX) * (maxY - minY), extent * extent / 1024.0);
+    m_cellKm = extent > 0 ? std::sqrt(2.0 * area / n) : 1.0;
+    // At most about 4 N cells however thin the box (the area's floor above).
+    m_nx = std::min(n + 1, static_cast<int>((maxX - minX) / m_cellKm) + 1);
+    m_ny = std::min(n + 1, static_cast<int>((maxY - minY) / m_cellKm) + 1);
+    // Counting sort of the tasks by cell; ascending within a cell.
+    m_start.assign(static_cast<size_t>(m_nx) * m_ny + 1, 0);
+    m_cell.resize(n + 1);
+    for (int j = 1; j <= n; ++j) {
+      m_cell[j] = Cell(p.X(j), p.Y(j));
+      ++m_start[m_cell[j] + 1];
+    }
+    for (size_t c = 1; c < m_start.size(); ++c) m_start[c] += m_start[c - 1];
+    m_tasks.resize(n);
+    std::vector<int> fill(m_start.begin(), m_start.end() - 1);
+    for (int j = 1; j <= n; ++j) m_tasks[fill[m_cell[j]]++] = j;
+  }
+
+  int Column(int cell) const { return cell % m_nx; }
+  int Row(int cell) const { return cell / m_nx; }
+  int Columns() const { return m_nx; }
+  int Rows() const { return m_ny; }
+  int CellOf(int task) const { return m_cell[task]; }
+  double CellKm() const { return m_cellKm; }
+  /// The tasks of the cell at (column, row).
+  const int* Begin(int column, int row) const { return m_tasks.data() + m_start[Index(column, row)]; }
+  const int* End(int column, int row) const { return m_tasks.data() + m_start[Index(column, row) + 1]; }
+
+ private:
+  int Index(int column, int row) const { return row * m_nx + column; }
+  int Cell(double x, double y) const {
+    const int cx = std::min(m_nx - 1, std::max(0, static_cast<int>((x - m_minX) / m_cellKm)));
+    const int cy = std::min(m_ny - 1, std::max(0, static_cast<int>((y - m_minY) / m_cellKm)));
+    return Index(cx, cy);
+  }
+
+  double m_minX = 0, m_minY = 0, m_cellKm = 1;
+  int m_nx = 1, m_ny = 1;
+  std::vector<int> m_start, m_cell, m_tasks;
+};
+
+}  // namespace
+
 std::vector<int> Neighbours(const sim::Problem& p, int k) {
   const int n = p.NumTasks();
   const int ke = EffectiveNeighbours(k, n);
   std::vector<int> out(static_cast<size_t>(n) * ke);
-  std::vector<std::pair<double, int>> cand(n > 0 ? n - 1 : 0);
+  if (ke == 0) return out;
+  const TaskGrid grid(p);
+  // Per task, the (squared distance, index) pairs of the cells in rings 0, 1, 2, ... around
+  // its own, until the k-th smallest is nearer than anything outside them: a task outside
+  // ring r lies at least r cells' widths away (less a margin for the rounding of the cell
+  // arithmetic), so it could not be among the k smallest pairs, ties included. The pairs
+  // and their order are then those of a sort of all N - 1 (the definition).
+  std::vector<std::pair<double, int>> cand, scratch;
   for (int i = 1; i <= n; ++i) {
-    size_t c = 0;
-    for (int j = 1; j <= n; ++j) {
-      if (j == i) continue;
-      const double dx = p.X(i) - p.X(j), dy = p.Y(i) - p.Y(j);
-      cand[c++] = {dx * dx + dy * dy, j};
+    const int cx = grid.Column(grid.CellOf(i)), cy = grid.Row(grid.CellOf(i));
+    cand.clear();
+    for (int r = 0;; ++r) {
+      for (int y = cy - r; y <= cy + r; ++y) {
+        if (y < 0 || y >= grid.Rows()) continue;
+        const bool edge = y == cy - r || y == cy + r;
+        for (int x = cx - r; x <= cx + r; x += edge ? 1 : 2 * r) {
+          if (x >= 0 && x < grid.Columns()) {
+            for (const int* t = grid.Begin(x, y); t != grid.End(x, y); ++t) {
+              const int j = *t;
+              if (j == i) continue;
+              const double dx = p.X(i) - p.X(j), dy = p.Y(i) - p.Y(j);
+              cand.push_back({dx * dx + dy * dy, j});
+            }
+          }
+        }
+      }
+      const bool everything = cx - r <= 0 && cy - r <= 0 && cx + r >= grid.Columns() - 1 && cy + r >= grid.Rows() - 1;
+      if (everything) break;
+      if (static_cast<int>(cand.size()) < ke) continue;
+      scratch = cand;
+      std::nth_element(scratch.begin(), scratch.begin() + (ke - 1), scratch.end());
+      const double outside = r * grid.CellKm() * (1.0 - 1e-9);
+      if (scratch[ke - 1].first < outside * outside) break;
     }
     std::partial_sort(cand.begin(), cand.begin() + ke, cand.end());
     for (int m = 0; m < ke; ++m) out[static_cast<size_t>(i - 1) * ke + m] = cand[m].second;
@@ -173,6 +257,92 @@ void CoverFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
     int others = 0;
     for (int r = 0; r < m.NumRobots(); ++r) others += r != m.Robot() && RobotInTime(m, r, j);
     out[j] = CoverFraction(std::min(others, 254));
+  }
+}
+
+namespace {
+
+/// in[j] = whether a robot in state (x, y, arrival, range, ...) reaches task j in time, for
+/// j = 1..n: RobotInTime's tests with its expressions (sim::StraightArrivalH, Dist), lane by
+/// lane. sqrt, + and / are correctly rounded in every lane and FMA contraction is off, so
+/// the wider clones give the same flags (as sim's NeedKm).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__EMSCRIPTEN__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void InTimeColumn(const double* __restrict xs, const double* __restrict ys, const double* __restrict home,
+                  const double* __restrict deadline, const uint8_t* __restrict servable, int n, double x, double y,
+                  double arrivalH, double rangeKm, bool loaded, bool atDepot, double homeKm, double speed,
+                  uint8_t* __restrict in) {
+  for (int j = 1; j <= n; ++j) {
+    const double dx = x - xs[j], dy = y - ys[j];
+    const double there = std::sqrt(dx * dx + dy * dy);
+    const bool straight = loaded && !(rangeKm < there + home[j]) && arrivalH + there / speed < deadline[j];
+    const bool depot = !atDepot && servable[j] && arrivalH + (homeKm + home[j]) / speed < deadline[j];
+    in[j] = straight | depot;
+  }
+}
+
+}  // namespace
+
+void RobotsInTime::Reset() {
+  m_problem = nullptr;
+  m_robots.clear();
+}
+
+void RobotsInTime::Update(const sim::Mission& m) {
+  const sim::Problem& p = m.problem();
+  const int robots = m.NumRobots(), n = p.NumTasks();
+  if (m_problem != &p || m_nodes != p.NumNodes() || static_cast<int>(m_robots.size()) != robots) {
+    m_problem = &p;
+    m_nodes = p.NumNodes();
+    m_robots.assign(robots, Snapshot{});
+    m_in.assign(static_cast<size_t>(robots) * m_nodes, 0);
+    m_count.assign(m_nodes, 0);
+    m_servable.resize(m_nodes);
+    for (int j = 0; j < m_nodes; ++j) m_servable[j] = p.Servable(j);
+  }
+  const sim::Fleet& fleet = p.scenario().fleet;
+  std::vector<double> deadline;  // filled on the first recount only
+  for (int r = 0; r < robots; ++r) {
+    const sim::RobotState& o = m.robot(r);
+    Snapshot now{o.node, o.load, o.arrivalH, o.rangeKm, m.Lost(r)};
+    Snapshot& was = m_robots[r];
+    if (now.node == was.node && now.load == was.load && now.arrivalH == was.arrivalH && now.rangeKm == was.rangeKm &&
+        now.lost == was.lost) {
+      continue;
+    }
+    was = now;
+    uint8_t* in = m_in.data() + static_cast<size_t>(r) * m_nodes;
+    for (int j = 1; j <= n; ++j) m_count[j] -= in[j];
+    if (now.lost) {  // decides no more, reaches nothing
+      std::fill(in, in + m_nodes, 0);
+      continue;
+    }
+    if (deadline.empty()) {
+      deadline.resize(m_nodes);
+      for (int j = 0; j < m_nodes; ++j) deadline[j] = p.DeadlineH(j);
+    }
+    const bool atDepot = o.node == 0;
+    InTimeColumn(p.Xs(), p.Ys(), p.HomesKm(), deadline.data(), m_servable.data(), n, p.X(o.node), p.Y(o.node),
+                 o.arrivalH, atDepot ? fleet.rangeKm : o.rangeKm, atDepot || o.load >= 1, atDepot, p.HomeKm(o.node),
+                 fleet.speedKmh, in);
+    for (int j = 1; j <= n; ++j) m_count[j] += in[j];
+  }
+}
+
+void LastChanceFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
+  out[0] = 0.0f;
+  for (int j = 1; j < m.problem().NumNodes(); ++j) {
+    out[j] = mask[j] && sim::ReachableInTime(m, j) && counts.Others(m.Robot(), j) == 0 ? 1.0f : 0.0f;
+  }
+}
+
+void CoverFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
+  out[0] = 0.0f;
+  for (int j = 1; j < m.problem().NumNodes(); ++j) {
+    out[j] = 0.0f;
+    if (!mask[j] || !sim::ReachableInTime(m, j)) continue;
+    out[j] = CoverFraction(std::min(counts.Others(m.Robot(), j), 254));
   }
 }
 

@@ -73,11 +73,6 @@ class Network {
 
  private:
   struct Impl;
-  /// The depot and the tasks with known[k]: encoded alone, put back in their rows.
-  void EncodeKnown(const sim::Problem& problem, const std::vector<uint8_t>& known, Encoding* encoding) const;
-  /// Keys, values and the fixed query of embeddings `h` (row-major (N + 1) x D): the
-  /// query from the mean of every row, or from `mean` (D values, the encoded rows') if given.
-  void Precompute(const sim::Problem& problem, const float* h, const float* mean, Encoding* encoding) const;
   std::unique_ptr<Impl> m_impl;
 };
 
