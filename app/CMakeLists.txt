@@ -18,6 +18,7 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_bench.cpp
   cli/cmd_model.cpp
   cli/cmd_train.cpp
+  cli/launch.cpp
   cli/cmd_report.cpp
   cli/cmd_share.cpp
   cli/report/evaluate.cpp

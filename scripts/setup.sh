@@ -12,6 +12,9 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   # the networks: Eigen (inference), LibTorch with a fast BLAS (training)
   libeigen3-dev libtorch-dev libopenblas0-pthread
+  # data-parallel training: c10d's ProcessGroupGloo includes Gloo's headers (libtorch-dev
+  # does not pull them in)
+  libgloo-dev
   # the trainer's baseline test (Boost.Math, header-only)
   libboost-dev
   # tests and benchmarks

@@ -2,9 +2,11 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/launch.h"
 #include "cli/progress.h"
 #include "mrta/sim/files.h"
 #include "mrta/train/library.h"
@@ -20,6 +22,7 @@ extern "C" void OnInterrupt(int) { g_stop = true; }
 struct TrainOptions {
   std::string config, out, resume, recipe;
   std::vector<std::string> set;
+  int nproc = 0;  ///< > 0: run as that many local ranks (launch.h)
 };
 
 train::TrainConfig ReadConfig(const std::string& file, const std::vector<std::string>& overrides) {
@@ -52,12 +55,14 @@ void RunRecipe(const TrainOptions& opt) {
       [&](size_t i, const std::string& name) {
         const train::TrainConfig c = run->recipe().StageConfig(i, dir);
         batches = c.instancesPerEpoch / c.batch;
+        if (OtherRank()) return;
         std::fprintf(stderr, "mrta train: recipe stage %zu of %zu: %s\n", i + 1, run->recipe().stages.size(), name.c_str());
         bar.reset();
         done = 0;
       },
       [&](const train::RecipeMetric& m) {
         const bool step = m.metric.IsStep();
+        if (OtherRank()) return;  // rank 0 reports
         if (!bar) bar = std::make_unique<ProgressBar>(m.stage + " epoch", batches);
         if (step) {
           bar->Update(++done);
@@ -70,6 +75,7 @@ void RunRecipe(const TrainOptions& opt) {
         done = 0;
       });
   if (bar) bar->Finish();
+  if (OtherRank()) return;
   if (g_stop) {
     std::fprintf(stderr, "mrta train: interrupted; saved the current stage's checkpoint (continue with --resume %s)\n",
                  dir.c_str());
@@ -92,7 +98,17 @@ void RegisterTrain(CLI::App& app) {
   cmd->add_option("--recipe", opt->recipe,
                   "run every stage of a recipe (assets/policies/recipes/*.recipe) in --out DIR; --set keys apply to "
                   "every stage");
+  cmd->add_option("--nproc", opt->nproc,
+                  "run as N data-parallel ranks on this machine (loopback; see docs/training.md#many-machines)")
+      ->check(CLI::Range(1, 256));
   cmd->callback([opt]() {
+    // c10d logs its socket retries through glog to stderr; its errors reach us as
+    // exceptions and become one line. Read when LibTorch loads, so set before that.
+    setenv("GLOG_minloglevel", "3", 0);
+    if (opt->nproc > 0 && !LaunchedRank()) {
+      ExitCode() = LaunchLocalRanks(opt->nproc);
+      return;
+    }
     if (!opt->recipe.empty() || (!opt->resume.empty() && train::RecipeRun::IsRecipeRun(opt->resume))) {
       RunRecipe(*opt);
       return;
@@ -112,6 +128,10 @@ void RegisterTrain(CLI::App& app) {
     std::signal(SIGINT, OnInterrupt);
     std::signal(SIGTERM, OnInterrupt);
     const int batches = c.instancesPerEpoch / c.batch;
+    if (OtherRank()) {  // data-parallel: rank 0 reports
+      trainer->Run(&g_stop);
+      return;
+    }
     auto bar = std::make_unique<ProgressBar>("epoch " + std::to_string(trainer->Epoch()), batches);
     int done = 0;
     trainer->Run(&g_stop, [&](const train::Metric& m) {
@@ -126,7 +146,7 @@ void RegisterTrain(CLI::App& app) {
       bar = std::make_unique<ProgressBar>("epoch " + std::to_string(trainer->Epoch() + 1), batches);
     });
     bar->Finish();
-    if (g_stop) {
+    if (g_stop || trainer->Epoch() < c.epochs) {  // a stop, here or (data-parallel) on another rank
       std::fprintf(stderr, "mrta train: interrupted; saved %s/checkpoint.bin (continue with --resume %s)\n", dir.c_str(),
                    dir.c_str());
     } else {

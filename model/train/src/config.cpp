@@ -84,6 +84,7 @@ std::string TrainConfig::ToText() const {
   if (!lrSteps.empty()) o << "lr_steps=" << lrSteps << "\n";
   if (samples != 1) o << "samples=" << samples << "\n";
   if (accumulate != 1) o << "accumulate=" << accumulate << "\n";
+  if (distTimeoutS != 300) o << "dist_timeout=" << distTimeoutS << "\n";
   if (!init.empty()) o << "init=" << init << "\n";
   if (!selection.empty()) o << "selection=" << selection << "\n";
   if (!selectionReference.empty()) o << "selection_reference=" << selectionReference << "\n";
@@ -145,6 +146,7 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "validation_instances") err = integer(&validationInstances);
     else if (key == "seed") err = isNum && num >= 0 ? (seed = static_cast<uint64_t>(num), "") : "config seed=" + value + " is not a seed";
     else if (key == "threads") err = integer(&threads);
+    else if (key == "dist_timeout") err = real(&distTimeoutS);
     else if (key == "init") init = value;
     else if (key == "selection") selection = value;
     else if (key == "selection_reference") selectionReference = value;
@@ -191,6 +193,7 @@ std::string TrainConfig::Check() const {
            " robots: set robots_min = robots_max = model.robots (or use model.context=pooled)";
   }
   if (epochs < 1 || batch < 1 || instancesPerEpoch < batch) return "need epochs >= 1 and instances_per_epoch >= batch >= 1";
+  if (!(distTimeoutS > 0)) return "dist_timeout must be a positive number of seconds";
   if (!(learningRate > 0) || !(gradClip > 0)) return "learning_rate and grad_clip must be > 0";
   if (!(lrDecay > 0 && lrDecay <= 1)) return "lr_decay must be in (0, 1]";
   std::string stepsProblem;
@@ -252,7 +255,7 @@ std::string TrainConfig::Check() const {
 }
 
 bool TrainConfig::ResumableKey(const std::string& key) {
-  for (const char* k : {"learning_rate", "lr_decay", "lr_steps", "epochs", "threads", "imitate", "imitate_fly",
+  for (const char* k : {"learning_rate", "lr_decay", "lr_steps", "epochs", "threads", "dist_timeout", "imitate", "imitate_fly",
                         "imitate_samples", "imitate_robots_min", "imitate_robots_max", "imitate_others", "selection",
                         "selection_reference", "selection_rule"}) {
     if (key == k) return true;
@@ -261,7 +264,7 @@ bool TrainConfig::ResumableKey(const std::string& key) {
 }
 
 std::string TrainConfig::ResumableKeys() {
-  return "learning_rate, lr_decay, lr_steps, epochs, threads, the selection keys and the imitate_* keys";
+  return "learning_rate, lr_decay, lr_steps, epochs, threads, dist_timeout, the selection keys and the imitate_* keys";
 }
 
 bool InSplit(const TrainConfig& c, int robots) {

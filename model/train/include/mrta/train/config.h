@@ -53,7 +53,10 @@ struct TrainConfig {
   double warmupBeta = 0.8;
   int validationInstances = 1000;  ///< fixed validation set (seeded), greedy
   uint64_t seed = 1234;
-  int threads = 0;                 ///< 0 = all cores
+  int threads = 0;                 ///< 0 = all cores (with several ranks on a machine, their share)
+  /// Data-parallel runs (docs/training.md#many-machines): the seconds the rendezvous and
+  /// any one collective may take before the ranks give up (a lost or stuck rank).
+  double distTimeoutS = 300;
   /// A weight file to start from instead of the random initialisation (fine-tuning): the
   /// model.* architecture, with the exceptions InitialWeights (init_from.h) allows.
   std::string init;
