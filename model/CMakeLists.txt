@@ -55,7 +55,7 @@ if(MRTA_WITH_TORCH)
     train/src/rollout.cpp train/src/teachers.cpp train/src/problems.cpp train/src/baselines.cpp
     train/src/selection.cpp train/src/init_from.cpp
     train/src/trainer.cpp train/src/bench.cpp train/src/library.cpp
-    train/src/rendezvous.cpp train/src/communicator.cpp)
+    train/src/trainer_dist.cpp train/src/rendezvous.cpp train/src/communicator.cpp)
   add_library(mrta::train ALIAS mrta_train)
   target_include_directories(mrta_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/train/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/train/src)

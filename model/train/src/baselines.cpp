@@ -23,8 +23,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// The greedy rollout of a frozen policy.
 class RolloutBaseline final : public Baseline {
  public:
-  RolloutBaseline(const TrainConfig& config, const infer::WeightFile& initial, int threads)
-      : m_cfg(config), m_threads(threads) {
+  RolloutBaseline(const TrainConfig& config, const infer::WeightFile& initial, int threads, Communicator* comm)
+      : m_cfg(config), m_threads(threads), m_comm(comm) {
     m_state.policy = initial;
   }
 
@@ -40,7 +40,7 @@ class RolloutBaseline final : public Baseline {
     // RolloutBaseline keeps bl_vals): greedy missions are deterministic. Not saved: a
     // resumed run flies them again, to the same values.
     if (m_testGeneration != m_state.generation) {
-      m_testCosts = FlyGreedy(infer::Network(m_state.policy), TestSet(), m_threads).costs;
+      m_testCosts = FlyGreedy(infer::Network(m_state.policy), TestSet(), m_threads, m_comm).costs;
       m_testGeneration = m_state.generation;
     }
     m->candidateCost = Mean(cand);
@@ -52,7 +52,7 @@ class RolloutBaseline final : public Baseline {
 
   /// The candidate's greedy costs on the current test set.
   std::vector<double> CandidateCosts(const infer::WeightFile& candidate) const {
-    return FlyGreedy(infer::Network(candidate), TestSet(), m_threads).costs;
+    return FlyGreedy(infer::Network(candidate), TestSet(), m_threads, m_comm).costs;
   }
   /// The candidate becomes the rollout policy; the test set is redrawn.
   void Take(const infer::WeightFile& candidate) {
@@ -62,6 +62,7 @@ class RolloutBaseline final : public Baseline {
 
   BaselineState State() const override { return m_state; }
   void Restore(const BaselineState& state) override { m_state = state; }
+  Communicator* comm() const { return m_comm; }
 
  private:
   std::vector<ProblemList> TestSet() const {
@@ -71,6 +72,7 @@ class RolloutBaseline final : public Baseline {
 
   const TrainConfig& m_cfg;
   int m_threads;
+  Communicator* m_comm;
   BaselineState m_state;
   std::vector<double> m_testCosts;
   int m_testGeneration = -1;
@@ -83,7 +85,8 @@ class WarmupBaseline final : public Baseline {
 
   std::vector<double> Eval(const ProblemList& problems, const RolloutBatch& sampled, int epoch) override {
     if (epoch > 0) return m_inner->Eval(problems, sampled, epoch);
-    const double mean = Mean(sampled.cost);
+    // The whole step's mean: every rank's missions, in order.
+    const double mean = Mean(GatherAll(m_inner->comm(), sampled.cost));
     m_ema = m_ready ? m_beta * m_ema + (1 - m_beta) * mean : mean;
     m_ready = true;
     return std::vector<double>(sampled.cost.size(), m_ema);
@@ -146,8 +149,9 @@ class LeaveOneOutBaseline final : public Baseline {
 
 }  // namespace
 
-std::unique_ptr<Baseline> MakeBaseline(const TrainConfig& config, const infer::WeightFile& initial, int threads) {
-  auto rollout = std::make_unique<RolloutBaseline>(config, initial, threads);
+std::unique_ptr<Baseline> MakeBaseline(const TrainConfig& config, const infer::WeightFile& initial, int threads,
+                                       Communicator* comm) {
+  auto rollout = std::make_unique<RolloutBaseline>(config, initial, threads, comm);
   if (config.samples > 1) return std::make_unique<LeaveOneOutBaseline>(std::move(rollout), config.samples);
   if (config.warmup) return std::make_unique<WarmupBaseline>(std::move(rollout), config.warmupBeta);
   return rollout;

@@ -8,6 +8,7 @@
 #include "mrta/infer/weights.h"
 #include "mrta/train/config.h"
 #include "mrta/train/metrics.h"
+#include "communicator.h"
 #include "rollout.h"
 
 namespace mrta::train {
@@ -42,8 +43,11 @@ class Baseline {
 ///   candidate becomes the rollout policy at the end of it;
 /// - samples > 1: the mean cost of the same instance's other samples (leave-one-out, Kool
 ///   et al. 2019); the rollout test still runs after every epoch, for the log.
-/// `threads` as the run's (0 = every core).
-std::unique_ptr<Baseline> MakeBaseline(const TrainConfig& config, const infer::WeightFile& initial, int threads);
+/// `threads` as the run's (0 = every core). With `comm` (data-parallel runs), Eval sees
+/// this rank's shard of a step (whole instances with their samples) and the test set is
+/// shared among the ranks; every rank reaches the same decisions as one process.
+std::unique_ptr<Baseline> MakeBaseline(const TrainConfig& config, const infer::WeightFile& initial, int threads,
+                                       Communicator* comm = nullptr);
 
 /// The one-sided paired t-test of "candidate < baseline": the p-value.
 double PairedPValue(const std::vector<double>& candidate, const std::vector<double>& baseline);

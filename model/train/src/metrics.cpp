@@ -46,12 +46,14 @@ Metric MakeMetric(const StepMetrics& m) {
   Metric out;
   out.kind = Metric::Kind::kStep;
   out.step = m;
-  out.json = Json({{"epoch", m.epoch}, {"step", static_cast<double>(m.step)}, {"batch", m.batch}, {"tasks", m.tasks},
-                   {"robots", m.robots}, {"cost", m.cost}, {"baseline_cost", m.baselineCost}, {"loss", m.loss},
-                   {"grad_norm", m.gradNorm}, {"grad_norm_clipped", m.gradNormClipped}, {"lr", m.learningRate},
-                   {"entropy", m.entropy}, {"instances_per_s", m.instancesPerS},
-                   {"imitation_accuracy", m.imitationAccuracy}, {"imitation_missions", m.imitationMissions}},
-                  "step");
+  std::vector<Field> fields = {
+      {"epoch", m.epoch}, {"step", static_cast<double>(m.step)}, {"batch", m.batch}, {"tasks", m.tasks},
+      {"robots", m.robots}, {"cost", m.cost}, {"baseline_cost", m.baselineCost}, {"loss", m.loss},
+      {"grad_norm", m.gradNorm}, {"grad_norm_clipped", m.gradNormClipped}, {"lr", m.learningRate},
+      {"entropy", m.entropy}, {"instances_per_s", m.instancesPerS},
+      {"imitation_accuracy", m.imitationAccuracy}, {"imitation_missions", m.imitationMissions}};
+  if (m.worldSize > 1) fields.insert(fields.end(), {{"world_size", m.worldSize}, {"communication_s", m.communicationS}});
+  out.json = Json(fields, "step");
   return out;
 }
 
@@ -64,6 +66,7 @@ Metric MakeMetric(const EpochMetrics& m) {
       {"time_sampling_s", m.timeSamplingS}, {"time_baseline_s", m.timeBaselineS},
       {"time_forward_backward_s", m.timeForwardBackwardS}, {"time_optimizer_s", m.timeOptimizerS},
       {"time_baseline_test_s", m.timeBaselineTestS}};
+  if (m.worldSize > 1) fields.insert(fields.end(), {{"world_size", m.worldSize}, {"time_communication_s", m.timeCommunicationS}});
   if (!m.selection.empty()) {
     fields.push_back({"selection_cost", m.selectionCost});
     if (m.selectionWin) {
@@ -125,6 +128,8 @@ bool ParseMetric(const std::string& line, Metric* out) {
     s.instancesPerS = num("instances_per_s");
     s.imitationAccuracy = num("imitation_accuracy");
     s.imitationMissions = num("imitation_missions");
+    s.worldSize = j.contains("world_size") ? static_cast<int>(whole("world_size")) : 1;
+    s.communicationS = num("communication_s");
   } else if (*type == "epoch") {
     m.kind = Metric::Kind::kEpoch;
     EpochMetrics& e = m.epoch;
@@ -143,6 +148,8 @@ bool ParseMetric(const std::string& line, Metric* out) {
     e.timeForwardBackwardS = num("time_forward_backward_s");
     e.timeOptimizerS = num("time_optimizer_s");
     e.timeBaselineTestS = num("time_baseline_test_s");
+    e.worldSize = j.contains("world_size") ? static_cast<int>(whole("world_size")) : 1;
+    e.timeCommunicationS = num("time_communication_s");
     e.selectionCost = num("selection_cost");
     e.selectionWin = j.contains("selection_min_win");
     e.selectionMinWin = num("selection_min_win");

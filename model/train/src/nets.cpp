@@ -1,6 +1,7 @@
 #include "nets.h"
 
 #include "bmm.h"
+#include "communicator.h"
 
 #include "mrta/infer/features.h"
 
@@ -22,7 +23,61 @@ torch::nn::Linear MakeLinear(torch::nn::Module& parent, const std::string& name,
 /// layer(x) through train::Linear (row blocks over the threads).
 torch::Tensor Apply(const torch::nn::Linear& layer, const torch::Tensor& x) { return Linear(x, layer->weight, layer->bias); }
 
+Communicator* g_batchNormComm = nullptr;  // SetBatchNormCommunicator
+
+/// Batch normalisation of x [M, D] in training mode over every rank's rows: the sums of
+/// x and x^2 all-reduced forward, those of dy and dy * x-hat backward (the gradients of
+/// weight and bias stay this rank's share, summed with the others' by the trainer).
+struct SyncBatchNorm : torch::autograd::Function<SyncBatchNorm> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
+                               const torch::Tensor& bias, torch::nn::BatchNorm1dImpl* bn) {
+    const int64_t d = x.size(1);
+    const torch::Tensor x64 = x.to(torch::kFloat64);
+    torch::Tensor sums = torch::cat({x64.sum(0), (x64 * x64).sum(0), torch::full({1}, double(x.size(0)), torch::kFloat64)}).contiguous();
+    g_batchNormComm->AllReduceSum(sums.data_ptr<double>(), static_cast<size_t>(sums.numel()));
+    const double n = sums[2 * d].item<double>();
+    const torch::Tensor mean = sums.slice(0, 0, d) / n;
+    const torch::Tensor var = (sums.slice(0, d, 2 * d) / n - mean * mean).clamp_min(0);
+    const double eps = bn->options.eps();
+    const torch::Tensor invstd = (var + eps).rsqrt().to(torch::kFloat32);
+    const torch::Tensor xhat = (x - mean.to(torch::kFloat32)) * invstd;
+    {
+      torch::NoGradGuard noGrad;
+      const double momentum = bn->options.momentum().value_or(0.1);
+      bn->running_mean.mul_(1 - momentum).add_(mean.to(torch::kFloat32), momentum);
+      bn->running_var.mul_(1 - momentum).add_((var * (n / std::max(1.0, n - 1))).to(torch::kFloat32), momentum);
+      bn->num_batches_tracked.add_(1);
+    }
+    ctx->save_for_backward({xhat, invstd, weight});
+    ctx->saved_data["n"] = n;
+    return xhat * weight + bias;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &xhat = saved[0], &invstd = saved[1], &weight = saved[2];
+    const double n = ctx->saved_data["n"].toDouble();
+    const torch::Tensor dy = grads[0];
+    const int64_t d = xhat.size(1);
+    const torch::Tensor dBias = dy.sum(0), dWeight = (dy * xhat).sum(0);
+    torch::Tensor sums = torch::cat({dBias, dWeight}).to(torch::kFloat64).contiguous();
+    g_batchNormComm->AllReduceSum(sums.data_ptr<double>(), static_cast<size_t>(sums.numel()));
+    const torch::Tensor meanDy = (sums.slice(0, 0, d) / n).to(torch::kFloat32);
+    const torch::Tensor meanDyXhat = (sums.slice(0, d, 2 * d) / n).to(torch::kFloat32);
+    const torch::Tensor dx = weight * invstd * (dy - meanDy - xhat * meanDyXhat);
+    return {dx, dWeight, dBias, torch::Tensor()};
+  }
+};
+
+/// bn(x), over every rank's batch when data-parallel and training.
+torch::Tensor Normalize(torch::nn::BatchNorm1d& bn, const torch::Tensor& x) {
+  if (!g_batchNormComm || !bn->is_training()) return bn(x);
+  return SyncBatchNorm::apply(x, bn->weight, bn->bias, bn.get());
+}
+
 }  // namespace
+
+void SetBatchNormCommunicator(Communicator* comm) { g_batchNormComm = comm && comm->WorldSize() > 1 ? comm : nullptr; }
 
 AttentionLayerImpl::AttentionLayerImpl(int embed, int heads_, int feedForward) : heads(heads_) {
   wq = MakeLinear(*this, "wq", embed, embed, false);
@@ -43,9 +98,9 @@ torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& h) {
   // fused attention in place.
   const torch::Tensor wqkv = torch::cat({wq->weight * (1.0 / std::sqrt(static_cast<double>(dk))), wk->weight, wv->weight});
   const torch::Tensor mha = Apply(wo, MultiHeadAttention(Linear(h, wqkv), heads));
-  const torch::Tensor x = bn1((h + mha).view({-1, d})).view({b, n, d});
+  const torch::Tensor x = Normalize(bn1, (h + mha).view({-1, d})).view({b, n, d});
   const torch::Tensor ff = Apply(ff2, LinearRelu(x, ff1->weight, ff1->bias));
-  return bn2((x + ff).view({-1, d})).view({b, n, d});
+  return Normalize(bn2, (x + ff).view({-1, d})).view({b, n, d});
 }
 
 PolicyNetImpl::PolicyNetImpl(const infer::ModelConfig& config) : m_config(config) {

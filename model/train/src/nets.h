@@ -81,6 +81,13 @@ torch::Tensor CoverTensor(const std::vector<uint8_t>& codes, std::vector<int64_t
 /// DecisionBatch::fleet for B missions of T decisions with `robots` robots: infer::FleetHats.
 torch::Tensor FleetTensor(int robots, int64_t b, int64_t t);
 
+class Communicator;
+/// Data-parallel training: batch normalisation in training mode over every rank's batch
+/// (its sums all-reduced forward and backward), as one process normalising the whole
+/// batch; null (the default) normalises over this process's. Process-wide: set by the
+/// trainer; every rank's passes must then run in the same order.
+void SetBatchNormCommunicator(Communicator* comm);
+
 /// Kool's initialisation: every parameter uniform in +-1/sqrt(last dimension), batch
 /// normalisation at gain 1 and shift 0 (PyTorch's defaults, which Kool's code keeps).
 void KoolInit(torch::nn::Module& module);

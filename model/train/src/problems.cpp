@@ -43,7 +43,39 @@ std::vector<ProblemList> MakeSet(const TrainConfig& c, int count, const std::fun
   return out;
 }
 
-GreedyResult FlyGreedy(const infer::Network& net, const std::vector<ProblemList>& set, int threads) {
+GreedyResult FlyGreedy(const infer::Network& net, const std::vector<ProblemList>& set, int threads, Communicator* comm) {
+  if (comm && comm->WorldSize() > 1) {
+    // This rank's missions (global order over the parts), flown part by part; then every
+    // rank's (cost, completed, tasks) in rank order, which is the set's order.
+    int n = 0;
+    for (const ProblemList& part : set) n += static_cast<int>(part.size());
+    const Shard mine = ShardOf(n, comm->WorldSize(), comm->Rank());
+    std::vector<double> local;
+    RolloutOptions greedy;
+    greedy.threads = threads;
+    int first = 0;
+    for (const ProblemList& part : set) {
+      const int lo = std::max(first, mine.begin), hi = std::min(first + static_cast<int>(part.size()), mine.end);
+      if (lo < hi) {
+        const ProblemList slice(part.begin() + (lo - first), part.begin() + (hi - first));
+        const RolloutBatch r = Rollout(net, slice, greedy);
+        for (size_t i = 0; i < slice.size(); ++i) local.insert(local.end(), {r.cost[i], double(r.completed[i]), double(slice[i]->NumTasks())});
+      }
+      first += static_cast<int>(part.size());
+    }
+    std::vector<int> counts = ShardSizes(n, comm->WorldSize());
+    for (int& c : counts) c *= 3;
+    const std::vector<double> all = comm->AllGather(local, counts);
+    GreedyResult out;
+    double done = 0, total = 0;
+    for (size_t i = 0; i + 2 < all.size(); i += 3) {
+      out.costs.push_back(all[i]);
+      done += static_cast<int>(all[i + 1]), total += static_cast<int>(all[i + 2]);
+      out.completeMissions += all[i + 1] == all[i + 2];
+    }
+    out.completion = total > 0 ? 100.0 * done / total : 0.0;
+    return out;
+  }
   GreedyResult out;
   double done = 0, total = 0;
   RolloutOptions greedy;
@@ -58,6 +90,13 @@ GreedyResult FlyGreedy(const infer::Network& net, const std::vector<ProblemList>
   }
   out.completion = total > 0 ? 100.0 * done / total : 0.0;
   return out;
+}
+
+std::vector<double> GatherAll(Communicator* comm, const std::vector<double>& local) {
+  if (!comm || comm->WorldSize() == 1) return local;
+  std::vector<int> one(comm->WorldSize(), 1), counts;
+  for (double c : comm->AllGather({static_cast<double>(local.size())}, one)) counts.push_back(static_cast<int>(c));
+  return comm->AllGather(local, counts);
 }
 
 double Mean(const std::vector<double>& v) {

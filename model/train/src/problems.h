@@ -8,6 +8,7 @@
 
 #include "mrta/infer/network.h"
 #include "mrta/train/config.h"
+#include "communicator.h"
 #include "rollout.h"
 
 namespace mrta::train {
@@ -34,7 +35,13 @@ struct GreedyResult {
   double completion = 0;      ///< % of the tasks completed
   int completeMissions = 0;   ///< missions with every task completed (sim::Summary's fullyCompleted)
 };
-GreedyResult FlyGreedy(const infer::Network& net, const std::vector<ProblemList>& set, int threads);
+/// With `comm` (not null) the ranks fly contiguous shares of the set's missions and
+/// gather the results: every rank returns what one process flying it all would.
+GreedyResult FlyGreedy(const infer::Network& net, const std::vector<ProblemList>& set, int threads,
+                       Communicator* comm = nullptr);
+
+/// Every rank's `local` values in rank order (`comm` null: `local`).
+std::vector<double> GatherAll(Communicator* comm, const std::vector<double>& local);
 
 /// The mean of `v` (0 when empty).
 double Mean(const std::vector<double>& v);

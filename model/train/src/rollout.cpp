@@ -93,10 +93,10 @@ RolloutBatch Rollout(const infer::Network& network, const ProblemList& problems,
       }
       const std::vector<sim::Decision>& script = lesson.script;
       sim::Mission m(problems[i]);
-      sim::Rng rng = sim::Rng::ForStream(options.seed, static_cast<uint64_t>(i));
+      sim::Rng rng = sim::Rng::ForStream(options.seed, options.firstStream + static_cast<uint64_t>(i));
       encode();
       Record* r = record ? &records[i] : nullptr;
-      sim::Rng teacherRng = sim::Rng::ForStream(options.seed ^ 0x7eac4e7ULL, static_cast<uint64_t>(i));
+      sim::Rng teacherRng = sim::Rng::ForStream(options.seed ^ 0x7eac4e7ULL, options.firstStream + static_cast<uint64_t>(i));
       if (labeller) labeller->Begin(m, teacherRng);
       int decisions = 0;
       while (!m.Done()) {

@@ -127,6 +127,9 @@ struct RolloutOptions {
   enum class Record { kNothing, kDecisions, kChoices };
   Decode decode = Decode::kGreedy;  ///< sampling at temperature 1, stream (seed, b)
   uint64_t seed = 0;
+  /// The sampling stream of the first problem (problem b flies on stream firstStream + b):
+  /// a rank flying its shard of a batch samples as one process flying the whole batch.
+  uint64_t firstStream = 0;
   int threads = 0;                  ///< 0: every core
   Record record = Record::kNothing;
   /// B x (N+1) x D embeddings replacing the network's own encoder (optional; not owned).

@@ -17,7 +17,8 @@ namespace {
 constexpr int kSelectionWinSize = 100;
 }  // namespace
 
-Selection::Selection(const TrainConfig& config, int threads) : m_cfg(config), m_threads(threads) {
+Selection::Selection(const TrainConfig& config, int threads, Communicator* comm)
+    : m_cfg(config), m_threads(threads), m_comm(comm) {
   for (const SelectionEntry& e : ParseSelection(m_cfg.selection)) {
     io::ScenarioFile file;
     try {
@@ -65,7 +66,7 @@ std::optional<double> Selection::Evaluate(const infer::Network& network, EpochMe
   bool beats = true;
   std::vector<double> costs, wins;
   for (size_t i = 0; i < m_sets.size(); ++i) {
-    const GreedyResult flown = FlyGreedy(network, m_sets[i], m_threads);
+    const GreedyResult flown = FlyGreedy(network, m_sets[i], m_threads, m_comm);
     SelectionMetrics e;
     e.cost = Mean(flown.costs);
     e.missions = flown.completeMissions;

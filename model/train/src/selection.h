@@ -9,6 +9,7 @@
 #include "mrta/infer/network.h"
 #include "mrta/train/config.h"
 #include "mrta/train/metrics.h"
+#include "communicator.h"
 #include "rollout.h"
 
 namespace mrta::train {
@@ -17,7 +18,8 @@ class Selection {
  public:
   /// Reads the entries' files and flies the reference policy on them once. Throws
   /// std::invalid_argument naming the file and the problem.
-  Selection(const TrainConfig& config, int threads);
+  /// With `comm`, Evaluate shares each entry's missions among the ranks.
+  Selection(const TrainConfig& config, int threads, Communicator* comm = nullptr);
 
   bool Empty() const { return m_sets.empty(); }
   /// Flies `network` on every entry and fills m's selection fields. Returns the epoch's
@@ -29,6 +31,7 @@ class Selection {
  private:
   const TrainConfig& m_cfg;
   int m_threads;
+  Communicator* m_comm;
   std::vector<std::vector<ProblemList>> m_sets;  // per entry, batch-sized parts
   // The reference: per entry its mean cost, complete missions and mission costs.
   std::vector<double> m_referenceCost;

@@ -14,6 +14,8 @@
 #include <sstream>
 
 #include "baselines.h"
+#include "communicator.h"
+#include "trainer_impl.h"
 #include "init_from.h"
 #include "mrta/infer/blas.h"
 #include "mrta/infer/features.h"
@@ -85,41 +87,6 @@ DecisionBatch Decisions(const infer::ModelConfig& model, const RolloutBatch& r, 
 
 }  // namespace
 
-struct Trainer::Impl {
-  TrainConfig cfg;
-  std::string dir;
-  PolicyNet net{nullptr};
-  std::unique_ptr<torch::optim::Adam> optimizer;
-  std::unique_ptr<Baseline> baseline;
-  std::unique_ptr<Selection> selection;
-  /// Imitation teachers (imitate=, imitate_others=), made once: a network teacher reads its file.
-  std::unique_ptr<Teacher> teacher, othersTeacher;
-  int epoch = 0, batchInEpoch = 0;
-  bool stepLearned = false;  // accumulate: a batch of the current optimiser step has gradients
-  int64_t step = 0;
-  double bestValidation = std::numeric_limits<double>::infinity();
-  // The best selection key so far, lower is better: the mean selection cost, or with
-  // selection_rule=win minus the smallest win probability.
-  double bestSelection = std::numeric_limits<double>::infinity();
-  // Timing of the current epoch (seconds), for the epoch metric and BenchEpoch.
-  double tSample = 0, tBaseline = 0, tForwardBackward = 0, tOptimizer = 0, tBaselineTest = 0;
-
-  int Threads() const { return ThreadsOf(cfg); }
-  /// This epoch's learning rate (TrainConfig::LearningRateAt).
-  double LearningRate() const { return cfg.LearningRateAt(epoch); }
-  void SetLearningRates();
-  void Setup();
-  void Step(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
-  void EndEpoch(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric);
-  void Save() const;
-  void Load();
-  void Emit(std::ofstream& metrics, const std::function<void(const Metric&)>& onMetric, const Metric& metric) {
-    metrics << metric.json << "\n";
-    metrics.flush();
-    if (onMetric) onMetric(metric);
-  }
-};
-
 void Trainer::Impl::SetLearningRates() {
   for (torch::optim::OptimizerParamGroup& group : optimizer->param_groups()) {
     static_cast<torch::optim::AdamOptions&>(group.options()).lr(LearningRate());
@@ -133,10 +100,11 @@ void Trainer::Impl::Setup() {
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   torch::set_num_threads(Threads());
   infer::SingleThreadedBlas();
+  SetBatchNormCommunicator(comm);
   net = PolicyNet(cfg.model);
   optimizer = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(cfg.learningRate));
   SetLearningRates();
-  selection = std::make_unique<Selection>(cfg, Threads());
+  selection = std::make_unique<Selection>(cfg, Threads(), comm);
   // The teachers now, so that a bad file or option stops the run before its first step.
   teacher.reset();
   othersTeacher.reset();
@@ -169,7 +137,13 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   // The instances: batch / samples of them, each flown `samples` times (consecutive).
   const int per = cfg.samples;
   const FleetSide side = !alternate ? FleetSide::kAny : slot % 2 == 0 ? FleetSide::kInside : FleetSide::kOutside;
-  ProblemList problems = MakeProblems(cfg, BatchStream(epoch, batchInEpoch), cfg.batch / per, side);
+  const ProblemList batchProblems = MakeProblems(cfg, BatchStream(epoch, batchInEpoch), cfg.batch / per, side);
+  // This rank's instances: a contiguous share, so that the ranks' missions in rank order
+  // are the one process's (every rank draws the whole batch: the union cannot depend on
+  // the world size).
+  const int instances = static_cast<int>(batchProblems.size());
+  const Shard mine = comm ? ShardOf(instances, World(), Rank()) : Shard{0, instances};
+  ProblemList problems(batchProblems.begin() + mine.begin, batchProblems.begin() + mine.end);
   // Imitation (with imitate_robots_min/max, on the fleets in that range only; the others
   // imitate imitate_others when it is set) or REINFORCE.
   const int fleet = problems[0]->NumRobots();
@@ -180,12 +154,14 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   // Copies of an instance fly differently only when the network samples them: not for a
   // scripted lesson (deviations) nor for a teacher that flies its own missions.
   const bool sameCopies = imitating && (stepTeacher->Scripted() || stepTeacher->TeacherFlies());
+  const int copiesPer = per > 1 && !sameCopies ? per : 1;
   if (per > 1 && !sameCopies) {
     ProblemList copies;
     for (const auto& p : problems) copies.insert(copies.end(), per, p);
     problems.swap(copies);
   }
-  const int b = static_cast<int>(problems.size());
+  const int b = static_cast<int>(problems.size());  // this rank's missions
+  const int bAll = instances * copiesPer;           // the step's
   const int nodes = problems[0]->NumNodes();
 
   // The current weights' Eigen snapshot, taken before the encoder pass below updates
@@ -218,6 +194,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   RolloutOptions fly;
   fly.decode = RolloutOptions::Decode::kSample;
   fly.seed = sim::Rng::ForStream(cfg.seed, BatchStream(epoch, batchInEpoch)).Bits();
+  fly.firstStream = static_cast<uint64_t>(mine.begin) * copiesPer;
   fly.threads = Threads();
   fly.record = RolloutOptions::Record::kChoices;
   fly.embeddings = embeddings.data();
@@ -239,9 +216,13 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   if (!imitating) base = baseline->Eval(problems, r, epoch);
   const auto t2 = Clock::now();
 
+  // The step's imitation counts, over every rank's shard.
+  double counts[4] = {double(r.taught), double(r.agreed), double(r.labelledMissions), double(r.unlabelledDecisions)};
+  if (comm && imitating) comm->AllReduceSum(counts, 4);
+  const int64_t taught = static_cast<int64_t>(counts[0]);
   // Nothing to learn (imitating with no recorded label): no pass and no step, so that
   // Adam's moments do not carry the weights on with stale gradients.
-  const bool learn = !imitating || r.taught > 0;
+  const bool learn = !imitating || taught > 0;
   if (!learn && !savedBuffers.empty()) {
     torch::NoGradGuard noGrad;
     const std::vector<torch::Tensor> buffers = net->buffers();
@@ -249,7 +230,9 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   }
   auto t3 = t2;
   double loss = kNaN, gradNorm = kNaN, entropy = kNaN;
-  if (learn) {
+  double entropyParts[3] = {0, 0, 0};  // data-parallel: this shard's loss, entropy sum and decisions
+  // A shard without a recorded decision has nothing to differentiate (its gradient: 0).
+  if (learn && (!comm || r.steps > 0)) {
     // Teacher-forced pass: every recorded decision's log-probability, with autograd.
     const DecisionBatch d = Decisions(cfg.model, r, fleet);
     const torch::Tensor actions = LongTensor(r.actions, {b, r.steps});
@@ -259,11 +242,14 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     torch::Tensor lossT;
     if (imitating) {
       // The mean negative log-likelihood of the teacher's choices over the recorded decisions.
-      lossT = -chosen.sum() / std::max<int64_t>(1, r.taught);
+      lossT = -chosen.sum() / std::max<int64_t>(1, taught);
     } else {
       std::vector<double> advantage(b);
       for (int i = 0; i < b; ++i) advantage[i] = r.cost[i] - base[i];
-      lossT = (torch::tensor(advantage, torch::kFloat64).to(torch::kFloat32) * chosen.sum(1)).mean();
+      const torch::Tensor terms = torch::tensor(advantage, torch::kFloat64).to(torch::kFloat32) * chosen.sum(1);
+      // Data-parallel: this shard's sum over the step's missions; the ranks' gradients add
+      // up to the one-process mean's.
+      lossT = comm ? terms.sum() / bAll : terms.mean();
     }
     (cfg.accumulate > 1 ? lossT / cfg.accumulate : lossT).backward();  // summed over the step's batches
     loss = lossT.item<double>();
@@ -275,13 +261,25 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
       const torch::Tensor plogp = torch::where(d.feasible, p * logp, torch::zeros_like(p)).sum(-1);  // [B, T]
       // Mean over every decision; the forced ones (not recorded) have entropy 0.
       const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0) - r.unlabelledDecisions;
-      entropy = -(plogp * valid).sum().item<double>() / std::max(1.0, all);
+      const double sum = -(plogp * valid).sum().item<double>();
+      entropy = sum / std::max(1.0, all);
+      entropyParts[0] = loss, entropyParts[1] = sum, entropyParts[2] = all;
     }
+  } else if (learn) {
+    stepLearned = true;  // another shard's decisions teach this step
+    (h.sum() * 0).backward();  // the encoder's collectives (batch normalisation) as the others run them
+    entropyParts[2] = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0) - r.unlabelledDecisions;
+  }
+  if (comm && learn) {
+    comm->AllReduceSum(entropyParts, 3);
+    loss = entropyParts[0];
+    entropy = entropyParts[1] / std::max(1.0, entropyParts[2]);
   }
   // The optimiser steps after the last batch of its group, if any of them taught something.
   auto t4 = t3;
   if (slot == cfg.accumulate - 1 && stepLearned) {
     const auto tStep = Clock::now();
+    if (comm) AllReduceGradients();
     gradNorm = torch::nn::utils::clip_grad_norm_(net->parameters(), cfg.gradClip);
     optimizer->step();
     t4 = t3 + (Clock::now() - tStep);
@@ -294,22 +292,39 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   ++step;
   ++batchInEpoch;
 
+  // The step's missions, every rank's in order: (cost, baseline) pairs.
+  std::vector<double> costs = r.cost;
+  if (comm) {
+    std::vector<double> pairs;
+    for (int i = 0; i < b; ++i) pairs.insert(pairs.end(), {r.cost[i], base[i]});
+    std::vector<int> sizes = ShardSizes(instances, World());
+    for (int& n : sizes) n *= 2 * copiesPer;
+    const std::vector<double> all = comm->AllGather(pairs, sizes);
+    costs.clear(), base.clear();
+    for (size_t i = 0; i + 1 < all.size(); i += 2) costs.push_back(all[i]), base.push_back(all[i + 1]);
+  }
+
   StepMetrics m;
   m.epoch = epoch;
   m.step = step;
   m.batch = batchInEpoch;
   m.tasks = nodes - 1;
   m.robots = fleet;
-  m.cost = Mean(r.cost);
+  m.cost = Mean(costs);
   m.baselineCost = Mean(base);
   m.loss = loss;
   m.gradNorm = gradNorm;
   m.gradNormClipped = std::min(gradNorm, cfg.gradClip);
   m.learningRate = LearningRate();
   m.entropy = entropy;
-  m.instancesPerS = b / stepTime;
-  if (imitating && r.taught > 0) m.imitationAccuracy = static_cast<double>(r.agreed) / r.taught;
-  if (imitating) m.imitationMissions = static_cast<double>(r.labelledMissions);
+  m.instancesPerS = bAll / stepTime;
+  if (imitating && taught > 0) m.imitationAccuracy = counts[1] / counts[0];
+  if (imitating) m.imitationMissions = counts[2];
+  if (comm) {
+    m.worldSize = World();
+    m.communicationS = comm->TakeSeconds();
+    tCommunication += m.communicationS;
+  }
   Emit(metrics, onMetric, MakeMetric(m));
 }
 
@@ -320,12 +335,13 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   // The baseline test: candidate against baseline, greedy, on the baseline's instance set.
   const auto t0 = Clock::now();
   const infer::WeightFile weights = net->ToWeights();
+  if (comm) CheckSameWeights(weights);
   const infer::Network current(weights);
   baseline->EpochCallback(weights, epoch, &m);
   tBaselineTest = Seconds(t0, Clock::now());
 
   // Validation on a fixed set; with a selection set, that decides the best policy instead.
-  const GreedyResult val = FlyGreedy(current, MakeSet(cfg, cfg.validationInstances, ValidationStream), Threads());
+  const GreedyResult val = FlyGreedy(current, MakeSet(cfg, cfg.validationInstances, ValidationStream), Threads(), comm);
   m.validationCost = Mean(val.costs);
   m.validationCompletion = val.completion;
   const bool improved = m.validationCost < bestValidation;
@@ -337,8 +353,8 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
     if (best) bestSelection = *key;
     m.bestSelection = cfg.selectionWin ? -bestSelection : bestSelection;
   }
-  if (best) current.weights().Write(dir + "/policy-best.bin");
-  current.weights().Write(dir + "/policy-last.bin");
+  if (best && Writer()) current.weights().Write(dir + "/policy-best.bin");
+  if (Writer()) current.weights().Write(dir + "/policy-last.bin");
   m.bestValidationCost = bestValidation;
   m.policyBest = best;
   m.timeSamplingS = tSample;
@@ -346,16 +362,24 @@ void Trainer::Impl::EndEpoch(std::ofstream& metrics, const std::function<void(co
   m.timeForwardBackwardS = tForwardBackward;
   m.timeOptimizerS = tOptimizer;
   m.timeBaselineTestS = tBaselineTest;
+  if (comm) {
+    m.worldSize = World();
+    m.timeCommunicationS = tCommunication + comm->TakeSeconds();
+  }
   Emit(metrics, onMetric, MakeMetric(m));
   ++epoch;
   batchInEpoch = 0;
-  tSample = tBaseline = tForwardBackward = tOptimizer = 0;
+  tSample = tBaseline = tForwardBackward = tOptimizer = tCommunication = 0;
   if (cfg.lrDecay != 1.0 || !cfg.lrSteps.empty()) SetLearningRates();
 }
 
 void Trainer::Impl::Save() const {
+  if (Writer()) sim::WriteFileAtomic(dir + "/checkpoint.bin", StateBytes());
+}
+
+std::string Trainer::Impl::StateBytes() const {
   // One archive: weights and batch-norm statistics, Adam's state, the baseline policy,
-  // the counters. Serialised in memory, then written atomically.
+  // the counters. Serialised in memory (then written atomically, or sent to the ranks).
   torch::serialize::OutputArchive archive;
   torch::serialize::OutputArchive model, adam;
   net->save(model);
@@ -370,12 +394,12 @@ void Trainer::Impl::Save() const {
   archive.write("reals", torch::tensor({bestValidation, b.ema, bestSelection}, torch::kFloat64));
   std::ostringstream bytes;
   archive.save_to(bytes);
-  sim::WriteFileAtomic(dir + "/checkpoint.bin", bytes.str());
+  return bytes.str();
 }
 
-void Trainer::Impl::Load() {
+void Trainer::Impl::Load(const std::string& state) {
   torch::serialize::InputArchive archive, model, adam;
-  std::istringstream bytes(sim::ReadWholeFile(dir + "/checkpoint.bin"));
+  std::istringstream bytes(state);
   archive.load_from(bytes);
   archive.read("model", model);
   archive.read("adam", adam);
@@ -397,7 +421,7 @@ void Trainer::Impl::Load() {
   b.ema = reals[1].item<double>();
   // Checkpoints before `selection` existed hold two reals.
   bestSelection = reals.numel() > 2 ? reals[2].item<double>() : std::numeric_limits<double>::infinity();
-  baseline = MakeBaseline(cfg, b.policy, Threads());
+  baseline = MakeBaseline(cfg, b.policy, Threads(), comm);
   baseline->Restore(b);
 }
 
@@ -406,12 +430,16 @@ Trainer::Trainer() : m_impl(std::make_unique<Impl>()) {}
 Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() {
   const std::string problem = config.Check();
   if (!problem.empty()) throw std::invalid_argument("train config: " + problem);
-  // A directory this call creates is removed again if the run cannot start (a bad init
-  // file, a missing selection file), so that a failed --out leaves nothing behind.
-  const bool created = fs::create_directories(dir);
   Impl& m = *m_impl;
+  m.Join(config);  // data-parallel: every rank, before anything else
+  // A directory this call creates is removed again if the run cannot start (a bad init
+  // file, a missing selection file), so that a failed --out leaves nothing behind. Only
+  // rank 0 touches the directory.
+  bool created = false;
+  std::exception_ptr failure;
   try {
-    if (fs::exists(dir + "/checkpoint.bin")) {
+    created = m.Writer() && fs::create_directories(dir);
+    if (m.Writer() && fs::exists(dir + "/checkpoint.bin")) {
       throw std::invalid_argument(dir + " already holds a run (use --resume " + dir + ")");
     }
     m.cfg = config;
@@ -420,12 +448,15 @@ Trainer::Trainer(const TrainConfig& config, const std::string& dir) : Trainer() 
     torch::manual_seed(config.seed);
     KoolInit(*m.net);
     if (!config.init.empty()) m.net->LoadWeights(InitialWeights(config, m.net->ToWeights()));
-    m.baseline = MakeBaseline(m.cfg, m.net->ToWeights(), m.Threads());
+    m.baseline = MakeBaseline(m.cfg, m.net->ToWeights(), m.Threads(), m.comm);
   } catch (...) {
     std::error_code ec;
     if (created && fs::is_empty(dir, ec)) fs::remove(dir, ec);
-    throw;
+    failure = std::current_exception();
   }
+  m.Agree(failure);
+  if (m.comm) m.ShareState();
+  if (!m.Writer()) return;
   sim::WriteFileAtomic(dir + "/config.txt", config.ToText());
   std::ofstream(dir + "/metrics.jsonl", std::ios::trunc);
   m.Save();
@@ -435,7 +466,68 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
   std::unique_ptr<Trainer> t(new Trainer());
   Impl& m = *t->m_impl;
   m.dir = dir;
-  const std::string problem = m.cfg.Apply(sim::ReadWholeFile(dir + "/config.txt"));
+  // Data-parallel: rank 0's directory is the run's; another rank may not see it (another
+  // machine) and then joins with the timeout of --set dist_timeout or the default.
+  std::string configText, state;
+  std::exception_ptr failure;
+  try {
+    configText = sim::ReadWholeFile(dir + "/config.txt");
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  {
+    TrainConfig probe;
+    probe.Apply(configText + "\n" + overrides);
+    m.Join(probe);
+  }
+  if (m.comm) {
+    if (!m.Writer()) failure = nullptr;
+    m.Agree(failure);
+    m.comm->Broadcast(&configText, 0);
+  } else if (failure) {
+    std::rethrow_exception(failure);
+  }
+  try {
+    t->ResumeSetup(configText, overrides);
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  m.Agree(failure);
+  try {
+    if (m.Writer()) state = sim::ReadWholeFile(dir + "/checkpoint.bin");
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  m.Agree(failure);
+  if (m.comm) m.comm->Broadcast(&state, 0);
+  try {
+    m.Load(state);
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  m.Agree(failure);
+  if (m.resumeNewSelection) m.bestSelection = std::numeric_limits<double>::infinity();
+  // The configured learning rate wins over the one stored with Adam's state.
+  m.SetLearningRates();
+  if (!m.Writer()) return t;
+  if (!overrides.empty()) sim::WriteFileAtomic(dir + "/config.txt", m.cfg.ToText());
+  // Drop metric lines of steps after the checkpoint (an interrupted run may have written
+  // them), and a half-written last line.
+  std::string kept;
+  std::ifstream in(dir + "/metrics.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    Metric metric;
+    if (!ParseMetric(line, &metric) || (metric.IsStep() ? metric.step.step : metric.epoch.step) > m.step) continue;
+    kept += line + "\n";
+  }
+  sim::WriteFileAtomic(dir + "/metrics.jsonl", kept);
+  return t;
+}
+
+void Trainer::ResumeSetup(const std::string& configText, const std::string& overrides) {
+  Impl& m = *m_impl;
+  const std::string& dir = m.dir;
+  const std::string problem = m.cfg.Apply(configText);
   if (!problem.empty()) throw std::invalid_argument(dir + "/config.txt: " + problem);
   bool newSelection = false;  // a selection set given now starts its own record
   if (!overrides.empty()) {
@@ -463,33 +555,20 @@ std::unique_ptr<Trainer> Trainer::Resume(const std::string& dir, const std::stri
     if (!bad.empty()) throw std::invalid_argument("--set: " + bad);
   }
   m.Setup();
-  m.Load();
-  if (newSelection) m.bestSelection = std::numeric_limits<double>::infinity();
-  // The configured learning rate wins over the one stored with Adam's state.
-  m.SetLearningRates();
-  if (!overrides.empty()) sim::WriteFileAtomic(dir + "/config.txt", m.cfg.ToText());
-  // Drop metric lines of steps after the checkpoint (an interrupted run may have written
-  // them), and a half-written last line.
-  std::string kept;
-  std::ifstream in(dir + "/metrics.jsonl");
-  for (std::string line; std::getline(in, line);) {
-    Metric metric;
-    if (!ParseMetric(line, &metric) || (metric.IsStep() ? metric.step.step : metric.epoch.step) > m.step) continue;
-    kept += line + "\n";
-  }
-  sim::WriteFileAtomic(dir + "/metrics.jsonl", kept);
-  return t;
+  m.resumeNewSelection = newSelection;
 }
 
 Trainer::~Trainer() = default;
 
 void Trainer::Run(const std::atomic<bool>* stop, const std::function<void(const Metric&)>& onMetric) {
   Impl& m = *m_impl;
-  std::ofstream metrics(m.dir + "/metrics.jsonl", std::ios::app);
+  std::ofstream metrics;
+  if (m.Writer()) metrics.open(m.dir + "/metrics.jsonl", std::ios::app);
   const int batches = m.cfg.instancesPerEpoch / m.cfg.batch;
   while (m.epoch < m.cfg.epochs) {
     while (m.batchInEpoch < batches) {
-      if (stop && stop->load() && m.batchInEpoch % m.cfg.accumulate == 0) {  // between optimiser steps
+      // Between optimiser steps; data-parallel: a stop asked of any rank stops them all here.
+      if (m.batchInEpoch % m.cfg.accumulate == 0 && m.StopAsked(stop)) {
         m.Save();
         return;
       }

@@ -26,6 +26,10 @@ struct StepMetrics {
   double entropy = kNoValue;        ///< mean policy entropy per decision, nats
   double instancesPerS = kNoValue;  ///< wall-clock throughput
   double imitationAccuracy = kNoValue, imitationMissions = kNoValue;  ///< imitation steps only
+  /// Data-parallel runs (written only when worldSize > 1): the ranks, and the seconds
+  /// this rank spent in collectives during the step (gradients, costs, the stop flag).
+  int worldSize = 1;
+  double communicationS = kNoValue;
 };
 
 /// One entry of a selection set at the end of an epoch.
@@ -50,6 +54,10 @@ struct EpochMetrics {
   // Wall-clock seconds of the epoch's parts.
   double timeSamplingS = kNoValue, timeBaselineS = kNoValue, timeForwardBackwardS = kNoValue;
   double timeOptimizerS = kNoValue, timeBaselineTestS = kNoValue;
+  /// Data-parallel runs (written only when worldSize > 1): the ranks, and the seconds
+  /// spent in collectives during the epoch (inside the parts' times above).
+  int worldSize = 1;
+  double timeCommunicationS = kNoValue;
   // A selection set (empty without one).
   std::vector<SelectionMetrics> selection;
   double selectionCost = kNoValue;  ///< mean over the entries

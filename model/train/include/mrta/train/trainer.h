@@ -47,6 +47,8 @@ class Trainer final : public TrainingRun {
 
  private:
   Trainer();
+  /// Resume's configuration and set-up from config.txt's text (every rank's part).
+  void ResumeSetup(const std::string& configText, const std::string& overrides);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
 };
