@@ -78,6 +78,9 @@ if(MRTA_WITH_TORCH)
   mrta_add_test(test_trainer SOURCES model/test_trainer.cpp model/test_imitation.cpp model/test_selection.cpp
                 LABELS unit LIBS mrta::infer mrta::train mrta::io)
   mrta_add_test(test_recipe SOURCES model/test_recipe.cpp LABELS unit LIBS mrta::infer mrta::train)
+  # Data-parallel training on c10d's Gloo, end to end on loopback (2 ranks of mrta train).
+  mrta_add_test(test_distributed SOURCES model/test_distributed.cpp LABELS distributed LIBS mrta::infer mrta::train_io)
+  add_dependencies(test_distributed mrta)
   mrta_add_test(test_nets SOURCES model/test_nets.cpp LABELS unit LIBS mrta::train ${TORCH_LIBRARIES})
   target_include_directories(test_nets PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
   target_compile_options(test_nets PRIVATE -Wno-unused-parameter)
