@@ -55,14 +55,14 @@ void RunRecipe(const TrainOptions& opt) {
       [&](size_t i, const std::string& name) {
         const train::TrainConfig c = run->recipe().StageConfig(i, dir);
         batches = c.instancesPerEpoch / c.batch;
-        if (OtherRank()) return;
+        if (train::IsOtherRank()) return;
         std::fprintf(stderr, "mrta train: recipe stage %zu of %zu: %s\n", i + 1, run->recipe().stages.size(), name.c_str());
         bar.reset();
         done = 0;
       },
       [&](const train::RecipeMetric& m) {
         const bool step = m.metric.IsStep();
-        if (OtherRank()) return;  // rank 0 reports
+        if (train::IsOtherRank()) return;  // rank 0 reports
         if (!bar) bar = std::make_unique<ProgressBar>(m.stage + " epoch", batches);
         if (step) {
           bar->Update(++done);
@@ -75,7 +75,7 @@ void RunRecipe(const TrainOptions& opt) {
         done = 0;
       });
   if (bar) bar->Finish();
-  if (OtherRank()) return;
+  if (train::IsOtherRank()) return;
   if (g_stop) {
     std::fprintf(stderr, "mrta train: interrupted; saved the current stage's checkpoint (continue with --resume %s)\n",
                  dir.c_str());
@@ -128,7 +128,7 @@ void RegisterTrain(CLI::App& app) {
     std::signal(SIGINT, OnInterrupt);
     std::signal(SIGTERM, OnInterrupt);
     const int batches = c.instancesPerEpoch / c.batch;
-    if (OtherRank()) {  // data-parallel: rank 0 reports
+    if (train::IsOtherRank()) {  // data-parallel: rank 0 reports
       trainer->Run(&g_stop);
       return;
     }

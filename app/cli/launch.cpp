@@ -48,16 +48,9 @@ int FreePort() {
   return ntohs(a.sin_port);
 }
 
-bool NonZero(const char* name) {
-  const char* v = std::getenv(name);
-  return v && *v && std::string(v) != "0";
-}
-
 }  // namespace
 
 bool LaunchedRank() { return std::getenv("MRTA_LAUNCHED_RANK") != nullptr; }
-
-bool OtherRank() { return std::getenv("RANK") ? NonZero("RANK") : NonZero("SLURM_PROCID"); }
 
 int LaunchLocalRanks(int nproc) {
   if (nproc < 1 || nproc > kMaxRanks) throw std::invalid_argument("--nproc must be in [1, " + std::to_string(kMaxRanks) + "]");
@@ -97,12 +90,26 @@ int LaunchLocalRanks(int nproc) {
   signal(SIGINT, ForwardSignal);
   signal(SIGTERM, ForwardSignal);
   int code = 0;
+  // After a rank fails, the others get kGraceS to end on their own (their messages name
+  // the lost rank), then are killed: a rank still waiting to meet it would wait out the
+  // whole timeout.
+  constexpr double kGraceS = 10;
+  double sinceFailure = -1;
   for (int left = nproc; left > 0;) {
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
     if (pid < 0) {
       if (errno == EINTR) continue;
       break;
+    }
+    if (pid == 0) {
+      usleep(50000);
+      if (sinceFailure >= 0 && (sinceFailure += 0.05) > kGraceS) {
+        std::fprintf(stderr, "mrta train: ending the ranks still running %.0f s after a rank failed\n", kGraceS);
+        ForwardSignal(SIGKILL);
+        sinceFailure = -1e9;  // once
+      }
+      continue;
     }
     int rank = -1;
     for (int i = 0; i < g_rankCount; ++i) {
@@ -118,7 +125,10 @@ int LaunchLocalRanks(int nproc) {
       failed = WEXITSTATUS(status);
       std::fprintf(stderr, "mrta train: rank %d of %d exited with code %d\n", rank, nproc, failed);
     }
-    if (failed && code == 0) code = failed;
+    if (failed && code == 0) {
+      code = failed;
+      sinceFailure = 0;
+    }
   }
   signal(SIGINT, SIG_DFL);
   signal(SIGTERM, SIG_DFL);

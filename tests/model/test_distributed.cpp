@@ -185,6 +185,20 @@ TEST(Distributed, ImitationShardsLikeOneProcess) {
   ExpectSameRun("imitate", kSmall + " --set epochs=1 --set imitate=slack --set imitate_fly=policy");
 }
 
+TEST(Distributed, RecipeStagesOnTwoRanks) {
+  // A stage reads the one before's policy, which rank 0 alone writes.
+  const std::string dir = Fresh("recipe"), one = dir + "/one", two = dir + "/two";
+  fs::create_directories(dir);
+  std::ofstream(dir + "/r.recipe") << "[common]\nmodel.robots=4\ntasks_min=20\ntasks_max=20\nrobots_min=4\nrobots_max=4\n"
+                                      "batch=8\ninstances_per_epoch=16\nbaseline_instances=16\nvalidation_instances=16\n"
+                                      "threads=1\n[stage clone]\nimitate=slack\nepochs=1\n"
+                                      "[stage reinforce]\ninit=@clone\nepochs=1\n";
+  ASSERT_EQ(Mrta("train --recipe " + dir + "/r.recipe --out " + one, dir + "/one.log"), 0) << Slurp(dir + "/one.log");
+  ASSERT_EQ(Mrta("train --nproc 2 --recipe " + dir + "/r.recipe --out " + two, dir + "/two.log"), 0) << Slurp(dir + "/two.log");
+  EXPECT_LT(Difference(one + "/policy.bin", two + "/policy.bin"), 1e-4);
+  fs::remove_all(dir);
+}
+
 TEST(Distributed, ResumeWithAnotherWorldSize) {
   // Epoch 0 on 2 ranks, epoch 1 on 1: the straight 1-rank run's weights.
   const std::string straight = Fresh("straight"), split = Fresh("split");

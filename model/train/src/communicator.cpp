@@ -7,6 +7,7 @@
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include <chrono>
+#include <csignal>
 #include <condition_variable>
 #include <mutex>
 #include <stdexcept>
@@ -189,6 +190,9 @@ class GlooCommunicator final : public Communicator {
 }  // namespace
 
 std::unique_ptr<Communicator> Connect(const RendezvousOptions& o) {
+  // A peer that has gone closes its sockets: a write to one must become Gloo's error (and
+  // our message naming the rank), not SIGPIPE ending this rank silently.
+  std::signal(SIGPIPE, SIG_IGN);
   try {
     return std::make_unique<GlooCommunicator>(o);
   } catch (const std::exception& e) {

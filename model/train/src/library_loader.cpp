@@ -34,7 +34,15 @@ std::vector<std::string> Candidates() {
   return out;
 }
 
+/// The variable is set to something other than "0".
+bool NonZero(const char* name) {
+  const char* v = std::getenv(name);
+  return v && *v && std::string(v) != "0";
+}
+
 }  // namespace
+
+bool IsOtherRank() { return std::getenv("RANK") ? NonZero("RANK") : NonZero("SLURM_PROCID"); }
 
 const TrainingLibrary& LoadTrainingLibrary() {
   if (const TrainingLibrary* loaded = g_library.load()) return *loaded;

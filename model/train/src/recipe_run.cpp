@@ -18,6 +18,7 @@ struct RecipeRun::Impl {
   std::string resumeOverrides;  // for the stage resumed first and the stages after it
 
   void WriteData() const {
+    if (IsOtherRank()) return;  // data-parallel: rank 0's, read after the ranks meet
     fs::create_directories(dir + "/data");
     for (const RecipeData& d : recipe.data) {
       const std::string file = Recipe::DataFile(dir, d.name);
@@ -46,16 +47,19 @@ std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const
   std::string text = sim::ReadWholeFile(recipeFile);
   if (!overrides.empty()) text += "\n[override]\n" + overrides;
   Recipe recipe = Recipe::Parse(text, recipeFile);
-  if (IsRecipeRun(dir) || fs::exists(dir + "/checkpoint.bin")) {
+  // Data-parallel: rank 0 alone writes the run; the other ranks read its files only
+  // after they have met it (in the first stage's rendezvous).
+  const bool writer = !IsOtherRank();
+  if (writer && (IsRecipeRun(dir) || fs::exists(dir + "/checkpoint.bin"))) {
     throw std::invalid_argument(dir + " already holds a run (use --resume " + dir + ")");
   }
-  fs::create_directories(dir);
+  if (writer) fs::create_directories(dir);
   std::unique_ptr<RecipeRun> run(new RecipeRun());
   run->m_impl->library = &library;
   run->m_impl->recipe = std::move(recipe);
   run->m_impl->dir = dir;
   run->m_impl->WriteData();
-  sim::WriteFileAtomic(dir + "/recipe.txt", text);  // last: a recipe run exists once its data does
+  if (writer) sim::WriteFileAtomic(dir + "/recipe.txt", text);  // last: a recipe run exists once its data does
   return run;
 }
 
@@ -116,6 +120,7 @@ void RecipeRun::Run(const std::atomic<bool>* stop, const std::function<void(size
 }
 
 void RecipeRun::Impl::WriteSummary() const {
+  if (IsOtherRank()) return;
   // Per stage, the epoch that wrote its policy-best.bin last and that epoch's figures.
   nlohmann::json stages = nlohmann::json::array();
   for (const RecipeStage& stage : recipe.stages) {

@@ -570,6 +570,7 @@ void Trainer::Run(const std::atomic<bool>* stop, const std::function<void(const 
       // Between optimiser steps; data-parallel: a stop asked of any rank stops them all here.
       if (m.batchInEpoch % m.cfg.accumulate == 0 && m.StopAsked(stop)) {
         m.Save();
+        m.StopAsked(nullptr);  // data-parallel: no rank goes on before rank 0 has written
         return;
       }
       m.Step(metrics, onMetric);
@@ -577,6 +578,8 @@ void Trainer::Run(const std::atomic<bool>* stop, const std::function<void(const 
     m.EndEpoch(metrics, onMetric);
     m.Save();
   }
+  // A recipe's next stage reads this one's files: every rank waits for rank 0's.
+  m.StopAsked(nullptr);
 }
 
 int Trainer::Epoch() const { return m_impl->epoch; }

@@ -31,6 +31,11 @@ class TrainingLibrary {
 /// (e.g. a build without LibTorch). Thread-safe.
 const TrainingLibrary& LoadTrainingLibrary();
 
+/// True when the environment names this process a data-parallel rank other than 0
+/// (torchrun's RANK, else Slurm's SLURM_PROCID; docs/training.md#many-machines): it writes
+/// nothing to a run directory and prints no progress.
+bool IsOtherRank();
+
 /// Whether the library is loaded already (the studio shows LibTorch's state).
 bool TrainingLibraryLoaded();
 
