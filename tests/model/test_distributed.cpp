@@ -20,6 +20,7 @@
 #include <string>
 #include <thread>
 
+#include "communicator.h"
 #include "mrta/infer/weights.h"
 #include "mrta/train/metrics.h"
 
@@ -285,6 +286,49 @@ TEST(Distributed, BadLaunchesSayWhatIsWrong) {
   ExpectBadLaunch("RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + port, "could not join at 127.0.0.1:" + port);
   close(fd);
   ExpectBadLaunch("RANK=1 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + port, "could not join at 127.0.0.1:" + port);
+}
+
+TEST(Rendezvous, SlurmFirstHostAndShards) {
+  using mrta::train::FirstSlurmHost;
+  EXPECT_EQ(FirstSlurmHost("node[03-05,9],gpu1"), "node03");
+  EXPECT_EQ(FirstSlurmHost("gpu1,node[03-05]"), "gpu1");
+  EXPECT_EQ(FirstSlurmHost("a[7]"), "a7");
+  EXPECT_EQ(FirstSlurmHost("solo"), "solo");
+  // Shards: contiguous, in order, sizes within one, every item once.
+  for (int n : {1, 7, 100}) {
+    for (int w : {1, 2, 3, 8}) {
+      int next = 0;
+      for (int r = 0; r < w; ++r) {
+        const mrta::train::Shard s = mrta::train::ShardOf(n, w, r);
+        EXPECT_EQ(s.begin, next);
+        EXPECT_LE(std::abs(s.size() - n / w), 1);
+        next = s.end;
+      }
+      EXPECT_EQ(next, n);
+    }
+  }
+}
+
+TEST(Rendezvous, FromTheEnvironment) {
+  for (const char* v : {"RANK", "WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT", "SLURM_PROCID", "SLURM_NTASKS",
+                        "SLURM_JOB_NODELIST", "MRTA_FILE_STORE", "LOCAL_WORLD_SIZE", "SLURM_NTASKS_PER_NODE"}) {
+    unsetenv(v);
+  }
+  EXPECT_FALSE(mrta::train::RendezvousFromEnvironment());
+  setenv("SLURM_PROCID", "2", 1), setenv("SLURM_NTASKS", "4", 1), setenv("SLURM_JOB_NODELIST", "n[1-2]", 1);
+  const auto slurm = mrta::train::RendezvousFromEnvironment();
+  ASSERT_TRUE(slurm);
+  EXPECT_EQ(slurm->rank, 2);
+  EXPECT_EQ(slurm->worldSize, 4);
+  EXPECT_EQ(slurm->masterAddr, "n1");
+  EXPECT_EQ(slurm->masterPort, 29500);
+  EXPECT_EQ(slurm->source, "slurm");
+  // torchrun's variables win over Slurm's; WORLD_SIZE=1 is one process.
+  setenv("RANK", "0", 1), setenv("WORLD_SIZE", "1", 1);
+  EXPECT_FALSE(mrta::train::RendezvousFromEnvironment());
+  setenv("WORLD_SIZE", "x", 1);
+  EXPECT_THROW(mrta::train::RendezvousFromEnvironment(), std::invalid_argument);
+  for (const char* v : {"RANK", "WORLD_SIZE", "SLURM_PROCID", "SLURM_NTASKS", "SLURM_JOB_NODELIST"}) unsetenv(v);
 }
 
 }  // namespace
