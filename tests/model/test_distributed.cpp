@@ -42,9 +42,18 @@ const std::string kSlow =
     " --set batch=16 --set instances_per_epoch=96 --set baseline_instances=32 --set validation_instances=32"
     " --set threads=1 --set epochs=4 --set dist_timeout=30";
 
+/// This process's scratch directory (removed when the tests end, with the runs' logs).
+fs::path Scratch() { return fs::temp_directory_path() / ("mrta-dist-" + std::to_string(getpid())); }
+
+struct RemoveScratch : testing::Environment {
+  void TearDown() override { fs::remove_all(Scratch()); }
+};
+const testing::Environment* const kRemoveScratch = testing::AddGlobalTestEnvironment(new RemoveScratch);
+
 std::string Fresh(const std::string& name) {
-  const std::string dir = (fs::temp_directory_path() / ("mrta-dist-" + std::to_string(getpid()) + "-" + name)).string();
+  const std::string dir = (Scratch() / name).string();
   fs::remove_all(dir);
+  fs::create_directories(Scratch());
   return dir;
 }
 
