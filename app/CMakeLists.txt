@@ -38,6 +38,7 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_model.cpp
   cli/cmd_train.cpp
   cli/bench_startup.cpp
+  cli/launch.cpp
   cli/cmd_report.cpp
   cli/cmd_share.cpp
   cli/cmd_export_web.cpp
