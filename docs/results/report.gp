@@ -82,3 +82,14 @@ plot "scaling.dat" index 0 using 1:6:7 with filledcurves lc rgb "#7f7f7f" lw 1 d
      "scaling.dat" index 7 using 1:6:7 with filledcurves lc rgb "#17becf" lw 2 dt 1 notitle, "" index 7 using 1:5 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 title "CAM-pooled", \
      "scaling.dat" index 8 using 1:6:7 with filledcurves lc rgb "#e377c2" lw 2 dt 1 notitle, "" index 8 using 1:5 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 title "AM-pooled"
 unset multiplot
+
+# Fig. 7: completion against the CPU time per mission, 200 tasks, 5 UAVs
+@init
+eval 'set terminal '.TERM.' size 900,520'
+set output "fig7_budget.png"
+set logscale x
+set title "200 tasks, 5 UAVs, 20 scenarios of the authors' test set (paper rules)"
+set xlabel "CPU seconds per mission (one thread)"
+set ylabel "mean tasks completed %"
+set key bottom right
+plot "budget.dat" index 2 using 1:2 with linespoints lw 2 pt 7 lc rgb "#d62728" title "search", "" index 1 using 1:2 with linespoints lw 2 pt 5 lc rgb "#17becf" title "best-of-K, t=0.5", "" index 0 using 1:2 with points pt 9 ps 2 lc rgb "#1f77b4" title "greedy"
