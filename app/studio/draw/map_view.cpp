@@ -364,6 +364,7 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
   std::vector<sim::TaskState> states;
   if (aggregate) states.resize(n);
   for (int i = 0; i < n; ++i) {
+    if (sc.tasks[i].releaseH > t) continue;  // not reported yet (dynamic missions): nobody knows of it
     const ImVec2 p = ToScreen(sc.tasks[i].x, sc.tasks[i].y);
     if (p.x < m_origin.x - 20 || p.y < m_origin.y - 20 || p.x > m_origin.x + m_size.x + 20 ||
         p.y > m_origin.y + m_size.y + 20) {
@@ -447,14 +448,22 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
       auto rot = [&](float fx, float fy) { return ImVec2(p.x + fx * c - fy * sn, p.y + fx * sn + fy * c); };
       const ImVec2 tip = rot(s, 0), left = rot(-0.6f * s, 0.65f * s), back = rot(-0.25f * s, 0),
                    right = rot(-0.6f * s, -0.65f * s);
-      const ImU32 col = colors::Uav(robot);
+      const ImU32 col = u.lost ? IM_COL32(120, 120, 120, 255) : colors::Uav(robot);
       dl->AddTriangleFilled(tip, left, back, col);
       dl->AddTriangleFilled(tip, back, right, col);
       dl->AddCircleFilled(p, 0.32f * s, col, 12);
       dl->AddPolyline(std::vector<ImVec2>{tip, left, back, right}.data(), 4, IM_COL32(20, 20, 20, 230),
                       ImDrawFlags_Closed, 1.2f);
+      if (u.lost) {  // crossed out where it fell
+        const float x = 0.8f * s;
+        dl->AddLine(ImVec2(p.x - x, p.y - x), ImVec2(p.x + x, p.y + x), colors::kMissedCross, 2.5f);
+        dl->AddLine(ImVec2(p.x - x, p.y + x), ImVec2(p.x + x, p.y - x), colors::kMissedCross, 2.5f);
+      }
       if (scene.highlightUav == robot) dl->AddCircle(p, s + 4, IM_COL32(255, 255, 255, 255), 24, 2.0f);
-      if (markers) markers->push_back({"uav", robot, p.x, p.y, col, u.flying ? "flying" : "landed"});
+      if (markers) {
+        markers->push_back({"uav", robot, p.x, p.y, u.lost ? colors::kMissedCross : col,
+                            u.lost ? "lost" : u.flying ? "flying" : "landed"});
+      }
     }
   }
 
