@@ -148,6 +148,16 @@ const Evaluator::Result& Evaluator::Get(Setting s, const Candidate& c) {
   return r;
 }
 
+namespace {
+
+/// The results columns of a CSV row: scenario,cost,completed,completion_pct,distance_km,decisions.
+std::string OutcomeColumns(size_t scenario, const sim::Outcome& o) {
+  return Fmt("%zu,%.6f,%d,%.4f,%.4f,%d\n", scenario, o.cost, o.completed, 100.0 * o.completed / o.tasks, o.distanceKm,
+             o.decisions);
+}
+
+}  // namespace
+
 std::string Evaluator::Csv() const {
   std::string out = "tasks,robots,policy,scenario,cost,completed,completion_pct,distance_km,decisions\n";
   for (const auto& [key, r] : m_results) {
@@ -155,9 +165,7 @@ std::string Evaluator::Csv() const {
     const auto& [kind, tasks, robots, losses] = set;
     if (kind != static_cast<int>(SetKind::kAuthors)) continue;
     for (size_t i = 0; i < r.records.size(); ++i) {
-      const sim::Outcome& o = r.records[i].outcome;
-      out += Fmt("%d,%d,\"%s\",%zu,%.6f,%d,%.4f,%.4f,%d\n", tasks, robots, label.c_str(), i, o.cost, o.completed,
-                 100.0 * o.completed / o.tasks, o.distanceKm, o.decisions);
+      out += Fmt("%d,%d,\"%s\",", tasks, robots, label.c_str()) + OutcomeColumns(i, r.records[i].outcome);
     }
   }
   return out;
@@ -172,10 +180,9 @@ std::string Evaluator::LiveCsv() const {
     if (kind == static_cast<int>(SetKind::kAuthors)) continue;
     const bool live = kind == static_cast<int>(SetKind::kLive);
     for (size_t i = 0; i < r.records.size(); ++i) {
-      const sim::Outcome& o = r.records[i].outcome;
-      out += Fmt("%s,%d,%d,%g,%g,\"%s\",%zu,%.6f,%d,%.4f,%.4f,%d\n", live ? "live" : "clairvoyant", tasks, robots,
-                 live ? 100.0 * kLiveKnownShare : 100.0, losses, label.c_str(), i, o.cost, o.completed,
-                 100.0 * o.completed / o.tasks, o.distanceKm, o.decisions);
+      out += Fmt("%s,%d,%d,%g,%g,\"%s\",", live ? "live" : "clairvoyant", tasks, robots,
+                 live ? 100.0 * kLiveKnownShare : 100.0, losses, label.c_str()) +
+             OutcomeColumns(i, r.records[i].outcome);
     }
   }
   return out;
