@@ -6,9 +6,28 @@ add_library(mrta::share ALIAS mrta_share)
 target_include_directories(mrta_share PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mrta_share PUBLIC mrta::sim mrta::infer)
 
+# The web build has the share links and the studio only (web/CMakeLists.txt adds this
+# directory under Emscripten): the page, from the same studio sources as the desktop's.
+if(EMSCRIPTEN)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/studio/web.cmake)
+  return()
+endif()
+
+# Static web demos (mrta export-web, the studio's File > Export web demo...): the built
+# site copied with a scenario and a policy. Native only: it reads the site from disk.
+find_package(nlohmann_json 3.10 REQUIRED)
+set(MRTA_EXPORT_SITE_DIR "${PROJECT_SOURCE_DIR}/build-web/site")
+if(MRTA_WEB_SITE_DIR)
+  set(MRTA_EXPORT_SITE_DIR "${MRTA_WEB_SITE_DIR}")
+endif()
+add_library(mrta_export STATIC export/web_demo.cpp)
+add_library(mrta::export ALIAS mrta_export)
+target_include_directories(mrta_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mrta_export PUBLIC mrta::sim PRIVATE mrta::infer mrta::io nlohmann_json::nlohmann_json)
+target_compile_definitions(mrta_export PRIVATE MRTA_DEFAULT_SITE_DIR="${MRTA_EXPORT_SITE_DIR}")
+
 # The mrta command line: the same libraries as the studio, without ImGui.
 find_package(CLI11 REQUIRED)
-find_package(nlohmann_json 3.10 REQUIRED)
 # mrta report: the SHA-256 of the shipped policies in their MANIFEST.json (libcrypto's EVP).
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 add_library(mrta_cli_lib STATIC
@@ -19,17 +38,21 @@ add_library(mrta_cli_lib STATIC
   cli/cmd_bench.cpp
   cli/cmd_model.cpp
   cli/cmd_train.cpp
+  cli/bench_startup.cpp
+  cli/launch.cpp
   cli/cmd_report.cpp
   cli/cmd_share.cpp
+  cli/cmd_export_web.cpp
   cli/report/evaluate.cpp
   cli/report/figures.cpp
   cli/report/live.cpp
   cli/report/manifest.cpp
   cli/report/markdown.cpp
   cli/report/text.cpp
+  cli/report/search_section.cpp
   cli/progress.cpp)
 target_include_directories(mrta_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share CLI11::CLI11
+target_link_libraries(mrta_cli_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share mrta::export CLI11::CLI11
                       PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json)
 # The WebAssembly twin of `mrta bench infer`, when the Emscripten build is known.
 set(wasm_bench "")
@@ -61,35 +84,23 @@ if(MRTA_BUILD_STUDIO)
   target_compile_options(mrta_imgui_backends PRIVATE -w)
 
   # Everything but main(), so the tests link the same code: the model, the panels, the map
-  # renderer, and the two platform-dependent pieces chosen by source file: how jobs run
-  # (a worker thread each) and how shortcut keys are read (Dear ImGui's GLFW backend).
+  # renderer, and the desktop's pieces chosen by source file: how jobs run (a worker
+  # thread each), the file dialog (ImGui's, over the file system) and the training tab
+  # (the trainer, from the LibTorch plugin).
+  include(${CMAKE_CURRENT_SOURCE_DIR}/studio/sources.cmake)
   add_library(mrta_studio_lib STATIC
-    studio/document.cpp
+    ${MRTA_STUDIO_COMMON_SOURCES}
+    studio/export_demo.cpp
     studio/file_dialog.cpp
-    studio/planner.cpp
-    studio/settings.cpp
-    studio/studio.cpp
-    studio/studio_model.cpp
-    studio/draw/charts.cpp
-    studio/draw/map_view.cpp
     studio/live/job_thread.cpp
-    studio/panels/compare.cpp
-    studio/panels/dialogs.cpp
-    studio/panels/editor.cpp
-    studio/panels/map.cpp
-    studio/panels/menu.cpp
-    studio/panels/mission.cpp
-    studio/panels/playback.cpp
-    studio/panels/training.cpp
-    studio/panels/uav_table.cpp
-    studio/panels/widgets.cpp
-    studio/platform/keys_glfw.cpp)
+    studio/panels/training.cpp)
   target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share
-                        mrta_imgui_backends nlohmann_json::nlohmann_json)
+                        mrta::export mrta_imgui_backends nlohmann_json::nlohmann_json)
   target_compile_definitions(mrta_studio_lib PRIVATE MRTA_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
   # The desktop app: the main loop, its offline modes, and the GLFW window.
-  add_executable(mrta-studio studio/main.cpp studio/capture.cpp studio/platform/platform_glfw.cpp)
+  add_executable(mrta-studio studio/main.cpp studio/capture.cpp studio/platform/platform_glfw.cpp
+                 studio/platform/platform_glfw_gl.cpp)
   target_link_libraries(mrta-studio PRIVATE mrta_studio_lib CLI11::CLI11)
   if(TARGET mrta_train_plugin)
     add_dependencies(mrta-studio mrta_train_plugin)  # loaded when the training tab starts a run

@@ -36,6 +36,9 @@ add_test(NAME cli_share
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_share.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
           ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
 set_tests_properties(cli_share PROPERTIES LABELS "cli")
+# Static web demo folders (app/export): what they hold and what is refused.
+mrta_add_test(test_web_demo SOURCES export/test_web_demo.cpp LABELS unit PREFIX "export."
+              LIBS mrta::export mrta::io nlohmann_json::nlohmann_json)
 
 # The command line, end to end.
 add_test(NAME cli_end_to_end
@@ -62,6 +65,15 @@ if(MRTA_WASM_DIR)
               ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_infer_smoke ${MRTA_WASM_DIR}/bin/mrta_infer_smoke.js)
     set_tests_properties(web_infer_trace PROPERTIES LABELS "web;parity")
   endif()
+  # The studio's page in Debian's Chromium (playwright-core from tests/web/node_modules,
+  # installed by scripts/setup.sh), served on 127.0.0.1; skipped (77) only where Chromium
+  # cannot start.
+  set(MRTA_WEB_SITE_DIR "${MRTA_WASM_DIR}/site" CACHE PATH "The web studio's site (scripts/build.sh: build-web/site)")
+  find_program(MRTA_NODE node REQUIRED)
+  add_test(NAME web_studio_browser
+    COMMAND ${MRTA_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/test_studio_web.mjs ${MRTA_WEB_SITE_DIR}
+            ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta)
+  set_tests_properties(web_studio_browser PROPERTIES LABELS "web;gui" SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
 # The independent Python implementation of the rules (used by cli_end_to_end) checks
@@ -72,6 +84,9 @@ set_tests_properties(check_traces_selftest PROPERTIES LABELS "unit")
 # The networks: weight files, Eigen against LibTorch; the training files.
 mrta_add_test(test_weights SOURCES model/test_weights.cpp model/test_untrusted.cpp LABELS unit LIBS mrta::infer)
 mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
+# Test-time search: symmetries, plans flown back, determinism, specs (docs/search.md).
+mrta_add_test(test_search SOURCES model/test_search.cpp LABELS unit LIBS mrta::infer mrta::eval)
+mrta_add_test(test_scale_features SOURCES model/test_scale_features.cpp LABELS unit LIBS mrta::infer)
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
   mrta_add_test(test_parity SOURCES model/test_parity.cpp model/test_parity_batched.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})
@@ -80,9 +95,40 @@ if(MRTA_WITH_TORCH)
   mrta_add_test(test_trainer SOURCES model/test_trainer.cpp model/test_imitation.cpp model/test_selection.cpp
                 LABELS unit LIBS mrta::infer mrta::train mrta::io)
   mrta_add_test(test_recipe SOURCES model/test_recipe.cpp LABELS unit LIBS mrta::infer mrta::train)
+  # Data-parallel training on c10d's Gloo, end to end on loopback (2 ranks of mrta train).
+  mrta_add_test(test_distributed SOURCES model/test_distributed.cpp LABELS distributed LIBS mrta::infer mrta::train)
+  target_include_directories(test_distributed PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
+  add_dependencies(test_distributed mrta)
   mrta_add_test(test_nets SOURCES model/test_nets.cpp LABELS unit LIBS mrta::train ${TORCH_LIBRARIES})
   target_include_directories(test_nets PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
   target_compile_options(test_nets PRIVATE -Wno-unused-parameter)
+endif()
+
+# The kernels' narrower variants, forced (MRTA_ISA; docs/model.md, "Instruction sets"):
+# the runs above use the widest variant this CPU has. Eigen against LibTorch (the
+# inference kernels and the trainer's), the trainer's fused kernels against LibTorch's
+# unfused ops, the greedy traces of every variant against each other and against
+# WebAssembly's. A variant this CPU cannot run is skipped.
+if(NOT MRTA_NATIVE_ARCH)
+  add_test(NAME isa_traces
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/model/test_isa_traces.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+            ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_infer_smoke)
+  set_tests_properties(isa_traces PROPERTIES LABELS "parity")
+endif()
+if(NOT MRTA_NATIVE_ARCH AND MRTA_WITH_TORCH)
+  foreach(isa generic avx2)
+    add_test(NAME parity_isa_${isa} COMMAND test_parity)
+    add_test(NAME nets_isa_${isa} COMMAND test_nets)
+    set_tests_properties(parity_isa_${isa} nets_isa_${isa} PROPERTIES LABELS "parity" ENVIRONMENT MRTA_ISA=${isa}
+                         SKIP_REGULAR_EXPRESSION "this CPU lacks")
+    if(MRTA_WASM_DIR)
+      add_test(NAME web_infer_trace_isa_${isa}
+        COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/test_wasm_infer.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta
+                ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/mrta_infer_smoke ${MRTA_WASM_DIR}/bin/mrta_infer_smoke.js)
+      set_tests_properties(web_infer_trace_isa_${isa} PROPERTIES LABELS "web;parity" ENVIRONMENT MRTA_ISA=${isa}
+                           SKIP_REGULAR_EXPRESSION "this CPU lacks")
+    endif()
+  endforeach()
 endif()
 
 # The studio: its model (document, planner, settings) in GoogleTest, and the app itself

@@ -10,6 +10,8 @@ void RegisterGen(CLI::App& app);
 void RegisterEval(CLI::App& app);
 void RegisterReplay(CLI::App& app);
 void RegisterBench(CLI::App& app);
+/// Adds `bench startup` to the bench subcommand (bench_startup.cpp).
+void RegisterBenchStartup(CLI::App& bench);
 void RegisterModel(CLI::App& app);
 /// After RegisterBench: adds `bench train` to it.
 void RegisterTrain(CLI::App& app);
@@ -17,6 +19,8 @@ void RegisterTrain(CLI::App& app);
 void RegisterReport(CLI::App& app);
 /// `mrta share`: a share link for a scenario and a policy, or a link read back.
 void RegisterShare(CLI::App& app);
+/// `mrta export-web`: a static web demo folder opening on a mission.
+void RegisterExportWeb(CLI::App& app);
 
 /// Exit code a subcommand asks for (e.g. replay found rule violations); 0 by default.
 int& ExitCode();

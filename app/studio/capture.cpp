@@ -1,5 +1,6 @@
 #include "capture.h"
 
+#include <nlohmann/json.hpp>
 #include <stb/stb_image_write.h>
 #include <time.h>
 #include <unistd.h>
@@ -9,15 +10,13 @@
 #include <cstdio>
 #include <filesystem>
 
-#include <imgui.h>
-#include <nlohmann/json.hpp>
-
 #include "cli_options.h"
 #include "mrta/infer/policy.h"
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "platform/platform.h"
 #include "studio.h"
+#include "studio_json.h"
 
 namespace mrta::studio {
 
@@ -108,6 +107,8 @@ AfterFrame Capture::EndFrame(Platform& platform, const Studio& studio, int* exit
   ++m_frame;
   if (m_measuring) {
     m_cpuMs.push_back(ThreadCpuMs() - m_cpu0);
+    const Plan* shown = studio.model().ShownPlan();
+    m_costs.push_back(shown ? shown->outcome.cost : 1e9);
     platform.Finish();
     m_wallMs.push_back(WallMs() - m_wall0);
   }
@@ -161,51 +162,22 @@ void Capture::Finish(Studio& studio) {
     std::printf("frames %zu: UI thread CPU per frame median %.2f ms, p90 %.2f ms, max %.2f ms; wall incl. glFinish median %.2f ms%s\n",
                 m_cpuMs.size(), medianCpu, p90, sorted.back(), medianWall, training ? " (training running)" : "");
     if (!m_options.measureOut.empty()) {
-      char buf[512];
-      std::snprintf(buf, sizeof buf,
-                    "{\"frames\":%zu,\"cpu_ms_median\":%.3f,\"cpu_ms_p90\":%.3f,\"cpu_ms_max\":%.3f,\"wall_ms_median\":%.3f,"
-                    "\"training\":%s}\n",
-                    m_cpuMs.size(), medianCpu, p90, sorted.back(), medianWall, training ? "true" : "false");
+      // The shown plan's cost through the frames: Improve plan lowers it as it runs.
+      int drops = 0;
+      for (size_t i = 1; i < m_costs.size(); ++i) drops += m_costs[i] < m_costs[i - 1];
+      const ImprovedPlan* improved = studio.model().improved ? &*studio.model().improved : nullptr;
+      nlohmann::json j = {{"frames", m_cpuMs.size()},      {"cpu_ms_median", medianCpu}, {"cpu_ms_p90", p90},
+                          {"cpu_ms_max", sorted.back()},   {"wall_ms_median", medianWall}, {"training", training},
+                          {"cost_first", m_costs.front()}, {"cost_last", m_costs.back()}, {"cost_drops", drops},
+                          {"improve_rollouts", improved ? improved->progress.rollouts : 0}};
       try {
-        sim::WriteFileAtomic(m_options.measureOut, buf);
+        sim::WriteFileAtomic(m_options.measureOut, j.dump() + "\n");
       } catch (const std::exception& e) {
         std::fprintf(stderr, "mrta-studio: error: %s\n", e.what());
       }
     }
   }
   studio.training().Stop();
-}
-
-std::string SidecarJson(const Studio& studio) {
-  const StudioModel& model = studio.model();
-  const MapView& view = studio.map().view();
-  nlohmann::json j;
-  const ImGuiIO& io = ImGui::GetIO();
-  j["display"] = {io.DisplaySize.x, io.DisplaySize.y};
-  j["time_h"] = model.playback.timeH;
-  j["scenario"] = model.doc.scenario().name;
-  j["tasks"] = model.doc.scenario().NumTasks();
-  double ox, oy;
-  view.ToWorld(ImVec2(0, 0), &ox, &oy);
-  j["view"] = {{"px_per_km", view.PxPerKm()}, {"x_at_left", ox}, {"y_at_top", oy}};
-  j["frame"] = {view.FrameMin().x, view.FrameMin().y, view.FrameMax().x, view.FrameMax().y};
-  j["error"] = model.errorPopup;
-  j["message"] = model.message;
-  if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) j["plan_error"] = raw->error;
-  if (const Plan* raw = model.RawPlan(); raw && !raw->warnings.empty()) j["plan_warnings"] = raw->warnings;
-  if (const Plan* p = model.ShownPlan()) {
-    j["plan"] = {{"policy", p->policy}, {"completed", p->outcome.completed}, {"cost", p->outcome.cost},
-                 {"end_h", p->timeline->EndH()}};
-  }
-  nlohmann::json markers = nlohmann::json::array();
-  for (const DrawnMarker& m : studio.map().markers()) {
-    const ImU32 c = m.color;
-    markers.push_back({{"kind", m.kind}, {"index", m.index}, {"x", m.sx}, {"y", m.sy},
-                       {"rgb", {c & 255, (c >> 8) & 255, (c >> 16) & 255}}, {"state", m.state}});
-  }
-  j["markers"] = markers;
-  // Names, paths and messages need not be UTF-8 (a path's bytes): U+FFFD for each bad byte.
-  return j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace mrta::studio

@@ -135,4 +135,8 @@ bool FileDialog::Draw() {
   return accepted;
 }
 
+void OfferSavedFile(const std::string& /*path*/) {}
+
+void OfferShareLink(const std::string& link) { ImGui::SetClipboardText(link.c_str()); }
+
 }  // namespace mrta::studio

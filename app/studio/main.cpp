@@ -1,7 +1,6 @@
 // mrta-studio: the desktop app. Parses the command line, opens the platform's window and
 // runs the studio in a plain loop: read input, build the frame, render, capture, swap.
 #include <imgui.h>
-#include <imgui_internal.h>  // ErrorCheckEndFrameRecover
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -19,19 +18,6 @@ namespace {
 
 /// Time the main loop gives job runners without threads each frame.
 constexpr double kJobSliceBudgetMs = 8;
-
-/// Builds one frame of the studio; an exception becomes a message, not the end.
-void BuildFrame(mrta::studio::Studio& studio) {
-  ImGui::NewFrame();
-  try {
-    studio.Frame();
-  } catch (const std::exception& e) {
-    // Nothing a frame does should throw; if it does, say so and keep the session.
-    studio.ShowError(std::string("unexpected error: ") + e.what());
-    ImGui::ErrorCheckEndFrameRecover(nullptr);
-  }
-  ImGui::Render();
-}
 
 }  // namespace
 
@@ -66,6 +52,7 @@ int main(int argc, char** argv) {
   app.add_option("--resume-run", options.resumeRun, "resume this training run directory at start");
   app.add_flag("--edit", options.edit, "start with the add-task tool");
   app.add_flag("--compare", options.compare, "run the policy comparison at start");
+  app.add_flag("--improve", options.improve, "start Improve plan once the mission is planned");
   app.add_option("--measure-frames", capture.measureFrames, "measure the CPU time of this many frames, print it and exit");
   app.add_flag("--measure-train", capture.measureTrain, "--measure-frames: with a training run going on (a temporary directory)");
   app.add_option("--measure-out", capture.measureOut, "--measure-frames: also write the figures as JSON here")->check(file);
@@ -114,7 +101,7 @@ int main(int argc, char** argv) {
       platform->PollEvents();
       capturing.BeginFrame();
       platform->NewFrame();
-      BuildFrame(app);
+      app.BuildFrame();
       platform->Render(ImGui::GetDrawData());
       if (capturing.EndFrame(*platform, app, &exitCode) == studio::AfterFrame::kStop) break;
       studio::RunJobSlices(kJobSliceBudgetMs);

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "mrta/infer/policy.h"
+#include "file_dialog.h"
 #include "mrta/infer/weights.h"
 #include "mrta/io/scenario_io.h"
 #include "mrta/sim/generators.h"
@@ -102,6 +103,19 @@ void PolicyList::Load(const std::string& assetsDir) {
   for (const std::string& name : sim::ClassicalPolicyNames()) entries.push_back({name, name, false});
 }
 
+std::string PolicyList::DefaultSpec() const {
+  const std::string best = "/cam-pooled.bin";
+  for (const Entry& e : entries) {
+    if (e.network && e.spec.size() > best.size() && e.spec.compare(e.spec.size() - best.size(), best.size(), best) == 0) {
+      return e.spec;
+    }
+  }
+  for (const Entry& e : entries) {
+    if (e.network) return e.spec;
+  }
+  return "slack";
+}
+
 void PolicyList::Select(const std::string& spec) {
   // The one parser of policy specs (infer::ParseNetworkSpec, as mrta eval's): a bad
   // option, best=0 say, is refused. Best-of-K becomes the list's decoding; the entry is
@@ -176,7 +190,10 @@ void Playback::Step(const Plan& plan, Direction direction) {
 // [SECTION] The model
 
 StudioModel::StudioModel(const StudioOptions& options)
-    : assetsDir(options.assetsDir), shareBase(options.shareBase), ignoreMouse(options.ignoreMouse) {
+    : assetsDir(options.assetsDir),
+      shareBase(options.shareBase),
+      ignoreMouse(options.ignoreMouse),
+      recordMarkers(options.ignoreMouse || options.recordMarkers) {
   settingsDir = SettingsDir(options.settingsDir);
   settings = LoadSettings(settingsDir);
   playback.speed = static_cast<float>(settings.speed);
@@ -201,7 +218,7 @@ StudioModel::StudioModel(const StudioOptions& options)
       spec.clear();
     }
   }
-  const std::string fallback = policies.entries.empty() ? "slack" : policies.entries.front().spec;
+  const std::string fallback = policies.DefaultSpec();
   if (spec.empty()) spec = fallback;
   try {
     policies.Select(spec);
@@ -225,6 +242,7 @@ StudioModel::StudioModel(const StudioOptions& options)
     playback.playing = false;
   }
   if (options.edit) tool = Tool::kAdd, focus = Focus::kEditor;
+  m_improveAtStart = options.improve;
   if (!options.panel.empty()) focus = ParseFocus(options.panel);
 }
 
@@ -233,6 +251,11 @@ void StudioModel::BeginFrame(double now) {
   nowS = now;
   auto latest = planner.Latest();
   if (latest && latest != plan) plan = latest;
+  if (const ImprovedPlan* best = improver.Latest()) improved = *best;
+  if (m_improveAtStart && plan && plan->request == requestId && !planner.Busy()) {
+    m_improveAtStart = false;
+    StartImproving();
+  }
   // The trainer's newest snapshot replaces the plan, at most twice a second.
   if (training.watching && training.snapshot && training.version != m_watchedVersion &&
       nowS - m_watchedAtS > kWatchIntervalS && !planner.Busy()) {
@@ -240,7 +263,27 @@ void StudioModel::BeginFrame(double now) {
   }
 }
 
+void StudioModel::StartImproving() {
+  const std::string problem = improver.Start(doc.scenario(), rules, policies.Current(), seed, doc.revision());
+  if (!problem.empty()) {
+    Refuse("Improve plan: " + problem);
+    return;
+  }
+  improved.reset();
+  pinned.reset();
+  Note("Improving the plan with " + policies.Current().Label());
+}
+
+void StudioModel::StopImproving() { improver.Stop(); }
+
+void StudioModel::DropImproved() {
+  improver.Stop();
+  improver.Clear();
+  improved.reset();
+}
+
 void StudioModel::Replan(Pinned keep) {
+  DropImproved();
   PolicyChoice choice = policies.Current();
   if (training.watching) {
     const auto& snap = training.snapshot;
@@ -264,6 +307,10 @@ void StudioModel::Replan(Pinned keep) {
 }
 
 const Plan* StudioModel::ShownPlan() const {
+  if (!pinned && improved && improved->plan->revision == doc.revision() &&
+      improved->plan->problem->NumTasks() == doc.scenario().NumTasks()) {
+    return improved->plan.get();
+  }
   const Plan* p = RawPlan();
   if (!p || !p->error.empty() || !p->problem) return nullptr;
   if (p->problem->NumTasks() != doc.scenario().NumTasks()) return nullptr;
@@ -301,6 +348,7 @@ void StudioModel::Edit(const sim::Scenario& edited, const std::string& what, con
 }
 
 void StudioModel::ScenarioReplaced() {
+  DropImproved();
   structureRevision = doc.revision();
   selection.tasks.assign(doc.scenario().NumTasks(), 0);
 }
@@ -329,6 +377,7 @@ void StudioModel::SaveFile(const std::string& path) {
   try {
     doc.Save(path);
     settings.AddRecent(path);
+    OfferSavedFile(path);
     Note("Saved " + path);
   } catch (const std::exception& e) {
     errorPopup = e.what();
@@ -426,13 +475,13 @@ uint32_t FingerprintOf(const std::string& path) {
 
 }  // namespace
 
-void StudioModel::OpenShareLink(const std::string& link) {
+bool StudioModel::OpenShareLink(const std::string& link) {
   share::SharedMission m;
   try {
     m = share::DecodeShareLink(link);
   } catch (const std::exception& e) {
     errorPopup = e.what();
-    return;
+    return false;
   }
   doc.Load({m.scenario}, 0, "");
   ScenarioReplaced();
@@ -460,6 +509,7 @@ void StudioModel::OpenShareLink(const std::string& link) {
   mapRequests.view = m.view;
   Note(note);
   Replan();
+  return true;
 }
 
 std::string StudioModel::ShareLink(std::string* summary) const {

@@ -13,6 +13,7 @@
 #include "mrta/sim/evaluate.h"
 #include "mrta/sim/files.h"
 #include "mrta/sim/generators.h"
+#include "improver.h"
 #include "planner.h"
 #include "settings.h"
 #include "studio_model.h"
@@ -178,6 +179,37 @@ TEST(Plan, ABadPolicyGivesAMessageNotACrash) {
   EXPECT_NE(plan2->error.find("/nonexistent/weights.bin"), std::string::npos) << plan2->error;
 }
 
+TEST(Flight, InTinySlicesFliesWhatTheInferPoliciesFly) {
+  // The web page flies missions a slice at a time; best-of-K flies its samples itself.
+  // Whatever the slicing, the mission is the one infer's policies fly in one go.
+  const std::string weights = std::string(MRTA_SOURCE_DIR) + "/assets/policies/cam-pooled.bin";
+  ASSERT_TRUE(fs::exists(weights)) << weights;
+  const sim::Scenario sc = Paper(40, 4, 11);
+  auto problem = std::make_shared<const sim::Problem>(sc, sim::RuleSet::kPaper);
+  for (const std::string& spec : std::vector<std::string>{"slack", "cam:" + weights, "cam:" + weights + ",best=6"}) {
+    PolicyChoice choice;
+    choice.spec = spec;
+    Flight flight(sc, sim::RuleSet::kPaper, choice, 1);
+    int slices = 1;
+    while (!flight.Advance(1e-6)) ++slices;  // at least one decision per slice
+    const auto plan = flight.Result();
+    ASSERT_TRUE(plan && plan->error.empty()) << spec << ": " << (plan ? plan->error : "");
+    EXPECT_GT(slices, 40) << spec;
+    std::unique_ptr<sim::Policy> policy = MakePolicy(choice);
+    sim::Mission mission(problem);
+    sim::Rng rng = sim::Rng::ForStream(1, 0);
+    const sim::Outcome expected = sim::FlyMission(mission, *policy, rng);
+    EXPECT_EQ(plan->outcome.completed, expected.completed) << spec;
+    EXPECT_EQ(plan->outcome.cost, expected.cost) << spec;
+    const auto& got = plan->timeline->Decisions();
+    ASSERT_EQ(got.size(), mission.Decisions().size()) << spec;
+    for (size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].robot, mission.Decisions()[i].robot) << spec << " decision " << i;
+      EXPECT_EQ(got[i].node, mission.Decisions()[i].node) << spec << " decision " << i;
+    }
+  }
+}
+
 TEST(Planner, PublishesTheNewestRequest) {
   Planner planner;
   PolicyChoice choice;
@@ -295,6 +327,43 @@ TEST(StudioModel, RefusesBadOptionsNamingTheField) {
   const StudioModel m(o);
   EXPECT_EQ(m.errorPopup, "--policy: policy 'cam:F,best=0': option best=K: 0 is out of range 1..100000");
   EXPECT_EQ(m.policies.decode, Decode::kGreedy);
+}
+
+// Improve plan: a search in the background hands over better and better plans, stops on
+// request, and refuses policies that cannot guide it.
+TEST(Improver, HandsOverBetterPlansAndStops) {
+  const sim::Scenario tight = Paper(60, 2, 3);  // two UAVs miss many of 60 tasks
+  PolicyChoice choice;
+  choice.spec = "cam:" + std::string(MRTA_SOURCE_DIR) + "/assets/policies/cam-pooled.bin,best=4";
+  std::string why;
+  EXPECT_EQ(ImproveSpec(choice, &why).find(",best"), std::string::npos);
+  Improver improver;
+  ASSERT_EQ(improver.Start(tight, sim::RuleSet::kPaper, choice, 1, 42), "");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  const ImprovedPlan* latest = nullptr;
+  while (std::chrono::steady_clock::now() < deadline) {
+    latest = improver.Latest();
+    if (latest && latest->plan->outcome.cost < latest->progress.startCost) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_NE(latest, nullptr);
+  EXPECT_TRUE(improver.Running());
+  EXPECT_LT(latest->plan->outcome.cost, latest->progress.startCost) << "no cheaper plan within 30 s";
+  EXPECT_GE(latest->progress.improvements, 2);
+  EXPECT_EQ(latest->plan->revision, 42u);
+  EXPECT_EQ(latest->plan->timeline->NumRobots(), 2);
+  improver.Stop();
+  EXPECT_FALSE(improver.Running());
+  for (int i = 0; i < 500 && improver.Busy(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(improver.Busy());
+  const int rollouts = improver.Latest()->progress.rollouts;
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(improver.Latest()->progress.rollouts, rollouts) << "still searching after Stop";
+
+  PolicyChoice edf;
+  edf.spec = "edf";
+  EXPECT_NE(improver.Start(tight, sim::RuleSet::kPaper, edf, 1, 1), "");
+  EXPECT_FALSE(improver.Running());
 }
 
 }  // namespace

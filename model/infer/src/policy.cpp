@@ -153,11 +153,17 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> ne
     if (options.samples < 1) throw std::invalid_argument("best-of-K needs K >= 1");
     return std::make_unique<BestOfPolicy>(std::move(network), options, std::move(name));
   }
+  if (options.mode == DecodeOptions::Mode::kSearch) {
+    const std::unique_ptr<Guide> guide = MakeNetworkGuide(std::move(network), name);
+    return MakeSearchPolicy(*guide, options.search, std::move(name));
+  }
   return std::make_unique<StepPolicy>(std::move(network), options, std::move(name));
 }
 
 std::string NetworkPolicyHelp() {
-  return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N ,actions=rules|timely (override the file's action set)";
+  return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N ,actions=rules|timely "
+         "(override the file's action set); or a search, also over slack: ,search=1s | ,search=K (rollouts) with "
+         ",sym=1..8 ,starts=M ,improve=none|branch|sample|beam ,beam=WxE (docs/search.md)";
 }
 
 double EncoderMemoryBytes(const ModelConfig& c, int tasks) {
@@ -191,6 +197,118 @@ std::string EncoderMemoryProblem(const ModelConfig& c, int tasks) {
   return buf;
 }
 
+namespace {
+
+/// The whole number `value` of option `key` in [lo, hi]; throws `bad`'s message otherwise.
+template <typename Bad>
+int WholeOption(const std::string& key, const std::string& value, int64_t lo, int64_t hi, const Bad& bad) {
+  int64_t n = 0;
+  const std::string problem = sim::ParseWholeNumber(value, lo, hi, &n);
+  if (!problem.empty()) throw bad("option " + key + ": " + problem);
+  return static_cast<int>(n);
+}
+
+/// The options after a spec's file (or classical name), from `comma` on: sets `decode`
+/// (and `actions` for a network); throws std::invalid_argument naming the spec.
+void ParseOptions(const std::string& spec, const std::string& rest, size_t comma, bool network, DecodeOptions* decode,
+                  std::optional<ActionKind>* actions) {
+  auto bad = [&](const std::string& problem) {
+    return std::invalid_argument(OneLine("policy '" + spec + "': " + problem));
+  };
+  bool searchOnly = false;  // search keys without search=
+  SearchOptions& search = decode->search;
+  for (size_t at = comma; at != std::string::npos;) {
+    const size_t end = rest.find(',', at + 1);
+    const std::string opt = rest.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
+    at = end;
+    const size_t eq = opt.find('=');
+    const std::string key = opt.substr(0, eq), value = eq == std::string::npos ? "" : opt.substr(eq + 1);
+    if (network && key == "greedy" && eq == std::string::npos) {
+      decode->mode = DecodeOptions::Mode::kGreedy;
+    } else if (network && key == "sample" && eq == std::string::npos) {
+      decode->mode = DecodeOptions::Mode::kSample;
+    } else if (network && key == "best") {
+      decode->mode = DecodeOptions::Mode::kBestOf;
+      decode->samples = WholeOption("best=K", value, 1, 100000, bad);
+    } else if (key == "t") {
+      if (!ParseNumber(value, &decode->temperature) || !(decode->temperature > 0)) {
+        throw bad("option t=T needs a number T > 0, got '" + value + "'");
+      }
+      search.temperature = decode->temperature;
+    } else if (network && key == "threads") {
+      decode->threads = WholeOption("threads=N", value, 0, 1024, bad);
+    } else if (network && key == "actions") {
+      ActionKind kind;
+      if (!ParseActionKind(value, &kind)) throw bad("option actions=" + value + " is not rules or timely");
+      *actions = kind;
+    } else if (key == "search") {
+      decode->mode = DecodeOptions::Mode::kSearch;
+      if (!value.empty() && value.back() == 's') {
+        double seconds = 0;
+        if (!ParseNumber(value.substr(0, value.size() - 1), &seconds) || !(seconds > 0) || seconds > 86400) {
+          throw bad("option search=Ns needs 0 < N <= 86400 seconds, got '" + value + "'");
+        }
+        search.budget.kind = SearchBudget::Kind::kSeconds;
+        search.budget.seconds = seconds;
+      } else {
+        search.budget.kind = SearchBudget::Kind::kRollouts;
+        search.budget.rollouts = WholeOption("search=K (rollouts; or Ns)", value, 1, 100000000, bad);
+      }
+    } else if (key == "sym") {
+      search.symmetries = WholeOption("sym=S", value, 1, 8, bad);
+      searchOnly = true;
+    } else if (key == "starts") {
+      search.starts = WholeOption("starts=M", value, 0, 100000, bad);
+      searchOnly = true;
+    } else if (key == "improve") {
+      using Improve = SearchOptions::Improve;
+      if (value == "none") search.improve = Improve::kNone;
+      else if (value == "branch") search.improve = Improve::kBranch;
+      else if (value == "sample") search.improve = Improve::kSample;
+      else if (value == "beam") search.improve = Improve::kBeam;
+      else throw bad("option improve=" + value + " is not none, branch, sample or beam");
+      searchOnly = true;
+    } else if (key == "beam") {
+      const size_t x = value.find('x');
+      if (x == std::string::npos) throw bad("option beam=WxE needs two whole numbers, e.g. beam=2x2, got '" + value + "'");
+      search.beamWidth = WholeOption("beam=WxE (W)", value.substr(0, x), 1, 64, bad);
+      search.beamExpand = WholeOption("beam=WxE (E)", value.substr(x + 1), 1, 64, bad);
+      search.improve = SearchOptions::Improve::kBeam;
+      searchOnly = true;
+    } else {
+      throw bad("unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
+    }
+  }
+  if (searchOnly && decode->mode != DecodeOptions::Mode::kSearch) throw bad("sym, starts, improve and beam need search=");
+  if (!network && decode->mode != DecodeOptions::Mode::kSearch) throw bad("a classical policy takes only search options");
+}
+
+/// The guide of a classical "NAME,search=..." spec; nullptr if NAME is no classical policy.
+std::unique_ptr<Guide> ParseClassicalSpec(const std::string& spec, DecodeOptions* decode) {
+  const size_t comma = spec.find(',');
+  if (comma == std::string::npos) return nullptr;
+  const std::string name = spec.substr(0, comma);
+  if (!sim::MakeClassicalPolicy(name)) return nullptr;
+  if (name != "slack") throw std::invalid_argument(OneLine("policy '" + spec + "': only slack can guide a search"));
+  std::optional<ActionKind> actions;
+  ParseOptions(spec, spec, comma, false, decode, &actions);
+  return MakeSlackGuide();
+}
+
+/// The network of a parsed spec, checked against its kind.
+std::shared_ptr<const Network> ReadNetwork(const NetworkSpec& spec) {
+  WeightFile weights = WeightFile::Read(spec.path);
+  if (spec.actions) weights.config.actions = *spec.actions;
+  auto network = std::make_shared<const Network>(std::move(weights));
+  if (network->config().kind != spec.kind) {
+    throw WeightError(spec.path + ": holds a " + std::string(ModelKindName(network->config().kind)) + " policy, not " +
+                      ModelKindName(spec.kind));
+  }
+  return network;
+}
+
+}  // namespace
+
 std::optional<NetworkSpec> ParseNetworkSpec(const std::string& spec) {
   const size_t colon = spec.find(':');
   if (colon == std::string::npos) return std::nullopt;
@@ -199,43 +317,8 @@ std::optional<NetworkSpec> ParseNetworkSpec(const std::string& spec) {
   const std::string rest = spec.substr(colon + 1);
   const size_t comma = rest.find(',');
   out.path = rest.substr(0, comma);
-  auto bad = [&](const std::string& problem) {
-    return std::invalid_argument(OneLine("policy '" + spec + "': " + problem));
-  };
-  if (out.path.empty()) throw bad("no weight file given");
-  for (size_t at = comma; at != std::string::npos;) {
-    const size_t end = rest.find(',', at + 1);
-    const std::string opt = rest.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
-    at = end;
-    const size_t eq = opt.find('=');
-    const std::string key = opt.substr(0, eq), value = eq == std::string::npos ? "" : opt.substr(eq + 1);
-    if (key == "greedy" && eq == std::string::npos) {
-      out.decode.mode = DecodeOptions::Mode::kGreedy;
-    } else if (key == "sample" && eq == std::string::npos) {
-      out.decode.mode = DecodeOptions::Mode::kSample;
-    } else if (key == "best") {
-      out.decode.mode = DecodeOptions::Mode::kBestOf;
-      int64_t k = 0;
-      const std::string problem = sim::ParseWholeNumber(value, 1, 100000, &k);
-      if (!problem.empty()) throw bad("option best=K: " + problem);
-      out.decode.samples = static_cast<int>(k);
-    } else if (key == "t") {
-      if (!ParseNumber(value, &out.decode.temperature) || !(out.decode.temperature > 0)) {
-        throw bad("option t=T needs a number T > 0, got '" + value + "'");
-      }
-    } else if (key == "threads") {
-      int64_t n = 0;
-      const std::string problem = sim::ParseWholeNumber(value, 0, 1024, &n);
-      if (!problem.empty()) throw bad("option threads=N: " + problem);
-      out.decode.threads = static_cast<int>(n);
-    } else if (key == "actions") {
-      ActionKind kind;
-      if (!ParseActionKind(value, &kind)) throw bad("option actions=" + value + " is not rules or timely");
-      out.actions = kind;
-    } else {
-      throw bad("unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
-    }
-  }
+  if (out.path.empty()) throw std::invalid_argument(OneLine("policy '" + spec + "': no weight file given"));
+  ParseOptions(spec, rest, comma, true, &out.decode, &out.actions);
   return out;
 }
 
@@ -247,23 +330,55 @@ std::string NetworkSpec::ToText() const {
   if (decode.temperature != 1.0) o << ",t=" << std::setprecision(17) << decode.temperature;
   if (decode.threads != 0) o << ",threads=" << decode.threads;
   if (actions) o << ",actions=" << ActionKindName(*actions);
+  if (decode.mode == DecodeOptions::Mode::kSearch) {
+    const SearchOptions& s = decode.search;
+    const SearchOptions defaults;
+    if (s.budget.kind == SearchBudget::Kind::kSeconds) {
+      o << ",search=" << std::setprecision(17) << s.budget.seconds << "s";
+    } else {
+      o << ",search=" << s.budget.rollouts;
+    }
+    if (s.symmetries != defaults.symmetries) o << ",sym=" << s.symmetries;
+    if (s.starts != defaults.starts) o << ",starts=" << s.starts;
+    if (s.improve == SearchOptions::Improve::kBeam) {
+      o << ",beam=" << s.beamWidth << "x" << s.beamExpand;
+    } else if (s.improve != defaults.improve) {
+      o << ",improve=" << (s.improve == SearchOptions::Improve::kNone ? "none" : "sample");
+    }
+  }
   return o.str();
 }
 
 std::unique_ptr<sim::Policy> MakeNetworkPolicy(const NetworkSpec& spec, const std::string& name) {
-  WeightFile weights = WeightFile::Read(spec.path);
-  if (spec.actions) weights.config.actions = *spec.actions;
-  auto network = std::make_shared<const Network>(std::move(weights));
-  if (network->config().kind != spec.kind) {
-    throw WeightError(spec.path + ": holds a " + std::string(ModelKindName(network->config().kind)) + " policy, not " +
-                      ModelKindName(spec.kind));
-  }
-  return MakeNetworkPolicy(std::move(network), spec.decode, name.empty() ? spec.ToText() : name);
+  return MakeNetworkPolicy(ReadNetwork(spec), spec.decode, name.empty() ? spec.ToText() : name);
 }
 
 std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec) {
   const std::optional<NetworkSpec> parsed = ParseNetworkSpec(spec);
   return parsed ? MakeNetworkPolicy(*parsed, spec) : nullptr;
+}
+
+std::unique_ptr<sim::Policy> MakeClassicalSearchFromSpec(const std::string& spec) {
+  DecodeOptions decode;
+  const std::unique_ptr<Guide> guide = ParseClassicalSpec(spec, &decode);
+  if (!guide) return nullptr;
+  return MakeSearchPolicy(*guide, decode.search, spec);
+}
+
+SearchSpec ParseSearchSpec(const std::string& spec) {
+  SearchSpec out;
+  DecodeOptions decode;
+  if (const std::optional<NetworkSpec> parsed = ParseNetworkSpec(spec)) {
+    decode = parsed->decode;
+    out.guide = MakeNetworkGuide(ReadNetwork(*parsed), spec);
+  } else {
+    out.guide = ParseClassicalSpec(spec, &decode);
+  }
+  if (!out.guide || decode.mode != DecodeOptions::Mode::kSearch) {
+    throw std::invalid_argument(OneLine("policy '" + spec + "' is no search (add ,search=1s)"));
+  }
+  out.options = decode.search;
+  return out;
 }
 
 }  // namespace mrta::infer

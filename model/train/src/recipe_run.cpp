@@ -36,6 +36,7 @@ struct RecipeRun::Impl {
   std::unique_ptr<RunLock> lock;  // this process's claim on `dir`, for the run's life
 
   void WriteData() const {
+    if (IsOtherRank()) return;  // data-parallel: rank 0's, read after the ranks meet
     fs::create_directories(dir + "/data");
     for (const RecipeData& d : recipe.data) {
       const std::string file = Recipe::DataFile(dir, d.name);
@@ -64,17 +65,20 @@ std::unique_ptr<RecipeRun> RecipeRun::Start(const std::string& recipeFile, const
   std::string text = ReadRecipeText(recipeFile);
   if (!overrides.empty()) text += "\n[override]\n" + overrides;
   Recipe recipe = Recipe::Parse(text, recipeFile);
-  if (IsRecipeRun(dir) || fs::exists(dir + "/checkpoint.bin")) {
+  // Data-parallel: rank 0 alone writes the run; the other ranks read its files only
+  // after they have met it (in the first stage's rendezvous).
+  const bool writer = !IsOtherRank();
+  if (writer && (IsRecipeRun(dir) || fs::exists(dir + "/checkpoint.bin"))) {
     throw std::invalid_argument(dir + " already holds a run (use --resume " + dir + ")");
   }
-  fs::create_directories(dir);
+  if (writer) fs::create_directories(dir);
   std::unique_ptr<RecipeRun> run(new RecipeRun());
-  run->m_impl->lock = std::make_unique<RunLock>(dir);
+  if (writer) run->m_impl->lock = std::make_unique<RunLock>(dir);  // rank 0 holds it for every rank
   run->m_impl->library = &library;
   run->m_impl->recipe = std::move(recipe);
   run->m_impl->dir = dir;
   run->m_impl->WriteData();
-  sim::WriteFileAtomic(dir + "/recipe.txt", text);  // last: a recipe run exists once its data does
+  if (writer) sim::WriteFileAtomic(dir + "/recipe.txt", text);  // last: a recipe run exists once its data does
   return run;
 }
 
@@ -82,8 +86,10 @@ std::unique_ptr<RecipeRun> RecipeRun::Resume(const std::string& dir, const Train
                                              const std::string& overrides) {
   if (!IsRecipeRun(dir)) throw std::invalid_argument(dir + " holds no recipe run (no recipe.txt)");
   std::unique_ptr<RecipeRun> run(new RecipeRun());
-  run->m_impl->lock = std::make_unique<RunLock>(dir);
-  RemoveStale(dir);
+  if (!IsOtherRank()) {  // rank 0 holds it for every rank, and alone cleans up
+    run->m_impl->lock = std::make_unique<RunLock>(dir);
+    RemoveStale(dir);
+  }
   run->m_impl->library = &library;
   run->m_impl->recipe = Recipe::Parse(ReadRecipeText(dir + "/recipe.txt"), dir + "/recipe.txt");
   run->m_impl->dir = dir;
@@ -139,6 +145,7 @@ void RecipeRun::Run(const std::atomic<bool>* stop, const std::function<void(size
 }
 
 void RecipeRun::Impl::WriteSummary() const {
+  if (IsOtherRank()) return;
   // Per stage, the epoch that wrote its policy-best.bin last and that epoch's figures.
   nlohmann::json stages = nlohmann::json::array();
   for (const RecipeStage& stage : recipe.stages) {
