@@ -93,6 +93,7 @@ if(MRTA_BUILD_STUDIO)
     studio/export_demo.cpp
     studio/file_dialog.cpp
     studio/live/job_thread.cpp
+    studio/live/metrics_follower.cpp
     studio/panels/training.cpp)
   target_include_directories(mrta_studio_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/studio ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(mrta_studio_lib PUBLIC mrta::sim mrta::eval mrta::io mrta::infer mrta::train_io mrta::share

@@ -109,6 +109,7 @@ AfterFrame Capture::EndFrame(Platform& platform, const Studio& studio, int* exit
     m_cpuMs.push_back(ThreadCpuMs() - m_cpu0);
     const Plan* shown = studio.model().ShownPlan();
     m_costs.push_back(shown ? shown->outcome.cost : 1e9);
+    m_trainingSteps.push_back(studio.training().history().lastStep + 1);
     platform.Finish();
     m_wallMs.push_back(WallMs() - m_wall0);
   }
@@ -169,9 +170,11 @@ void Capture::Finish(Studio& studio) {
       nlohmann::json j = {{"frames", m_cpuMs.size()},      {"cpu_ms_median", medianCpu}, {"cpu_ms_p90", p90},
                           {"cpu_ms_max", sorted.back()},   {"wall_ms_median", medianWall}, {"training", training},
                           {"cost_first", m_costs.front()}, {"cost_last", m_costs.back()}, {"cost_drops", drops},
+                          {"training_steps_first", m_trainingSteps.front()}, {"training_steps_last", m_trainingSteps.back()},
+                          {"training_following", studio.training().following()},
                           {"improve_rollouts", improved ? improved->progress.rollouts : 0}};
       try {
-        sim::WriteFileAtomic(m_options.measureOut, j.dump() + "\n");
+        sim::WriteFileAtomic(m_options.measureOut, j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
       } catch (const std::exception& e) {
         std::fprintf(stderr, "mrta-studio: error: %s\n", e.what());
       }

@@ -51,6 +51,7 @@ class Capture {
   double m_cpu0 = 0, m_wall0 = 0;  // at the start of this frame, ms
   std::vector<double> m_cpuMs, m_wallMs;
   std::vector<double> m_costs;  // the shown plan's cost at each measured frame
+  std::vector<int> m_trainingSteps;  // the training dashboard's steps at each measured frame
 };
 
 }  // namespace mrta::studio

@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--settings", options.settingsDir, "settings directory (default ~/.config/mrta-studio)");
   app.add_option("--assets", options.assetsDir, "assets directory (policies/)");
   app.add_option("--resume-run", options.resumeRun, "resume this training run directory at start");
+  app.add_option("--follow-run", options.followRun,
+                 "follow this training run directory, trained by another process (mrta train), at start");
   app.add_flag("--edit", options.edit, "start with the add-task tool");
   app.add_flag("--compare", options.compare, "run the policy comparison at start");
   app.add_flag("--improve", options.improve, "start Improve plan once the mission is planned");

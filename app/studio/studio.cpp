@@ -21,6 +21,12 @@ Studio::Studio(StudioOptions options) : m_model(options) {
     if (!problem.empty()) m_model.errorPopup = problem;
     if (!options.edit && options.panel.empty()) m_model.focus = Focus::kTraining;
   }
+  if (!options.followRun.empty()) {
+    m_training.SetRunDir(options.followRun);
+    const std::string problem = m_training.FollowDir(options.followRun);
+    if (!problem.empty()) m_model.errorPopup = problem;
+    if (!options.edit && options.panel.empty()) m_model.focus = Focus::kTraining;
+  }
   m_model.Replan();
   if (options.compare) m_compare.Start(m_model);
 }

@@ -77,7 +77,7 @@ std::string StateJson(const Studio& studio) {
   }
   if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) j["plan_error"] = raw->error;
   const TrainingHistory& h = studio.training().history();
-  j["training"] = {{"steps", h.lastStep + 1}, {"epochs", h.epochs}};
+  j["training"] = {{"steps", h.lastStep + 1}, {"epochs", h.epochs}, {"following", studio.training().following()}};
   if (const Plan* raw = model.RawPlan(); raw && !raw->warnings.empty()) j["plan_warnings"] = raw->warnings;
   j["decisions"] = decisions;
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);

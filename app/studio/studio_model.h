@@ -32,6 +32,7 @@ struct StudioOptions {
   std::string assetsDir;       ///< where policies/ live
   std::string panel;           ///< panel to bring to front: mission, editor, compare, training
   std::string resumeRun;       ///< training run directory to resume at start
+  std::string followRun;       ///< training run directory (another process's) to follow at start
   bool edit = false;           ///< start with the add-task tool
   bool improve = false;        ///< start Improve plan once the first plan is there
   bool compare = false;        ///< run the comparison at start

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """mrta-studio under a virtual X server (Xvfb + Mesa): renders frames and checks what
-they show, drives the editor with real X input (xdotool), opens bad files, and runs
-Improve plan while measuring the frames.
+they show, drives the editor with real X input (xdotool), opens bad files, runs
+Improve plan while measuring the frames, and follows a 2-rank training run's directory.
 
 Usage: test_studio_gui.py STUDIO MRTA
 Exit 77 (skipped) only when no X server can be started.
@@ -258,6 +258,35 @@ try:
               f"improve: the plan shown improves ({r['cost_first']:.4f} -> {r['cost_last']:.4f}, "
               f"{r['cost_drops']} drops, {r['improve_rollouts']} rollouts)")
         check(r["cpu_ms_median"] < 40, f"improve: UI thread CPU per frame median {r['cpu_ms_median']:.1f} ms < 40 ms")
+
+    # 6. Following a run another process trains: two data-parallel ranks of mrta train
+    # write the run directory; the studio's dashboard reads its metrics as they grow.
+    run = os.path.join(tmp, "followed-run")
+    tiny = ["--set", "model.robots=4", "--set", "tasks_min=20", "--set", "tasks_max=20", "--set", "robots_min=4",
+            "--set", "robots_max=4", "--set", "batch=8", "--set", "instances_per_epoch=64", "--set",
+            "baseline_instances=24", "--set", "validation_instances=24", "--set", "threads=1", "--set", "epochs=5000"]
+    trainer = subprocess.Popen([MRTA, "train", "--nproc", "2", "--out", run, *tiny], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
+    try:
+        metrics = os.path.join(run, "metrics.jsonl")
+        deadline = time.time() + 120
+        while time.time() < deadline and not (os.path.exists(metrics) and os.path.getsize(metrics) > 0):
+            time.sleep(0.2)
+        check(os.path.exists(metrics) and os.path.getsize(metrics) > 0, "follow: the 2-rank run writes metrics")
+        out = os.path.join(tmp, "follow.json")
+        p = studio("--settings", os.path.join(tmp, "cfg-follow"), "--generate", "paper:20:4:1", "--policy", "edf",
+                   "--follow-run", run, "--measure-frames", "600", "--measure-out", out)
+        check(p.returncode == 0 and os.path.exists(out), "follow: frames measured")
+        if os.path.exists(out):
+            r = json.load(open(out))
+            check(r["training_following"] == run, "follow: the dashboard follows the run directory")
+            check(r["training_steps_first"] >= 1 and r["training_steps_last"] > r["training_steps_first"],
+                  f"follow: the dashboard's steps grow with the run ({r['training_steps_first']} -> "
+                  f"{r['training_steps_last']})")
+        check(trainer.poll() is None, "follow: the run was still training meanwhile (read-only follower)")
+    finally:
+        trainer.terminate()  # SIGTERM: every rank stops at a step boundary with a checkpoint
+        trainer.wait(timeout=120)
 finally:
     xvfb.terminate()
     shutil.rmtree(tmp, ignore_errors=True)

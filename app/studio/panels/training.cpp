@@ -1,13 +1,21 @@
 #include "panels/training.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <sstream>
+
+#include <signal.h>
 
 #include <imgui.h>
 
+#include "live/metrics_follower.h"
+#include "mrta/infer/weights.h"
 #include "mrta/sim/files.h"
 #include "mrta/train/library.h"
 #include "mrta/train/trainer_thread.h"
@@ -53,6 +61,33 @@ std::string FormatDuration(double s) {
   return buf;
 }
 
+namespace fs = std::filesystem;
+
+/// The metrics.jsonl a run directory's trainer writes now: its own, or for a recipe run
+/// the newest stage's (each stage a subdirectory, a run of its own); "" if none yet.
+std::string RunMetricsFile(const std::string& dir) {
+  std::error_code ec;
+  if (fs::exists(fs::path(dir) / "metrics.jsonl", ec)) return (fs::path(dir) / "metrics.jsonl").string();
+  std::string newest;
+  fs::file_time_type newestAt{};
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const fs::path m = e.path() / "metrics.jsonl";
+    const fs::file_time_type at = fs::last_write_time(m, ec);
+    if (!ec && (newest.empty() || at > newestAt)) newest = m.string(), newestAt = at;
+  }
+  return newest;
+}
+
+/// The PID recorded in a run directory's lock file (train::RunLock), 0 if none.
+int LockHolderPid(const std::string& dir) {
+  try {
+    const std::string text = sim::ReadWholeFile(dir + "/lock", {64, sim::Pipes::kRefuse, "run lock"});
+    return std::atoi(text.c_str());
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
 }  // namespace
 
 /// A prepared run, or why it could not be.
@@ -61,8 +96,20 @@ struct TrainingPanel::Launched {
   std::string error;
 };
 
+/// Following a run another process trains (FollowDir).
+struct Followed {
+  std::string dir;                            // the run directory
+  std::unique_ptr<MetricsFollower> follower;  // its current metrics file
+  double polledAt = -1;                       // Now() of the last poll
+  std::string problem;                        // why the metrics cannot be read now
+  int holderPid = 0;                          // the lock file's PID (a recipe stage's or the run's)
+  bool holderAlive = false;                   // that process runs on this machine
+  fs::file_time_type policyAt{};              // policy-last.bin's time when last read
+};
+
 struct TrainingPanel::Run {
   std::unique_ptr<train::TrainerThread> thread;
+  std::optional<Followed> followed;
   Job<Launched> launcher;  // declared last: waits for a run being prepared before the thread stops
 };
 
@@ -83,6 +130,7 @@ std::shared_ptr<const infer::Network> TrainingPanel::Snapshot(uint64_t* version)
 
 void TrainingPanel::Launch(std::function<std::unique_ptr<train::TrainerThread>()> make) {
   if (m_launching) return;
+  m_run->followed.reset();
   m_run->thread.reset();
   m_history = TrainingHistory();
   m_metricsSeen = 0;
@@ -223,8 +271,80 @@ void TrainingPanel::Adopt(Launched launched) {
   m_run->thread->Start();
 }
 
+std::string TrainingPanel::FollowDir(const std::string& dir) {
+  if (running()) return m_error = "a run is training in this studio: stop it before following another";
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return m_error = dir + ": no such run directory";
+  if (!fs::exists(fs::path(dir) / "config.txt", ec) && !fs::exists(fs::path(dir) / "recipe.txt", ec)) {
+    return m_error = dir + ": holds no training run (no config.txt or recipe.txt)";
+  }
+  m_run->thread.reset();
+  m_run->followed.emplace();
+  m_run->followed->dir = dir;
+  m_runDirUsed = dir;
+  m_history = TrainingHistory();
+  m_snapshot.reset();
+  m_error.clear();
+  m_startedAt = Now();
+  m_stepsAtStart = 0;  // set again by the first poll that reads the file
+  return "";
+}
+
+void TrainingPanel::StopFollowing() { m_run->followed.reset(); }
+
+std::string TrainingPanel::following() const { return m_run->followed ? m_run->followed->dir : ""; }
+
+/// Reads what the followed run wrote since the last poll (twice a second at most).
+void TrainingPanel::PollFollowed() {
+  Followed& f = *m_run->followed;
+  if (f.polledAt >= 0 && Now() - f.polledAt < 0.5) return;
+  f.polledAt = Now();
+  const std::string file = RunMetricsFile(f.dir);
+  if (file.empty()) {
+    f.problem = "no metrics.jsonl yet";
+    return;
+  }
+  if (!f.follower || f.follower->path() != file) f.follower = std::make_unique<MetricsFollower>(file);  // a new stage
+  MetricsFollower::Update u = f.follower->Poll();
+  f.problem = u.error;
+  if (u.restarted) m_history = TrainingHistory();
+  for (const std::string& line : u.lines) m_history.Add(line);
+  const std::string runDir = fs::path(file).parent_path().string();
+  if (u.restarted) {
+    // The run's own settings, for the progress bar.
+    try {
+      train::TrainConfig c;
+      if (c.Apply(sim::ReadWholeFile(runDir + "/config.txt", {sim::kMaxTextFileBytes, sim::Pipes::kRefuse, "training configuration"}))
+              .empty()) {
+        m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
+        m_totalEpochs = c.epochs;
+      }
+    } catch (const std::exception&) {
+    }
+    m_startedAt = Now();
+    m_stepsAtStart = std::max(0, m_history.lastStep);
+  }
+  f.holderPid = LockHolderPid(runDir);
+  if (f.holderPid == 0) f.holderPid = LockHolderPid(f.dir);
+  f.holderAlive = f.holderPid > 0 && (::kill(f.holderPid, 0) == 0 || errno == EPERM);
+  // The run's newest weights (written atomically at each epoch's end), for "Watch".
+  std::error_code ec;
+  const fs::path policy = fs::path(runDir) / "policy-last.bin";
+  const fs::file_time_type at = fs::last_write_time(policy, ec);
+  if (m_watch && !ec && at != f.policyAt) {
+    try {
+      m_snapshot = std::make_shared<const infer::Network>(infer::WeightFile::Read(policy.string()));
+      ++m_snapshotVersion;
+      f.policyAt = at;
+    } catch (const std::exception& e) {
+      f.problem = e.what();  // tried again at the next poll
+    }
+  }
+}
+
 void TrainingPanel::Poll() {
   if (std::optional<Launched> launched = m_run->launcher.Poll()) Adopt(std::move(*launched));
+  if (m_run->followed) PollFollowed();
   if (!m_run->thread) return;
   m_lines.clear();
   m_metricsSeen = m_run->thread->MetricsSince(m_metricsSeen, &m_lines);
@@ -262,7 +382,28 @@ void TrainingPanel::Draw() {
                    "network's own cheapest of greedy + 8 sampled missions (t = 0.5)");
   ImGui::SameLine();
   if (ImGui::Button("Browse...")) m_fileRequest = FilePurpose::kResumeRun;
+  ImGui::SameLine();
+  if (m_run->followed) {
+    if (ImGui::Button("Stop following")) StopFollowing();
+  } else if (ImGui::Button("Follow run dir")) {
+    FollowDir(m_dir);
+  }
+  if (ImGui::IsItemHovered()) {
+    ImGui::SetTooltip("Shows a run another process trains in the run dir (mrta train, a\n"
+                      "data-parallel run's rank 0) as it goes, read-only");
+  }
   ImGui::EndDisabled();
+  if (m_run->followed) {
+    const Followed& f = *m_run->followed;
+    const double age = f.follower && f.follower->modifiedAt() > 0
+                           ? std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() -
+                                 f.follower->modifiedAt()
+                           : NAN;
+    const std::string who = f.holderAlive ? "trained by PID " + std::to_string(f.holderPid)
+                                          : std::string("no trainer of it runs on this machine");
+    ImGui::Text("following %s: %s; last written %s ago", f.dir.c_str(), who.c_str(), FormatDuration(age).c_str());
+    if (!f.problem.empty()) ImGui::TextColored(kErrorText, "%s", f.problem.c_str());
+  }
   if (m_run->thread) {
     const auto state = m_run->thread->state();
     ImGui::SameLine();

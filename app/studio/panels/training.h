@@ -6,7 +6,8 @@
 // Two implementations, chosen in CMake: training.cpp (the desktop: the trainer, loaded
 // from the LibTorch plugin) and training_viewer.cpp (the web: no trainer, the charts of
 // a metrics.jsonl the user opens, and how to train on the desktop). The metric history
-// and the charts are common (training_history.cpp).
+// and the charts are common (training_history.cpp). The desktop also follows a run that
+// another process trains, from its run directory (live/metrics_follower.h).
 #pragma once
 
 #include <functional>
@@ -92,6 +93,15 @@ class TrainingPanel {
   /// Shows the metrics file `path` (a run's metrics.jsonl) without a run: "" or the
   /// problem (also shown in the panel). Refused while a run is active.
   std::string OpenMetrics(const std::string& path);
+  /// Follows the run in `dir` that another process trains (`mrta train` in a terminal, a
+  /// data-parallel run's rank 0): its metrics.jsonl (a recipe run's newest stage's) is
+  /// read again as it grows, twice a second, and with "Watch the current policy" its
+  /// policy-last.bin is flown whenever it changes. "" or the problem. Refused while this
+  /// studio trains; starting or resuming a run here stops following.
+  std::string FollowDir(const std::string& dir);
+  void StopFollowing();
+  /// The followed run's directory, "" when none.
+  std::string following() const;
 
  private:
   /// What the trainer learns from (the "imitate" combo box, in its order).
@@ -105,6 +115,7 @@ class TrainingPanel {
   void Adopt(Launched launched);
   void DrawConfiguration();
   void DrawProgress();
+  void PollFollowed();  // training.cpp: the desktop follows run directories
 
   // Configuration fields.
   infer::ModelKind m_model = infer::ModelKind::kCam;

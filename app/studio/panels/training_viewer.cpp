@@ -34,6 +34,14 @@ std::string TrainingPanel::ResumeDir(const std::string& dir) {
 
 void TrainingPanel::Stop() {}
 
+std::string TrainingPanel::FollowDir(const std::string& dir) {
+  return m_error = dir + ": following a training run needs the desktop studio (it reads the run directory)";
+}
+
+void TrainingPanel::StopFollowing() {}
+
+std::string TrainingPanel::following() const { return ""; }
+
 void TrainingPanel::Draw() {
   ImGui::TextWrapped(
       "Training needs LibTorch, which runs on the desktop only. Train there with the command line "
