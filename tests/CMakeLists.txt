@@ -137,6 +137,7 @@ if(TARGET mrta-studio)
   mrta_add_test(test_studio SOURCES studio/test_studio.cpp LABELS unit LIBS mrta_studio_lib)
   mrta_add_test(test_what_if SOURCES studio/test_what_if.cpp LABELS unit LIBS mrta_studio_lib)
   mrta_add_test(test_follow SOURCES studio/test_follow.cpp LABELS unit LIBS mrta_studio_lib)
+  mrta_add_test(test_map_view SOURCES studio/test_map_view.cpp LABELS unit LIBS mrta_studio_lib)
   # Share links in the studio's model: --open and "Copy share link".
   mrta_add_test(test_studio_share SOURCES share/test_studio_share.cpp LABELS unit PREFIX "share." LIBS mrta_studio_lib)
   # Debian's python3 (with python3-pil), not whatever python3 comes first on PATH.

@@ -104,6 +104,7 @@ struct MapRequests {
   std::optional<std::array<double, 2>> centerOn;  ///< km
   std::optional<share::SharedView> view;  ///< a share link's view, applied over the fit of the first frames
   bool showTours = false, showPlanned = true;  ///< MapScene's: whole tours for every UAV, planned legs
+  bool showUnreported = false;      ///< MapScene's: victims not yet reported, faded
   int highlightTask = -1;           ///< task index (0-based) ringed, -1 none
   int highlightUav = -1;            ///< UAV whose row the pointer is on, -1 none
   int selectedUav = -1;             ///< UAV whose row was clicked (its tour stays shown), -1 none

@@ -116,6 +116,17 @@ void AddDashedLine(ImDrawList* dl, ImVec2 a, ImVec2 b, ImU32 col, float thicknes
 
 ImU32 WithAlpha(ImU32 c, int alpha) { return (c & 0x00FFFFFFu) | (static_cast<ImU32>(alpha) << 24); }
 
+/// A ring of eight dashes around `c`: a marker that stands for something not yet known.
+void AddDashedCircle(ImDrawList* dl, ImVec2 c, float radius, ImU32 col) {
+  constexpr int kDashes = 8;
+  constexpr float kTwoPi = 6.2831853f;
+  for (int k = 0; k < kDashes; ++k) {
+    const float a0 = kTwoPi * k / kDashes, a1 = a0 + kTwoPi / kDashes * 0.55f;
+    dl->PathArcTo(c, radius, a0, a1, 4);
+    dl->PathStroke(col, 0, 1.2f);
+  }
+}
+
 const char* StateName(sim::TaskState s) {
   switch (s) {
     case sim::TaskState::kAssigned: return "assigned";
@@ -318,7 +329,10 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
       const int last = whole ? static_cast<int>(legs.size()) : std::min(current + 1, static_cast<int>(legs.size()));
       for (int k = first; k < last; ++k) {
         const sim::Leg& leg = legs[k];
-        const ImVec2 a = ToScreen(pb.X(leg.from), pb.Y(leg.from)), b = ToScreen(pb.X(leg.to), pb.Y(leg.to));
+        // A leg cut by the UAV's loss ends where it fell: nothing is drawn beyond.
+        const std::array<double, 2> end = LegEndKm(pb, leg);
+        const ImVec2 a = ToScreen(pb.X(leg.from), pb.Y(leg.from)), b = ToScreen(end[0], end[1]);
+        const double arriveH = std::min(leg.arriveH, leg.cutH);
         if (std::max(a.x, b.x) < viewLo.x || std::min(a.x, b.x) > viewHi.x || std::max(a.y, b.y) < viewLo.y ||
             std::min(a.y, b.y) > viewHi.y) {
           continue;
@@ -326,10 +340,10 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
         // A trail leg fades with its age (legs before the current one); the tour is even.
         const int age = current - k;
         const int alpha = dim ? 60 : (whole || age <= 0) ? 220 : 200 * (kTrailLegs + 1 - age) / (kTrailLegs + 1);
-        if (leg.arriveH <= t) {
+        if (arriveH <= t) {
           dl->AddLine(a, b, WithAlpha(col, alpha), width);
         } else if (leg.departH < t) {
-          const float u = static_cast<float>((t - leg.departH) / std::max(1e-12, leg.arriveH - leg.departH));
+          const float u = static_cast<float>((t - leg.departH) / std::max(1e-12, arriveH - leg.departH));
           const ImVec2 m(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y));
           dl->AddLine(a, m, WithAlpha(col, alpha), width);
           if (scene.showPlanned) AddDashedLine(dl, m, b, WithAlpha(col, dim ? 30 : 110), 1.3f, 7, 5);
@@ -363,8 +377,10 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
   };
   std::vector<sim::TaskState> states;
   if (aggregate) states.resize(n);
+  const TaskVisibility visible{t, scene.showUnreported};
   for (int i = 0; i < n; ++i) {
-    if (sc.tasks[i].releaseH > t) continue;  // not reported yet (dynamic missions): nobody knows of it
+    // Not reported yet (dynamic missions): nobody knows of it; drawn faded on request.
+    if (!visible.Visible(sc.tasks[i])) continue;
     const ImVec2 p = ToScreen(sc.tasks[i].x, sc.tasks[i].y);
     if (p.x < m_origin.x - 20 || p.y < m_origin.y - 20 || p.x > m_origin.x + m_size.x + 20 ||
         p.y > m_origin.y + m_size.y + 20) {
@@ -390,6 +406,15 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
   for (const int i : drawn) {
     const sim::Task& task = sc.tasks[i];
     const ImVec2 p = ToScreen(task.x, task.y);
+    if (task.releaseH > t) {
+      // Shown before its report: a faded disc in its deadline's colour, a dashed ring.
+      const ImU32 faded = WithAlpha(colors::Deadline(task.deadlineH, minD, maxD), 70);
+      dl->AddCircleFilled(p, r, faded, seg);
+      AddDashedCircle(dl, p, r + 1.5f, IM_COL32(40, 40, 40, 150));
+      if (scene.selected && (*scene.selected)[i]) dl->AddCircle(p, r + 4.0f, colors::kSelection, 20, 2.5f);
+      if (markers) markers->push_back({"task", i, p.x, p.y, faded, "unreported"});
+      continue;
+    }
     const ImU32 deadline = colors::Deadline(task.deadlineH, minD, maxD);
     const sim::TaskState state = aggregate ? states[i] : stateOf(i);
     const int robot = plan ? plan->timeline->TaskRobot(i + 1) : -1;
@@ -536,10 +561,18 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
   dl->PopClipRect();
 }
 
-int MapView::TaskAt(const sim::Scenario& scenario, ImVec2 screen, float radiusPx) const {
+std::array<double, 2> LegEndKm(const sim::Problem& problem, const sim::Leg& leg) {
+  const double ax = problem.X(leg.from), ay = problem.Y(leg.from), bx = problem.X(leg.to), by = problem.Y(leg.to);
+  if (!(leg.cutH < leg.arriveH)) return {bx, by};
+  const double f = std::clamp((leg.cutH - leg.departH) / std::max(1e-12, leg.arriveH - leg.departH), 0.0, 1.0);
+  return {ax + f * (bx - ax), ay + f * (by - ay)};
+}
+
+int MapView::TaskAt(const sim::Scenario& scenario, ImVec2 screen, float radiusPx, const TaskVisibility& shown) const {
   int best = -1;
   float bestD = radiusPx * radiusPx;
   for (int i = 0; i < scenario.NumTasks(); ++i) {
+    if (!shown.Visible(scenario.tasks[i])) continue;
     const ImVec2 p = ToScreen(scenario.tasks[i].x, scenario.tasks[i].y);
     const float d = (p.x - screen.x) * (p.x - screen.x) + (p.y - screen.y) * (p.y - screen.y);
     if (d <= bestD) bestD = d, best = i;

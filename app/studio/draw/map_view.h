@@ -2,6 +2,7 @@
 // picture under everything, and the drawing of depot, tasks, UAVs and tours.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -58,7 +59,21 @@ struct MapScene {
   /// whole tour for the highlighted one only.
   bool showTours = false;
   bool showPlanned = true;
+  /// Dynamic missions: tasks not yet released at timeH, faded (off: not drawn at all).
+  bool showUnreported = false;
 };
+
+/// Which tasks the map shows at a time: those released by then, and with showUnreported
+/// the others too (faded). What is not shown is not picked either.
+struct TaskVisibility {
+  double timeH = 0.0;
+  bool showUnreported = false;
+  bool Visible(const sim::Task& task) const { return showUnreported || task.releaseH <= timeH; }
+};
+
+/// Where a leg ends (km): its target, or for a leg cut by the robot's loss the point
+/// where it fell (the map draws nothing beyond).
+std::array<double, 2> LegEndKm(const sim::Problem& problem, const sim::Leg& leg);
 
 /// One drawn marker, for tests and the screenshot sidecar: what was drawn where.
 struct DrawnMarker {
@@ -96,8 +111,8 @@ class MapView {
   /// Draws the scene into `dl`; returns the markers drawn (if `markers` is set).
   void Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarker>* markers) const;
 
-  /// Task (0-based) nearest to `screen` within `radiusPx`, or -1.
-  int TaskAt(const sim::Scenario& scenario, ImVec2 screen, float radiusPx) const;
+  /// Task (0-based) nearest to `screen` within `radiusPx` among those `shown`, or -1.
+  int TaskAt(const sim::Scenario& scenario, ImVec2 screen, float radiusPx, const TaskVisibility& shown) const;
   bool DepotAt(const sim::Scenario& scenario, ImVec2 screen, float radiusPx) const;
   /// UAV nearest to `screen` within `radiusPx` at time t of `plan`, or -1.
   int UavAt(const Plan& plan, double tH, ImVec2 screen, float radiusPx) const;

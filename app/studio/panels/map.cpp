@@ -119,6 +119,7 @@ void MapPanel::Draw(StudioModel& model) {
   if (scene.highlightUav >= sc.fleet.robots) scene.highlightUav = requests.selectedUav = -1;  // another fleet now
   scene.showTours = requests.showTours;
   scene.showPlanned = requests.showPlanned;
+  scene.showUnreported = requests.showUnreported;
   m_markers.clear();
   m_view.Draw(dl, scene, model.recordMarkers ? &m_markers : nullptr);  // screenshots, the page's state
   // The drag rectangle of a box selection.
@@ -128,6 +129,13 @@ void MapPanel::Draw(StudioModel& model) {
   }
   Input(model, canvasMin, canvasMax);
 }
+
+namespace {
+
+/// The tasks the map shows now (and so lets the pointer pick).
+TaskVisibility Shown(const StudioModel& model) { return {model.playback.timeH, model.mapRequests.showUnreported}; }
+
+}  // namespace
 
 void MapPanel::Input(StudioModel& model, const ImVec2& canvasMin, const ImVec2& canvasMax) {
   ImGuiIO& io = ImGui::GetIO();
@@ -142,7 +150,7 @@ void MapPanel::Input(StudioModel& model, const ImVec2& canvasMin, const ImVec2& 
   m_hoverUav = -1;
   if (free && m_drag == Drag::kNone) {
     if (plan) m_hoverUav = m_view.UavAt(*plan, model.playback.timeH, mouse, pick + 2);
-    if (m_hoverUav < 0) m_hoverTask = m_view.TaskAt(sc, mouse, pick);
+    if (m_hoverUav < 0) m_hoverTask = m_view.TaskAt(sc, mouse, pick, Shown(model));
   }
 
   if (free && io.MouseWheel != 0) m_view.ZoomAbout(mouse, std::pow(1.15f, io.MouseWheel));
@@ -177,7 +185,9 @@ void MapPanel::Input(StudioModel& model, const ImVec2& canvasMin, const ImVec2& 
       const sim::Scenario& now = model.doc.scenario();
       const float x0 = std::min(m_dragStart.x, mouse.x), x1 = std::max(m_dragStart.x, mouse.x);
       const float y0 = std::min(m_dragStart.y, mouse.y), y1 = std::max(m_dragStart.y, mouse.y);
+      const TaskVisibility shown = Shown(model);
       for (int i = 0; i < now.NumTasks(); ++i) {
+        if (!shown.Visible(now.tasks[i])) continue;  // what the map does not show is not selected
         const ImVec2 p = m_view.ToScreen(now.tasks[i].x, now.tasks[i].y);
         if (p.x >= x0 && p.x <= x1 && p.y >= y0 && p.y <= y1) selected[i] = 1;
       }
@@ -197,7 +207,7 @@ void MapPanel::Click(StudioModel& model, const ImVec2& mouse, float pickPx) {
   const ImGuiIO& io = ImGui::GetIO();
   const sim::Scenario& sc = model.doc.scenario();
   std::vector<uint8_t>& selected = model.selection.tasks;
-  const int task = m_view.TaskAt(sc, mouse, pickPx);
+  const int task = m_view.TaskAt(sc, mouse, pickPx, Shown(model));
   const bool depot = task < 0 && m_view.DepotAt(sc, mouse, pickPx);
   double wx, wy;
   m_view.ToWorld(mouse, &wx, &wy);

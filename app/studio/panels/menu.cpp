@@ -65,6 +65,7 @@ void DrawViewMenu(StudioModel& model) {
   if (ImGui::MenuItem("Fit to area", "F")) map.fit = true;
   ImGui::MenuItem("Show tours", "T", &map.showTours);
   ImGui::MenuItem("Show planned legs", "P", &map.showPlanned);
+  ImGui::MenuItem("Show victims not yet reported (faded)", "U", &map.showUnreported);
   ImGui::Separator();
   static const struct {
     const char* name;
@@ -118,6 +119,7 @@ void MenuBar::HandleShortcuts(StudioModel& model) {
   if (KeyPressed(Key::kF)) model.mapRequests.fit = true;
   if (KeyPressed(Key::kT)) model.mapRequests.showTours = !model.mapRequests.showTours;
   if (KeyPressed(Key::kP)) model.mapRequests.showPlanned = !model.mapRequests.showPlanned;
+  if (KeyPressed(Key::kU)) model.mapRequests.showUnreported = !model.mapRequests.showUnreported;
   if (KeyPressed(Key::kV) || KeyPressed(Key::kEscape)) model.tool = Tool::kSelect;
   if (KeyPressed(Key::kA)) model.tool = Tool::kAdd;
   if (KeyPressed(Key::kD)) model.tool = Tool::kDelete;

@@ -5,7 +5,7 @@
 
 namespace mrta::studio {
 
-enum class Key { kA, kD, kF, kO, kP, kR, kS, kT, kV, kY, kZ, kSpace, kLeft, kRight, kHome, kEscape, kDelete, kBackspace };
+enum class Key { kA, kD, kF, kO, kP, kR, kS, kT, kU, kV, kY, kZ, kSpace, kLeft, kRight, kHome, kEscape, kDelete, kBackspace };
 
 /// Whether a held key counts again at the platform's key-repeat rate.
 enum class Repeat { kNo, kYes };

@@ -17,6 +17,7 @@ int GlfwKey(Key key) {
     case Key::kP: return GLFW_KEY_P;
     case Key::kS: return GLFW_KEY_S;
     case Key::kT: return GLFW_KEY_T;
+    case Key::kU: return GLFW_KEY_U;
     case Key::kV: return GLFW_KEY_V;
     case Key::kY: return GLFW_KEY_Y;
     case Key::kZ: return GLFW_KEY_Z;
