@@ -82,7 +82,8 @@ void ExpectSameFlagsAtEveryDecision(const sim::Scenario& scenario, const std::st
   sim::Rng rng(3);
   RobotsInTime counts;
   const size_t nodes = static_cast<size_t>(problem->NumNodes());
-  std::vector<float> cover(nodes), coverFast(nodes), last(nodes), lastFast(nodes);
+  std::vector<float> cover(nodes), coverFast(nodes), last(nodes), lastFast(nodes), rival(nodes), rivalFast(nodes);
+  const std::vector<uint8_t> every(nodes, 1);
   int decisions = 0;
   while (!m.Done()) {
     counts.Update(m);
@@ -92,13 +93,18 @@ void ExpectSameFlagsAtEveryDecision(const sim::Scenario& scenario, const std::st
     LastChanceFeatures(m, counts, m.Mask(), lastFast.data());
     ASSERT_EQ(cover, coverFast) << policy << ", decision " << decisions;
     ASSERT_EQ(last, lastFast) << policy << ", decision " << decisions;
+    for (const uint8_t* mask : {m.Mask(), every.data()}) {  // every node too: rivals at infeasible tasks
+      RivalFeatures(m, mask, rival.data());
+      RivalFeatures(m, counts, mask, rivalFast.data());
+      ASSERT_EQ(rival, rivalFast) << policy << ", decision " << decisions;
+    }
     m.Step(chooser->Choose(m, rng));
     ++decisions;
   }
   EXPECT_GT(decisions, scenario.NumTasks() / 2);
 }
 
-TEST(ScaleFeatures, KeptCountsGiveTheCoverAndLastChanceFlags) {
+TEST(ScaleFeatures, KeptCountsGiveTheCoverLastChanceAndRivalFlags) {
   for (const char* generator : {"paper", "flood"}) {
     sim::GeneratorSpec spec;
     spec.generator = generator;
@@ -116,6 +122,34 @@ TEST(ScaleFeatures, KeptCountsGiveTheCoverAndLastChanceFlags) {
   spec.dynamic.knownShare = 0.5;
   spec.dynamic.lossesPerMission = 2.0;
   ExpectSameFlagsAtEveryDecision(sim::Generate(spec)[0], "edf");
+}
+
+// Counts kept for one mission and then brought to another's state (a search jumps between
+// rollouts): every robot may have moved, and the flags are still the definitions'.
+TEST(ScaleFeatures, KeptCountsFollowJumpsBetweenMissions) {
+  sim::GeneratorSpec spec;
+  spec.generator = "paper";
+  spec.tasks = 120;
+  spec.count = 1;
+  spec.fleet.robots = 10;
+  const auto problem = std::make_shared<const sim::Problem>(sim::Generate(spec)[0], sim::RuleSet::kPaper);
+  sim::Mission a(problem), b(problem);
+  const auto edf = sim::MakeClassicalPolicy("edf"), random = sim::MakeClassicalPolicy("random");
+  sim::Rng rng(11);
+  RobotsInTime counts;
+  const size_t nodes = static_cast<size_t>(problem->NumNodes());
+  std::vector<float> rival(nodes), rivalFast(nodes), cover(nodes), coverFast(nodes);
+  for (int step = 0; !a.Done() && !b.Done(); ++step) {
+    sim::Mission& m = step % 3 == 0 ? b : a;  // a, a, b, a, a, b, ...
+    counts.Update(m);
+    RivalFeatures(m, m.Mask(), rival.data());
+    RivalFeatures(m, counts, m.Mask(), rivalFast.data());
+    CoverFeatures(m, m.Mask(), cover.data());
+    CoverFeatures(m, counts, m.Mask(), coverFast.data());
+    ASSERT_EQ(rival, rivalFast) << "step " << step;
+    ASSERT_EQ(cover, coverFast) << "step " << step;
+    m.Step((step % 3 == 0 ? random : edf)->Choose(m, rng));
+  }
 }
 
 }  // namespace

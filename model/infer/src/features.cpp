@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -282,6 +283,22 @@ void InTimeColumn(const double* __restrict xs, const double* __restrict ys, cons
   }
 }
 
+/// out[j] = sim::StraightArrivalH of a robot in state (x, y, arrival, range, loaded) at task
+/// j, for j = 1..n, with its expressions lane by lane (the same numbers, as InTimeColumn).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__EMSCRIPTEN__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void ArrivalColumn(const double* __restrict xs, const double* __restrict ys, const double* __restrict home, int n,
+                   double x, double y, double arrivalH, double rangeKm, bool loaded, double speed,
+                   double* __restrict out) {
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  for (int j = 1; j <= n; ++j) {
+    const double dx = x - xs[j], dy = y - ys[j];
+    const double there = std::sqrt(dx * dx + dy * dy);
+    out[j] = loaded && !(rangeKm < there + home[j]) ? arrivalH + there / speed : kNever;
+  }
+}
+
 }  // namespace
 
 void RobotsInTime::Reset() {
@@ -298,6 +315,13 @@ void RobotsInTime::Update(const sim::Mission& m) {
     m_robots.assign(robots, Snapshot{});
     m_in.assign(static_cast<size_t>(robots) * m_nodes, 0);
     m_count.assign(m_nodes, 0);
+    constexpr double kNever = std::numeric_limits<double>::infinity();
+    m_old.assign(m_nodes, kNever);
+    m_new.assign(m_nodes, kNever);
+    m_earliest.assign(m_nodes, Earliest{kNever, kNever, 0, 0});
+    m_isStale.assign(m_nodes, 0);
+    m_speed = p.scenario().fleet.speedKmh;
+    m_fullRangeKm = p.scenario().fleet.rangeKm;
     m_servable.resize(m_nodes);
     for (int j = 0; j < m_nodes; ++j) m_servable[j] = p.Servable(j);
   }
@@ -311,6 +335,7 @@ void RobotsInTime::Update(const sim::Mission& m) {
         now.lost == was.lost) {
       continue;
     }
+    MoveArrivals(was, now);
     was = now;
     uint8_t* in = m_in.data() + static_cast<size_t>(r) * m_nodes;
     for (int j = 1; j <= n; ++j) m_count[j] -= in[j];
@@ -328,6 +353,85 @@ void RobotsInTime::Update(const sim::Mission& m) {
                  fleet.speedKmh, in);
     for (int j = 1; j <= n; ++j) m_count[j] += in[j];
   }
+  // Tasks whose earliest time lost its last robot: every robot's time again.
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  for (const int j : m_stale) {
+    m_isStale[j] = 0;
+    Earliest e{kNever, kNever, 0, 0};
+    for (const Snapshot& s : m_robots) {
+      if (Away(s)) e.Add(Straight(s, j));
+    }
+    m_earliest[j] = e;
+  }
+  m_stale.clear();
+  m_depot = Earliest{kNever, kNever, 0, 0};
+  for (const Snapshot& s : m_robots) {
+    if (s.node == 0 && !s.lost) m_depot.Add(s.arrivalH);
+  }
+}
+
+void RobotsInTime::Earliest::Add(double h) {
+  if (h < first) {
+    second = first, secondCount = firstCount, first = h, firstCount = 1;
+  } else if (h == first) {
+    ++firstCount;
+  } else if (h < second) {
+    second = h, secondCount = 1;
+  } else if (h == second) {
+    ++secondCount;
+  }
+}
+
+double RobotsInTime::Straight(const Snapshot& s, int j) const {
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  if (s.lost) return kNever;
+  const sim::Problem& p = *m_problem;
+  const bool atDepot = s.node == 0;
+  const double dx = p.X(s.node) - p.X(j), dy = p.Y(s.node) - p.Y(j);
+  const double there = std::sqrt(dx * dx + dy * dy);
+  const bool loaded = atDepot || s.load >= 1;
+  return loaded && !((atDepot ? m_fullRangeKm : s.rangeKm) < there + p.HomeKm(j)) ? s.arrivalH + there / m_speed : kNever;
+}
+
+void RobotsInTime::MoveArrivals(const Snapshot& was, const Snapshot& now) {
+  const bool had = Away(was), will = Away(now);
+  if (!had && !will) return;  // at the depot (or lost) before and after: m_depot's
+  const sim::Problem& p = *m_problem;
+  const int n = p.NumTasks();
+  auto column = [&](const Snapshot& s, std::vector<double>* out) {
+    ArrivalColumn(p.Xs(), p.Ys(), p.HomesKm(), n, p.X(s.node), p.Y(s.node), s.arrivalH, s.rangeKm, s.load >= 1, m_speed,
+                  out->data());
+  };
+  if (had) column(was, &m_old);
+  if (will) column(now, &m_new);
+  for (int j = 1; j <= n; ++j) {
+    if (m_isStale[j]) continue;  // every robot's time again at the end of Update
+    Earliest& e = m_earliest[j];
+    if (had) {
+      const double v = m_old[j];
+      if (v == e.first ? --e.firstCount == 0 : v == e.second && --e.secondCount == 0) {
+        m_isStale[j] = 1;  // which time comes next is unknown
+        m_stale.push_back(j);
+        continue;
+      }
+    }
+    if (will) e.Add(m_new[j]);
+  }
+}
+
+double RobotsInTime::OthersEarliest(int robot, int j) const {
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  const Snapshot& me = m_robots[robot];
+  const double away = Away(me) ? m_earliest[j].Without(Straight(me, j)) : m_earliest[j].first;
+  // The robots at the depot: one distance to j, so the earliest there arrives first
+  // (x + c is monotone in floating point: the minimum of the sums is the sum of the minimum).
+  const double depotH = me.node == 0 && !me.lost ? m_depot.Without(me.arrivalH) : m_depot.first;
+  if (depotH == kNever) return away;
+  const sim::Problem& p = *m_problem;
+  const double dx = p.X(0) - p.X(j), dy = p.Y(0) - p.Y(j);
+  const double there = std::sqrt(dx * dx + dy * dy);
+  if (m_fullRangeKm < there + p.HomeKm(j)) return away;
+  return std::min(away, depotH + there / m_speed);
 }
 
 void LastChanceFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
@@ -343,6 +447,20 @@ void CoverFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint
     out[j] = 0.0f;
     if (!mask[j] || !sim::ReachableInTime(m, j)) continue;
     out[j] = CoverFraction(std::min(counts.Others(m.Robot(), j), 254));
+  }
+}
+
+void RivalFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
+  const sim::Problem& p = m.problem();
+  const int here = m.robot(m.Robot()).node, me = m.Robot();
+  const double speed = p.scenario().fleet.speedKmh;
+  out[0] = 0.0f;
+  for (int j = 1; j < p.NumNodes(); ++j) {
+    // sim::AnotherRobotSooner: some other robot's straight arrival before both this
+    // robot's and the deadline, i.e. the earliest of the others' before the smaller.
+    out[j] = mask[j] && counts.OthersEarliest(me, j) < std::min(m.NowH() + p.Dist(here, j) / speed, p.DeadlineH(j))
+                 ? 1.0f
+                 : 0.0f;
   }
 }
 

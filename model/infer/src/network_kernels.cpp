@@ -560,13 +560,13 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   // when the decoder has none.
   // The cover and last-chance flags count the other robots in time from counts kept
   // across decisions (RobotsInTime: O(N) per decision instead of O(N R)).
-  if (cover || last) e.inTime.Update(mission);
+  if (cover || last || rivals) e.inTime.Update(mission);
   auto flags = [&](bool wanted, auto compute, Floats* v) {
     if (!wanted) return v->clear();
     v->assign(static_cast<size_t>(stride), 0.0f);
     compute(v->data());
   };
-  flags(rivals, [&](float* out) { RivalFeatures(mission, mask, out); }, &e.rival);
+  flags(rivals, [&](float* out) { RivalFeatures(mission, e.inTime, mask, out); }, &e.rival);
   flags(cover, [&](float* out) { CoverFeatures(mission, e.inTime, mask, out); }, &e.cover);
   if (cover) {
     // The last-chance flag is the cover fraction's 1 (no other robot in time): read it off.

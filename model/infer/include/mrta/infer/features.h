@@ -85,7 +85,10 @@ void CoverFeatures(const sim::Mission& mission, const uint8_t* mask, float* out)
 
 /// Per robot and task, whether the robot can reach the task before its deadline as
 /// LastChanceFeatures tests it (straight, or through the depot), and per task how many
-/// robots can: kept from one decision to the next, so that a decision tests only the
+/// robots can, and for the rival flag the earliest straight arrivals (sim::StraightArrivalH):
+/// per task the two earliest times of the robots away from the depot with how many arrive
+/// at each, and for the robots at (or bound for) the depot, whose order is the same at
+/// every task, their two earliest arrival times at it: kept from one decision to the next, so that a decision tests only the
 /// robots whose state changed since the previous one (one, in a mission flown decision by
 /// decision), O(N) each, instead of every other robot at every task, O(N R). The same
 /// counts as the tests themselves, so the same features. One per mission being flown
@@ -98,6 +101,9 @@ class RobotsInTime {
   void Update(const sim::Mission& mission);
   /// After Update: how many robots other than `robot` can reach task j in time.
   int Others(int robot, int j) const { return m_count[j] - m_in[static_cast<size_t>(robot) * m_nodes + j]; }
+  /// After Update: the earliest sim::StraightArrivalH at task j of a robot other than
+  /// `robot` (infinity if none can fly there straight).
+  double OthersEarliest(int robot, int j) const;
 
  private:
   struct Snapshot {
@@ -108,13 +114,37 @@ class RobotsInTime {
   const sim::Problem* m_problem = nullptr;
   int m_nodes = 0;
   std::vector<Snapshot> m_robots;
+  /// The earliest of some times (hours; infinity for none) and how many robots have it,
+  /// and the earliest later one and its count.
+  struct Earliest {
+    double first = 0, second = 0;
+    int firstCount = 0, secondCount = 0;
+    /// Adds a robot's time.
+    void Add(double h);
+    /// The earliest of the others' times, given the robot's own, `mine` (if it is counted).
+    double Without(double mine) const { return firstCount == 1 && mine == first ? second : first; }
+  };
+  /// Robots away from the depot (not lost) are kept per task; those at the depot by time.
+  static bool Away(const Snapshot& s) { return s.node > 0 && !s.lost; }
+  /// sim::StraightArrivalH of a robot in state `s` at task j.
+  double Straight(const Snapshot& s, int j) const;
+  /// Robot states `was` (node < 0: none yet) -> `now` in the per-task earliest arrivals.
+  void MoveArrivals(const Snapshot& was, const Snapshot& now);
   std::vector<uint8_t> m_in, m_servable;  // m_in: robot-major R x (N + 1)
   std::vector<int> m_count;
+  double m_speed = 0, m_fullRangeKm = 0;
+  std::vector<double> m_old, m_new;  // scratch: a robot's arrival times before and after
+  std::vector<Earliest> m_earliest;  // per task, of the robots Away()
+  Earliest m_depot;                  // arrival times at the depot of the robots there (not lost)
+  std::vector<int> m_stale;          // tasks whose earliest times need every robot's again
+  std::vector<uint8_t> m_isStale;
 };
 
-/// LastChanceFeatures and CoverFeatures from counts Update()d to `mission`: the same values.
+/// LastChanceFeatures, CoverFeatures and RivalFeatures from counts Update()d to
+/// `mission`: the same values, O(N) per decision.
 void LastChanceFeatures(const sim::Mission& mission, const RobotsInTime& counts, const uint8_t* mask, float* out);
 void CoverFeatures(const sim::Mission& mission, const RobotsInTime& counts, const uint8_t* mask, float* out);
+void RivalFeatures(const sim::Mission& mission, const RobotsInTime& counts, const uint8_t* mask, float* out);
 
 /// The cover fraction for c other robots (1 / (1 + c)), and back: the count code 1 + c of
 /// a fraction (0 for 0), as the trainer's rollouts store it (uint8, c capped at 254).
