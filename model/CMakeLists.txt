@@ -97,9 +97,10 @@ if(NOT EMSCRIPTEN)
   target_link_libraries(mrta_infer PRIVATE ${CMAKE_DL_LIBS})  # dlsym: the process's OpenBLAS, if any
 endif()
 if(EMSCRIPTEN)
-  # WebAssembly SIMD128 through LLVM's vectoriser. Eigen 3.4's SSE path cannot be
-  # used: with clang it emits x86 inline asm (see docs/model.md), so Eigen runs its
-  # scalar code here and -msimd128 vectorises the loops.
+  # WebAssembly SIMD128. Eigen 3.4's SSE path cannot be used: with clang it emits x86
+  # inline asm (see docs/model.md), so Eigen runs its scalar code here, -msimd128 lets
+  # LLVM vectorise its loops, and the products and decision loops that take the time have
+  # SIMD128 kernels of their own (infer/src/network_simd128.h).
   target_compile_options(mrta_infer PRIVATE -msimd128 -O3 -ffp-contract=fast)
   target_compile_definitions(mrta_infer PRIVATE EIGEN_DONT_VECTORIZE)
   target_link_options(mrta_infer INTERFACE -msimd128)

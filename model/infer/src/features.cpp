@@ -98,7 +98,7 @@ std::vector<int> Neighbours(const sim::Problem& p, int k) {
   // ring r lies at least r cells' widths away (less a margin for the rounding of the cell
   // arithmetic), so it could not be among the k smallest pairs, ties included. The pairs
   // and their order are then those of a sort of all N - 1 (the definition).
-  std::vector<std::pair<double, int>> cand, scratch;
+  std::vector<std::pair<double, int>> cand;
   for (int i = 1; i <= n; ++i) {
     const int cx = grid.Column(grid.CellOf(i)), cy = grid.Row(grid.CellOf(i));
     cand.clear();
@@ -120,10 +120,11 @@ std::vector<int> Neighbours(const sim::Problem& p, int k) {
       const bool everything = cx - r <= 0 && cy - r <= 0 && cx + r >= grid.Columns() - 1 && cy + r >= grid.Rows() - 1;
       if (everything) break;
       if (static_cast<int>(cand.size()) < ke) continue;
-      scratch = cand;
-      std::nth_element(scratch.begin(), scratch.begin() + (ke - 1), scratch.end());
-      const double outside = r * grid.CellKm() * (1.0 - 1e-9);
-      if (scratch[ke - 1].first < outside * outside) break;
+      // The k-th smallest is nearer than `outside` exactly when k of them are.
+      const double outside = r * grid.CellKm() * (1.0 - 1e-9), limit = outside * outside;
+      int nearer = 0;
+      for (const auto& c : cand) nearer += c.first < limit;
+      if (nearer >= ke) break;
     }
     std::partial_sort(cand.begin(), cand.begin() + ke, cand.end());
     for (int m = 0; m < ke; ++m) out[static_cast<size_t>(i - 1) * ke + m] = cand[m].second;

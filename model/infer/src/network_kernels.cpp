@@ -20,15 +20,18 @@
 #include <stdexcept>
 
 #include <Eigen/Dense>
-#if defined(__wasm_simd128__)
-#include <wasm_simd128.h>
-#endif
 
 #include "mrta/infer/blas.h"
 #include "mrta/infer/features.h"
 
 #if !defined(MRTA_ISA_NAMESPACE)
 #error "compile network_kernels.cpp through mrta_add_isa_kernels (model/CMakeLists.txt)"
+#endif
+// The decision's block kernels: on Eigen natively, with SIMD128 intrinsics on the web.
+#if defined(__wasm_simd128__)
+#include "network_simd128.h"
+#else
+#include "network_blocks_eigen.h"
 #endif
 
 namespace mrta::infer::MRTA_ISA_NAMESPACE {
@@ -47,6 +50,9 @@ void TimesTransposed(const Mat& x, const Mat& w, Mat* y) {
   if (x.cols() != w.cols()) throw std::logic_error("TimesTransposed: inner dimensions differ");  // BLAS would not check
   y->resize(x.rows(), w.rows());
   const int m = static_cast<int>(x.rows()), n = static_cast<int>(w.rows()), k = static_cast<int>(x.cols());
+#if defined(__wasm_simd128__)
+  return TimesTransposedSimd(x.data(), m, k, w.data(), n, y->data());
+#endif
   if (k >= 16 && BlasGemm(false, true, m, n, k, x.data(), k, w.data(), k, y->data(), n)) return;
   y->noalias() = x * w.transpose();
 }
@@ -98,148 +104,10 @@ struct AttentionLayer {
   Norm bn1, bn2;
 };
 
-#if defined(__wasm_simd128__)
-// WebAssembly: Eigen runs scalar here (see CMakeLists.txt), so the decision's few hot
-// loops are written with SIMD128 intrinsics. Cephes' single-precision exp polynomial
-// (relative error ~1e-7); -inf gives exactly 0.
-inline v128_t ExpLanes(v128_t in) {
-  const v128_t v = wasm_f32x4_min(wasm_f32x4_max(in, wasm_f32x4_splat(-87.3f)), wasm_f32x4_splat(88.3f));
-  const v128_t fx = wasm_f32x4_floor(wasm_f32x4_add(wasm_f32x4_mul(v, wasm_f32x4_splat(1.44269504088896341f)),
-                                                    wasm_f32x4_splat(0.5f)));
-  v128_t r = wasm_f32x4_sub(v, wasm_f32x4_mul(fx, wasm_f32x4_splat(0.693359375f)));
-  r = wasm_f32x4_add(r, wasm_f32x4_mul(fx, wasm_f32x4_splat(2.12194440e-4f)));
-  const v128_t z = wasm_f32x4_mul(r, r);
-  v128_t y = wasm_f32x4_splat(1.9875691500e-4f);
-  for (float k : {1.3981999507e-3f, 8.3334519073e-3f, 4.1665795894e-2f, 1.6666665459e-1f, 5.0000001201e-1f}) {
-    y = wasm_f32x4_add(wasm_f32x4_mul(y, r), wasm_f32x4_splat(k));
-  }
-  y = wasm_f32x4_add(wasm_f32x4_add(wasm_f32x4_mul(y, z), r), wasm_f32x4_splat(1.0f));
-  const v128_t scale = wasm_i32x4_shl(wasm_i32x4_add(wasm_i32x4_trunc_sat_f32x4(fx), wasm_i32x4_splat(127)), 23);
-  const v128_t out = wasm_f32x4_mul(y, scale);
-  return wasm_v128_andnot(out, wasm_f32x4_lt(in, wasm_f32x4_splat(-87.3f)));  // zero where in < -87.3
-}
-void Exp(float* x, int n) {  // n % 4 == 0
-  for (int i = 0; i < n; i += 4) wasm_v128_store(x + i, ExpLanes(wasm_v128_load(x + i)));
-}
-void Tanh(float* x, int n) {  // tanh(x) = 1 - 2 / (exp(2x) + 1)
-  const v128_t one = wasm_f32x4_splat(1.0f), two = wasm_f32x4_splat(2.0f);
-  for (int i = 0; i < n; i += 4) {
-    const v128_t e = ExpLanes(wasm_f32x4_mul(two, wasm_v128_load(x + i)));
-    wasm_v128_store(x + i, wasm_f32x4_sub(one, wasm_f32x4_div(two, wasm_f32x4_add(e, one))));
-  }
-}
-/// y = W x for row-major W (rows x cols).
-void MatVec(const float* w, int rows, int cols, const float* x, float* y) {
-  for (int r = 0; r < rows; ++r) {
-    const float* row = w + static_cast<size_t>(r) * cols;
-    v128_t s0 = wasm_f32x4_splat(0.0f), s1 = s0;
-    int c = 0;
-    for (; c + 8 <= cols; c += 8) {
-      s0 = wasm_f32x4_add(s0, wasm_f32x4_mul(wasm_v128_load(row + c), wasm_v128_load(x + c)));
-      s1 = wasm_f32x4_add(s1, wasm_f32x4_mul(wasm_v128_load(row + c + 4), wasm_v128_load(x + c + 4)));
-    }
-    const v128_t s = wasm_f32x4_add(s0, s1);
-    float t = wasm_f32x4_extract_lane(s, 0) + wasm_f32x4_extract_lane(s, 1) + wasm_f32x4_extract_lane(s, 2) +
-              wasm_f32x4_extract_lane(s, 3);
-    for (; c < cols; ++c) t += row[c] * x[c];
-    y[r] = t;
-  }
-}
-#else
-void Exp(float* x, int n) {
-  Eigen::Map<Eigen::ArrayXf> a(x, n);
-  a = a.exp();
-}
-void Tanh(float* x, int n) {
-  Eigen::Map<Eigen::ArrayXf> a(x, n);
-  a = a.tanh();
-}
-#endif
-
 /// Nodes per SIMD block of the decision kernels (a multiple of every vector width).
 constexpr int kBlock = 32;
 /// n rounded up to whole blocks.
 int RoundUp(int n) { return (n + kBlock - 1) / kBlock * kBlock; }
-/// A decision with at most this many feasible nodes runs its kernels over them alone.
-constexpr int kCompactNodes = 2 * kBlock;
-
-/// out[j] = scale * sum_c w[c] * cols[c * stride + j] (+ add[j]) for j < stride: a
-/// matrix-vector product over feature-major columns, a block of nodes at a time so that
-/// the accumulators stay in registers.
-void ProjectBlocks(const float* cols, int stride, const float* w, int n, float scale, const float* add, float* out) {
-#if defined(__wasm_simd128__)
-  constexpr int kLanes = kBlock / 4;
-  for (int j0 = 0; j0 < stride; j0 += kBlock) {
-    v128_t acc[kLanes];
-    for (v128_t& a : acc) a = wasm_f32x4_splat(0.0f);
-    for (int c = 0; c < n; ++c) {
-      const v128_t wc = wasm_f32x4_splat(w[c]);
-      const float* col = cols + static_cast<size_t>(c) * stride + j0;
-      for (int k = 0; k < kLanes; ++k) acc[k] = wasm_f32x4_add(acc[k], wasm_f32x4_mul(wc, wasm_v128_load(col + 4 * k)));
-    }
-    const v128_t sc = wasm_f32x4_splat(scale);
-    for (int k = 0; k < kLanes; ++k) {
-      v128_t o = wasm_f32x4_mul(acc[k], sc);
-      if (add) o = wasm_f32x4_add(o, wasm_v128_load(add + j0 + 4 * k));
-      wasm_v128_store(out + j0 + 4 * k, o);
-    }
-  }
-  return;
-#endif
-  using Block = Eigen::Array<float, kBlock, 1>;
-  auto col = [&](int c, int j0) { return Eigen::Map<const Block>(cols + static_cast<size_t>(c) * stride + j0); };
-  for (int j0 = 0; j0 < stride; j0 += kBlock) {
-    // Four partial sums: independent chains of fused multiply-adds.
-    Block a0 = Block::Zero(), a1 = Block::Zero(), a2 = Block::Zero(), a3 = Block::Zero();
-    int c = 0;
-    for (; c + 4 <= n; c += 4) {
-      a0 += w[c] * col(c, j0);
-      a1 += w[c + 1] * col(c + 1, j0);
-      a2 += w[c + 2] * col(c + 2, j0);
-      a3 += w[c + 3] * col(c + 3, j0);
-    }
-    for (; c < n; ++c) a0 += w[c] * col(c, j0);
-    Eigen::Map<Block> o(out + j0);
-    o = ((a0 + a1) + (a2 + a3)) * scale;
-    if (add) o += Eigen::Map<const Block>(add + j0);
-  }
-}
-
-/// The glimpse's compatibilities for every head at once, for H heads of DK dimensions
-/// known at compile time (the default 8 x 16): a block of nodes keeps H accumulators in
-/// registers. compat[h * stride + j] = scale * q_h . K_h[j] + penalty[j].
-template <int H, int DK>
-void CompatFixed(const float* keys, int stride, const float* q, float scale, const float* penalty, float* compat) {
-  using Block = Eigen::Array<float, kBlock, 1>;
-  for (int j0 = 0; j0 < stride; j0 += kBlock) {
-    Block acc[H];
-    for (int h = 0; h < H; ++h) acc[h].setZero();
-    for (int dd = 0; dd < DK; ++dd) {
-      for (int h = 0; h < H; ++h) {
-        acc[h] += q[h * DK + dd] * Eigen::Map<const Block>(keys + static_cast<size_t>(h * DK + dd) * stride + j0);
-      }
-    }
-    const Eigen::Map<const Block> pen(penalty + j0);
-    for (int h = 0; h < H; ++h) Eigen::Map<Block>(compat + static_cast<size_t>(h) * stride + j0) = acc[h] * scale + pen;
-  }
-}
-
-/// heads_h = sum over the feasible j of attention_h[j] V_h[j], H accumulators in registers.
-/// `compact`: attention column i belongs to node feasible[i]; otherwise column j to node j.
-template <int H, int DK>
-void WeightedValuesFixed(const float* values, const float* attention, int stride, const sim::NodeSpan& feasible,
-                         bool compact, float* out) {
-  using Seg = Eigen::Array<float, DK, 1>;
-  Seg acc[H];
-  for (int h = 0; h < H; ++h) acc[h].setZero();
-  for (size_t i = 0; i < feasible.size(); ++i) {
-    const int j = feasible[i];
-    const size_t column = compact ? i : static_cast<size_t>(j);
-    const float* v = values + static_cast<size_t>(j) * H * DK;
-    for (int h = 0; h < H; ++h) acc[h] += attention[static_cast<size_t>(h) * stride + column] * Eigen::Map<const Seg>(v + h * DK);
-  }
-  for (int h = 0; h < H; ++h) Eigen::Map<Seg>(out + h * DK) = acc[h];
-}
 
 /// Row-wise softmax in place.
 void SoftmaxRows(Mat* a) {
@@ -293,6 +161,11 @@ class EncodingState final : public EncodingCore {
   Mat otherRows;                       // pooled: (R - 1) x D
   int knownVersion = -1;               // dynamic missions: the known tasks encoded (Mission::KnownVersion)
   RobotsInTime inTime;                 // `last`, `cover`: the robots in time per task, across decisions
+#if defined(__wasm_simd128__)
+  LiveColumns<kBlock> live;            // the columns a decision runs over
+  std::array<std::vector<float>, kMaxDynamicFeatures> liveFeatures;  // their dynamic features
+  std::vector<float> ctxInput;         // [own | rest (| fleet hats)]
+#endif
 };
 
 /// A Network's matrices and forward pass (network_kernels.h).
@@ -313,6 +186,10 @@ class NetworkImpl final : public NetworkCore {
   Mat fleet;                  // D x kFleetCodes: `hat` fleet code
   Mat dynGlimpse, dynLogit;   // D x F: `slack` 2, `rivals` 3, `last` 4, `cover` 5
   Mat ctxOwn, ctxH, ctxRest;  // column blocks of W_ctx: [own 3 | h D | rest]
+#if defined(__wasm_simd128__)
+  Mat ctxT;  // [ctxOwn | ctxRest (| fleet)] transposed: a row per input of the query
+  Mat outT;  // W_out transposed
+#endif
 
   Mat EncodeNodes(const sim::Problem& p) const;
   Mat Attention(const AttentionLayer& l, const Mat& h) const;
@@ -355,6 +232,15 @@ NetworkImpl::NetworkImpl(const WeightFile& w) {
     m.dynGlimpse = GetLinear(w, "dec.dyn_glimpse", false).w;
     m.dynLogit = GetLinear(w, "dec.dyn_logit", false).w;
   }
+#if defined(__wasm_simd128__)
+  // The decision's matrix-vector products read a column of the matrix per input.
+  Mat query(d, m.ctxOwn.cols() + m.ctxRest.cols() + m.fleet.cols());
+  query.leftCols(kOwnFeatures) = m.ctxOwn;
+  query.middleCols(kOwnFeatures, m.ctxRest.cols()) = m.ctxRest;
+  query.rightCols(m.fleet.cols()) = m.fleet;
+  m.ctxT = query.transpose();
+  m.outT = m.out.w.transpose();
+#endif
 }
 
 Mat NetworkImpl::Attention(const AttentionLayer& l, const Mat& h) const {
@@ -364,6 +250,10 @@ Mat NetworkImpl::Attention(const AttentionLayer& l, const Mat& h) const {
   Mat cat(h.rows(), cfg.embed);
   const float norm = 1.0f / std::sqrt(static_cast<float>(dk));
   const int n = static_cast<int>(h.rows()), d = cfg.embed;
+#if defined(__wasm_simd128__)
+  AttentionHeads(q.data(), k.data(), v.data(), n, d, heads, norm, cat.data());
+  return l.wo.Rows(cat);
+#endif
   for (int hd = 0; hd < heads; ++hd) {
     Mat a = (q.middleCols(hd * dk, dk) * k.middleCols(hd * dk, dk).transpose()) * norm;
     SoftmaxRows(&a);
@@ -393,9 +283,17 @@ Mat NetworkImpl::EncodeNodes(const sim::Problem& p) const {
     for (int i = 0; i < n; ++i) {
       for (int m = 0; m < k; ++m) s.row(i) += feats.row(nb[static_cast<size_t>(i) * k + m]) - tasks.row(i);
     }
+#if defined(__wasm_simd128__)
+    Mat inner = camD.Rows(tasks), sNb, fi;
+    TimesTransposed(s, camNb.w, &sNb);
+    inner += sNb;
+    inner.rowwise() += static_cast<float>(k) * camNb.b.transpose();
+    TimesTransposed(inner, camF.w, &fi);
+#else
     Mat inner = camD.Rows(tasks) + s * camNb.w.transpose();
     inner.rowwise() += static_cast<float>(k) * camNb.b.transpose();
     Mat fi = inner * camF.w.transpose();
+#endif
     fi.rowwise() += static_cast<float>(k + 1) * camF.b.transpose();
     h.bottomRows(n) = fi;
     return h;
@@ -472,6 +370,22 @@ void NetworkImpl::Precompute(const sim::Problem& p, const float* h, const float*
   // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
   // and logit keys from one projection of every node.
   e.fixedQuery = m.fixed.w * mean;
+#if defined(__wasm_simd128__)
+  // The keys straight into their feature-major layout: K^T = W_k h^T, with h^T padded
+  // with zero columns; the values node-major, h W_v^T.
+  e.nodes = static_cast<int>(e.h.rows());
+  e.stride = RoundUp(e.nodes);
+  std::vector<float> ht(static_cast<size_t>(d) * e.stride, 0.0f);
+  Transpose(e.h.data(), e.nodes, d, ht.data(), e.stride);
+  e.keys.resize(static_cast<size_t>(d) * e.stride);
+  e.logitKeys.resize(static_cast<size_t>(d) * e.stride);
+  const float* w = m.node.w.data();  // [3D, D]: keys, values, logit keys
+  Gemm(d, e.stride, d, w, d, ht.data(), e.stride, e.keys.data(), e.stride);
+  Gemm(d, e.stride, d, w + static_cast<size_t>(2) * d * d, d, ht.data(), e.stride, e.logitKeys.data(), e.stride);
+  e.values.resize(e.nodes, d);
+  TimesTransposedSimd(e.h.data(), e.nodes, d, w + static_cast<size_t>(d) * d, d, e.values.data());
+  e.live.Reset();
+#else
   const Mat kvl = m.node.Rows(e.h);
   e.nodes = static_cast<int>(kvl.rows());
   e.stride = (e.nodes + kBlock - 1) / kBlock * kBlock;
@@ -484,6 +398,7 @@ void NetworkImpl::Precompute(const sim::Problem& p, const float* h, const float*
     }
   }
   e.values = kvl.middleCols(d, d);
+#endif
   TimesTransposed(e.h, m.ctxH, &e.ctxRows);
 }
 
@@ -510,15 +425,33 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   // preallocated vector (noalias), so a decision allocates nothing once warmed up.
   Vec& q = e.query;
   q = e.fixedQuery + e.ctxRows.row(f.current).transpose();
+#if defined(__wasm_simd128__)
+  // q += [ctxOwn | ctxRest (| fleet)] x for x = [own | rest (| hats)], a column of ctxT per input.
+  std::vector<float>& x = e.ctxInput;
+  x.assign(f.own, f.own + kOwnFeatures);
+  if (c.context == ContextKind::kPaper) {
+    x.insert(x.end(), f.robots.begin(), f.robots.end());
+  } else {
+    const int others = static_cast<int>(f.others.size() / kOtherFeatures);
+    e.pooled.setZero(d);
+    if (others > 0) {
+      e.otherRows.resize(others, d);
+      TimesTransposedSimd(f.others.data(), others, kOtherFeatures, m.other.w.data(), d, e.otherRows.data());
+      e.otherRows.rowwise() += m.other.b.transpose();
+      e.pooled.noalias() = e.otherRows.cwiseMax(0.0f).colwise().mean().transpose();
+    }
+    x.insert(x.end(), e.pooled.data(), e.pooled.data() + d);
+    x.push_back(f.robots[0]);
+    if (c.fleet == FleetCode::kHat) {
+      x.resize(x.size() + kFleetCodes);
+      FleetHats(mission.NumRobots(), x.data() + x.size() - kFleetCodes);
+    }
+  }
+  AddColumns(m.ctxT.data(), d, static_cast<int>(x.size()), x.data(), q.data());
+#else
   q.noalias() += m.ctxOwn * Eigen::Map<const Vec>(f.own, kOwnFeatures);
   if (c.context == ContextKind::kPaper) {
-#if defined(__wasm_simd128__)
-    e.pooled.resize(d);
-    MatVec(m.ctxRest.data(), d, static_cast<int>(m.ctxRest.cols()), f.robots.data(), e.pooled.data());
-    q += e.pooled;
-#else
     q.noalias() += m.ctxRest * Eigen::Map<const Vec>(f.robots.data(), static_cast<Eigen::Index>(f.robots.size()));
-#endif
   } else {
     const Eigen::Index others = static_cast<Eigen::Index>(f.others.size() / kOtherFeatures);
     e.pooled.setZero(d);
@@ -536,6 +469,7 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
       q.noalias() += m.fleet * Eigen::Map<const Vec>(hats.data(), kFleetCodes);
     }
   }
+#endif
 
   // Glimpse: per head softmax(q_h . K_h / sqrt(dk)) V_h over the feasible nodes, then
   // W_out. Infeasible (and padding) nodes get -inf through `penalty`.
@@ -543,8 +477,6 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   const uint8_t* mask = e.actions.Mask();
   const sim::NodeSpan feasible = e.actions.Nodes();
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  e.penalty.assign(static_cast<size_t>(stride), -kInf);
-  for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const float glimpseNorm = 1.0f / std::sqrt(static_cast<float>(dk));
   // The decoder's features in their columns (config.h): distance and slack, then the
   // rival flag, the last-chance flag and the cover fraction.
@@ -575,16 +507,30 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   } else {
     flags(last, [&](float* out) { LastChanceFeatures(mission, e.inTime, mask, out); }, &e.last);
   }
+  const int count = static_cast<int>(feasible.size());
+  const float *distance = e.distance.data(), *slack = e.slack.data(), *rival = e.rival.data(), *lastChance = e.last.data(),
+              *coverFraction = e.cover.data();
+  const float** dynamicColumns[kMaxDynamicFeatures] = {&distance, &slack, &rival, &lastChance, &coverFraction};
+#if defined(__wasm_simd128__)
+  // The web build runs the kernels below over the live columns instead (LiveColumns:
+  // the depot and the unvisited tasks, 94 of 201 nodes on average in greedy CAM missions
+  // on the authors' 200-task set), feasible node i in column feasibleColumn[i].
+  e.live.Update(mission, feasible, e.keys.data(), e.logitKeys.data(), d, stride);
+  const int width = e.live.Width();
+  const float *keys = e.live.Keys(), *logitKeys = e.live.LogitKeys(), *penalty = e.live.Penalty(mask);
+  const int* feasibleColumn = e.live.FeasibleColumns();
+  for (int i = 0; i < features; ++i) *dynamicColumns[i] = e.live.Gather(*dynamicColumns[i], 1, stride, 0.0f, &e.liveFeatures[i]);
+#else
   // Few feasible nodes (late in a mission; 37 % of the decisions of EDF's greedy missions on
   // the authors' 200-task set have fewer than 32 of 201): the kernels below run over a
   // compact copy of just their keys and features, `width` columns instead of `stride`.
   // Column i is node feasible[i]; the per-node arithmetic is the same as over all nodes.
-  const int count = static_cast<int>(feasible.size());
+  constexpr int kCompactNodes = 2 * kBlock;  // at most this many feasible nodes
+  e.penalty.assign(static_cast<size_t>(stride), -kInf);
+  for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const bool compact = count > 0 && count <= kCompactNodes && RoundUp(count) < stride;
   const int width = compact ? RoundUp(count) : stride;
   const float *keys = e.keys.data(), *logitKeys = e.logitKeys.data(), *penalty = e.penalty.data();
-  const float *distance = e.distance.data(), *slack = e.slack.data(), *rival = e.rival.data(), *lastChance = e.last.data(),
-              *coverFraction = e.cover.data();
   if (compact) {
     // `columns` feature-major columns of `from` (stride apart) at the feasible nodes, width
     // apart in `to`, padded with `pad`.
@@ -602,9 +548,9 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
     logitKeys = gather(logitKeys, d, 0.0f, &e.compactLogitKeys);
     penalty = gather(penalty, 1, -kInf, &e.compactPenalty);
     // The dynamic features, in their columns' order.
-    const float** dynamicColumns[kMaxDynamicFeatures] = {&distance, &slack, &rival, &lastChance, &coverFraction};
     for (int i = 0; i < features; ++i) *dynamicColumns[i] = gather(*dynamicColumns[i], 1, 0.0f, &e.compactFeatures[i]);
   }
+#endif
 
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
   // The coefficients c = W^T x of a D x F map W, one dot product per feature.
@@ -622,17 +568,33 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   };
   e.compat.resize(static_cast<size_t>(heads) * width);
 #if defined(__wasm_simd128__)
-  const bool fixedShape = false;  // the SIMD128 ProjectBlocks per head
+  for (int hd = 0; hd < heads; ++hd) {
+    float* row = e.compat.data() + static_cast<size_t>(hd) * width;
+    ProjectBlocks<kBlock>(keys + static_cast<size_t>(hd) * dk * width, width, q.data() + hd * dk, dk, glimpseNorm, penalty, row);
+    if (dynamic) {
+      Eigen::Map<Eigen::ArrayXf> a(row, width);
+      addDynamic(coefficients(m.dynGlimpse, hd * dk, dk, q, hd * dk, glimpseNorm), a);
+    }
+    ExpShifted(row, width, MaxOf(row, width));
+    Divide(row, width, SumAt(row, feasibleColumn, count));
+  }
+  // heads_h = sum over feasible j of a_h[j] V_h[j], then glimpse = W_out heads.
+  e.heads.resize(d);
+  for (int hd = 0; hd < heads; ++hd) {
+    WeightedValuesSimd(e.values.data(), d, e.compat.data() + static_cast<size_t>(hd) * width, feasible.first,
+                       feasibleColumn, count, hd * dk, dk, e.heads.data() + hd * dk);
+  }
+  e.glimpse.setZero(d);
+  AddColumns(m.outT.data(), d, d, e.heads.data(), e.glimpse.data());
 #else
   const bool fixedShape = heads == 8 && dk == 16;  // the default: kernels with registers for every head
-#endif
   if (fixedShape) {
-    CompatFixed<8, 16>(keys, width, q.data(), glimpseNorm, penalty, e.compat.data());
+    CompatFixed<kBlock, 8, 16>(keys, width, q.data(), glimpseNorm, penalty, e.compat.data());
   }
   for (int hd = 0; hd < heads; ++hd) {
     float* row = e.compat.data() + static_cast<size_t>(hd) * width;
     if (!fixedShape) {
-      ProjectBlocks(keys + static_cast<size_t>(hd) * dk * width, width, q.data() + hd * dk, dk, glimpseNorm, penalty, row);
+      ProjectBlocks<kBlock>(keys + static_cast<size_t>(hd) * dk * width, width, q.data() + hd * dk, dk, glimpseNorm, penalty, row);
     }
     Eigen::Map<Eigen::ArrayXf> a(row, width);
     if (dynamic) {
@@ -652,26 +614,6 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
     e.heads.setZero();
     for (int hd = 0; hd < heads; ++hd) {
       const float* a = e.compat.data() + static_cast<size_t>(hd) * width;
-#if defined(__wasm_simd128__)
-      if (dk == 16) {  // the default: four accumulators in registers
-        v128_t a0 = wasm_f32x4_splat(0.0f), a1 = a0, a2 = a0, a3 = a0;
-        for (int i = 0; i < count; ++i) {
-          const int j = feasible[i];
-          const v128_t aj = wasm_f32x4_splat(a[compact ? i : j]);
-          const float* v = e.values.row(j).data() + hd * dk;
-          a0 = wasm_f32x4_add(a0, wasm_f32x4_mul(aj, wasm_v128_load(v)));
-          a1 = wasm_f32x4_add(a1, wasm_f32x4_mul(aj, wasm_v128_load(v + 4)));
-          a2 = wasm_f32x4_add(a2, wasm_f32x4_mul(aj, wasm_v128_load(v + 8)));
-          a3 = wasm_f32x4_add(a3, wasm_f32x4_mul(aj, wasm_v128_load(v + 12)));
-        }
-        float* out = e.heads.data() + hd * dk;
-        wasm_v128_store(out, a0);
-        wasm_v128_store(out + 4, a1);
-        wasm_v128_store(out + 8, a2);
-        wasm_v128_store(out + 12, a3);
-        continue;
-      }
-#endif
       auto acc = e.heads.segment(hd * dk, dk);
       for (int i = 0; i < count; ++i) {
         const int j = feasible[i];
@@ -679,22 +621,27 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
       }
     }
   }
-#if defined(__wasm_simd128__)
-  e.glimpse.resize(d);
-  MatVec(m.out.w.data(), d, d, e.heads.data(), e.glimpse.data());
-#else
   e.glimpse.noalias() = m.out.w * e.heads;
 #endif
 
   // Logits: C tanh(g . K_logit / sqrt(D)), log-softmax over the feasible nodes.
   e.logits.resize(static_cast<size_t>(width));
-  ProjectBlocks(logitKeys, width, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr, e.logits.data());
+  ProjectBlocks<kBlock>(logitKeys, width, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr, e.logits.data());
   Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), width);
   if (dynamic) {
     const DynCoeffs cg = coefficients(m.dynLogit, 0, d, e.glimpse, 0, 1.0f / std::sqrt(static_cast<float>(d)));
     addDynamic(cg, u);
   }
   Tanh(e.logits.data(), width);
+#if defined(__wasm_simd128__)
+  ScaleAdd(e.logits.data(), width, static_cast<float>(c.tanhClip), penalty);
+  const float maxLogit = MaxOf(e.logits.data(), width);
+  e.expScratch.assign(e.logits.begin(), e.logits.end());
+  ExpShifted(e.expScratch.data(), width, maxLogit);
+  const float logSum = maxLogit + std::log(SumAt(e.expScratch.data(), feasibleColumn, count));
+  logProbs->assign(static_cast<size_t>(nodes), -kInf);
+  for (int i = 0; i < count; ++i) (*logProbs)[feasible[i]] = u[feasibleColumn[i]] - logSum;
+#else
   u = static_cast<float>(c.tanhClip) * u + Eigen::Map<const Eigen::ArrayXf>(penalty, width);
   const float maxLogit = u.maxCoeff();
   e.expScratch.resize(static_cast<size_t>(width));
@@ -709,6 +656,7 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   } else {
     Eigen::Map<Eigen::ArrayXf>(logProbs->data(), nodes) = u.head(nodes) - logSum;
   }
+#endif
 }
 
 }  // namespace
