@@ -16,6 +16,7 @@ std::string SidecarJson(const Studio& studio) {
   j["time_h"] = model.playback.timeH;
   j["scenario"] = model.doc.scenario().name;
   j["tasks"] = model.doc.scenario().NumTasks();
+  j["area"] = {model.doc.scenario().widthKm, model.doc.scenario().heightKm};  // km
   double ox, oy;
   view.ToWorld(ImVec2(0, 0), &ox, &oy);
   j["view"] = {{"px_per_km", view.PxPerKm()}, {"x_at_left", ox}, {"y_at_top", oy}};
@@ -26,7 +27,7 @@ std::string SidecarJson(const Studio& studio) {
   if (const Plan* raw = model.RawPlan(); raw && !raw->warnings.empty()) j["plan_warnings"] = raw->warnings;
   if (const Plan* p = model.ShownPlan()) {
     j["plan"] = {{"policy", p->policy}, {"completed", p->outcome.completed}, {"cost", p->outcome.cost},
-                 {"end_h", p->timeline->EndH()}};
+                 {"end_h", p->timeline->EndH()}, {"decisions_before", MissionAt(*p, model.playback.timeH).decisions}};
   }
   nlohmann::json markers = nlohmann::json::array();
   for (const DrawnMarker& m : studio.map().markers()) {
@@ -64,7 +65,12 @@ std::string StateJson(const Studio& studio) {
     j["plan_request"] = p->request;
     j["plan_current"] = p->request == model.requestId;
     j["end_h"] = p->timeline->EndH();
-    for (const sim::Decision& d : p->timeline->Decisions()) decisions.push_back({d.robot, d.node});
+    nlohmann::json times = nlohmann::json::array();  // hours, one per decision
+    for (const sim::Decision& d : p->timeline->Decisions()) {
+      decisions.push_back({d.robot, d.node});
+      times.push_back(d.timeH);
+    }
+    j["decision_times"] = std::move(times);
     const MissionStateAt at = MissionAt(*p, model.playback.timeH);
     j["at"] = {{"completed", at.completed}, {"missed", at.missed}, {"assigned", at.assigned},
                {"pending", at.pending}, {"distance", at.distanceKm}, {"decisions", at.decisions}};

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """mrta-studio under a virtual X server (Xvfb + Mesa): renders frames and checks what
-they show, drives the editor with real X input (xdotool), opens bad files, runs
+they show, drives the editor and the what-if tool with real X input (xdotool), opens bad files, runs
 Improve plan while measuring the frames, and follows a 2-rank training run's directory.
 
 Usage: test_studio_gui.py STUDIO MRTA
@@ -74,6 +74,24 @@ def shot(name, *args):
     return Image.open(out).convert("RGB"), meta
 
 
+def empty_spot(view):
+    """A point of the area far from every marker, in the free part of the map:
+    (screen x, screen y, world x, world y)."""
+    x0, y0, x1, y1 = view["frame"]
+    ppk, left, top = view["view"]["px_per_km"], view["view"]["x_at_left"], view["view"]["y_at_top"]
+    best = None
+    for gx in range(10):
+        for gy in range(10):
+            wx, wy = 0.05 + 0.1 * gx, 0.05 + 0.1 * gy
+            sx, sy = (wx - left) * ppk, (top - wy) * ppk
+            if not (x0 + 20 < sx < x1 - 220 and y0 + 140 < sy < y1 - 60):
+                continue
+            d = min((m["x"] - sx) ** 2 + (m["y"] - sy) ** 2 for m in view["markers"])
+            if best is None or d > best[0]:
+                best = (d, sx, sy, wx, wy)
+    return best[1:]
+
+
 def close(a, b, tol=40):
     return all(abs(int(x) - int(y)) <= tol for x, y in zip(a, b))
 
@@ -138,20 +156,8 @@ try:
         edit = os.path.join(tmp, "edit.json")
         shutil.copy(scenario, edit)
         _, view = shot("editview", "--scenario", edit, "--policy", "edf", "--edit")
-        x0, y0, x1, y1 = view["frame"]
-        # A point of the area far from every marker.
-        ppk, left, top = view["view"]["px_per_km"], view["view"]["x_at_left"], view["view"]["y_at_top"]
-        best = None
-        for gx in range(10):
-            for gy in range(10):
-                wx, wy = 0.05 + 0.1 * gx, 0.05 + 0.1 * gy
-                sx, sy = (wx - left) * ppk, (top - wy) * ppk
-                if not (x0 + 20 < sx < x1 - 220 and y0 + 140 < sy < y1 - 60):
-                    continue
-                d = min((m["x"] - sx) ** 2 + (m["y"] - sy) ** 2 for m in view["markers"])
-                if best is None or d > best[0]:
-                    best = (d, sx, sy, wx, wy)
-        _, sx, sy, wx, wy = best
+        ppk = view["view"]["px_per_km"]
+        sx, sy, wx, wy = empty_spot(view)
         cfg = os.path.join(tmp, "cfg-edit-live")
         proc = subprocess.Popen([STUDIO, "--size", "1280x800", "--settings", cfg, "--scenario", edit, "--policy", "edf",
                                  "--edit"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -193,6 +199,67 @@ try:
             tx, ty = t["x"], t["y"]
             err = ((tx - wx) ** 2 + (ty - wy) ** 2) ** 0.5 * ppk
             check(err < 3.0, f"the new task is where the click was ({err:.2f} px away)")
+        # 2b. The what-if tool (R) with a real click at the playback time of a paused
+        # mission reports a victim now: saved with its release at t, and the decisions
+        # taken before t are those of the mission without it.
+        live = os.path.join(tmp, "whatif.json")
+        shutil.copy(scenario, live)
+        _, first = shot("whatifend", "--scenario", live, "--policy", "slack")
+        t = "%.6f" % (first["plan"]["end_h"] / 3)  # paused a third into the mission
+        _, wview = shot("whatifview", "--scenario", live, "--policy", "slack", "--time", t)
+        before_t = wview["plan"]["decisions_before"]
+        sx, sy, _, _ = empty_spot(wview)
+        cfg = os.path.join(tmp, "cfg-whatif-live")
+        proc = subprocess.Popen([STUDIO, "--size", "1280x800", "--settings", cfg, "--scenario", live, "--policy", "slack",
+                                 "--time", t], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        saved = None
+        try:
+            found = subprocess.run(["xdotool", "search", "--sync", "--name", "MRTA Studio"], env=env, timeout=60,
+                                   capture_output=True, text=True)
+            window = found.stdout.split()[0]
+            time.sleep(1.0)
+            subprocess.run(["xdotool", "windowfocus", "--sync", window], env=env, timeout=20)
+            time.sleep(1.5)
+            subprocess.run(["xdotool", "mousemove", str(int(sx)), str(int(sy))], env=env, check=True)
+            time.sleep(0.3)
+            subprocess.run(["xdotool", "keydown", "r"], env=env, check=True)
+            time.sleep(0.3)
+            subprocess.run(["xdotool", "keyup", "r"], env=env, check=True)
+            time.sleep(0.3)
+            subprocess.run(["xdotool", "click", "1"], env=env, check=True)
+            time.sleep(0.8)
+            subprocess.run(["xdotool", "keydown", "ctrl", "keydown", "s"], env=env, check=True)
+            time.sleep(0.3)
+            subprocess.run(["xdotool", "keyup", "s", "keyup", "ctrl"], env=env, check=True)
+            deadline = time.time() + 20
+            while time.time() < deadline:
+                with open(live) as f:
+                    data = json.load(f)
+                if len(data["tasks"]) == 41:
+                    saved = data
+                    break
+                time.sleep(0.3)
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        check(saved is not None, "what-if: the victim reported by the click is in the saved file (41 tasks)")
+        if saved:
+            new = saved["tasks"][-1]
+            check(abs(new.get("release", 0) - float(t)) < 1e-5, f"what-if: reported at the playback time ({new.get('release')} h)")
+
+            def trace(path):
+                out = path + ".trace.jsonl"
+                subprocess.run([MRTA, "eval", "-p", "slack", "-d", path, "--trace", out], check=True,
+                               capture_output=True)
+                with open(out) as f:
+                    return json.loads(f.readline())["decisions"]
+            a, b = trace(scenario), trace(live)
+            check(before_t > 0 and a[:before_t] == b[:before_t],
+                  f"what-if: the {before_t} decisions before t = {t} h are unchanged ({len(a)} -> {len(b)} decisions)")
+            check(any(d[1] == 41 for d in b[before_t:]), "what-if: a UAV flies to the reported victim after t")
     else:
         check(False, "xdotool is installed (scripts/setup.sh)")
 

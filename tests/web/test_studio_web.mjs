@@ -3,7 +3,9 @@
 //  1. the page loads without console errors and window.mrta.state() describes the screen;
 //  2. its plans of the default scenario, saved from the page (Ctrl+S, a download), equal
 //     `mrta eval --trace` natively for a classical policy, the CAM and the pooled CAM;
-//  3. a real click with the add tool adds a task there, and the mission is re-planned;
+//  3. a real click with the add tool adds a task there, and the mission is re-planned; a
+//     click with the what-if tool reports a victim at the playback time, the decisions
+//     before it unchanged;
 //  4. a dropped scenario file and a file-picked one load;
 //  5. a bad file gives a message, the scenario stays; a share link made by `mrta share`
 //     opens its scenario with the decisions of `mrta eval --trace`, for slack, the CAM and
@@ -49,6 +51,22 @@ function nativeTrace(scenario, policy) {
 /// The screen position of world point (x, y) km in a view() answer.
 function toScreen(view, x, y) {
   return [(x - view.view.x_at_left) * view.view.px_per_km, (view.view.y_at_top - y) * view.view.px_per_km];
+}
+
+/// An empty spot of the area in the free part of the map, away from every marker:
+/// [screen x, screen y, world x, world y], or null.
+function emptySpot(view) {
+  const [fx0, fy0, fx1, fy1] = view.frame;
+  const w = view.area ? view.area[0] : 1, h = view.area ? view.area[1] : 1;
+  for (let gy = 0.3; gy <= 0.7; gy += 0.05) {
+    for (let gx = 0.3; gx <= 0.7; gx += 0.05) {
+      const sx = fx0 + gx * (fx1 - fx0), sy = fy0 + gy * (fy1 - fy0);
+      const wx = view.view.x_at_left + sx / view.view.px_per_km, wy = view.view.y_at_top - sy / view.view.px_per_km;
+      if (wx < 0.05 * w || wy < 0.05 * h || wx > 0.95 * w || wy > 0.95 * h) continue;
+      if (view.markers.every((m) => Math.hypot(m.x - sx, m.y - sy) > 25)) return [sx, sy, wx, wy];
+    }
+  }
+  return null;
 }
 
 async function dropFile(page, name, text) {
@@ -100,17 +118,7 @@ try {
   await page.evaluate(() => window.mrta.setPolicy('edf'));
   const before = await waitForPlan(page, (st) => st.policy === 'edf');
   const view = await page.evaluate(() => window.mrta.view());
-  // An empty spot of the area in the free part of the map, away from every marker.
-  const [fx0, fy0, fx1, fy1] = view.frame;
-  let spot = null;
-  for (let gy = 0.3; gy <= 0.7 && !spot; gy += 0.05) {
-    for (let gx = 0.3; gx <= 0.7 && !spot; gx += 0.05) {
-      const sx = fx0 + gx * (fx1 - fx0), sy = fy0 + gy * (fy1 - fy0);
-      const wx = view.view.x_at_left + sx / view.view.px_per_km, wy = view.view.y_at_top - sy / view.view.px_per_km;
-      if (wx < 0.05 || wy < 0.05 || wx > 0.95 || wy > 0.95) continue;
-      if (view.markers.every((m) => Math.hypot(m.x - sx, m.y - sy) > 25)) spot = [sx, sy, wx, wy];
-    }
-  }
+  const spot = emptySpot(view);
   check(spot !== null, 'found an empty spot on the map');
   await page.mouse.move(spot[0], spot[1]);
   await pressKeys(page, 'a');
@@ -123,6 +131,34 @@ try {
   check(newTask && Math.hypot(newTask.x - spot[0], newTask.y - spot[1]) < 3,
         `the new task is drawn where the click was (${newTask && newTask.x.toFixed(1)}, ${newTask && newTask.y.toFixed(1)})`);
   await pressKeys(page, 'v');
+
+  // 3b. A victim reported now: the what-if tool (R) and a real click at the playback time
+  //     of a paused mission. The decisions taken before then stay, and the fleet re-plans.
+  {
+    // Paused a third into the mission (its end from a first look).
+    const look = await openStudio(browser.context, server.url + '?generate=flood:60:6:3&policy=slack');
+    const endH = (await waitForPlan(look.page, (st) => st.policy === 'slack')).end_h;
+    await look.page.close();
+    const live = await openStudio(browser.context, server.url + `?generate=flood:60:6:3&policy=slack&time=${endH / 3}`);
+    const was = await waitForPlan(live.page, (st) => st.policy === 'slack');
+    const lv = await live.page.evaluate(() => window.mrta.view());
+    const at = emptySpot(lv);
+    check(at !== null, 'what-if: found an empty spot on the map');
+    await live.page.mouse.move(at[0], at[1]);
+    await pressKeys(live.page, 'r');
+    await live.page.mouse.click(at[0], at[1]);
+    const now = await waitForPlan(live.page, (st) => st.tasks === was.tasks + 1);
+    const t = was.time;
+    const before = (st) => JSON.stringify(st.decisions.filter((d, i) => st.decision_times[i] < t));
+    const kept = before(was) === before(now) && JSON.parse(before(was)).length > 0;
+    check(now.tasks === was.tasks + 1 && kept,
+          `what-if: the click at t = ${t.toFixed(3)} h reported victim ${now.tasks}; the ${JSON.parse(before(was)).length} ` +
+          `decisions before t are unchanged (${was.decisions.length} -> ${now.decisions.length} decisions)`);
+    const served = now.decisions.some((d, i) => d[1] === now.tasks && now.decision_times[i] >= t);
+    check(served, 'what-if: a UAV flies to the reported victim after t');
+    check(live.errors.length === 0, `what-if: no console errors${live.errors.length ? ': ' + live.errors.join(' | ') : ''}`);
+    await live.page.close();
+  }
 
   // 4. Files: a dropped scenario, a picked one.
   const paper = join(work, 'paper.json');
