@@ -92,6 +92,48 @@ def empty_spot(view):
     return best[1:]
 
 
+def click_and_save(path, args, sx, sy, keys, tasks):
+    """Runs the studio on `path` with `args`, presses `keys` and clicks at (sx, sy) with
+    real X input, saves with Ctrl+S; the saved scenario once it holds `tasks` tasks, or None."""
+    proc = subprocess.Popen([STUDIO, "--size", "1280x800", "--settings", path + ".cfg", *args], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        found = subprocess.run(["xdotool", "search", "--sync", "--name", "MRTA Studio"], env=env, timeout=60,
+                               capture_output=True, text=True)
+        window = found.stdout.split()[0]
+        time.sleep(1.0)
+        # No window manager: give the window the input focus ourselves (GLFW reads the
+        # pointer only while its window has the focus).
+        subprocess.run(["xdotool", "windowfocus", "--sync", window], env=env, timeout=20)
+        time.sleep(1.5)
+        subprocess.run(["xdotool", "mousemove", str(int(sx)), str(int(sy))], env=env, check=True)
+        time.sleep(0.3)
+        for key in keys:  # held for a few frames: ImGui 1.86 samples the key state once per frame
+            subprocess.run(["xdotool", "keydown", key], env=env, check=True)
+            time.sleep(0.3)
+            subprocess.run(["xdotool", "keyup", key], env=env, check=True)
+            time.sleep(0.3)
+        subprocess.run(["xdotool", "click", "1"], env=env, check=True)
+        time.sleep(0.8)
+        subprocess.run(["xdotool", "keydown", "ctrl", "keydown", "s"], env=env, check=True)
+        time.sleep(0.3)
+        subprocess.run(["xdotool", "keyup", "s", "keyup", "ctrl"], env=env, check=True)
+        deadline = time.time() + 20
+        while time.time() < deadline:
+            with open(path) as f:
+                data = json.load(f)
+            if len(data["tasks"]) == tasks:
+                return data
+            time.sleep(0.3)
+        return None
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
 def close(a, b, tol=40):
     return all(abs(int(x) - int(y)) <= tol for x, y in zip(a, b))
 
@@ -158,41 +200,7 @@ try:
         _, view = shot("editview", "--scenario", edit, "--policy", "edf", "--edit")
         ppk = view["view"]["px_per_km"]
         sx, sy, wx, wy = empty_spot(view)
-        cfg = os.path.join(tmp, "cfg-edit-live")
-        proc = subprocess.Popen([STUDIO, "--size", "1280x800", "--settings", cfg, "--scenario", edit, "--policy", "edf",
-                                 "--edit"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        try:
-            found = subprocess.run(["xdotool", "search", "--sync", "--name", "MRTA Studio"], env=env, timeout=60,
-                                   capture_output=True, text=True)
-            window = found.stdout.split()[0]
-            time.sleep(1.0)
-            # No window manager: give the window the input focus ourselves (GLFW reads the
-            # pointer only while its window has the focus).
-            subprocess.run(["xdotool", "windowfocus", "--sync", window], env=env, timeout=20)
-            time.sleep(1.5)
-            subprocess.run(["xdotool", "mousemove", str(int(sx)), str(int(sy))], env=env, check=True)
-            time.sleep(0.3)
-            subprocess.run(["xdotool", "click", "1"], env=env, check=True)
-            time.sleep(0.8)
-            # Held for a few frames: ImGui 1.86 samples the key state once per frame.
-            subprocess.run(["xdotool", "keydown", "ctrl", "keydown", "s"], env=env, check=True)
-            time.sleep(0.3)
-            subprocess.run(["xdotool", "keyup", "s", "keyup", "ctrl"], env=env, check=True)
-            deadline = time.time() + 20
-            saved = None
-            while time.time() < deadline:
-                with open(edit) as f:
-                    data = json.load(f)
-                if len(data["tasks"]) == 41:
-                    saved = data
-                    break
-                time.sleep(0.3)
-        finally:
-            proc.terminate()
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        saved = click_and_save(edit, ["--scenario", edit, "--policy", "edf", "--edit"], sx, sy, [], 41)
         check(saved is not None, "the clicked task is in the saved file (41 tasks)")
         if saved:
             t = saved["tasks"][-1]
@@ -209,42 +217,7 @@ try:
         _, wview = shot("whatifview", "--scenario", live, "--policy", "slack", "--time", t)
         before_t = wview["plan"]["decisions_before"]
         sx, sy, _, _ = empty_spot(wview)
-        cfg = os.path.join(tmp, "cfg-whatif-live")
-        proc = subprocess.Popen([STUDIO, "--size", "1280x800", "--settings", cfg, "--scenario", live, "--policy", "slack",
-                                 "--time", t], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        saved = None
-        try:
-            found = subprocess.run(["xdotool", "search", "--sync", "--name", "MRTA Studio"], env=env, timeout=60,
-                                   capture_output=True, text=True)
-            window = found.stdout.split()[0]
-            time.sleep(1.0)
-            subprocess.run(["xdotool", "windowfocus", "--sync", window], env=env, timeout=20)
-            time.sleep(1.5)
-            subprocess.run(["xdotool", "mousemove", str(int(sx)), str(int(sy))], env=env, check=True)
-            time.sleep(0.3)
-            subprocess.run(["xdotool", "keydown", "r"], env=env, check=True)
-            time.sleep(0.3)
-            subprocess.run(["xdotool", "keyup", "r"], env=env, check=True)
-            time.sleep(0.3)
-            subprocess.run(["xdotool", "click", "1"], env=env, check=True)
-            time.sleep(0.8)
-            subprocess.run(["xdotool", "keydown", "ctrl", "keydown", "s"], env=env, check=True)
-            time.sleep(0.3)
-            subprocess.run(["xdotool", "keyup", "s", "keyup", "ctrl"], env=env, check=True)
-            deadline = time.time() + 20
-            while time.time() < deadline:
-                with open(live) as f:
-                    data = json.load(f)
-                if len(data["tasks"]) == 41:
-                    saved = data
-                    break
-                time.sleep(0.3)
-        finally:
-            proc.terminate()
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        saved = click_and_save(live, ["--scenario", live, "--policy", "slack", "--time", t], sx, sy, ["r"], 41)
         check(saved is not None, "what-if: the victim reported by the click is in the saved file (41 tasks)")
         if saved:
             new = saved["tasks"][-1]
