@@ -76,6 +76,7 @@ studio::StudioOptions ParseOptions(int argc, char** argv, double* speed) {
     else if (key == "panel") options.panel = value;
     else if (key == "edit") options.edit = value != "0";
     else if (key == "compare") options.compare = value != "0";
+    else if (key == "improve") options.improve = value != "0";
     else if (key == "share-base") options.shareBase = value;
     else std::fprintf(stderr, "mrta-studio: ignoring unknown option '%s'\n", arg.c_str());
   }

@@ -82,6 +82,10 @@ std::string StateJson(const Studio& studio) {
     j["plan_current"] = false;
   }
   if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) j["plan_error"] = raw->error;
+  if (const std::optional<ImprovedPlan>& im = model.improved) {
+    j["improve"] = {{"running", model.improver.Running()}, {"rollouts", im->progress.rollouts},
+                    {"improvements", im->progress.improvements}, {"start_cost", im->progress.startCost}};
+  }
   const TrainingHistory& h = studio.training().history();
   j["training"] = {{"steps", h.lastStep + 1}, {"epochs", h.epochs}, {"following", studio.training().following()}};
   if (const Plan* raw = model.RawPlan(); raw && !raw->warnings.empty()) j["plan_warnings"] = raw->warnings;

@@ -4,7 +4,8 @@
 // the plan on screen), navigation to the first frame and to the first planned frame of a
 // 200-task scenario, the main thread's time per frame (measured inside the frame) while
 // 1,000 tasks and 50 UAVs play, the longest frame while such a mission is planned with
-// the pooled CAM and compared, and the site's size.
+// the pooled CAM and compared, the longest frame while Improve plan searches, and the
+// site's size.
 // Usage: node bench_web.mjs SITE_DIR [REPEATS [MRTA]]  (MRTA: makes the shared link of 2.)
 import { execFileSync } from 'node:child_process';
 import { mkdtempSync, readdirSync, rmSync, statSync } from 'node:fs';
@@ -103,6 +104,23 @@ const cam = 'cam:/assets/policies/cam.bin';
   const f = await page.evaluate(() => window.mrta.frameStats(true));
   console.log(`comparing every policy (and best-of-16) on flood 200 / 20: ${Date.now() - t0} ms on the wall; ` +
               `frames meanwhile: median ${f.median_ms.toFixed(2)} ms, p90 ${f.p90_ms.toFixed(2)} ms, max ${f.max_ms.toFixed(2)} ms over ${f.frames}`);
+  await page.close();
+}
+
+// 5b. The longest frames while Improve plan searches (paper 100 tasks / 3 UAVs, the pooled
+//     CAM), 5 s after it starts.
+{
+  const { page } = await openStudio(browser.context,
+                                    server.url + '?generate=paper:100:3:2&policy=cam:/assets/policies/cam-pooled.bin&improve=1');
+  await page.waitForFunction(() => { const st = window.mrta.state(); return st.improve && st.improve.running; },
+                             null, { timeout: 120000, polling: 200 });
+  await page.evaluate(() => window.mrta.frameStats(true));
+  await page.waitForTimeout(5000);
+  const f = await page.evaluate(() => window.mrta.frameStats(true));
+  const st = await page.evaluate(() => window.mrta.state());
+  console.log(`Improve plan on paper 100 / 3 (pooled CAM), 5 s: ${st.improve.rollouts} rollouts, cost ` +
+              `${st.improve.start_cost.toFixed(4)} -> ${st.cost.toFixed(4)}; frames meanwhile: median ${f.median_ms.toFixed(2)} ms, ` +
+              `p90 ${f.p90_ms.toFixed(2)} ms, max ${f.max_ms.toFixed(2)} ms over ${f.frames}`);
   await page.close();
 }
 

@@ -5,7 +5,7 @@
 //     `mrta eval --trace` natively for a classical policy, the CAM and the pooled CAM;
 //  3. a real click with the add tool adds a task there, and the mission is re-planned; a
 //     click with the what-if tool reports a victim at the playback time, the decisions
-//     before it unchanged;
+//     before it unchanged; Improve plan makes the plan cheaper in slices of frames;
 //  4. a dropped scenario file and a file-picked one load;
 //  5. a bad file gives a message, the scenario stays; a share link made by `mrta share`
 //     opens its scenario with the decisions of `mrta eval --trace`, for slack, the CAM and
@@ -158,6 +158,33 @@ try {
     check(served, 'what-if: a UAV flies to the reported victim after t');
     check(live.errors.length === 0, `what-if: no console errors${live.errors.length ? ': ' + live.errors.join(' | ') : ''}`);
     await live.page.close();
+  }
+
+  // 3c. Improve plan in the page: the search runs in slices of frames; the plan shown gets
+  //     cheaper while no frame is held up for long.
+  {
+    const imp = await openStudio(browser.context,
+                                 server.url + '?generate=paper:100:3:2&policy=cam:/assets/policies/cam-pooled.bin&improve=1');
+    // The improved plan replaces the greedy one on the map (it is no planner's request).
+    await imp.page.waitForFunction(() => { const st = window.mrta.state(); return st.improve && st.improve.running; },
+                                   null, { timeout: 60000, polling: 200 });
+    await imp.page.evaluate(() => window.mrta.frameStats(true));
+    await imp.page.waitForFunction(() => { const st = window.mrta.state(); return st.improve && st.improve.improvements >= 2; },
+                                   null, { timeout: 60000, polling: 200 }).catch(() => {});
+    const early = await imp.page.evaluate(() => window.mrta.state());
+    await imp.page.waitForTimeout(3000);
+    const st = await imp.page.evaluate(() => window.mrta.state());
+    const f = await imp.page.evaluate(() => window.mrta.frameStats(true));
+    check(st.improve && st.improve.running && st.cost < st.improve.start_cost,
+          `improve: the page's plan got cheaper (${st.improve && st.improve.start_cost.toFixed(4)} -> ${st.cost.toFixed(4)}, ` +
+          `${st.improve && st.improve.rollouts} rollouts, ${st.improve && st.improve.improvements} improvements)`);
+    // Spread over frames: the page keeps drawing while the rollouts go on (the frame times
+    // are a benchmark's to judge, bench_web.mjs; shown here).
+    check(f.frames >= 5 && st.improve.rollouts > early.improve.rollouts && st.frame > early.frame,
+          `improve: the search goes on across frames (${early.improve.rollouts} -> ${st.improve.rollouts} rollouts, ` +
+          `${f.frames} frames in 3 s, median ${f.median_ms.toFixed(1)} ms, max ${f.max_ms.toFixed(1)} ms)`);
+    check(st.tasks === 100 && /improved/.test(st.policy) && imp.errors.length === 0, `improve: no console errors${imp.errors.length ? ': ' + imp.errors.join(' | ') : ''}`);
+    await imp.page.close();
   }
 
   // 4. Files: a dropped scenario, a picked one.
