@@ -427,12 +427,11 @@ double RobotsInTime::OthersEarliest(int robot, int j) const {
   // The robots at the depot: one distance to j, so the earliest there arrives first
   // (x + c is monotone in floating point: the minimum of the sums is the sum of the minimum).
   const double depotH = me.node == 0 && !me.lost ? m_depot.Without(me.arrivalH) : m_depot.first;
-  if (depotH == kNever) return away;
+  // From the depot a straight leg is the task's precomputed home distance, and it is in
+  // range exactly when the task is servable at all (the range test of sim::StraightArrivalH).
   const sim::Problem& p = *m_problem;
-  const double dx = p.X(0) - p.X(j), dy = p.Y(0) - p.Y(j);
-  const double there = std::sqrt(dx * dx + dy * dy);
-  if (m_fullRangeKm < there + p.HomeKm(j)) return away;
-  return std::min(away, depotH + there / m_speed);
+  if (depotH == kNever || !p.Servable(j)) return away;
+  return std::min(away, depotH + p.HomeKm(j) / m_speed);
 }
 
 void LastChanceFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
