@@ -78,6 +78,22 @@ std::string RunMetricsFile(const std::string& dir) {
   return newest;
 }
 
+/// How long the run in `dir` is, from its config.txt: for the progress bar.
+struct RunLength {
+  int stepsPerEpoch = 1, epochs = 1;
+};
+std::optional<RunLength> ReadRunLength(const std::string& dir) {
+  try {
+    const std::string text =
+        sim::ReadWholeFile(dir + "/config.txt", {sim::kMaxTextFileBytes, sim::Pipes::kRefuse, "training configuration"});
+    train::TrainConfig c;
+    if (c.Apply(text).empty() && c.Check().empty()) return RunLength{std::max(1, c.instancesPerEpoch / c.batch), c.epochs};
+  } catch (const std::exception&) {
+    // No settings to show: the bar keeps its last length.
+  }
+  return std::nullopt;
+}
+
 /// The PID recorded in a run directory's lock file (train::RunLock), 0 if none.
 int LockHolderPid(const std::string& dir) {
   try {
@@ -255,16 +271,8 @@ void TrainingPanel::Adopt(Launched launched) {
   std::istringstream in(metrics);
   for (std::string line; std::getline(in, line);) m_history.Add(line);
   m_stepsAtStart = std::max(0, m_history.lastStep);  // "step" counts completed steps
-  // Read the run's own settings for the progress bar.
-  try {
-    const std::string text =
-        sim::ReadWholeFile(m_runDirUsed + "/config.txt", {sim::kMaxTextFileBytes, sim::Pipes::kRefuse, "training configuration"});
-    train::TrainConfig c;
-    if (c.Apply(text).empty() && c.Check().empty()) {
-      m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
-      m_totalEpochs = c.epochs;
-    }
-  } catch (const std::exception&) {
+  if (const std::optional<RunLength> length = ReadRunLength(m_runDirUsed)) {
+    m_stepsPerEpoch = length->stepsPerEpoch, m_totalEpochs = length->epochs;
   }
   m_metricsSeen = 0;
   m_startedAt = Now();
@@ -311,15 +319,8 @@ void TrainingPanel::PollFollowed() {
   for (const std::string& line : u.lines) m_history.Add(line);
   const std::string runDir = fs::path(file).parent_path().string();
   if (u.restarted) {
-    // The run's own settings, for the progress bar.
-    try {
-      train::TrainConfig c;
-      if (c.Apply(sim::ReadWholeFile(runDir + "/config.txt", {sim::kMaxTextFileBytes, sim::Pipes::kRefuse, "training configuration"}))
-              .empty()) {
-        m_stepsPerEpoch = std::max(1, c.instancesPerEpoch / c.batch);
-        m_totalEpochs = c.epochs;
-      }
-    } catch (const std::exception&) {
+    if (const std::optional<RunLength> length = ReadRunLength(runDir)) {
+      m_stepsPerEpoch = length->stepsPerEpoch, m_totalEpochs = length->epochs;
     }
     m_startedAt = Now();
     m_stepsAtStart = std::max(0, m_history.lastStep);
