@@ -114,7 +114,7 @@ TEST(MapView, ALegCutByALossEndsWhereTheUavFell) {
   const std::vector<sim::Leg>& flown = cut->timeline->Legs(1);
   ASSERT_EQ(flown.size(), 2u);
   EXPECT_EQ(flown[1].cutH, lossH);
-  const std::array<double, 2> end = LegEndKm(*cut->problem, flown[1]);
+  const std::array<double, 2> end = LegEndKm(*cut->timeline, 1, flown[1]);
   const UavState fell = UavStateAt(*cut, 1, lossH + 1.0);
   EXPECT_TRUE(fell.lost);
   EXPECT_NEAR(end[0], fell.x, 1e-9);
@@ -122,7 +122,7 @@ TEST(MapView, ALegCutByALossEndsWhereTheUavFell) {
   const sim::Problem& pb = *cut->problem;
   EXPECT_GT(std::hypot(end[0] - pb.X(flown[1].to), end[1] - pb.Y(flown[1].to)), 1e-3) << "drawn to its target";
   // A leg flown to its end ends at its target.
-  const std::array<double, 2> whole = LegEndKm(pb, flown[0]);
+  const std::array<double, 2> whole = LegEndKm(*cut->timeline, 1, flown[0]);
   EXPECT_EQ(whole[0], pb.X(flown[0].to));
   EXPECT_EQ(whole[1], pb.Y(flown[0].to));
 }

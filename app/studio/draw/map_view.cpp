@@ -330,7 +330,7 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
       for (int k = first; k < last; ++k) {
         const sim::Leg& leg = legs[k];
         // A leg cut by the UAV's loss ends where it fell: nothing is drawn beyond.
-        const std::array<double, 2> end = LegEndKm(pb, leg);
+        const std::array<double, 2> end = LegEndKm(*plan->timeline, robot, leg);
         const ImVec2 a = ToScreen(pb.X(leg.from), pb.Y(leg.from)), b = ToScreen(end[0], end[1]);
         const double arriveH = std::min(leg.arriveH, leg.cutH);
         if (std::max(a.x, b.x) < viewLo.x || std::min(a.x, b.x) > viewHi.x || std::max(a.y, b.y) < viewLo.y ||
@@ -561,11 +561,11 @@ void MapView::Draw(ImDrawList* dl, const MapScene& scene, std::vector<DrawnMarke
   dl->PopClipRect();
 }
 
-std::array<double, 2> LegEndKm(const sim::Problem& problem, const sim::Leg& leg) {
-  const double ax = problem.X(leg.from), ay = problem.Y(leg.from), bx = problem.X(leg.to), by = problem.Y(leg.to);
-  if (!(leg.cutH < leg.arriveH)) return {bx, by};
-  const double f = std::clamp((leg.cutH - leg.departH) / std::max(1e-12, leg.arriveH - leg.departH), 0.0, 1.0);
-  return {ax + f * (bx - ax), ay + f * (by - ay)};
+std::array<double, 2> LegEndKm(const sim::Timeline& timeline, int robot, const sim::Leg& leg) {
+  const sim::Problem& p = timeline.problem();
+  if (!(leg.cutH < leg.arriveH)) return {p.X(leg.to), p.Y(leg.to)};
+  const sim::RobotPosition fell = timeline.PositionAt(robot, leg.cutH);
+  return {fell.x, fell.y};
 }
 
 int MapView::TaskAt(const sim::Scenario& scenario, ImVec2 screen, float radiusPx, const TaskVisibility& shown) const {

@@ -71,9 +71,9 @@ struct TaskVisibility {
   bool Visible(const sim::Task& task) const { return showUnreported || task.releaseH <= timeH; }
 };
 
-/// Where a leg ends (km): its target, or for a leg cut by the robot's loss the point
-/// where it fell (the map draws nothing beyond).
-std::array<double, 2> LegEndKm(const sim::Problem& problem, const sim::Leg& leg);
+/// Where leg `leg` of `robot` ends (km): its target, or for a leg cut by the robot's
+/// loss the point where it fell (sim::Timeline::PositionAt; the map draws nothing beyond).
+std::array<double, 2> LegEndKm(const sim::Timeline& timeline, int robot, const sim::Leg& leg);
 
 /// One drawn marker, for tests and the screenshot sidecar: what was drawn where.
 struct DrawnMarker {
