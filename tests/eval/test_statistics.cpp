@@ -2,9 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "mrta/eval/parallel.h"
@@ -57,6 +59,10 @@ TEST(Parallel, HandsOutEveryIndexOnceAndRethrows) {
                                [&](int, const NextIndex& next) {
                                  for (int i = next(); i >= 0; i = next()) {
                                    if (i == 10) throw std::runtime_error("ten");
+                                   // Work that takes time, as a mission's does: a worker
+                                   // free of it would race through every index while
+                                   // the other one unwinds its exception.
+                                   if (i > 10) std::this_thread::sleep_for(std::chrono::microseconds(200));
                                    if (i > 600) ++after;
                                  }
                                }),
