@@ -144,7 +144,7 @@ if(MRTA_WITH_TORCH)
   find_package(OpenMP REQUIRED)
   add_library(mrta_train
     train/src/nets.cpp train/src/bmm.cpp
-    train/src/rollout.cpp train/src/teachers.cpp train/src/problems.cpp train/src/baselines.cpp
+    train/src/rollout.cpp train/src/known_sets.cpp train/src/teachers.cpp train/src/problems.cpp train/src/baselines.cpp
     train/src/selection.cpp train/src/init_from.cpp
     train/src/trainer.cpp train/src/bench.cpp train/src/library.cpp
     train/src/trainer_dist.cpp train/src/rendezvous.cpp train/src/communicator.cpp)

@@ -89,7 +89,7 @@ mrta_add_test(test_search SOURCES model/test_search.cpp LABELS unit LIBS mrta::i
 mrta_add_test(test_scale_features SOURCES model/test_scale_features.cpp LABELS unit LIBS mrta::infer)
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)
-  mrta_add_test(test_parity SOURCES model/test_parity.cpp model/test_parity_batched.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})
+  mrta_add_test(test_parity SOURCES model/test_parity.cpp model/test_parity_batched.cpp model/test_parity_dynamic.cpp LABELS parity LIBS mrta::infer mrta::train ${TORCH_LIBRARIES})
   target_include_directories(test_parity PRIVATE ${PROJECT_SOURCE_DIR}/model/train/src)
   target_compile_options(test_parity PRIVATE -Wno-unused-parameter)
   mrta_add_test(test_trainer SOURCES model/test_trainer.cpp model/test_imitation.cpp model/test_selection.cpp

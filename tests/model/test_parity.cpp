@@ -242,12 +242,7 @@ TEST(EigenDecisions, BitIdenticalWhereverTheHeapPutsTheirBuffers) {
   // A dynamic pooled decoder (every reduction of the decision path), flown greedily again
   // and again with allocations of odd sizes in between: the log-probabilities must not
   // depend on where the buffers land (sampling, best-of-K and resumed runs rely on it).
-  infer::ModelConfig config;
-  config.context = ContextKind::kPooled;
-  config.robots = 0;
-  config.dynamic = infer::DynamicKind::kCover;
-  config.actions = infer::ActionKind::kTimely;
-  config.fleet = infer::FleetCode::kHat;
+  const infer::ModelConfig config = ShippedPooledCam();
   infer::WeightFile weights = train::InitialWeights(config, 5);
   Sharpen(&weights, 4);
   const infer::Network net(weights);

@@ -51,24 +51,8 @@ std::vector<std::shared_ptr<const sim::Problem>> Problems(int count, int capacit
 torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& config,
                             const std::vector<std::shared_ptr<const sim::Problem>>& problems,
                             const train::RolloutBatch& r) {
-  const int b = r.missions, t = r.steps, n = r.nodes;
-  train::DecisionBatch d;
-  d.current = torch::from_blob(const_cast<int64_t*>(r.current.data()), {b, t}, torch::kInt64);
-  d.own = torch::from_blob(const_cast<float*>(r.own.data()), {b, t, infer::kOwnFeatures}, torch::kFloat32);
-  d.robots = torch::from_blob(const_cast<float*>(r.robots.data()), {b, t, r.robotsWidth}, torch::kFloat32);
-  if (config.context == ContextKind::kPooled) {
-    d.others = torch::from_blob(const_cast<float*>(r.otherFeatures.data()), {b, t, r.others, infer::kOtherFeatures},
-                                torch::kFloat32);
-  }
-  d.feasible = torch::from_blob(const_cast<uint8_t*>(r.feasible.data()), {b, t, n}, torch::kUInt8).to(torch::kBool);
-  auto flags = [&](const std::vector<uint8_t>& v) {
-    return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, n}, torch::kUInt8).to(torch::kFloat32);
-  };
-  const int features = DynamicColumns(config.dynamic);
-  if (features >= 3) d.rivals = flags(r.rivals);
-  if (features >= 4) d.last = flags(r.last);
-  if (features >= 5) d.cover = train::CoverTensor(r.cover, {b, t, n});
-  if (config.fleet == infer::FleetCode::kHat) d.fleet = train::FleetTensor(problems[0]->NumRobots(), b, t);
+  const int b = r.missions, n = r.nodes;
+  const train::DecisionBatch d = RecordedDecisions(config, problems[0]->NumRobots(), r);
   const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
   const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
   const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),

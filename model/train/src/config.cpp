@@ -96,6 +96,11 @@ std::string TrainConfig::ToText() const {
   if (imitateRobotsMin > 0) o << "imitate_robots_min=" << imitateRobotsMin << "\n";
   if (imitateRobotsMax > 0) o << "imitate_robots_max=" << imitateRobotsMax << "\n";
   if (!imitateOthers.empty()) o << "imitate_others=" << imitateOthers << "\n";
+  if (dynamicShare > 0) {
+    o << "dynamic_share=" << dynamicShare << "\ndynamic_generator=" << dynamicGenerator
+      << "\ndynamic_known=" << dynamicKnown << "\ndynamic_losses=" << dynamicLosses
+      << "\ndynamic_waves=" << dynamicWaves << "\n";
+  }
   return o.str();
 }
 
@@ -169,6 +174,11 @@ std::string TrainConfig::Apply(const std::string& text) {
     else if (key == "imitate_robots_min") err = integer(&imitateRobotsMin);
     else if (key == "imitate_robots_max") err = integer(&imitateRobotsMax);
     else if (key == "imitate_others") imitateOthers = value;
+    else if (key == "dynamic_share") err = real(&dynamicShare);
+    else if (key == "dynamic_generator") dynamicGenerator = value;
+    else if (key == "dynamic_known") err = real(&dynamicKnown);
+    else if (key == "dynamic_losses") err = real(&dynamicLosses);
+    else if (key == "dynamic_waves") err = integer(&dynamicWaves);
     else return "unknown config key '" + key + "'";
     if (!err.empty()) return err;
   }
@@ -256,6 +266,21 @@ std::string TrainConfig::Check() const {
   } else if (imitateRobotsMin > 0 && (imitateRobotsMin <= robotsMin || imitateRobotsMin > robotsMax)) {
     return "imitate_robots_min=" + std::to_string(imitateRobotsMin) + " must split the fleets: within robots_min + 1 = " +
            std::to_string(robotsMin + 1) + " .. robots_max = " + std::to_string(robotsMax) + " (0: every step imitates)";
+  }
+  if (!(dynamicShare >= 0 && dynamicShare <= 1)) return "dynamic_share must be within 0..1";
+  if (dynamicShare > 0) {
+    if (dynamicGenerator != "paper" && dynamicGenerator != "flood") {
+      return "dynamic_generator=" + dynamicGenerator + " is not paper or flood";
+    }
+    if (!(dynamicKnown >= 0 && dynamicKnown <= 1)) return "dynamic_known must be within 0..1";
+    if (!(dynamicLosses >= 0 && dynamicLosses <= 1000)) return "dynamic_losses must be within 0..1000 UAVs per mission";
+    if (dynamicWaves < 0 || dynamicWaves > 1000) return "dynamic_waves must be within 0..1000 (0: exact report times)";
+    if (model.kind != infer::ModelKind::kCam) {
+      // The AM's encoder normalises over the batch in training, and the rollouts of a
+      // dynamic batch encode with the Eigen network (running statistics).
+      return "dynamic_share > 0 trains CAM only (model.model=cam): the AM's batch-normalised encoder has no "
+             "per-known-set pass";
+    }
   }
   return model.Check();
 }

@@ -1,5 +1,7 @@
 #include "nets.h"
 
+#include "rollout.h"
+
 #include "bmm.h"
 #include "communicator.h"
 
@@ -164,6 +166,12 @@ torch::Tensor CoverTensor(const std::vector<uint8_t>& codes, std::vector<int64_t
   return torch::where(c > 0, torch::div(torch::ones_like(c), c.clamp_min(1.0f)), torch::zeros_like(c));
 }
 
+torch::Tensor OthersMask(const RolloutBatch& r) {
+  const torch::Tensor count =
+      torch::from_blob(const_cast<int*>(r.otherCount.data()), {r.missions, r.steps, 1}, torch::kInt32).to(torch::kInt64);
+  return torch::arange(r.others, torch::kInt64).view({1, 1, r.others}) < count;
+}
+
 torch::Tensor FleetTensor(int robots, int64_t b, int64_t t) {
   std::vector<float> hats(infer::kFleetCodes);
   infer::FleetHats(robots, hats.data());
@@ -181,15 +189,21 @@ torch::Tensor CamEncodeLiteral(PolicyNetImpl& net, const torch::Tensor& nodes, c
   return torch::cat({net.depot(nodes.index({Slice(), Slice(0, 1), Slice(0, 2)})), f}, 1);
 }
 
-Precomputed PolicyNetImpl::Precompute(const torch::Tensor& h, const torch::Tensor& nodes) {
+Precomputed PolicyNetImpl::Precompute(const torch::Tensor& h, const torch::Tensor& nodes, const torch::Tensor& known) {
   if (infer::FeaturesOf(m_config.dynamic).Any() && !nodes.defined()) {
     throw std::invalid_argument("PolicyNet::Precompute: a dynamic decoder needs the node features");
   }
   Precomputed p;
-  p.h = h;
   p.nodes = nodes;
-  p.fixedQuery = fixed(h.mean(1));
-  const std::vector<torch::Tensor> kvl = Apply(node, h).chunk(3, -1);
+  if (known.defined()) {
+    const torch::Tensor rows = known.unsqueeze(-1).to(h.dtype());  // [B, N+1, 1]
+    p.h = h * rows;
+    p.fixedQuery = fixed(p.h.sum(1) / rows.sum(1).clamp_min(1.0));
+  } else {
+    p.h = h;
+    p.fixedQuery = fixed(h.mean(1));
+  }
+  const std::vector<torch::Tensor> kvl = Apply(node, p.h).chunk(3, -1);
   p.keys = kvl[0];
   p.values = kvl[1];
   p.logitKeys = kvl[2];

@@ -53,7 +53,10 @@ class PolicyNetImpl : public torch::nn::Module {
   /// (CAM only; may be undefined for AM) -> embeddings [B, N+1, D].
   torch::Tensor Encode(const torch::Tensor& nodes, const torch::Tensor& neighbours);
   /// `nodes` are Encode()'s node features (needed by dynamic decoders, else may be undefined).
-  Precomputed Precompute(const torch::Tensor& h, const torch::Tensor& nodes);
+  /// `known` [B, N+1] bool (optional): the rows a dynamic mission's encoder saw; the
+  /// others are zeroed and the fixed context is the mean over the known rows, as infer's
+  /// EncodeKnown.
+  Precomputed Precompute(const torch::Tensor& h, const torch::Tensor& nodes, const torch::Tensor& known = {});
   /// Log-probabilities [B, T, N+1] (-inf where infeasible).
   torch::Tensor LogProbs(const Precomputed& pre, const DecisionBatch& d);
 
@@ -78,6 +81,10 @@ TORCH_MODULE(PolicyNet);
 /// DecisionBatch::cover from rollout codes (RolloutBatch::cover, infer::CoverCode):
 /// 1 / code, 0 where the code is 0; the same floats infer::CoverFeatures computed.
 torch::Tensor CoverTensor(const std::vector<uint8_t>& codes, std::vector<int64_t> shape);
+struct RolloutBatch;
+/// DecisionBatch::othersMask of a pooled rollout's decisions [B, T, R - 1]: the first
+/// RolloutBatch::otherCount rows of each (the others not lost).
+torch::Tensor OthersMask(const RolloutBatch& r);
 /// DecisionBatch::fleet for B missions of T decisions with `robots` robots: infer::FleetHats.
 torch::Tensor FleetTensor(int robots, int64_t b, int64_t t);
 

@@ -2,6 +2,7 @@
 #include "problems.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "mrta/sim/generators.h"
 #include "mrta/sim/rng.h"
@@ -24,8 +25,27 @@ ProblemList MakeProblems(const TrainConfig& c, uint64_t stream, int count, Fleet
   }
   spec.count = count;
   spec.seed = rng.Bits();
+  // A dynamic batch (drawn only when the mixture has them, so that a static run's
+  // instances are those of a run without the dynamic keys).
+  const bool dynamic = c.dynamicShare > 0 && rng.Uniform() < c.dynamicShare;
+  if (dynamic) {
+    spec.generator = c.dynamicGenerator;
+    spec.dynamic.knownShare = c.dynamicKnown;
+    spec.dynamic.lossesPerMission = c.dynamicLosses;
+  }
   ProblemList out;
-  for (sim::Scenario& s : sim::Generate(spec)) out.push_back(std::make_shared<const sim::Problem>(std::move(s), c.rules));
+  for (sim::Scenario& s : sim::Generate(spec)) {
+    if (dynamic && c.dynamicWaves > 0) {
+      // Reports reach the fleet at the next wave, unless that is later than the
+      // generator's latest report (kReportLeadH before the deadline): then the one before.
+      const double w = c.dynamicWaves;
+      for (sim::Task& t : s.tasks) {
+        const double next = std::ceil(t.releaseH * w) / w;
+        t.releaseH = next <= t.deadlineH - sim::kReportLeadH ? next : std::floor(t.releaseH * w) / w;
+      }
+    }
+    out.push_back(std::make_shared<const sim::Problem>(std::move(s), c.rules));
+  }
   return out;
 }
 

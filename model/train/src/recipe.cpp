@@ -67,7 +67,9 @@ std::string ApplyDataKey(sim::GeneratorSpec* spec, const std::string& key, const
   if (key == "speed") return Number(value, 1e-6, 1e6, &v) ? (spec->fleet.speedKmh = v, "") : "speed must be a number of km/h within (0, 1e6]";
   if (key == "width") return Number(value, 1e-6, 1e4, &v) ? (spec->widthKm = v, "") : "width must be a number of km within (0, 1e4]";
   if (key == "height") return Number(value, 1e-6, 1e4, &v) ? (spec->heightKm = v, "") : "height must be a number of km within (0, 1e4]";
-  return "unknown data key '" + key + "' (generator, tasks, count, seed, robots, range, capacity, speed, width, height)";
+  if (key == "known") return Number(value, 0, 1, &v) ? (spec->dynamic.knownShare = v, "") : "known must be a share within [0, 1]";
+  if (key == "losses") return Number(value, 0, 1000, &v) ? (spec->dynamic.lossesPerMission = v, "") : "losses must be a number of UAVs per mission within [0, 1000]";
+  return "unknown data key '" + key + "' (generator, tasks, count, seed, robots, range, capacity, speed, width, height, known, losses)";
 }
 
 }  // namespace

@@ -16,7 +16,12 @@ namespace {
 struct Record {
   std::vector<int64_t> current, actions;
   std::vector<float> own, robots, others;
+  std::vector<int> otherCount;
   std::vector<uint8_t> feasible, rivals, last, cover;
+  // Dynamic missions: each recorded decision's known set, and each set's known nodes.
+  std::vector<int> knownSet;
+  std::vector<uint8_t> known;
+  int sets = 0, lastVersion = -1;
 };
 
 }  // namespace
@@ -70,7 +75,7 @@ RolloutBatch Rollout(const infer::Network& network, const ProblemList& problems,
     const size_t perMission = static_cast<size_t>(problems[0]->NumNodes()) * cfg.embed;
     for (int i = next(); i >= 0; i = next()) {
       auto encode = [&]() {
-        if (options.embeddings) {
+        if (options.embeddings && !problems[i]->Dynamic()) {
           network.EncodeFrom(*problems[i], options.embeddings + perMission * i, &encoding);
         } else {
           network.Encode(*problems[i], &encoding);
@@ -110,10 +115,24 @@ RolloutBatch Rollout(const infer::Network& network, const ProblemList& problems,
                               (lesson.onlyDecision < 0 || decisions - 1 == lesson.onlyDecision);
         if (recorded) {
           infer::ComputeDecisionFeatures(m, cfg, &f);
+          if (m.problem().Dynamic()) {
+            // The known set this decision is encoded on (LogProbs re-encodes when it changes).
+            if (r->sets == 0 || m.KnownVersion() != r->lastVersion) {
+              for (int k = 0; k < m.problem().NumNodes(); ++k) r->known.push_back(m.Known(k) ? 1 : 0);
+              r->lastVersion = m.KnownVersion();
+              ++r->sets;
+            }
+            r->knownSet.push_back(r->sets - 1);
+          }
           r->current.push_back(f.current);
           r->own.insert(r->own.end(), f.own, f.own + infer::kOwnFeatures);
           r->robots.insert(r->robots.end(), f.robots.begin(), f.robots.end());
+          // Pooled: the others not lost, then zero rows up to the fleet's R - 1.
           r->others.insert(r->others.end(), f.others.begin(), f.others.end());
+          if (cfg.context == infer::ContextKind::kPooled) {
+            r->others.resize(r->others.size() + (m.NumRobots() - 1) * infer::kOtherFeatures - f.others.size(), 0.0f);
+            r->otherCount.push_back(static_cast<int>(f.others.size() / infer::kOtherFeatures));
+          }
           r->feasible.insert(r->feasible.end(), actions.Mask(), actions.Mask() + m.problem().NumNodes());
           auto keep = [&](const float* flags, std::vector<uint8_t>* to) {
             for (int j = 0; j < m.problem().NumNodes(); ++j) to->push_back(flags[j] != 0.0f);
@@ -158,6 +177,7 @@ RolloutBatch Rollout(const infer::Network& network, const ProblemList& problems,
   out.robotsWidth = cfg.context == infer::ContextKind::kPaper ? 4 * robots : 1;
   out.others = cfg.context == infer::ContextKind::kPooled ? robots - 1 : 0;
   for (const Record& r : records) out.steps = std::max(out.steps, static_cast<int>(r.actions.size()));
+  for (const Record& r : records) out.knownSets = std::max(out.knownSets, r.sets);
   const size_t bt = static_cast<size_t>(b) * out.steps;
   out.current.assign(bt, 0);
   out.actions.assign(bt, 0);
@@ -165,10 +185,15 @@ RolloutBatch Rollout(const infer::Network& network, const ProblemList& problems,
   out.own.assign(bt * infer::kOwnFeatures, 0.0f);
   out.robots.assign(bt * out.robotsWidth, 0.0f);
   out.otherFeatures.assign(bt * out.others * infer::kOtherFeatures, 0.0f);
+  out.otherCount.assign(bt, 0);
   out.feasible.assign(bt * n, 0);
   if (rivals) out.rivals.assign(bt * n, 0);
   if (last) out.last.assign(bt * n, 0);
   if (cover) out.cover.assign(bt * n, 0);
+  if (out.knownSets > 0) {
+    out.knownSet.assign(bt, 0);
+    out.known.assign(static_cast<size_t>(b) * out.knownSets * n, 1);
+  }
   for (int i = 0; i < b; ++i) {
     const Record& r = records[i];
     const size_t steps = r.actions.size();
@@ -179,10 +204,15 @@ RolloutBatch Rollout(const infer::Network& network, const ProblemList& problems,
     std::copy(r.own.begin(), r.own.end(), out.own.begin() + base * infer::kOwnFeatures);
     std::copy(r.robots.begin(), r.robots.end(), out.robots.begin() + base * out.robotsWidth);
     std::copy(r.others.begin(), r.others.end(), out.otherFeatures.begin() + base * out.others * infer::kOtherFeatures);
+    std::copy(r.otherCount.begin(), r.otherCount.end(), out.otherCount.begin() + base);
     std::copy(r.feasible.begin(), r.feasible.end(), out.feasible.begin() + base * n);
     if (rivals) std::copy(r.rivals.begin(), r.rivals.end(), out.rivals.begin() + base * n);
     if (last) std::copy(r.last.begin(), r.last.end(), out.last.begin() + base * n);
     if (cover) std::copy(r.cover.begin(), r.cover.end(), out.cover.begin() + base * n);
+    if (out.knownSets > 0) {
+      std::copy(r.knownSet.begin(), r.knownSet.end(), out.knownSet.begin() + base);
+      std::copy(r.known.begin(), r.known.end(), out.known.begin() + static_cast<size_t>(i) * out.knownSets * n);
+    }
     for (size_t t = steps; t < static_cast<size_t>(out.steps); ++t) out.feasible[(base + t) * n] = 1;  // padding: depot
   }
   return out;

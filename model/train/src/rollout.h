@@ -23,12 +23,20 @@ struct RolloutBatch {
   std::vector<int64_t> current;      ///< B x T
   std::vector<float> own;            ///< B x T x 3
   std::vector<float> robots;         ///< B x T x robotsWidth
-  std::vector<float> otherFeatures;  ///< B x T x others x 5 (pooled)
+  std::vector<float> otherFeatures;  ///< B x T x others x 5 (pooled), the present ones first, then zeros
+  std::vector<int> otherCount;       ///< pooled: B x T, the others present (not lost; padding 0)
   std::vector<uint8_t> feasible;     ///< B x T x (N+1)
   std::vector<uint8_t> rivals;       ///< decoders with the rival flag: B x T x (N+1), infer::RivalFeatures
   std::vector<uint8_t> last;         ///< ... the last-chance flag: B x T x (N+1), infer::LastChanceFeatures
   std::vector<uint8_t> cover;        ///< ... the cover fraction: B x T x (N+1), infer::CoverCode of infer::CoverFeatures
   std::vector<int64_t> actions;      ///< B x T
+  /// Dynamic missions (any of the batch): the known sets each mission decided on, in
+  /// order, at most `knownSets` a mission; the set of every step (B x T, padding 0) and
+  /// each set's known nodes (B x knownSets x (N+1), the depot known; unused sets all
+  /// known). knownSets is 0 for a batch of static missions.
+  int knownSets = 0;
+  std::vector<int> knownSet;
+  std::vector<uint8_t> known;
   std::vector<uint8_t> valid;        ///< B x T
   std::vector<double> cost;          ///< B
   std::vector<int> completed;        ///< B
@@ -132,7 +140,8 @@ struct RolloutOptions {
   uint64_t firstStream = 0;
   int threads = 0;                  ///< 0: every core
   Record record = Record::kNothing;
-  /// B x (N+1) x D embeddings replacing the network's own encoder (optional; not owned).
+  /// B x (N+1) x D embeddings replacing the network's own encoder for static missions
+  /// (optional; not owned). Dynamic missions encode their known tasks with the network.
   const float* embeddings = nullptr;
   /// Labels the recorded decisions (optional; not owned).
   const Teacher* teacher = nullptr;

@@ -17,6 +17,7 @@
 #include "communicator.h"
 #include "trainer_impl.h"
 #include "init_from.h"
+#include "known_sets.h"
 #include "mrta/infer/blas.h"
 #include "mrta/infer/features.h"
 #include "mrta/infer/policy.h"
@@ -72,7 +73,7 @@ DecisionBatch Decisions(const infer::ModelConfig& model, const RolloutBatch& r, 
   d.robots = FloatTensor(r.robots, {b, t, r.robotsWidth});
   if (model.context == infer::ContextKind::kPooled) {
     d.others = FloatTensor(r.otherFeatures, {b, t, r.others, infer::kOtherFeatures});
-    d.othersMask = torch::ones({b, t, r.others}, torch::kBool);
+    d.othersMask = OthersMask(r);
   }
   d.feasible = BoolTensor(r.feasible, {b, t, nodes});
   auto flags = [&](const std::vector<uint8_t>& v) {
@@ -178,14 +179,19 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   }
   // One encoder pass per step, with autograd: the rollouts fly on its values and the
   // teacher-forced pass below differentiates through the same graph (batch normalisation
-  // sees the batch once, as in the authors' code).
+  // sees the batch once, as in the authors' code). A batch with dynamic missions (CAM
+  // only, TrainConfig::Check) flies on the snapshot's own encodings of its known sets,
+  // and its pass encodes them after the rollouts (known_sets.h).
+  const bool dynamicBatch =
+      std::any_of(problems.begin(), problems.end(), [](const auto& p) { return p->Dynamic(); });
   const EncoderInputs inputs = MakeEncoderInputs(cfg.model, problems);
   const torch::Tensor nodesT = FloatTensor(inputs.nodeFeatures, {b, nodes, 3});
-  const torch::Tensor nbT =
-      inputs.neighbours > 0 ? LongTensor(inputs.neighbourIds, {b, nodes - 1, inputs.neighbours}) : torch::Tensor();
-  const torch::Tensor h = net->Encode(nodesT, nbT);
+  torch::Tensor h;
   std::vector<float> embeddings;
-  {
+  if (!dynamicBatch) {
+    const torch::Tensor nbT =
+        inputs.neighbours > 0 ? LongTensor(inputs.neighbourIds, {b, nodes - 1, inputs.neighbours}) : torch::Tensor();
+    h = net->Encode(nodesT, nbT);
     const torch::Tensor hc = h.detach().contiguous();
     embeddings.assign(hc.data_ptr<float>(), hc.data_ptr<float>() + hc.numel());
   }
@@ -198,7 +204,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   fly.firstStream = static_cast<uint64_t>(mine.begin) * copiesPer;
   fly.threads = Threads();
   fly.record = RolloutOptions::Record::kChoices;
-  fly.embeddings = embeddings.data();
+  fly.embeddings = dynamicBatch ? nullptr : embeddings.data();
   fly.teacher = stepTeacher;
   RolloutBatch r;
   try {
@@ -232,14 +238,45 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
   auto t3 = t2;
   double loss = kNaN, gradNorm = kNaN, entropy = kNaN;
   double entropyParts[3] = {0, 0, 0};  // data-parallel: this shard's loss, entropy sum and decisions
+  // The pass's inputs: from_blob views of these arrays, which autograd keeps until backward.
+  EncoderInputs setInputs;
+  std::vector<RolloutBatch> setDecisions;
   // A shard without a recorded decision has nothing to differentiate (its gradient: 0).
   if (learn && (!comm || r.steps > 0)) {
-    // Teacher-forced pass: every recorded decision's log-probability, with autograd.
-    const DecisionBatch d = Decisions(cfg.model, r, fleet);
-    const torch::Tensor actions = LongTensor(r.actions, {b, r.steps});
-    const torch::Tensor valid = BoolTensor(r.valid, {b, r.steps}).to(torch::kFloat32);
-    const torch::Tensor logp = net->LogProbs(net->Precompute(h, nodesT), d);  // [B, T, N+1]
-    const torch::Tensor chosen = logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid;
+    // Teacher-forced pass: every recorded decision's log-probability, with autograd; the
+    // sum of each mission's (B) and their entropy.
+    torch::Tensor chosen = torch::zeros({b});
+    double entropySum = 0;
+    auto pass = [&](const RolloutBatch& part, const Precomputed& pre) {
+      const DecisionBatch d = Decisions(cfg.model, part, fleet);
+      const torch::Tensor actions = LongTensor(part.actions, {b, part.steps});
+      const torch::Tensor valid = BoolTensor(part.valid, {b, part.steps}).to(torch::kFloat32);
+      const torch::Tensor logp = net->LogProbs(pre, d);  // [B, T, N+1]
+      chosen = chosen + (logp.gather(2, actions.unsqueeze(-1)).squeeze(-1) * valid).sum(1);
+      torch::NoGradGuard noGrad;
+      const torch::Tensor p = logp.exp();
+      const torch::Tensor plogp = torch::where(d.feasible, p * logp, torch::zeros_like(p)).sum(-1);  // [B, T]
+      entropySum -= (plogp * valid).sum().item<double>();
+    };
+    if (r.knownSets == 0) {
+      pass(r, net->Precompute(h, nodesT));
+    } else {
+      // Dynamic: each (mission, known set) encoded, each set's decisions on its encoding.
+      const int sets = r.knownSets;
+      setInputs = KnownSetInputs(cfg.model, problems, r);
+      const torch::Tensor nodesAll = FloatTensor(setInputs.nodeFeatures, {b * sets, nodes, 3});
+      const torch::Tensor nbAll = setInputs.neighbours > 0
+                                      ? LongTensor(setInputs.neighbourIds, {b * sets, nodes - 1, setInputs.neighbours})
+                                      : torch::Tensor();
+      h = net->Encode(nodesAll, nbAll);
+      const torch::Tensor hs = h.view({b, sets, nodes, h.size(2)});
+      const torch::Tensor known = BoolTensor(r.known, {b, sets, nodes});
+      for (int g = 0; g < sets; ++g) setDecisions.push_back(KnownSetDecisions(r, g));
+      for (int g = 0; g < sets; ++g) {
+        if (setDecisions[g].steps == 0) continue;
+        pass(setDecisions[g], net->Precompute(hs.select(1, g), nodesT, known.select(1, g)));
+      }
+    }
     torch::Tensor lossT;
     if (imitating) {
       // The mean negative log-likelihood of the teacher's choices over the recorded decisions.
@@ -247,7 +284,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     } else {
       std::vector<double> advantage(b);
       for (int i = 0; i < b; ++i) advantage[i] = r.cost[i] - base[i];
-      const torch::Tensor terms = torch::tensor(advantage, torch::kFloat64).to(torch::kFloat32) * chosen.sum(1);
+      const torch::Tensor terms = torch::tensor(advantage, torch::kFloat64).to(torch::kFloat32) * chosen;
       // Data-parallel: this shard's sum over the step's missions; the ranks' gradients add
       // up to the one-process mean's.
       lossT = comm ? terms.sum() / bAll : terms.mean();
@@ -256,19 +293,15 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     loss = lossT.item<double>();
     stepLearned = true;
     t3 = Clock::now();
-    {
-      torch::NoGradGuard noGrad;
-      const torch::Tensor p = logp.exp();
-      const torch::Tensor plogp = torch::where(d.feasible, p * logp, torch::zeros_like(p)).sum(-1);  // [B, T]
-      // Mean over every decision; the forced ones (not recorded) have entropy 0.
-      const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0) - r.unlabelledDecisions;
-      const double sum = -(plogp * valid).sum().item<double>();
-      entropy = sum / std::max(1.0, all);
-      entropyParts[0] = loss, entropyParts[1] = sum, entropyParts[2] = all;
-    }
+    // Mean over every decision; the forced ones (not recorded) have entropy 0.
+    const double all = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0) - r.unlabelledDecisions;
+    entropy = entropySum / std::max(1.0, all);
+    entropyParts[0] = loss, entropyParts[1] = entropySum, entropyParts[2] = all;
   } else if (learn) {
     stepLearned = true;  // another shard's decisions teach this step
-    (h.sum() * 0).backward();  // the encoder's collectives (batch normalisation) as the others run them
+    // The encoder's collectives (batch normalisation) as the others run them; a dynamic
+    // batch is CAM's, whose encoder has none.
+    if (h.defined()) (h.sum() * 0).backward();
     entropyParts[2] = std::accumulate(r.decisions.begin(), r.decisions.end(), 0.0) - r.unlabelledDecisions;
   }
   if (comm && learn) {

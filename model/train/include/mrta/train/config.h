@@ -19,6 +19,19 @@ struct TrainConfig {
   int tasksMin = 200, tasksMax = 200;
   int robotsMin = 20, robotsMax = 20;
   sim::RuleSet rules = sim::RuleSet::kPaper;
+  /// Dynamic missions in the mixture (docs/training.md#dynamic-missions): the share of
+  /// batches drawn as dynamic missions of `dynamic_generator` (0: every batch static, and
+  /// the instances are exactly those of a run without these keys). CAM only.
+  double dynamicShare = 0.0;
+  std::string dynamicGenerator = "flood";  ///< "paper" or "flood"
+  double dynamicKnown = 0.5;               ///< share of the victims known at t = 0, in [0, 1]
+  double dynamicLosses = 0.0;              ///< UAVs lost per dynamic mission on average, >= 0
+  /// The dynamic batches' report times move to the next whole multiple of 1/waves h (the
+  /// one before where the next is later than sim::kReportLeadH before the deadline), so
+  /// that a mission's known set changes at most `waves` times and the teacher-forced pass
+  /// encodes each mission at most waves + 1 times (0: the generator's exact times, an
+  /// encoding per report, far slower).
+  int dynamicWaves = 20;
   int epochs = 100;
   int batch = 100;                 ///< missions per step
   /// Sampled missions per instance (a step flies batch / samples instances samples times
