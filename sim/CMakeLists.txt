@@ -9,7 +9,8 @@ add_library(mrta_sim
   src/classical.cpp
   src/generators.cpp
   src/evaluate.cpp
-  src/symmetry.cpp)
+  src/symmetry.cpp
+  src/restrict.cpp)
 add_library(mrta::sim ALIAS mrta_sim)
 target_include_directories(mrta_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 if(EMSCRIPTEN)

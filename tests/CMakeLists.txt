@@ -24,6 +24,7 @@ mrta_add_test(test_statistics SOURCES eval/test_statistics.cpp LABELS unit LIBS 
 mrta_add_test(test_generators SOURCES sim/test_generators.cpp LABELS unit LIBS mrta::sim mrta::io)
 mrta_add_test(test_timeline SOURCES sim/test_timeline.cpp LABELS unit LIBS mrta::sim)
 mrta_add_test(test_dynamic SOURCES sim/test_dynamic.cpp LABELS unit LIBS mrta::sim mrta::eval mrta::io)
+mrta_add_test(test_restrict SOURCES sim/test_restrict.cpp LABELS unit LIBS mrta::sim)
 find_package(Threads REQUIRED)
 mrta_add_test(test_scenario_io SOURCES io/test_scenario_io.cpp io/test_fuzz.cpp io/test_files.cpp LABELS unit
               LIBS mrta::sim mrta::io Threads::Threads)
@@ -86,6 +87,7 @@ mrta_add_test(test_weights SOURCES model/test_weights.cpp model/test_untrusted.c
 mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
 # Test-time search: symmetries, plans flown back, determinism, specs (docs/search.md).
 mrta_add_test(test_search SOURCES model/test_search.cpp LABELS unit LIBS mrta::infer mrta::eval)
+mrta_add_test(test_search_dynamic SOURCES model/test_search_dynamic.cpp LABELS unit LIBS mrta::infer mrta::eval)
 mrta_add_test(test_scale_features SOURCES model/test_scale_features.cpp LABELS unit LIBS mrta::infer)
 if(MRTA_WITH_TORCH)
   find_package(Torch REQUIRED)

@@ -65,7 +65,12 @@ std::string Improver::Start(const sim::Scenario& scenario, sim::RuleSet rules, c
   if (spec.empty()) return why;
   auto work = std::make_shared<ImproveWork>();
   try {
-    if (scenario.Dynamic()) throw std::invalid_argument("Improve plan searches static missions only");
+    // One anytime search of a whole mission would fly the future; a dynamic mission needs
+    // a search at each event (the search policy's re-plans, docs/search.md), not this job.
+    if (scenario.Dynamic()) {
+      throw std::invalid_argument("Improve plan searches static missions only (a dynamic one re-plans at each "
+                                  "report or loss: mrta eval -p SPEC,search=1s)");
+    }
     infer::SearchSpec parsed = infer::ParseSearchSpec(spec);
     work->problem = std::make_shared<const sim::Problem>(scenario, rules);
     work->search = std::make_unique<infer::Search>(work->problem, *parsed.guide, parsed.options,

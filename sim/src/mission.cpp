@@ -30,8 +30,8 @@ void NeedKm(const int* __restrict nodes, const double* __restrict x, const doubl
 
 }  // namespace
 
-Problem::Problem(Scenario scenario, RuleSet rules)
-    : m_scenario(std::move(scenario)), m_rules(rules) {
+Problem::Problem(Scenario scenario, RuleSet rules, OpenHorizon horizon)
+    : m_scenario(std::move(scenario)), m_rules(rules), m_openUntilH(horizon.untilH < 0 ? -1.0 : horizon.untilH) {
   for (const ScenarioIssue& issue : Validate(m_scenario)) {
     if (issue.severity == ScenarioIssue::Severity::kError) {
       throw std::invalid_argument("invalid scenario: " + issue.field + ": " + issue.message);
@@ -66,7 +66,7 @@ Problem::Problem(Scenario scenario, RuleSet rules)
   std::stable_sort(m_byDeadline.begin(), m_byDeadline.end(),
                    [&](int a, int b) { return m_deadline[a] < m_deadline[b]; });
   // Dynamic missions: releases after the start, losses, both in time order.
-  m_dynamic = m_scenario.Dynamic();
+  m_dynamic = m_scenario.Dynamic() || m_openUntilH >= 0;
   m_release.assign(n + 1, 0.0);
   for (int k = 1; k <= n; ++k) {
     m_release[k] = m_scenario.tasks[k - 1].releaseH;
@@ -432,6 +432,8 @@ bool Mission::Pending() const {
   // would reach after its loss, whose deadline is still ahead then (it could become active).
   const Problem& p = *m_problem;
   if (m_releaseCursor < p.ByRelease().size()) return true;
+  // The known part of a mission: the real one went on up to its horizon (restrict.h).
+  if (m_nowH <= p.OpenUntilH()) return true;
   for (size_t r = 0; r < m_robots.size(); ++r) {
     if (m_lost[r]) continue;
     const double tau = p.LossH(static_cast<int>(r));

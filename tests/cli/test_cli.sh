@@ -98,6 +98,22 @@ expect_error "budgets descending" "ascending" $mrta eval --budget 0.3,0.1 -p sla
 expect_error "budget with trace" "no --against or --trace" $mrta eval --budget 0.1 -p slack,search=1s --data "$work/paper.jsonl" --trace "$work/x.jsonl"
 expect_error "search over edf" "only slack can guide a search" $mrta eval -p edf,search=4 --data "$work/paper.jsonl"
 
+# The search on dynamic missions re-plans at each release or loss on the known tasks only:
+# its traces replay exactly and pass the independent checker; the same on 1 and 2 threads;
+# a budget sweep (one search of the whole mission) refuses them.
+expect_ok "gen dynamic" $mrta gen -g flood --tasks 40 --robots 4 --known 0.5 --losses 1 --count 4 -s 5 -o "$work/dyn.jsonl"
+for p in slack,search=8 "cam:$here/../../assets/policies/cam-pooled.bin,search=6"; do
+  expect_ok "eval dynamic $p" $mrta eval -p "$p" --data "$work/dyn.jsonl" -j 2 --trace "$work/t-dyn.jsonl"
+  cp "$work/out" "$work/dyn2.txt"
+  expect_ok "replay dynamic $p" $mrta replay --data "$work/dyn.jsonl" --trace "$work/t-dyn.jsonl"
+  grep -q "4 exact, 0 with errors" "$work/out" && ok || fail "replay dynamic $p: $(cat "$work/out")"
+  expect_ok "python check dynamic $p" python3 "$here/../tools/check_traces.py" --data "$work/dyn.jsonl" --trace "$work/t-dyn.jsonl"
+  expect_ok "eval dynamic $p, 1 thread" $mrta eval -p "$p" --data "$work/dyn.jsonl" -j 1
+  [ "$(grep 'search=' "$work/out" | cut -d'|' -f2-6)" = "$(grep 'search=' "$work/dyn2.txt" | cut -d'|' -f2-6)" ] \
+    && ok || fail "$p on dynamic missions differs between -j 1 and -j 2"
+done
+expect_error "budget on dynamic" "static missions only" $mrta eval --budget 0.01 -p slack,search=1s --data "$work/dyn.jsonl"
+
 # bad input: one-line errors, exit != 0
 printf '{"area":[1,1],"depot":[0.5,0.5],"fleet":{"robots":2,"range":4,"capacity":10,"speed":0},"tasks":[{"x":0.1,"y":0.1,"deadline":0.5}]}\n' > "$work/bad.jsonl"
 expect_error "bad speed" "bad.jsonl:1: fleet.speed: must be > 0" $mrta eval -p edf --data "$work/bad.jsonl"

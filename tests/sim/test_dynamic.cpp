@@ -14,22 +14,12 @@
 #include "mrta/sim/policy.h"
 #include "mrta/sim/timeline.h"
 
+#include "line_scenario.h"
+
 namespace mrta::sim {
 namespace {
 
-// A 1 x 1 km area, the depot at (0, 0), speed 1 km/h (so times are distances), range 10,
-// capacity 5: tasks placed on the x axis at distance d are reached at time d.
-Scenario Line(int robots, const std::vector<Task>& tasks) {
-  Scenario s;
-  s.widthKm = s.heightKm = 10;
-  s.depotX = s.depotY = 0;
-  s.fleet.robots = robots;
-  s.fleet.rangeKm = 20;
-  s.fleet.capacity = 5;
-  s.fleet.speedKmh = 1;
-  s.tasks = tasks;
-  return s;
-}
+using test::Line;
 
 std::shared_ptr<const Problem> P(const Scenario& s, RuleSet rules = RuleSet::kPaper) {
   return std::make_shared<const Problem>(s, rules);

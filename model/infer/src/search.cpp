@@ -35,8 +35,10 @@ namespace {
 /// A plan's nodes per robot, handed out in order as each robot decides.
 class PlanCursor {
  public:
-  PlanCursor(const std::vector<sim::Decision>& plan, int robots) : m_queues(static_cast<size_t>(robots)) {
-    for (const sim::Decision& d : plan) {
+  /// The decisions of `plan` from index `from` on (those before are the root's prefix).
+  PlanCursor(const std::vector<sim::Decision>& plan, int robots, size_t from = 0) : m_queues(static_cast<size_t>(robots)) {
+    for (size_t i = from; i < plan.size(); ++i) {
+      const sim::Decision& d = plan[i];
       if (d.robot >= 0 && d.robot < robots) m_queues[d.robot].push_back(d.node);
     }
   }
@@ -163,7 +165,11 @@ std::unique_ptr<Guide> MakeSlackGuide() { return std::make_unique<SlackGuide>();
 
 sim::Outcome FlyPlan(sim::Mission& mission, const std::vector<sim::Decision>& plan) {
   mission.Reset();
-  PlanCursor cursor(plan, mission.NumRobots());
+  return FlyPlanFrom(mission, plan, 0);
+}
+
+sim::Outcome FlyPlanFrom(sim::Mission& mission, const std::vector<sim::Decision>& plan, size_t from) {
+  PlanCursor cursor(plan, mission.NumRobots(), from);
   while (!mission.Done()) mission.Step(cursor.Next(mission));
   return mission.Result();
 }
@@ -176,6 +182,7 @@ struct Search::Impl {
     int symmetry = 0;
     std::shared_ptr<const sim::Problem> problem;
     std::unique_ptr<Guide> guide;
+    std::optional<sim::Mission> root; // the search's root state in this frame
     int replayed = -1;                // Improvements() of the plan in `states`
     std::vector<sim::Mission> states; // the state before each of its decisions
     std::vector<int> nodes;           // the node chosen at each
@@ -187,6 +194,8 @@ struct Search::Impl {
   };
 
   std::shared_ptr<const sim::Problem> problem;
+  sim::Mission root;   // where every rollout starts (Reset for a whole mission)
+  size_t prefix = 0;   // root's decisions: the plan's decisions before it are fixed
   SearchOptions options;
   uint64_t seed = 0;
   std::unique_ptr<Guide> prototype;
@@ -202,27 +211,62 @@ struct Search::Impl {
   std::vector<std::pair<int, int>> pending;  // (beam state, node) still to roll out at this depth
   std::vector<Child> children;
 
-  Impl(std::shared_ptr<const sim::Problem> p, const Guide& guide, SearchOptions o, uint64_t s)
-      : problem(std::move(p)), options(o), seed(s), prototype(guide.Clone()) {
-    if (!problem) throw std::invalid_argument("search: no problem");
+  Impl(sim::Mission start, const Guide& guide, SearchOptions o, uint64_t s)
+      : problem(start.problemPtr()), root(std::move(start)), prefix(root.Decisions().size()), options(o), seed(s),
+        prototype(guide.Clone()) {
+    if (root.Done()) throw std::invalid_argument("search: the mission is over");
     const int count = guide.SeesCoordinates() ? std::clamp(options.symmetries, 1, sim::kSquareSymmetries) : 1;
-    frames.resize(static_cast<size_t>(count));
-    for (int f = 0; f < count; ++f) frames[f].symmetry = f;
+    for (int f = 0; f < count; ++f) {
+      Frame frame;
+      frame.symmetry = f;
+      // From a state: a symmetry is a frame only if the root's decisions replay there
+      // exactly (the same robot decides each, each is feasible, the same robot decides
+      // next); rounding of the transformed coordinates could change them.
+      if (prefix > 0 && f > 0 && !ReplayRoot(&frame)) continue;
+      frames.push_back(std::move(frame));
+    }
     if (options.improve != SearchOptions::Improve::kBeam) beamDone = true;
+  }
+
+  /// The problem under a symmetry (the same rules and horizon).
+  std::shared_ptr<const sim::Problem> Transformed(int symmetry) const {
+    return std::make_shared<const sim::Problem>(sim::TransformScenario(problem->scenario(), symmetry), problem->rules(),
+                                                sim::OpenHorizon{problem->OpenUntilH()});
+  }
+
+  /// Builds frame's problem and root by replaying the root's decisions; false if they do
+  /// not replay exactly.
+  bool ReplayRoot(Frame* frame) const {
+    frame->problem = Transformed(frame->symmetry);
+    sim::Mission m(frame->problem);
+    for (const sim::Decision& d : root.Decisions()) {
+      if (m.Done() || m.Robot() != d.robot || !m.IsFeasible(d.node)) return false;
+      m.Step(d.node);
+    }
+    if (m.Done() || m.Robot() != root.Robot()) return false;
+    frame->root.emplace(std::move(m));
+    return true;
   }
 
   Frame& Ready(int f) {
     Frame& frame = frames[f];
     if (!frame.guide) {
-      frame.problem = frame.symmetry == 0 ? problem
-                                          : std::make_shared<const sim::Problem>(
-                                                sim::TransformScenario(problem->scenario(), frame.symmetry),
-                                                problem->rules());
+      if (frame.symmetry == 0) {
+        frame.problem = problem;
+        frame.root.emplace(root);
+      } else if (!frame.root) {
+        frame.problem = Transformed(frame.symmetry);
+        frame.root.emplace(frame.problem);
+      }
       frame.guide = prototype->Clone();
       frame.guide->Prepare(*frame.problem);
     }
     return frame;
   }
+
+  /// A fresh copy of frame's root (a whole mission: a new one, whose buffers are sized
+  /// for the mission, where a copy's would grow while stepping).
+  sim::Mission Start(const Frame& frame) const { return prefix == 0 ? sim::Mission(frame.problem) : *frame.root; }
 
   /// The outcome of a finished mission of frame `f` on the original scenario; offers it.
   sim::Outcome Offer(const Frame& frame, const sim::Mission& done) {
@@ -233,8 +277,8 @@ struct Search::Impl {
     if (frame.symmetry == 0) {
       outcome = done.Result();
     } else {
-      original.emplace(problem);
-      outcome = FlyPlan(*original, done.Decisions());
+      original.emplace(prefix == 0 ? sim::Mission(problem) : root);
+      outcome = FlyPlanFrom(*original, done.Decisions(), prefix);
       decisions = &original->Decisions();
     }
     if (best.outcome.tasks == 0 || BetterOutcome(outcome, best.outcome)) {
@@ -263,8 +307,8 @@ struct Search::Impl {
     if (frame.replayed == improvements) return;
     frame.states.clear();
     frame.nodes.clear();
-    sim::Mission m(frame.problem);
-    PlanCursor cursor(best.decisions, m.NumRobots());
+    sim::Mission m = Start(frame);
+    PlanCursor cursor(best.decisions, m.NumRobots(), prefix);
     while (!m.Done()) {
       frame.states.push_back(m);
       const int node = cursor.Next(m);
@@ -291,14 +335,14 @@ struct Search::Impl {
       Rollout(frame, std::move(state), sample, rng);
       return;
     }
-    Rollout(frame, sim::Mission(frame.problem), true, rng);  // nothing to branch from: a sample
+    Rollout(frame, Start(frame), true, rng);  // nothing to branch from: a sample
   }
 
   /// One child rollout of simulation-guided beam search (frame 0); a new depth when the
   /// last child of one is done.
   void BeamStep() {
     Frame& frame = Ready(0);
-    if (beam.empty() && pending.empty()) beam.emplace_back(frame.problem);
+    if (beam.empty() && pending.empty()) beam.push_back(Start(frame));
     if (pending.empty()) {
       // Expand every beam state into its beamExpand most probable children.
       const std::vector<float>* score = nullptr;
@@ -346,12 +390,12 @@ struct Search::Impl {
     const int count = static_cast<int>(frames.size());
     if (rollouts < count) {
       Frame& frame = Ready(rollouts);
-      Rollout(frame, sim::Mission(frame.problem), false, rng);
+      Rollout(frame, Start(frame), false, rng);
     } else if (startsDone < options.starts) {
       // The first decision forced to the (startsDone + 2)-th ranked node, if there is one.
       ++startsDone;
       Frame& frame = Ready(0);
-      sim::Mission state(frame.problem);
+      sim::Mission state = Start(frame);
       const std::vector<float>* score = nullptr;
       const sim::NodeSpan nodes = frame.guide->Score(state, &score);
       std::vector<int> ranked(nodes.begin(), nodes.end());
@@ -371,8 +415,19 @@ struct Search::Impl {
   }
 };
 
+namespace {
+
+sim::Mission StartOf(std::shared_ptr<const sim::Problem> problem) {
+  if (!problem) throw std::invalid_argument("search: no problem");
+  return sim::Mission(std::move(problem));
+}
+
+}  // namespace
+
 Search::Search(std::shared_ptr<const sim::Problem> problem, const Guide& guide, SearchOptions options, uint64_t seed)
-    : m_impl(std::make_unique<Impl>(std::move(problem), guide, options, seed)) {}
+    : m_impl(std::make_unique<Impl>(StartOf(std::move(problem)), guide, options, seed)) {}
+Search::Search(const sim::Mission& root, const Guide& guide, SearchOptions options, uint64_t seed)
+    : m_impl(std::make_unique<Impl>(root, guide, options, seed)) {}
 Search::~Search() = default;
 
 bool Search::Step() {

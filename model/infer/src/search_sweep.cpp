@@ -18,6 +18,13 @@ std::vector<std::vector<BudgetPoint>> SweepBudgets(const std::vector<std::shared
     }
   }
   if (budgets.empty()) throw std::invalid_argument("no budget given");
+  for (const auto& problem : problems) {
+    // One search of the whole mission would fly its future; the search policy re-plans.
+    if (problem->Dynamic()) {
+      throw std::invalid_argument("a budget sweep searches static missions only; fly a dynamic one with "
+                                  "-p SPEC,search=Ns, which re-plans at each release or loss");
+    }
+  }
   options.budget.kind = SearchBudget::Kind::kSeconds;
   options.budget.seconds = budgets.back();
   const int total = static_cast<int>(problems.size());

@@ -10,18 +10,29 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mrta/sim/scenario.h"
 
 namespace mrta::sim {
 
+/// The end of the known part of a mission at time T (sim::RestrictToKnown): the real
+/// mission was not over at any decision event up to T (events unknown to the known part
+/// kept it going), so the known part does not end at a decision event at or before
+/// `untilH` either, and treats it as a dynamic mission. Negative: a whole scenario.
+struct OpenHorizon {
+  double untilH = -1.0;  ///< hours; < 0 for none
+};
+
 /// Scenario plus rule set plus precomputed geometry. Immutable; share it between
 /// missions and threads through std::shared_ptr<const Problem>.
 class Problem {
  public:
   /// Throws std::invalid_argument if Validate(scenario) reports an error.
-  Problem(Scenario scenario, RuleSet rules);
+  Problem(Scenario scenario, RuleSet rules) : Problem(std::move(scenario), rules, OpenHorizon{}) {}
+  /// The known part of a mission (restrict.h); the same throws.
+  Problem(Scenario scenario, RuleSet rules, OpenHorizon horizon);
 
   const Scenario& scenario() const { return m_scenario; }
   RuleSet rules() const { return m_rules; }
@@ -52,8 +63,10 @@ class Problem {
   const std::vector<int>& ByDeadline() const { return m_byDeadline; }
 
   /// Dynamic missions (docs/rules.md#dynamic): true if a task is released after the
-  /// start or a robot is lost.
+  /// start or a robot is lost (or the problem is a known part, with an open horizon).
   bool Dynamic() const { return m_dynamic; }
+  /// OpenHorizon::untilH (negative for a whole scenario).
+  double OpenUntilH() const { return m_openUntilH; }
   /// Release time of task `node` in hours (0 for the depot and tasks known at the start).
   double ReleaseH(int node) const { return m_release[node]; }
   /// The tasks released after the start, by release time (ties by node index).
@@ -69,6 +82,7 @@ class Problem {
   Scenario m_scenario;
   RuleSet m_rules;
   bool m_dynamic = false;
+  double m_openUntilH = -1.0;
   std::vector<double> m_release, m_lossH;
   std::vector<int> m_byRelease;
   std::vector<Loss> m_losses;

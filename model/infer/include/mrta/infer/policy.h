@@ -38,7 +38,8 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> ne
 /// A network policy spec, parsed: "cam:FILE" or "am:FILE" with optional ",greedy",
 /// ",sample", ",best=K" (K in 1..100000), ",t=T" (T > 0), ",threads=N" (0..1024),
 /// ",actions=rules|timely" (e.g. "cam:assets/policies/cam.bin,best=32,t=1.5"), or a
-/// search: ",search=1s" (CPU seconds per mission) or ",search=K" (rollouts), with
+/// search: ",search=1s" (CPU seconds) or ",search=K" (rollouts) per plan: one plan for a
+/// static mission, one more at each release or loss of a dynamic one; with
 /// ",sym=S", ",starts=M", ",improve=none|branch|sample|beam", ",beam=WxE" (SearchOptions).
 struct NetworkSpec {
   ModelKind kind = ModelKind::kCam;
@@ -68,8 +69,10 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicyFromSpec(const std::string& spec);
 std::unique_ptr<sim::Policy> MakeClassicalSearchFromSpec(const std::string& spec);
 
 /// A search policy: at Begin() it searches the mission with `guide` (search.h) and then
-/// flies the best plan found. A dynamic mission is flown greedily by the guide instead
-/// (a search would see tasks before their release).
+/// flies the best plan found. On a dynamic mission it searches the known part of the
+/// mission only (sim::RestrictToKnown) and searches again from the current state at every
+/// decision after a release or a loss, each plan with the whole budget
+/// (docs/search.md#dynamic-missions).
 std::unique_ptr<sim::Policy> MakeSearchPolicy(const Guide& guide, SearchOptions options, std::string name);
 
 /// The guide and search options of a search spec ("cam:FILE,search=1s", "slack,search=64"),

@@ -84,12 +84,18 @@ struct SearchBest {
 /// True if outcome a is better than b: a lower cost, or the same cost and less distance.
 bool BetterOutcome(const sim::Outcome& a, const sim::Outcome& b);
 
-/// One search of one mission (static missions; a dynamic one is searched as if every
-/// task were known, so policies search only static ones, docs/search.md).
+/// One search of one mission, from its start or from a state. A search flies its
+/// problem's future, releases and losses included: a policy searches a dynamic mission
+/// from its known part only (sim::RestrictToKnown, docs/search.md#dynamic-missions).
 class Search {
  public:
-  /// Prepares nothing yet: the first Step() encodes the first frame.
+  /// A search of the whole mission. Prepares nothing yet: the first Step() encodes the
+  /// first frame.
   Search(std::shared_ptr<const sim::Problem> problem, const Guide& guide, SearchOptions options, uint64_t seed);
+  /// A search from `root`'s state (copied): every rollout starts there, and Best()'s
+  /// decisions begin with root's own. A symmetry is a frame only if root's decisions
+  /// replay exactly in it. Throws std::invalid_argument if root is done.
+  Search(const sim::Mission& root, const Guide& guide, SearchOptions options, uint64_t seed);
   ~Search();
   Search(const Search&) = delete;
   Search& operator=(const Search&) = delete;
@@ -140,5 +146,8 @@ double ThreadSeconds();
 /// skipped, and a robot with nothing left flies home (or to its first feasible node).
 /// Exact under the mission's rules whatever the plan. Returns the outcome.
 sim::Outcome FlyPlan(sim::Mission& mission, const std::vector<sim::Decision>& plan);
+/// The same from `mission`'s current state, with plan's decisions from index `from` on
+/// (those before are the ones that brought the mission there).
+sim::Outcome FlyPlanFrom(sim::Mission& mission, const std::vector<sim::Decision>& plan, size_t from);
 
 }  // namespace mrta::infer
