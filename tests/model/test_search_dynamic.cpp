@@ -77,8 +77,9 @@ TEST(SearchFromState, StartsAtTheStateAndKeepsItsDecisions) {
 }
 
 TEST(DynamicSearch, DeterministicForASeedAndTheSameOnEveryThreadCount) {
+  // objective=cost, so that plans differ from greedy's and the seed matters.
   const auto problems = Floods(4, 50, 4, 1.0);
-  std::unique_ptr<sim::Policy> policy = infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=12");
+  std::unique_ptr<sim::Policy> policy = infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=12,objective=cost");
   const auto one = eval::EvaluatePolicy(problems, *policy, 5, 1);
   const auto two = eval::EvaluatePolicy(problems, *policy, 5, 2);
   const auto again = eval::EvaluatePolicy(problems, *policy, 5, 2);
@@ -111,7 +112,7 @@ TEST(DynamicSearch, DecisionsBeforeAReleaseDoNotDependOnIt) {
     t.y = moved.heightKm - t.y;
     t.deadlineH = std::min(0.999, t.deadlineH + 0.05);
     const auto other = std::make_shared<const sim::Problem>(moved, p.rules());
-    std::unique_ptr<sim::Policy> policy = infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=10");
+    std::unique_ptr<sim::Policy> policy = infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=10,objective=cost");
     const auto a = eval::EvaluatePolicy({problem}, *policy, 3, 1);
     const auto b = eval::EvaluatePolicy({other}, *policy, 3, 1);
     size_t before = 0;
@@ -147,17 +148,22 @@ TEST(DynamicSearch, ReplansAndDoesNotLoseToGreedyOnAverage) {
   // 5 UAVs, a loss on average): 8 rollouts per plan against greedy decoding, on the
   // original scenario (EvaluatePolicy flies every decision through the simulator, which
   // refuses any the rules do not allow). A fixed set: the rollout budget is deterministic.
+  // The default objective on a dynamic mission (served: greedy's plan unless another serves
+  // more known victims) and objective=cost (the known part's cost, distance included).
   const auto problems = Floods(6, 100, 5, 1.0);
   std::unique_ptr<sim::Policy> greedy = infer::MakeNetworkPolicyFromSpec("cam:" + kCam);
-  std::unique_ptr<sim::Policy> search = infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=8");
+  std::unique_ptr<sim::Policy> served = infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=8");
+  std::unique_ptr<sim::Policy> cost = infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=8,objective=cost");
   const auto g = eval::EvaluatePolicy(problems, *greedy, 1, 2);
-  const auto s = eval::EvaluatePolicy(problems, *search, 1, 2);
+  const auto s = eval::EvaluatePolicy(problems, *served, 1, 2);
+  const auto c = eval::EvaluatePolicy(problems, *cost, 1, 2);
   int differ = 0;
   for (size_t i = 0; i < problems.size(); ++i) {
-    differ += g[i].decisions.size() != s[i].decisions.size() || g[i].outcome.distanceKm != s[i].outcome.distanceKm;
+    differ += g[i].decisions.size() != c[i].decisions.size() || g[i].outcome.distanceKm != c[i].outcome.distanceKm;
   }
-  EXPECT_GT(differ, 0) << "the search flies what greedy flies";
+  EXPECT_GT(differ, 0) << "the re-plans search nothing";
   EXPECT_LE(MeanCost(s), MeanCost(g));
+  EXPECT_LE(MeanCost(c), MeanCost(g));
 }
 
 TEST(DynamicSearch, ABudgetSweepRefusesDynamicMissions) {

@@ -163,7 +163,7 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> ne
 std::string NetworkPolicyHelp() {
   return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N ,actions=rules|timely "
          "(override the file's action set); or a search, also over slack: ,search=1s | ,search=K (rollouts) with "
-         ",sym=1..8 ,starts=M ,improve=none|branch|sample|beam ,beam=WxE (docs/search.md)";
+         ",sym=1..8 ,starts=M ,improve=none|branch|sample|beam ,beam=WxE ,objective=auto|cost|served (docs/search.md)";
 }
 
 double EncoderMemoryBytes(const ModelConfig& c, int tasks) {
@@ -268,6 +268,13 @@ void ParseOptions(const std::string& spec, const std::string& rest, size_t comma
       else if (value == "beam") search.improve = Improve::kBeam;
       else throw bad("option improve=" + value + " is not none, branch, sample or beam");
       searchOnly = true;
+    } else if (key == "objective") {
+      using Objective = SearchOptions::Objective;
+      if (value == "auto") search.objective = Objective::kAuto;
+      else if (value == "cost") search.objective = Objective::kCost;
+      else if (value == "served") search.objective = Objective::kServed;
+      else throw bad("option objective=" + value + " is not auto, cost or served");
+      searchOnly = true;
     } else if (key == "beam") {
       const size_t x = value.find('x');
       if (x == std::string::npos) throw bad("option beam=WxE needs two whole numbers, e.g. beam=2x2, got '" + value + "'");
@@ -279,7 +286,7 @@ void ParseOptions(const std::string& spec, const std::string& rest, size_t comma
       throw bad("unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
     }
   }
-  if (searchOnly && decode->mode != DecodeOptions::Mode::kSearch) throw bad("sym, starts, improve and beam need search=");
+  if (searchOnly && decode->mode != DecodeOptions::Mode::kSearch) throw bad("sym, starts, improve, beam and objective need search=");
   if (!network && decode->mode != DecodeOptions::Mode::kSearch) throw bad("a classical policy takes only search options");
 }
 
@@ -344,6 +351,9 @@ std::string NetworkSpec::ToText() const {
       o << ",beam=" << s.beamWidth << "x" << s.beamExpand;
     } else if (s.improve != defaults.improve) {
       o << ",improve=" << (s.improve == SearchOptions::Improve::kNone ? "none" : "sample");
+    }
+    if (s.objective != defaults.objective) {
+      o << ",objective=" << (s.objective == SearchOptions::Objective::kCost ? "cost" : "served");
     }
   }
   return o.str();

@@ -226,6 +226,11 @@ struct Search::Impl {
       frames.push_back(std::move(frame));
     }
     if (options.improve != SearchOptions::Improve::kBeam) beamDone = true;
+    // On a dynamic problem (the known part of a mission) distance saved there is measured
+    // without the victims still to come: only more tasks served counts (docs/search.md).
+    if (options.objective == SearchOptions::Objective::kAuto) {
+      options.objective = problem->Dynamic() ? SearchOptions::Objective::kServed : SearchOptions::Objective::kCost;
+    }
   }
 
   /// The problem under a symmetry (the same rules and horizon).
@@ -281,7 +286,10 @@ struct Search::Impl {
       outcome = FlyPlanFrom(*original, done.Decisions(), prefix);
       decisions = &original->Decisions();
     }
-    if (best.outcome.tasks == 0 || BetterOutcome(outcome, best.outcome)) {
+    const bool better = options.objective == SearchOptions::Objective::kServed
+                            ? outcome.completed > best.outcome.completed
+                            : BetterOutcome(outcome, best.outcome);
+    if (best.outcome.tasks == 0 || better) {
       best.decisions = *decisions;
       best.outcome = outcome;
       best.rollout = rollouts;

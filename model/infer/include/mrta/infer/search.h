@@ -46,6 +46,14 @@ struct SearchOptions {
   double temperature = 1.0;  ///< softmax(score / T) of the sampled decisions
   int beamWidth = 2;         ///< kBeam: states kept per depth
   int beamExpand = 2;        ///< kBeam: children per state, each with a greedy rollout
+  /// Which of two plans is better.
+  enum class Objective {
+    kAuto,    ///< kCost on a whole scenario, kServed on a dynamic problem (a known part)
+    kCost,    ///< a lower mission cost, or the same and less distance (BetterOutcome)
+    kServed,  ///< more tasks completed; among equals the first found is kept (the
+              ///< first greedy rollout's, in the scenario's own frame)
+  };
+  Objective objective = Objective::kAuto;
 };
 
 /// Ranks the nodes of a decision for a search: log-probabilities of a network, or a
