@@ -1,6 +1,7 @@
 #include "file_dialog.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 
@@ -9,6 +10,21 @@
 namespace mrta::studio {
 
 namespace fs = std::filesystem;
+
+struct FileDialog::Browser {
+  char dir[1024] = {0};
+  char name[256] = {0};
+  struct Entry {
+    std::string name;
+    bool directory = false;
+    uintmax_t size = 0;
+  };
+  std::vector<Entry> entries;
+  int selected = -1;
+};
+
+FileDialog::FileDialog() : m_browser(std::make_unique<Browser>()) {}
+FileDialog::~FileDialog() = default;
 
 void FileDialog::Open(Mode mode, const std::string& title, const std::string& startPath,
                       std::vector<std::string> extensions) {
@@ -23,22 +39,22 @@ void FileDialog::Open(Mode mode, const std::string& title, const std::string& st
     start = start.parent_path();
   }
   if (start.empty()) start = fs::current_path(ec);
-  std::snprintf(m_dir, sizeof m_dir, "%s", fs::absolute(start, ec).lexically_normal().string().c_str());
-  std::snprintf(m_name, sizeof m_name, "%s", name.c_str());
+  std::snprintf(m_browser->dir, sizeof m_browser->dir, "%s", fs::absolute(start, ec).lexically_normal().string().c_str());
+  std::snprintf(m_browser->name, sizeof m_browser->name, "%s", name.c_str());
   m_open = m_justOpened = true;
   m_error.clear();
   List();
 }
 
 void FileDialog::List() {
-  m_entries.clear();
-  m_selected = -1;
+  m_browser->entries.clear();
+  m_browser->selected = -1;
   std::error_code ec;
-  for (fs::directory_iterator it(m_dir, fs::directory_options::skip_permission_denied, ec), end; !ec && it != end;
+  for (fs::directory_iterator it(m_browser->dir, fs::directory_options::skip_permission_denied, ec), end; !ec && it != end;
        it.increment(ec)) {
     const std::string name = it->path().filename().string();
     if (name.empty() || name[0] == '.') continue;
-    Entry e;
+    Browser::Entry e;
     e.name = name;
     e.directory = it->is_directory(ec);
     if (!e.directory) {
@@ -49,10 +65,10 @@ void FileDialog::List() {
       }
       e.size = it->file_size(ec);
     }
-    m_entries.push_back(e);
+    m_browser->entries.push_back(e);
   }
-  if (ec) m_error = std::string(m_dir) + ": " + ec.message();
-  std::sort(m_entries.begin(), m_entries.end(), [](const Entry& a, const Entry& b) {
+  if (ec) m_error = std::string(m_browser->dir) + ": " + ec.message();
+  std::sort(m_browser->entries.begin(), m_browser->entries.end(), [](const Browser::Entry& a, const Browser::Entry& b) {
     return a.directory != b.directory ? a.directory : a.name < b.name;
   });
 }
@@ -68,25 +84,25 @@ bool FileDialog::Draw() {
   bool keep = true;
   if (ImGui::BeginPopupModal(m_title.c_str(), &keep)) {
     ImGui::SetNextItemWidth(-70);
-    if (ImGui::InputText("##dir", m_dir, sizeof m_dir, ImGuiInputTextFlags_EnterReturnsTrue)) List();
+    if (ImGui::InputText("##dir", m_browser->dir, sizeof m_browser->dir, ImGuiInputTextFlags_EnterReturnsTrue)) List();
     ImGui::SameLine();
     if (ImGui::Button("Up")) {
-      const fs::path parent = fs::path(m_dir).parent_path();
-      std::snprintf(m_dir, sizeof m_dir, "%s", parent.string().c_str());
+      const fs::path parent = fs::path(m_browser->dir).parent_path();
+      std::snprintf(m_browser->dir, sizeof m_browser->dir, "%s", parent.string().c_str());
       List();
     }
     if (!m_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", m_error.c_str());
     const float footer = ImGui::GetFrameHeightWithSpacing() * 2.2f;
     std::string enter;
     if (ImGui::BeginChild("entries", ImVec2(0, -footer), true)) {
-      for (int i = 0; i < static_cast<int>(m_entries.size()); ++i) {
-        const Entry& e = m_entries[i];
+      for (int i = 0; i < static_cast<int>(m_browser->entries.size()); ++i) {
+        const Browser::Entry& e = m_browser->entries[i];
         char label[512];
         if (e.directory) std::snprintf(label, sizeof label, "[dir]  %s", e.name.c_str());
         else std::snprintf(label, sizeof label, "       %s", e.name.c_str());
-        if (ImGui::Selectable(label, m_selected == i, ImGuiSelectableFlags_AllowDoubleClick)) {
-          m_selected = i;
-          if (!e.directory) std::snprintf(m_name, sizeof m_name, "%s", e.name.c_str());
+        if (ImGui::Selectable(label, m_browser->selected == i, ImGuiSelectableFlags_AllowDoubleClick)) {
+          m_browser->selected = i;
+          if (!e.directory) std::snprintf(m_browser->name, sizeof m_browser->name, "%s", e.name.c_str());
           if (ImGui::IsMouseDoubleClicked(0)) enter = e.name;
         }
         if (!e.directory) {
@@ -97,27 +113,27 @@ bool FileDialog::Draw() {
     }
     ImGui::EndChild();
     ImGui::SetNextItemWidth(-170);
-    const bool typed = ImGui::InputText("##name", m_name, sizeof m_name, ImGuiInputTextFlags_EnterReturnsTrue);
+    const bool typed = ImGui::InputText("##name", m_browser->name, sizeof m_browser->name, ImGuiInputTextFlags_EnterReturnsTrue);
     ImGui::SameLine();
     const bool ok = ImGui::Button(m_mode == Mode::kOpen ? "Open" : "Save", ImVec2(75, 0));
     ImGui::SameLine();
     if (ImGui::Button("Cancel", ImVec2(75, 0))) keep = false;
     if (!enter.empty()) {
-      const fs::path p = fs::path(m_dir) / enter;
+      const fs::path p = fs::path(m_browser->dir) / enter;
       std::error_code ec;
       if (fs::is_directory(p, ec)) {
-        std::snprintf(m_dir, sizeof m_dir, "%s", p.lexically_normal().string().c_str());
+        std::snprintf(m_browser->dir, sizeof m_browser->dir, "%s", p.lexically_normal().string().c_str());
         List();
       } else {
         m_result = p.string();
         accepted = true;
       }
-    } else if ((ok || typed) && m_name[0]) {
-      const fs::path p = fs::path(m_name).is_absolute() ? fs::path(m_name) : fs::path(m_dir) / m_name;
+    } else if ((ok || typed) && m_browser->name[0]) {
+      const fs::path p = fs::path(m_browser->name).is_absolute() ? fs::path(m_browser->name) : fs::path(m_browser->dir) / m_browser->name;
       std::error_code ec;
       if (fs::is_directory(p, ec)) {
-        std::snprintf(m_dir, sizeof m_dir, "%s", p.lexically_normal().string().c_str());
-        m_name[0] = 0;
+        std::snprintf(m_browser->dir, sizeof m_browser->dir, "%s", p.lexically_normal().string().c_str());
+        m_browser->name[0] = 0;
         List();
       } else {
         m_result = p.lexically_normal().string();

@@ -8,7 +8,7 @@
 // system; saving writes there too and the page downloads the file).
 #pragma once
 
-#include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,6 +17,11 @@ namespace mrta::studio {
 class FileDialog {
  public:
   enum class Mode { kOpen, kSave };
+
+  FileDialog();
+  ~FileDialog();
+  FileDialog(const FileDialog&) = delete;
+  FileDialog& operator=(const FileDialog&) = delete;
 
   /// `extensions` like {".json", ".jsonl"}; empty = every file.
   void Open(Mode mode, const std::string& title, const std::string& startPath,
@@ -27,22 +32,18 @@ class FileDialog {
   const std::string& path() const { return m_result; }
 
  private:
+  /// The desktop's browser: the folder shown, the name typed, the listing and the row
+  /// selected. Defined by the platform's file (file_dialog.cpp); the page's picker needs
+  /// none of it (file_dialog_web.cpp defines it empty).
+  struct Browser;
   void List();
 
   Mode m_mode = Mode::kOpen;
   std::string m_title;
   std::vector<std::string> m_extensions;
   bool m_open = false, m_justOpened = false;
-  char m_dir[1024] = {0};
-  char m_name[256] = {0};
   std::string m_result, m_error;
-  struct Entry {
-    std::string name;
-    bool directory = false;
-    uintmax_t size = 0;
-  };
-  std::vector<Entry> m_entries;
-  int m_selected = -1;
+  std::unique_ptr<Browser> m_browser;  // owned; never null
 };
 
 /// Hands a file the studio has just written (a saved scenario) to the user: nothing to

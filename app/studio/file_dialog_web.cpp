@@ -34,6 +34,11 @@ EM_JS(void, PageCopyLink, (const char* link), {
 
 }  // namespace
 
+struct FileDialog::Browser {};  // the browser's own picker shows the files
+
+FileDialog::FileDialog() : m_browser(std::make_unique<Browser>()) {}
+FileDialog::~FileDialog() = default;
+
 void FileDialog::Open(Mode mode, const std::string& title, const std::string& startPath,
                       std::vector<std::string> extensions) {
   m_mode = mode;

@@ -7,6 +7,7 @@
 #include "mrta/infer/policy.h"
 #include "mrta/infer/search.h"
 #include "mrta/sim/timeline.h"
+#include "network_cache.h"
 
 namespace mrta::studio {
 
@@ -66,7 +67,14 @@ std::string Improver::Start(const sim::Scenario& scenario, sim::RuleSet rules, c
   auto work = std::make_shared<ImproveWork>();
   try {
     if (scenario.Dynamic()) throw std::invalid_argument("Improve plan searches static missions only");
-    infer::SearchSpec parsed = infer::ParseSearchSpec(spec);
+    // As infer::ParseSearchSpec, with a network from the studio's cache.
+    infer::SearchSpec parsed;
+    if (const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(spec)) {
+      parsed.guide = infer::MakeNetworkGuide(CachedNetwork(*network), spec);
+      parsed.options = network->decode.search;
+    } else {
+      parsed = infer::ParseSearchSpec(spec);
+    }
     work->problem = std::make_shared<const sim::Problem>(scenario, rules);
     work->search = std::make_unique<infer::Search>(work->problem, *parsed.guide, parsed.options,
                                                    sim::Rng::ForStream(seed, 0).Bits());

@@ -18,13 +18,16 @@
 #include <cstdlib>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "live/job.h"
+#include "mrta/infer/policy.h"
 #include "mrta/train/metrics.h"
+#include "network_cache.h"
 #include "platform/platform.h"
 #include "studio.h"
 #include "studio_json.h"
@@ -34,13 +37,15 @@ namespace {
 namespace studio = mrta::studio;
 
 /// The frame time the loop aims at (ms): jobs get what the UI leaves of it, at least
-/// kMinJobBudgetMs, and overrun it by at most one slice (a few ms). When the browser
+/// kMinJobBudgetMs, and overrun it by at most one slice (a few ms, plus one step of a
+/// policy's Begin: an encoder block of rows, a weight file read). When the browser
 /// draws slower than every kSlowIntervalMs (a software renderer, a busy machine), the
 /// main thread waits between frames anyway: jobs may then fill a frame up to
-/// kSlowFrameTargetMs, still under the 50 ms that keeps the page responsive.
+/// kSlowFrameTargetMs, which leaves room for that overrun under the 50 ms that keeps the
+/// page responsive.
 constexpr double kFrameTargetMs = 14;
 constexpr double kSlowIntervalMs = 40;
-constexpr double kSlowFrameTargetMs = 35;
+constexpr double kSlowFrameTargetMs = 25;
 constexpr double kMinJobBudgetMs = 2;
 /// Frame times kept for mrta_frame_stats().
 constexpr size_t kFrameTimesKept = 4096;
@@ -49,6 +54,7 @@ struct Page {
   std::unique_ptr<studio::Platform> platform;
   std::unique_ptr<studio::Studio> studio;
   std::vector<double> frameMs;  // the main thread's time per frame, oldest first
+  std::vector<double> jobsMs;   // of which in job slices (RunJobSlices), one per frame
   std::string reply;            // what the last mrta_* call returned (valid until the next)
   bool planShown = false;       // a frame has shown the first plan
   double lastFrameStart = 0;    // emscripten_get_now() at the start of the last frame
@@ -93,9 +99,15 @@ void Frame() {
   page.platform->Render(ImGui::GetDrawData());
   const double target = t0 - page.lastFrameStart > kSlowIntervalMs ? kSlowFrameTargetMs : kFrameTargetMs;
   page.lastFrameStart = t0;
-  studio::RunJobSlices(std::max(kMinJobBudgetMs, target - (emscripten_get_now() - t0)));
-  if (page.frameMs.size() == kFrameTimesKept) page.frameMs.erase(page.frameMs.begin());
-  page.frameMs.push_back(emscripten_get_now() - t0);
+  const double jobsStart = emscripten_get_now();
+  studio::RunJobSlices(std::max(kMinJobBudgetMs, target - (jobsStart - t0)));
+  const double end = emscripten_get_now();
+  if (page.frameMs.size() == kFrameTimesKept) {
+    page.frameMs.erase(page.frameMs.begin());
+    page.jobsMs.erase(page.jobsMs.begin());
+  }
+  page.frameMs.push_back(end - t0);
+  page.jobsMs.push_back(end - jobsStart);
   // The page notes when the first frame, and the first frame with the mission planned,
   // were drawn (the time-to-first-frame figure).
   if (!page.planShown) {
@@ -160,16 +172,41 @@ EMSCRIPTEN_KEEPALIVE const char* mrta_share_link() {
 }
 
 /// The main thread's time per frame so far, measured inside the frame (JSON: frames,
-/// median, p90, max ms); `reset` != 0 starts counting anew.
+/// median, p90, max ms, and of the longest frame the ms in job slices, `max_jobs_ms`);
+/// `reset` != 0 starts counting anew.
 EMSCRIPTEN_KEEPALIVE const char* mrta_frame_stats(int reset) {
-  std::vector<double> ms = ThePage().frameMs;
-  if (reset) ThePage().frameMs.clear();
+  Page& page = ThePage();
+  std::vector<double> ms = page.frameMs;
+  const auto longest = std::max_element(page.frameMs.begin(), page.frameMs.end());
+  const double longestJobs = longest == page.frameMs.end() ? 0.0 : page.jobsMs[longest - page.frameMs.begin()];
+  if (reset) page.frameMs.clear(), page.jobsMs.clear();
   std::sort(ms.begin(), ms.end());
   auto at = [&](double q) { return ms.empty() ? 0.0 : ms[static_cast<size_t>(q * (ms.size() - 1))]; };
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "{\"frames\":%zu,\"median_ms\":%.3f,\"p90_ms\":%.3f,\"max_ms\":%.3f}", ms.size(), at(0.5),
-                at(0.9), ms.empty() ? 0.0 : ms.back());
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "{\"frames\":%zu,\"median_ms\":%.3f,\"p90_ms\":%.3f,\"max_ms\":%.3f,\"max_jobs_ms\":%.3f}",
+                ms.size(), at(0.5), at(0.9), ms.empty() ? 0.0 : ms.back(), longestJobs);
   return Reply(buf);
+}
+
+/// A benchmark's probe, not a user's (bench_web.mjs): flies the map's scenario with
+/// `spec` `repeats` times in one call, outside the frames (nothing is drawn meanwhile),
+/// and returns the median wall time of one plan in ms, as text ("" if it fails).
+EMSCRIPTEN_KEEPALIVE const char* mrta_time_plan(const char* spec, int repeats) {
+  const studio::StudioModel& model = ThePage().studio->model();
+  studio::PolicyChoice choice;
+  choice.spec = spec;
+  std::vector<double> ms;
+  try {
+    for (int i = 0; i < std::max(1, repeats); ++i) {
+      const double t0 = emscripten_get_now();
+      studio::FlyPlan(model.doc.scenario(), model.rules, choice, model.seed);
+      ms.push_back(emscripten_get_now() - t0);
+    }
+  } catch (const std::exception&) {
+    return Reply("");
+  }
+  std::sort(ms.begin(), ms.end());
+  return Reply(std::to_string(ms[(ms.size() - 1) / 2]));
 }
 
 }  // extern "C"
@@ -191,6 +228,19 @@ int main(int argc, char** argv) {
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   page.studio = std::make_unique<studio::Studio>(options);
+  // The shipped networks are read now, behind the page's loading cover: reading a weight
+  // file (checksum, parse, checks: each a single pass of code running for the first time,
+  // not yet optimised by the browser) takes up to about 60 ms for an AM, more than a
+  // frame may; after this the jobs find them in the cache.
+  for (const studio::PolicyList::Entry& entry : page.studio->model().policies.entries) {
+    try {
+      if (const std::optional<mrta::infer::NetworkSpec> spec = mrta::infer::ParseNetworkSpec(entry.spec)) {
+        studio::CachedNetwork(*spec);
+      }
+    } catch (const std::exception&) {
+      // A file that cannot be read says so when it is chosen.
+    }
+  }
   page.platform->LoadFont(page.studio->model().settings.fontSize);
   page.platform->InitImGui();
   if (speed > 0) page.studio->Play(speed);

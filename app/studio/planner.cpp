@@ -4,17 +4,28 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
 #include <stdexcept>
 
 #include "mrta/infer/policy.h"
 #include "mrta/infer/training_range.h"
 #include "mrta/sim/evaluate.h"
+#include "network_cache.h"
 
 namespace mrta::studio {
 
+std::shared_ptr<const infer::Network> NetworkOf(const PolicyChoice& choice) {
+  if (choice.network) return choice.network;
+  if (const std::optional<infer::NetworkSpec> spec = infer::ParseNetworkSpec(choice.spec)) return CachedNetwork(*spec);
+  return nullptr;
+}
+
 std::unique_ptr<sim::Policy> MakePolicy(const PolicyChoice& choice) {
   if (choice.network) return infer::MakeNetworkPolicy(choice.network, choice.decode, choice.Label());
-  if (auto p = infer::MakeNetworkPolicyFromSpec(choice.spec)) return p;
+  if (const std::optional<infer::NetworkSpec> spec = infer::ParseNetworkSpec(choice.spec)) {
+    // As infer::MakeNetworkPolicyFromSpec, with the network from the studio's cache.
+    return infer::MakeNetworkPolicy(CachedNetwork(*spec), spec->decode, choice.spec);
+  }
   if (auto p = sim::MakeClassicalPolicy(choice.spec)) return p;
   throw std::invalid_argument("unknown policy '" + choice.spec + "'");
 }
@@ -45,8 +56,9 @@ struct Flight::State {
   std::unique_ptr<sim::Policy> policy;  // flies `mission`: the sampling policy for best-of-K
   std::unique_ptr<sim::Mission> mission;
   sim::Rng rng = sim::Rng::ForStream(1, 0);
+  std::optional<infer::WeightFile> weights;  // read, its network not built yet (Start)
   bool started = false;
-  bool begun = false;  // the policy's Begin() ran (best-of-K: each sample begins its own)
+  bool begun = false;  // the policy's Begin() is done (best-of-K: each sample begins its own)
   // Best-of-K: K, the next sample, the streams' base, and the cheapest mission so far.
   int samples = 0;
   int sample = 0;
@@ -66,8 +78,20 @@ Flight::Flight(const sim::Scenario& scenario, sim::RuleSet rules, const PolicyCh
 
 Flight::~Flight() = default;
 
-void Flight::Start() {
+bool Flight::Start() {
   State& s = *m_state;
+  // A weight file not in the cache is read in one slice and its network built in the next.
+  if (const std::optional<infer::NetworkSpec> spec =
+          s.choice.network ? std::nullopt : infer::ParseNetworkSpec(s.choice.spec);
+      spec && !FindCachedNetwork(*spec)) {
+    if (!s.weights) {
+      s.weights = infer::WeightFile::Read(spec->path);
+    } else {
+      CacheNetwork(*spec, std::move(*s.weights));
+      s.weights.reset();
+    }
+    return false;
+  }
   s.started = true;
   s.problem = std::make_shared<const sim::Problem>(s.scenario, s.rules);
   s.mission = std::make_unique<sim::Mission>(s.problem);
@@ -81,10 +105,11 @@ void Flight::Start() {
     sampling.spec += ",sample";  // the later option wins: the same network, sampling
   }
   s.policy = MakePolicy(sampling);
-  if (s.samples == 0) return;
+  if (s.samples == 0) return true;
   // As infer's best-of-K policy at Begin(): the samples' streams derive from one draw.
   s.base = s.rng.Bits();
   s.sample = -1;
+  return true;
 }
 
 bool Flight::Advance(double budgetMs) {
@@ -94,19 +119,15 @@ bool Flight::Advance(double budgetMs) {
   try {
     if (!s.started) {
       // Reading the weight file is not planning (planMs counts from the policy's Begin),
-      // and takes a slice of its own when it is slow.
-      Start();
+      // and takes slices of its own when it is slow.
+      const bool ready = Start();
+      if (!ready) return false;
       budgetMs -= NowMs() - t0;
       if (budgetMs <= 0) return false;
       t0 = NowMs();
     }
     for (bool first = true; first || NowMs() - t0 < budgetMs; first = false) {
-      if (!s.begun && s.samples == 0) {
-        s.policy->Begin(*s.mission, s.rng);
-        s.begun = true;
-        continue;
-      }
-      if (s.samples > 0 && (s.sample < 0 || s.mission->Done())) {
+      if (s.samples > 0 && (s.sample < 0 || (s.begun && s.mission->Done()))) {
         // Best-of-K: keep the finished sample if it is the cheapest, start the next one.
         if (s.sample >= 0) {
           const double cost = s.mission->Result().cost;
@@ -119,7 +140,12 @@ bool Flight::Advance(double budgetMs) {
         s.mission = std::make_unique<sim::Mission>(s.problem);
         sim::Rng stream = sim::Rng::ForStream(s.base, static_cast<uint64_t>(s.sample));
         s.rng = stream;
-        s.policy->Begin(*s.mission, s.rng);
+        s.begun = false;
+        continue;
+      }
+      if (!s.begun) {
+        // The policy's Begin() a step at a time (a network's encoder: a block of rows a step).
+        s.begun = s.policy->BeginStep(*s.mission, s.rng);
         continue;
       }
       if (s.mission->Done()) break;
@@ -144,10 +170,8 @@ void Flight::Finish() {
     plan.timeline = std::make_shared<const sim::Timeline>(*s.mission);
     // A network flies what it was not trained on without a word: say so.
     try {
-      if (s.choice.network) {
-        plan.warnings = infer::TrainingRangeWarnings(s.choice.network->weights(), {s.scenario});
-      } else if (const std::optional<infer::NetworkSpec> spec = infer::ParseNetworkSpec(s.choice.spec)) {
-        plan.warnings = infer::TrainingRangeWarnings(infer::WeightFile::Read(spec->path), {s.scenario});
+      if (const std::shared_ptr<const infer::Network> network = NetworkOf(s.choice)) {
+        plan.warnings = infer::TrainingRangeWarnings(network->weights(), {s.scenario});
       }
     } catch (const std::exception&) {
       // The policy flew; a file that cannot be read again only loses the warning.

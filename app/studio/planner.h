@@ -29,8 +29,12 @@ struct PolicyChoice {
   std::string Label() const { return label.empty() ? spec : label; }
 };
 
-/// Builds the policy; throws std::exception with a readable message.
+/// Builds the policy (a weight file's network from CachedNetwork); throws std::exception
+/// with a readable message.
 std::unique_ptr<sim::Policy> MakePolicy(const PolicyChoice& choice);
+/// The network `choice` flies (its snapshot, or its spec's file from CachedNetwork);
+/// nullptr for a classical policy. Throws as MakePolicy.
+std::shared_ptr<const infer::Network> NetworkOf(const PolicyChoice& choice);
 
 /// A mission flown to the end, with everything the UI shows about it. Immutable.
 struct Plan {
@@ -54,7 +58,8 @@ std::shared_ptr<const Plan> FlyPlan(const sim::Scenario& scenario, sim::RuleSet 
 
 /// A mission flown a slice at a time, so that a runner without threads (the web's) can
 /// spread it over frames: each Advance() flies decisions until its budget is spent. A
-/// policy's Begin() (a network encoding the scenario) is one indivisible piece of a slice.
+/// policy's Begin() (a network encoding the scenario) runs a step at a time too
+/// (sim::Policy::BeginStep: an attention head of the AM's encoder per step).
 /// Best-of-K flies its K sampled missions here, one after another, the way infer's
 /// best-of-K policy does (the same random streams, the cheapest kept, ties to the lower
 /// sample), so the plan is the one `mrta eval` flies. Used by one thread at a time.
@@ -73,7 +78,9 @@ class Flight {
 
  private:
   struct State;
-  void Start();
+  /// Reads the weight file, builds its network (a step per call when not cached), then
+  /// prepares the mission and the policy; true once ready to fly.
+  bool Start();
   void Finish();
   std::unique_ptr<State> m_state;
   std::shared_ptr<const Plan> m_result;

@@ -6,6 +6,7 @@
 set(MRTA_STUDIO_COMMON_SOURCES
   studio/document.cpp
   studio/improver.cpp
+  studio/network_cache.cpp
   studio/planner.cpp
   studio/settings.cpp
   studio/studio.cpp

@@ -4,8 +4,9 @@
 // the plan on screen), navigation to the first frame and to the first planned frame of a
 // 200-task scenario, the main thread's time per frame (measured inside the frame) while
 // 1,000 tasks and 50 UAVs play, the longest frame while such a mission is planned with
-// the pooled CAM and compared, the longest frame while Improve plan searches, and the
-// site's size.
+// each shipped network, the classical policies and best-of-K, and while every policy is
+// compared on 200 and 1,000 tasks (with how much of that frame was job slices), the
+// longest frame while Improve plan searches, and the site's size.
 // Usage: node bench_web.mjs SITE_DIR [REPEATS [MRTA]]  (MRTA: makes the shared link of 2.)
 import { execFileSync } from 'node:child_process';
 import { mkdtempSync, readdirSync, rmSync, statSync } from 'node:fs';
@@ -19,6 +20,29 @@ const median = (v) => { const s = [...v].sort((a, b) => a - b); return s[Math.fl
 const server = await serve(siteDir);
 const browser = await launch();
 const cam = 'cam:/assets/policies/cam.bin';
+/// The policies section 4 plans flood 1,000 / 50 with.
+const kPlanPolicies = ['edf', 'slack', 'nearest', 'cam:/assets/policies/cam-pooled.bin', 'am:/assets/policies/am-pooled.bin',
+                       'cam:/assets/policies/cam.bin', 'am:/assets/policies/am.bin', 'cam:/assets/policies/cam-pooled.bin,best=16'];
+
+/// Re-plans the page's scenario with `spec`; resolves to the plan's time, the wall time,
+/// its error ('' or ', failed: ...') and the frame statistics while it was planned.
+async function planFrames(page, spec) {
+  await page.evaluate(() => window.mrta.frameStats(true));
+  const before = (await page.evaluate(() => window.mrta.state())).plan_request;
+  const t0 = Date.now();
+  await page.evaluate((sp) => window.mrta.setPolicy(sp), spec);
+  // A plan shown, or (the paper-context networks on 50 UAVs) the new request's error.
+  let s;
+  for (;;) {
+    s = await page.evaluate(() => window.mrta.state());
+    if (!s.planning && ((s.plan_current && s.plan_request > before) || s.plan_error)) break;
+    if (Date.now() - t0 > 1800000) throw new Error(`${spec}: no plan within 30 min`);
+    await page.waitForTimeout(100);
+  }
+  const wall = Date.now() - t0;
+  const frames = await page.evaluate(() => window.mrta.frameStats(true));
+  return { planMs: s.plan_ms || 0, wall, frames, error: s.plan_error ? `, failed: ${s.plan_error.slice(0, 60)}` : '' };
+}
 
 // 1. Planning a 200-task, 20-UAV greedy CAM mission (the authors' generator, as
 //    `mrta bench infer`), re-planned `repeats` times after a warm-up.
@@ -39,6 +63,10 @@ const cam = 'cam:/assets/policies/cam.bin';
   console.log(`greedy CAM, authors 200 tasks / 20 UAVs, in the page: planning ${median(planMs).toFixed(2)} ms ` +
               `(median of ${repeats}, ${decisions[0]} decisions), request to plan on screen ${median(wallMs)} ms ` +
               `(polled every 100 ms)`);
+  // The same mission flown in one call, outside the frames (nothing drawn meanwhile):
+  // what the page's frames and slices add to the engine's own time.
+  const oneCall = await page.evaluate(([spec, n]) => window.mrta.timePlan(spec, n), [cam, repeats]);
+  console.log(`the same flown ${repeats} times in one call outside the frames: ${oneCall.toFixed(2)} ms (median)`);
   await page.close();
 }
 
@@ -81,29 +109,29 @@ const cam = 'cam:/assets/policies/cam.bin';
   console.log(`playing flood 1000 tasks / 50 UAVs (slack, 5x): main thread per frame, measured in the frame: ` +
               `median ${f.median_ms.toFixed(2)} ms, p90 ${f.p90_ms.toFixed(2)} ms, max ${f.max_ms.toFixed(2)} ms over ${f.frames} frames`);
 
-  // 4. The longest frames while the same scenario is planned with the pooled CAM, then
-  //    compared (every policy, best-of-K included), spread over frames.
-  await page.evaluate(() => window.mrta.frameStats(true));
-  const before = (await page.evaluate(() => window.mrta.state())).plan_request;
-  const t0 = Date.now();
-  await page.evaluate(() => window.mrta.setPolicy('cam:/assets/policies/cam-pooled.bin'));
-  const s = await waitForPlan(page, (st) => st.plan_request > before, 600000);
-  const wall = Date.now() - t0;
-  const p = await page.evaluate(() => window.mrta.frameStats(true));
-  console.log(`planning it with the pooled CAM: ${s.plan_ms.toFixed(0)} ms of planning, ${wall} ms on the wall; ` +
-              `frames meanwhile: median ${p.median_ms.toFixed(2)} ms, max ${p.max_ms.toFixed(2)} ms over ${p.frames}`);
+  // 4. The longest frames while the same scenario is planned with each shipped network
+  //    (the paper-context CAM and AM refuse 50 UAVs after encoding: their error is the
+  //    plan), the classical policies and best-of-K, one after another.
+  for (const spec of kPlanPolicies) {
+    const r = await planFrames(page, spec);
+    console.log(`planning it with ${spec}: ${r.planMs.toFixed(0)} ms of planning, ${r.wall} ms on the wall${r.error}; ` +
+                `frames meanwhile: median ${r.frames.median_ms.toFixed(2)} ms, max ${r.frames.max_ms.toFixed(2)} ms ` +
+                `(${r.frames.max_jobs_ms.toFixed(2)} ms of it in job slices) over ${r.frames.frames}`);
+  }
   await page.close();
 }
 
-// 5. The longest frames while every policy is compared on 200 tasks (best-of-16 included).
-{
-  const { page } = await openStudio(browser.context, server.url + '?generate=flood:200:20:1234&compare=1');
+// 5. The longest frames while every policy is compared (best-of-16 included), on flood
+//    200 / 20 and 1000 / 50.
+for (const scenario of ['flood:200:20:1234', 'flood:1000:50:1']) {
+  const { page } = await openStudio(browser.context, server.url + `?generate=${scenario}&compare=1`);
   const t0 = Date.now();
   await page.evaluate(() => window.mrta.frameStats(true));
-  await page.waitForFunction(() => !window.mrta.state().comparing, null, { timeout: 600000, polling: 200 });
+  await page.waitForFunction(() => !window.mrta.state().comparing, null, { timeout: 1800000, polling: 200 });
   const f = await page.evaluate(() => window.mrta.frameStats(true));
-  console.log(`comparing every policy (and best-of-16) on flood 200 / 20: ${Date.now() - t0} ms on the wall; ` +
-              `frames meanwhile: median ${f.median_ms.toFixed(2)} ms, p90 ${f.p90_ms.toFixed(2)} ms, max ${f.max_ms.toFixed(2)} ms over ${f.frames}`);
+  console.log(`comparing every policy (and best-of-16) on ${scenario}: ${Date.now() - t0} ms on the wall; ` +
+              `frames meanwhile: median ${f.median_ms.toFixed(2)} ms, p90 ${f.p90_ms.toFixed(2)} ms, max ${f.max_ms.toFixed(2)} ms ` +
+              `(${f.max_jobs_ms.toFixed(2)} ms in job slices) over ${f.frames}`);
   await page.close();
 }
 

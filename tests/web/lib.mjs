@@ -60,7 +60,9 @@ export async function launch() {
       viewport: { width: 1600, height: 900 },
       acceptDownloads: true,
       args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking',
-             '--disable-component-update', '--disable-sync', '--no-first-run'],
+             '--disable-component-update', '--disable-sync', '--no-first-run',
+             // More flags for experiments (e.g. --js-flags=--no-liftoff), space-separated.
+             ...(process.env.MRTA_CHROMIUM_ARGS || '').split(' ').filter(Boolean)],
     });
     const close = async () => {
       await context.close();

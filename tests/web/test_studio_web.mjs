@@ -2,7 +2,8 @@
 // served from build-web/site/ on 127.0.0.1:
 //  1. the page loads without console errors and window.mrta.state() describes the screen;
 //  2. its plans of the default scenario, saved from the page (Ctrl+S, a download), equal
-//     `mrta eval --trace` natively for a classical policy, the CAM and the pooled CAM;
+//     `mrta eval --trace` natively for a classical policy, the CAM, the pooled CAM and the
+//     pooled AM (its encoder in steps), with the longest frame while each plans (reported);
 //  3. a real click with the add tool adds a task there, and the mission is re-planned; a
 //     click with the what-if tool reports a victim at the playback time, the decisions
 //     before it unchanged; Improve plan makes the plan cheaper in slices of frames;
@@ -104,14 +105,19 @@ try {
   check(download.suggestedFilename().endsWith('.json'), `Ctrl+S downloads ${download.suggestedFilename()}`);
   for (const [label, spec, cli] of [['slack', 'slack', 'slack'],
                                     ['CAM', 'cam:/assets/policies/cam.bin', `cam:${assets}/cam.bin`],
-                                    ['pooled CAM', 'cam:/assets/policies/cam-pooled.bin', `cam:${assets}/cam-pooled.bin`]]) {
+                                    ['pooled CAM', 'cam:/assets/policies/cam-pooled.bin', `cam:${assets}/cam-pooled.bin`],
+                                    // The AM's encoder runs in steps of 128 rows in the page (201 nodes: two blocks).
+                                    ['pooled AM', 'am:/assets/policies/am-pooled.bin', `am:${assets}/am-pooled.bin`]]) {
+    await page.evaluate(() => window.mrta.frameStats(true));
     await page.evaluate((s) => window.mrta.setPolicy(s), spec);
     const s = await waitForPlan(page, (st) => st.policy !== '' && (label === 'slack' ? st.policy === 'slack' : true));
+    const frames = await page.evaluate(() => window.mrta.frameStats(true));
     const native = nativeTrace(saved, cli);
     const same = JSON.stringify(s.decisions) === JSON.stringify(native.decisions);
     check(same && s.completed === native.completed && Math.abs(s.cost - native.cost) < 1e-9,
           `${label}: the page's ${s.decisions.length} decisions equal mrta eval --trace's ${native.decisions.length}` +
-          ` (completed ${s.completed}/${native.completed}, cost ${s.cost}/${native.cost})`);
+          ` (completed ${s.completed}/${native.completed}, cost ${s.cost}/${native.cost}; longest frame meanwhile` +
+          ` ${frames.max_ms.toFixed(1)} ms, reported, not checked)`);
   }
 
   // 3. A real click with the add tool.

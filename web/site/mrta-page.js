@@ -9,6 +9,7 @@
 //   mrta.setPolicy(spec)  choose a policy ("slack", "cam:/assets/policies/cam.bin")
 //   mrta.openFile(name, bytes)  as if the file were dropped on the page
 //   mrta.frameStats(reset)      the main thread's time per frame, measured in the frame
+//   mrta.timePlan(spec, n)      a benchmark probe: the median ms of n plans flown in one call, outside the frames
 //   mrta.openLink()       opens location.hash ("" or the bad link's message)
 //   mrta.shareLink()      {link, summary}: a share link to what is on screen
 //   mrta.timings          ms from navigation to the first frame and to the first plan
@@ -231,6 +232,7 @@
     openLink,
     shareLink: () => JSON.parse(Module.ccall('mrta_share_link', 'string', [], [])),
     frameStats: (reset) => JSON.parse(Module.ccall('mrta_frame_stats', 'string', ['number'], [reset ? 1 : 0])),
+    timePlan: (spec, repeats) => Number(Module.ccall('mrta_time_plan', 'string', ['string', 'number'], [spec, repeats])),
   };
 
   window.addEventListener('error', (e) => { if (!started) fatal(e.message); });

@@ -130,7 +130,6 @@ class MapView {
   unsigned m_texture = 0;
   bool m_hasTerrain = false;
   std::vector<double> m_riverX, m_riverY;
-  double m_terrainW = 1, m_terrainH = 1;
 };
 
 }  // namespace mrta::studio

@@ -91,8 +91,19 @@ const ModelConfig& Network::config() const { return m_impl->cfg; }
 const WeightFile& Network::weights() const { return m_impl->weights; }
 
 void Network::Encode(const sim::Problem& p, Encoding* encoding) const {
+  BeginEncode(p, encoding);
+  while (!EncodeStep(encoding)) {
+  }
+}
+
+void Network::BeginEncode(const sim::Problem& p, Encoding* encoding) const {
   Encoding::Impl& e = *encoding->m_impl;
-  m_impl->core->Encode(p, Checked(m_impl->kernels, e.kernels, e.core.get()));
+  m_impl->core->BeginEncode(p, Checked(m_impl->kernels, e.kernels, e.core.get()));
+}
+
+bool Network::EncodeStep(Encoding* encoding) const {
+  Encoding::Impl& e = *encoding->m_impl;
+  return m_impl->core->EncodeStep(Checked(m_impl->kernels, e.kernels, e.core.get()));
 }
 
 void Network::EncodeFrom(const sim::Problem& p, const float* embeddings, Encoding* encoding) const {

@@ -33,97 +33,51 @@
 #else
 #include "network_blocks_eigen.h"
 #endif
+// The encoder's layers (after the kernels: the web's products are SIMD128 ones).
+#include "network_layers.h"
 
 namespace mrta::infer::MRTA_ISA_NAMESPACE {
 
 namespace {
-
-using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using Vec = Eigen::VectorXf;
-using ConstMap = Eigen::Map<const Mat>;
-
-/// Y = X W^T for row-major X [m, k], W [n, k], Y [m, n]: by the process's OpenBLAS when
-/// it may (blas.h; about 1.25 times Eigen's speed for the encoders' [201, 128] x
-/// [128, 128..512] products on this machine, with both cores busy), otherwise, and for
-/// inner dimensions below 16 (where Eigen is the faster), by Eigen.
-void TimesTransposed(const Mat& x, const Mat& w, Mat* y) {
-  if (x.cols() != w.cols()) throw std::logic_error("TimesTransposed: inner dimensions differ");  // BLAS would not check
-  y->resize(x.rows(), w.rows());
-  const int m = static_cast<int>(x.rows()), n = static_cast<int>(w.rows()), k = static_cast<int>(x.cols());
-#if defined(__wasm_simd128__)
-  return TimesTransposedSimd(x.data(), m, k, w.data(), n, y->data());
-#endif
-  if (k >= 16 && BlasGemm(false, true, m, n, k, x.data(), k, w.data(), k, y->data(), n)) return;
-  y->noalias() = x * w.transpose();
-}
-
-struct Linear {
-  Mat w;  // [out, in]
-  Vec b;  // [out], empty without bias
-
-  /// Y = X W^T (+ b per row).
-  Mat Rows(const Mat& x) const {
-    Mat y;
-    TimesTransposed(x, w, &y);
-    if (b.size()) y.rowwise() += b.transpose();
-    return y;
-  }
-};
-
-Linear GetLinear(const WeightFile& wf, const std::string& name, bool bias) {
-  const Tensor& w = wf.Get(name + ".weight");
-  Linear l;
-  l.w = ConstMap(w.data.data(), w.shape[0], w.shape[1]);
-  if (bias) l.b = Eigen::Map<const Vec>(wf.Get(name + ".bias").data.data(), w.shape[0]);
-  return l;
-}
-
-/// Batch normalisation with running statistics, folded to y = x * scale + shift.
-struct Norm {
-  Eigen::RowVectorXf scale, shift;
-  void Apply(Mat* x) const {
-    x->array().rowwise() *= scale.array();
-    x->rowwise() += shift;
-  }
-};
-
-Norm GetNorm(const WeightFile& wf, const std::string& name) {
-  constexpr float kEps = 1e-5f;  // torch::nn::BatchNorm1d's default
-  const int64_t d = wf.Get(name + ".weight").shape[0];
-  auto row = [&](const char* part) {
-    return Eigen::Map<const Eigen::RowVectorXf>(wf.Get(name + part).data.data(), d);
-  };
-  Norm n;
-  n.scale = row(".weight").array() / (row(".running_var").array() + kEps).sqrt();
-  n.shift = row(".bias").array() - row(".running_mean").array() * n.scale.array();
-  return n;
-}
-
-struct AttentionLayer {
-  Linear wq, wk, wv, wo, ff1, ff2;
-  Norm bn1, bn2;
-};
 
 /// Nodes per SIMD block of the decision kernels (a multiple of every vector width).
 constexpr int kBlock = 32;
 /// n rounded up to whole blocks.
 int RoundUp(int n) { return (n + kBlock - 1) / kBlock * kBlock; }
 
-/// Row-wise softmax in place.
-void SoftmaxRows(Mat* a) {
-  for (Eigen::Index i = 0; i < a->rows(); ++i) {
-    auto row = a->row(i);
-    row.array() -= row.maxCoeff();
-    row = row.array().exp().matrix();
-    row /= row.sum();
-  }
-}
-
 /// A decision's buffers: aligned as Eigen's own vectors, so that its vectorised sums
 /// over them (the softmax denominators) group the same elements on every allocation. Over
 /// std::vector's 16-byte alignment they peeled a varying head off, and a policy's
 /// log-probabilities changed in the last bits from one mission to the next.
 using Floats = std::vector<float, Eigen::aligned_allocator<float>>;
+
+/// An encoding under way (BeginEncode, then EncodeStep until done): what is encoded, the
+/// embeddings so far and the step it is at. Each step is one piece of the encoder, in the
+/// order Encode computes them, so the result is Encode's bit for bit.
+struct EncoderRun {
+  enum class Part {
+    kInput,        // the input embedding (the CAM's whole encoder)
+    kProject,      // an attention layer's Q, K, V
+    kHead,         // one head of it
+    kFeedForward,  // W_o, the residual and BN, FF1
+    kOutput,       // FF2, the residual and BN
+    kPrecompute,   // the decoder's fixed query (natively: everything of the decoder's)
+    kKeys,         // the web's: its glimpse keys, logit keys, values and context rows
+    kLogitKeys,
+    kValues,
+    kContext,
+    kDone,         // no encoding under way
+  };
+  Part part = Part::kDone;
+  const sim::Problem* problem = nullptr;      // the mission's (not owned; outlives the run)
+  bool dynamic = false;                       // only the tasks known are encoded:
+  std::unique_ptr<const sim::Problem> known;  //   they alone, as a problem of their own
+  std::vector<int> rows;                      //   and the node of each of its tasks
+  int knownVersion = -1;                      // dynamic: the Mission::KnownVersion encoded
+  int layer = 0, head = 0, row = 0;          // the step's layer, head and first row
+  Mat h, q, k, v, cat, x, hidden;             // embeddings and the layer's intermediates
+  std::vector<float> ht;                      // the web's precomputation: h^T, padded
+};
 
 /// An Encoding's state (network_kernels.h).
 class EncodingState final : public EncodingCore {
@@ -134,6 +88,7 @@ class EncodingState final : public EncodingCore {
   const float* LastChance() const override { return last.empty() ? nullptr : last.data(); }
   const float* Cover() const override { return cover.empty() ? nullptr : cover.data(); }
 
+  EncoderRun run;        // an encoding under way (kDone once made)
   Mat h;                 // node embeddings (N + 1) x D
   // Glimpse and logit keys feature-major: column d holds every node's value, padded to
   // `stride` (a multiple of kBlock) nodes, so a decision runs along the nodes in SIMD
@@ -172,7 +127,8 @@ class EncodingState final : public EncodingCore {
 class NetworkImpl final : public NetworkCore {
  public:
   explicit NetworkImpl(const WeightFile& weights);
-  void Encode(const sim::Problem& p, EncodingCore* encoding) const override;
+  void BeginEncode(const sim::Problem& p, EncodingCore* encoding) const override;
+  bool EncodeStep(EncodingCore* encoding) const override;
   void EncodeFrom(const sim::Problem& p, const float* embeddings, EncodingCore* encoding) const override;
   void LogProbs(const sim::Mission& mission, EncodingCore* encoding, std::vector<float>* logProbs) const override;
 
@@ -191,13 +147,20 @@ class NetworkImpl final : public NetworkCore {
   Mat outT;  // W_out transposed
 #endif
 
-  Mat EncodeNodes(const sim::Problem& p) const;
-  Mat Attention(const AttentionLayer& l, const Mat& h) const;
-  /// The depot and the tasks with known[k]: encoded alone, put back in their rows.
-  void EncodeKnown(const sim::Problem& problem, const std::vector<uint8_t>& known, EncodingCore* encoding) const;
+  /// The encoder's input embedding of every node (the CAM's whole encoder).
+  Mat InputEmbeddings(const sim::Problem& p) const;
+  /// Rows [r0, r1) of head `hd` of the attention layer whose Q, K, V `run` holds, into
+  /// its columns of `cat` (natively every row: kStepRows).
+  void AttentionHead(const EncoderRun& run, int hd, int r0, int r1, Mat* cat) const;
+  /// Starts a run: every node, or (`known` given) the depot and the tasks with known[k],
+  /// encoded alone and put back in their rows, the encoding then of `knownVersion`.
+  void StartRun(const sim::Problem& problem, const std::vector<uint8_t>* known, int knownVersion, EncodingState* e) const;
   /// Keys, values and the fixed query of embeddings `h` (row-major (N + 1) x D): the
   /// query from the mean of every row, or from `mean` (D values, the encoded rows') if given.
+  /// On the web its products follow in PrecomputeStep calls (natively it does them all).
   void Precompute(const sim::Problem& problem, const float* h, const float* mean, EncodingCore* encoding) const;
+  /// One step of the web's precomputation; true once it is done (natively at once).
+  bool PrecomputeStep(EncodingState* encoding) const;
 };
 
 NetworkImpl::NetworkImpl(const WeightFile& w) {
@@ -243,30 +206,7 @@ NetworkImpl::NetworkImpl(const WeightFile& w) {
 #endif
 }
 
-Mat NetworkImpl::Attention(const AttentionLayer& l, const Mat& h) const {
-  // Kool's multi-head attention: per head softmax(Q K^T / sqrt(dk)) V, concatenated, W_o.
-  const int heads = cfg.heads, dk = cfg.embed / cfg.heads;
-  const Mat q = l.wq.Rows(h), k = l.wk.Rows(h), v = l.wv.Rows(h);
-  Mat cat(h.rows(), cfg.embed);
-  const float norm = 1.0f / std::sqrt(static_cast<float>(dk));
-  const int n = static_cast<int>(h.rows()), d = cfg.embed;
-#if defined(__wasm_simd128__)
-  AttentionHeads(q.data(), k.data(), v.data(), n, d, heads, norm, cat.data());
-  return l.wo.Rows(cat);
-#endif
-  for (int hd = 0; hd < heads; ++hd) {
-    Mat a = (q.middleCols(hd * dk, dk) * k.middleCols(hd * dk, dk).transpose()) * norm;
-    SoftmaxRows(&a);
-    // A V_h (inner dimension n, dk columns): OpenBLAS when it may, reading and writing the
-    // head's columns in place (blas.h); Eigen for Q_h K_h^T, of inner dimension dk.
-    if (!BlasGemm(false, false, n, dk, n, a.data(), n, v.data() + hd * dk, d, cat.data() + hd * dk, d)) {
-      cat.middleCols(hd * dk, dk) = a * v.middleCols(hd * dk, dk);
-    }
-  }
-  return l.wo.Rows(cat);
-}
-
-Mat NetworkImpl::EncodeNodes(const sim::Problem& p) const {
+Mat NetworkImpl::InputEmbeddings(const sim::Problem& p) const {
   const int n = p.NumTasks();
   const std::vector<float> f = NodeFeatures(p);
   const ConstMap feats(f.data(), n + 1, 3);
@@ -299,62 +239,146 @@ Mat NetworkImpl::EncodeNodes(const sim::Problem& p) const {
     return h;
   }
   h.bottomRows(n) = amInit.Rows(tasks);
-  for (const AttentionLayer& l : layers) {
-    // h = BN(h + MHA(h)); h = BN(h + FF(h))
-    Mat x = h + Attention(l, h);
-    l.bn1.Apply(&x);
-    Mat hidden = l.ff1.Rows(x).cwiseMax(0.0f);
-    h = x + l.ff2.Rows(hidden);
-    l.bn2.Apply(&h);
-  }
   return h;
 }
 
-void NetworkImpl::Encode(const sim::Problem& p, EncodingCore* encoding) const {
-  if (p.Dynamic()) {
-    // Dynamic missions: only the tasks known at the start (LogProbs re-encodes as more are).
-    std::vector<uint8_t> known(static_cast<size_t>(p.NumNodes()), 1);
-    for (int k = 1; k < p.NumNodes(); ++k) known[k] = p.ReleaseH(k) <= 0.0;
-    EncodeKnown(p, known, encoding);
-    static_cast<EncodingState&>(*encoding).knownVersion = 0;
-    return;
+void NetworkImpl::AttentionHead(const EncoderRun& r, int hd, int r0, int r1, Mat* cat) const {
+  // Kool's multi-head attention: per head softmax(Q K^T / sqrt(dk)) V, concatenated (then W_o).
+  const int dk = cfg.embed / cfg.heads;
+  const float norm = 1.0f / std::sqrt(static_cast<float>(dk));
+  const int n = static_cast<int>(r.q.rows()), d = cfg.embed;
+#if defined(__wasm_simd128__)
+  return AttentionHeadSimd(r.q.data(), r.k.data(), r.v.data(), n, d, dk, hd, r0, r1, norm, cat->data());
+#endif
+  (void)r0, (void)r1;  // natively a step is the whole head
+  Mat a = (r.q.middleCols(hd * dk, dk) * r.k.middleCols(hd * dk, dk).transpose()) * norm;
+  SoftmaxRows(&a);
+  // A V_h (inner dimension n, dk columns): OpenBLAS when it may, reading and writing the
+  // head's columns in place (blas.h); Eigen for Q_h K_h^T, of inner dimension dk.
+  if (!BlasGemm(false, false, n, dk, n, a.data(), n, r.v.data() + hd * dk, d, cat->data() + hd * dk, d)) {
+    cat->middleCols(hd * dk, dk) = a * r.v.middleCols(hd * dk, dk);
   }
-  const Mat h = EncodeNodes(p);
-  Precompute(p, h.data(), nullptr, encoding);
 }
 
-void NetworkImpl::EncodeFrom(const sim::Problem& p, const float* embeddings, EncodingCore* encoding) const {
-  if (p.Dynamic()) {
-    throw std::invalid_argument("Network::EncodeFrom: a dynamic mission's known tasks change; encode it with Encode");
-  }
-  Precompute(p, embeddings, nullptr, encoding);
+void NetworkImpl::BeginEncode(const sim::Problem& p, EncodingCore* encoding) const {
+  if (!p.Dynamic()) return StartRun(p, nullptr, -1, &static_cast<EncodingState&>(*encoding));
+  // Dynamic missions: only the tasks known at the start (LogProbs re-encodes as more are).
+  std::vector<uint8_t> known(static_cast<size_t>(p.NumNodes()), 1);
+  for (int k = 1; k < p.NumNodes(); ++k) known[k] = p.ReleaseH(k) <= 0.0;
+  StartRun(p, &known, 0, &static_cast<EncodingState&>(*encoding));
 }
 
-void NetworkImpl::EncodeKnown(const sim::Problem& p, const std::vector<uint8_t>& known, EncodingCore* encoding) const {
+void NetworkImpl::StartRun(const sim::Problem& p, const std::vector<uint8_t>* known, int knownVersion,
+                           EncodingState* e) const {
+  EncoderRun& r = e->run;
+  r = EncoderRun{};
+  r.problem = &p;
+  r.knownVersion = knownVersion;
+  r.part = EncoderRun::Part::kInput;
+  if (!known) return;
   // The encoder sees the depot and the known tasks only (docs/model.md#dynamic-missions):
   // they are encoded as a scenario of their own, their embeddings put back in their rows;
   // the rows of unknown tasks stay 0 (they are never feasible, so never attended to).
   sim::Scenario sub = p.scenario();
   sub.tasks.clear();
   sub.losses.clear();
-  std::vector<int> rows;  // node of each sub-task
   for (int k = 1; k < p.NumNodes(); ++k) {
-    if (!known[k]) continue;
+    if (!(*known)[k]) continue;
     sim::Task t = p.scenario().tasks[k - 1];
     t.releaseH = 0.0;
     sub.tasks.push_back(t);
-    rows.push_back(k);
+    r.rows.push_back(k);
   }
-  const int d = cfg.embed;
-  Mat h = Mat::Zero(p.NumNodes(), d);
-  Vec mean = Vec::Zero(d);
-  if (!rows.empty()) {
-    const Mat hs = EncodeNodes(sim::Problem(std::move(sub), p.rules()));
-    h.row(0) = hs.row(0);
-    for (size_t i = 0; i < rows.size(); ++i) h.row(rows[i]) = hs.row(static_cast<Eigen::Index>(i) + 1);
-    mean = hs.colwise().mean().transpose();
+  r.dynamic = true;
+  if (r.rows.empty()) r.part = EncoderRun::Part::kPrecompute;  // nothing known: all rows 0
+  else r.known = std::make_unique<const sim::Problem>(std::move(sub), p.rules());
+}
+
+bool NetworkImpl::EncodeStep(EncodingCore* encoding) const {
+  EncodingState& e = static_cast<EncodingState&>(*encoding);
+  EncoderRun& r = e.run;
+  using Part = EncoderRun::Part;
+  const bool attention = cfg.kind == ModelKind::kAm && !layers.empty();
+  // This step's rows of the current part.
+  const int n = static_cast<int>(r.h.rows()), r0 = r.row, r1 = r0 + std::min(n - r0, kStepRows);
+  // Moves to the next block of rows; true (back at row 0) once the part is done.
+  auto next = [&]() {
+    r.row = r1 < n ? r1 : 0;
+    return r1 >= n;
+  };
+  switch (r.part) {
+    case Part::kInput:
+      r.h = InputEmbeddings(r.known ? *r.known : *r.problem);
+      r.part = attention ? Part::kProject : Part::kPrecompute;
+      return false;
+    case Part::kProject: {
+      // h = BN(h + MHA(h)); h = BN(h + FF(h)), in steps of kStepRows rows each: Q K V,
+      // each head, W_o and FF1, FF2. Every row's arithmetic is the same in any block.
+      const AttentionLayer& l = layers[static_cast<size_t>(r.layer)];
+      if (r.row == 0) {
+        r.q.resize(n, cfg.embed), r.k.resize(n, cfg.embed), r.v.resize(n, cfg.embed);
+        r.cat.resize(n, cfg.embed), r.x.resize(n, cfg.embed), r.hidden.resize(n, l.ff1.w.rows());
+      }
+      l.wq.RowsInto(r.h, r0, r1, &r.q), l.wk.RowsInto(r.h, r0, r1, &r.k), l.wv.RowsInto(r.h, r0, r1, &r.v);
+      if (next()) r.part = Part::kHead, r.head = 0;
+      return false;
+    }
+    case Part::kHead:
+      AttentionHead(r, r.head, r0, r1, &r.cat);
+      if (next() && ++r.head == cfg.heads) r.part = Part::kFeedForward;
+      return false;
+    case Part::kFeedForward: {
+      const AttentionLayer& l = layers[static_cast<size_t>(r.layer)];
+      ResidualNorm(l.wo, r.cat, r.h, l.bn1, r0, r1, &r.x);
+      l.ff1.RowsInto(r.x, r0, r1, &r.hidden);
+      r.hidden.middleRows(r0, r1 - r0) = r.hidden.middleRows(r0, r1 - r0).cwiseMax(0.0f);
+      if (next()) r.part = Part::kOutput;
+      return false;
+    }
+    case Part::kOutput: {
+      const AttentionLayer& l = layers[static_cast<size_t>(r.layer)];
+      ResidualNorm(l.ff2, r.hidden, r.x, l.bn2, r0, r1, &r.h);
+      if (next()) r.part = ++r.layer < static_cast<int>(layers.size()) ? Part::kProject : Part::kPrecompute;
+      return false;
+    }
+    case Part::kPrecompute: {
+      // The run's matrices go as the encoding is made (they are the encoder's peak memory).
+      EncoderRun done = std::move(r);
+      r = EncoderRun{};
+      if (!done.dynamic) {
+        Precompute(*done.problem, done.h.data(), nullptr, &e);
+      } else {
+        const int d = cfg.embed;
+        Mat h = Mat::Zero(done.problem->NumNodes(), d);
+        Vec mean = Vec::Zero(d);
+        if (!done.rows.empty()) {
+          h.row(0) = done.h.row(0);
+          for (size_t i = 0; i < done.rows.size(); ++i) h.row(done.rows[i]) = done.h.row(static_cast<Eigen::Index>(i) + 1);
+          mean = done.h.colwise().mean().transpose();
+        }
+        Precompute(*done.problem, h.data(), mean.data(), &e);
+        e.knownVersion = done.knownVersion;
+      }
+      return e.run.part == Part::kDone;
+    }
+    case Part::kKeys:
+    case Part::kLogitKeys:
+    case Part::kValues:
+    case Part::kContext: return PrecomputeStep(&e);
+    case Part::kDone: break;
   }
-  Precompute(p, h.data(), mean.data(), encoding);
+  throw std::logic_error("Network::EncodeStep: no encoding begun (call BeginEncode first)");
+}
+
+void NetworkImpl::EncodeFrom(const sim::Problem& p, const float* embeddings, EncodingCore* encoding) const {
+  if (p.Dynamic()) {
+    throw std::invalid_argument("Network::EncodeFrom: a dynamic mission's known tasks change; encode it with Encode");
+  }
+  EncodingState& e = static_cast<EncodingState&>(*encoding);
+  e.run = EncoderRun{};
+  Precompute(p, embeddings, nullptr, encoding);
+  while (!PrecomputeStep(&e)) {
+  }
 }
 
 void NetworkImpl::Precompute(const sim::Problem& p, const float* h, const float* meanData, EncodingCore* encoding) const {
@@ -373,18 +397,18 @@ void NetworkImpl::Precompute(const sim::Problem& p, const float* h, const float*
 #if defined(__wasm_simd128__)
   // The keys straight into their feature-major layout: K^T = W_k h^T, with h^T padded
   // with zero columns; the values node-major, h W_v^T.
+  // The products follow in steps (PrecomputeStep): blocks of rows, as the encoder's.
   e.nodes = static_cast<int>(e.h.rows());
   e.stride = RoundUp(e.nodes);
-  std::vector<float> ht(static_cast<size_t>(d) * e.stride, 0.0f);
-  Transpose(e.h.data(), e.nodes, d, ht.data(), e.stride);
+  e.run.ht.assign(static_cast<size_t>(d) * e.stride, 0.0f);
+  Transpose(e.h.data(), e.nodes, d, e.run.ht.data(), e.stride);
   e.keys.resize(static_cast<size_t>(d) * e.stride);
   e.logitKeys.resize(static_cast<size_t>(d) * e.stride);
-  const float* w = m.node.w.data();  // [3D, D]: keys, values, logit keys
-  Gemm(d, e.stride, d, w, d, ht.data(), e.stride, e.keys.data(), e.stride);
-  Gemm(d, e.stride, d, w + static_cast<size_t>(2) * d * d, d, ht.data(), e.stride, e.logitKeys.data(), e.stride);
   e.values.resize(e.nodes, d);
-  TimesTransposedSimd(e.h.data(), e.nodes, d, w + static_cast<size_t>(d) * d, d, e.values.data());
+  e.ctxRows.resize(e.nodes, m.ctxH.rows());
   e.live.Reset();
+  e.run.part = EncoderRun::Part::kKeys;
+  e.run.row = 0;
 #else
   const Mat kvl = m.node.Rows(e.h);
   e.nodes = static_cast<int>(kvl.rows());
@@ -398,8 +422,51 @@ void NetworkImpl::Precompute(const sim::Problem& p, const float* h, const float*
     }
   }
   e.values = kvl.middleCols(d, d);
-#endif
   TimesTransposed(e.h, m.ctxH, &e.ctxRows);
+#endif
+}
+
+bool NetworkImpl::PrecomputeStep(EncodingState* encoding) const {
+#if defined(__wasm_simd128__)
+  // Glimpse keys, logit keys (kStepRows / 4 features a step: each spans every node),
+  // values and the context rows (kStepRows nodes a step).
+  EncodingState& e = *encoding;
+  EncoderRun& r = e.run;
+  const int d = cfg.embed;
+  const float* w = node.w.data();  // [3D, D]: keys, values, logit keys
+  using Part = EncoderRun::Part;
+  const bool features = r.part == Part::kKeys || r.part == Part::kLogitKeys;
+  const int n = features ? d : e.nodes, r0 = r.row, r1 = r0 + std::min(n - r0, features ? kStepRows / 4 : kStepRows);
+  switch (r.part) {
+    case Part::kKeys:
+    case Part::kLogitKeys: {
+      const float* wk = w + (r.part == Part::kKeys ? 0 : static_cast<size_t>(2) * d * d) + static_cast<size_t>(r0) * d;
+      float* out = (r.part == Part::kKeys ? e.keys.data() : e.logitKeys.data()) + static_cast<size_t>(r0) * e.stride;
+      Gemm(r1 - r0, e.stride, d, wk, d, r.ht.data(), e.stride, out, e.stride);
+      break;
+    }
+    case Part::kValues:
+      TimesTransposedSimd(e.h.data() + static_cast<size_t>(r0) * d, r1 - r0, d, w + static_cast<size_t>(d) * d, d,
+                          e.values.data() + static_cast<size_t>(r0) * d);
+      break;
+    case Part::kContext: {
+      const int out = static_cast<int>(ctxH.rows());
+      TimesTransposedSimd(e.h.data() + static_cast<size_t>(r0) * d, r1 - r0, d, ctxH.data(), out,
+                          e.ctxRows.data() + static_cast<size_t>(r0) * out);
+      break;
+    }
+    default: throw std::logic_error("Network: no precomputation under way");
+  }
+  r.row = r1 < n ? r1 : 0;
+  if (r1 < n) return false;
+  if (r.part != Part::kContext) {
+    r.part = static_cast<Part>(static_cast<int>(r.part) + 1);
+    return false;
+  }
+  r = EncoderRun{};
+#endif
+  (void)encoding;
+  return true;
 }
 
 void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, std::vector<float>* logProbs) const {
@@ -407,15 +474,16 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   EncodingState& e = static_cast<EncodingState&>(*encoding);
   const ModelConfig& c = m.cfg;
   const int d = c.embed, heads = c.heads, dk = d / heads;
-  if (e.nodes != mission.problem().NumNodes() || e.h.cols() != d) {
+  if (e.run.part != EncoderRun::Part::kDone || e.nodes != mission.problem().NumNodes() || e.h.cols() != d) {
     throw std::logic_error("Network::LogProbs: the encoding is not of this mission's problem (call Encode first)");
   }
   if (mission.problem().Dynamic() && e.knownVersion != mission.KnownVersion()) {
     // A task was released since the encoding: encode the known tasks again.
     std::vector<uint8_t> known(static_cast<size_t>(mission.problem().NumNodes()), 1);
     for (int k = 1; k < mission.problem().NumNodes(); ++k) known[k] = mission.Known(k);
-    EncodeKnown(mission.problem(), known, encoding);
-    e.knownVersion = mission.KnownVersion();
+    StartRun(mission.problem(), &known, mission.KnownVersion(), &e);
+    while (!EncodeStep(&e)) {
+    }
   }
   DecisionFeatures& f = e.features;
   ComputeDecisionFeatures(mission, c, &f);

@@ -31,7 +31,9 @@ class EncodingCore {
 class NetworkCore {
  public:
   virtual ~NetworkCore();
-  virtual void Encode(const sim::Problem& problem, EncodingCore* encoding) const = 0;
+  /// Network::BeginEncode and EncodeStep (Encode is the two in a loop).
+  virtual void BeginEncode(const sim::Problem& problem, EncodingCore* encoding) const = 0;
+  virtual bool EncodeStep(EncodingCore* encoding) const = 0;
   virtual void EncodeFrom(const sim::Problem& problem, const float* embeddings, EncodingCore* encoding) const = 0;
   virtual void LogProbs(const sim::Mission& mission, EncodingCore* encoding, std::vector<float>* logProbs) const = 0;
 };

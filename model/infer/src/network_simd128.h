@@ -255,25 +255,25 @@ MRTA_KERNEL void TimesTransposedSimd(const float* x, int m, int k, const float* 
 }
 
 
-/// Kool's attention heads (the AM encoder): cat[:, head h] = softmax(Q_h K_h^T * norm) V_h
-/// for row-major Q, K, V and cat [n, d], heads of d / heads columns.
-MRTA_KERNEL void AttentionHeads(const float* q, const float* k, const float* v, int n, int d, int heads, float norm, float* cat) {
-  const int dk = d / heads, ld = (n + 3) / 4 * 4;  // the compatibilities' rows padded with -inf
-  std::vector<float> kt(static_cast<size_t>(dk) * n), a(static_cast<size_t>(n) * ld);
-  for (int hd = 0; hd < heads; ++hd) {
-    for (int j = 0; j < n; ++j) {
-      for (int c = 0; c < dk; ++c) kt[static_cast<size_t>(c) * n + j] = k[static_cast<size_t>(j) * d + hd * dk + c];
-    }
-    Gemm(n, n, dk, q + hd * dk, d, kt.data(), n, a.data(), ld);
-    for (int i = 0; i < n; ++i) {
-      float* row = a.data() + static_cast<size_t>(i) * ld;
-      std::fill(row + n, row + ld, -std::numeric_limits<float>::infinity());
-      ScaleAdd(row, ld, norm, nullptr);
-      ExpShifted(row, ld, MaxOf(row, ld));
-      Divide(row, ld, SumOf(row, ld));
-    }
-    Gemm(n, dk, n, a.data(), ld, v + hd * dk, d, cat + hd * dk, d);
+/// Rows [r0, r1) of one of Kool's attention heads (the AM encoder): cat[:, head hd] =
+/// softmax(Q_hd K_hd^T * norm) V_hd for row-major Q, K, V and cat [n, d], heads of dk
+/// columns. A row's numbers are the same in any block of rows (Gemm's rows are independent).
+MRTA_KERNEL void AttentionHeadSimd(const float* q, const float* k, const float* v, int n, int d, int dk, int hd, int r0, int r1,
+                                   float norm, float* cat) {
+  const int ld = (n + 3) / 4 * 4, rows = r1 - r0;  // the compatibilities' rows padded with -inf
+  std::vector<float> kt(static_cast<size_t>(dk) * n), a(static_cast<size_t>(rows) * ld);
+  for (int j = 0; j < n; ++j) {
+    for (int c = 0; c < dk; ++c) kt[static_cast<size_t>(c) * n + j] = k[static_cast<size_t>(j) * d + hd * dk + c];
   }
+  Gemm(rows, n, dk, q + static_cast<size_t>(r0) * d + hd * dk, d, kt.data(), n, a.data(), ld);
+  for (int i = 0; i < rows; ++i) {
+    float* row = a.data() + static_cast<size_t>(i) * ld;
+    std::fill(row + n, row + ld, -std::numeric_limits<float>::infinity());
+    ScaleAdd(row, ld, norm, nullptr);
+    ExpShifted(row, ld, MaxOf(row, ld));
+    Divide(row, ld, SumOf(row, ld));
+  }
+  Gemm(rows, dk, n, a.data(), ld, v + hd * dk, d, cat + static_cast<size_t>(r0) * d + hd * dk, d);
 }
 
 /// The columns a web decision runs over: the depot and the tasks still unvisited (a

@@ -26,10 +26,23 @@ class StepPolicy final : public sim::Policy {
       : m_network(std::move(network)), m_options(options), m_name(std::move(name)) {}
 
   std::string Name() const override { return m_name; }
-  void Begin(const sim::Mission& mission, sim::Rng&) override {
-    const std::string memory = EncoderMemoryProblem(m_network->config(), mission.problem().NumTasks());
-    if (!memory.empty()) throw std::runtime_error(m_name + ": " + memory);
-    m_network->Encode(mission.problem(), &m_encoding);
+  void Begin(const sim::Mission& mission, sim::Rng& rng) override {
+    while (!BeginStep(mission, rng)) {
+    }
+  }
+  bool BeginStep(const sim::Mission& mission, sim::Rng&) override {
+    // The first call for a problem checks the memory and begins its encoding; each call
+    // is then a step of it.
+    if (m_encodingOf != &mission.problem()) {
+      m_encodingOf = nullptr;
+      const std::string memory = EncoderMemoryProblem(m_network->config(), mission.problem().NumTasks());
+      if (!memory.empty()) throw std::runtime_error(m_name + ": " + memory);
+      m_network->BeginEncode(mission.problem(), &m_encoding);
+      m_encodingOf = &mission.problem();
+    }
+    if (!m_network->EncodeStep(&m_encoding)) return false;
+    m_encodingOf = nullptr;
+    return true;
   }
   int Choose(const sim::Mission& mission, sim::Rng& rng) override {
     m_network->LogProbs(mission, &m_encoding, &m_logp);
@@ -44,6 +57,7 @@ class StepPolicy final : public sim::Policy {
   DecodeOptions m_options;
   std::string m_name;
   Encoding m_encoding;
+  const sim::Problem* m_encodingOf = nullptr;  // BeginStep: the problem whose encoding is under way
   std::vector<float> m_logp;
 };
 
@@ -295,9 +309,11 @@ std::unique_ptr<Guide> ParseClassicalSpec(const std::string& spec, DecodeOptions
   return MakeSlackGuide();
 }
 
-/// The network of a parsed spec, checked against its kind.
-std::shared_ptr<const Network> ReadNetwork(const NetworkSpec& spec) {
-  WeightFile weights = WeightFile::Read(spec.path);
+}  // namespace
+
+std::shared_ptr<const Network> ReadNetwork(const NetworkSpec& spec) { return BuildNetwork(spec, WeightFile::Read(spec.path)); }
+
+std::shared_ptr<const Network> BuildNetwork(const NetworkSpec& spec, WeightFile weights) {
   if (spec.actions) weights.config.actions = *spec.actions;
   auto network = std::make_shared<const Network>(std::move(weights));
   if (network->config().kind != spec.kind) {
@@ -306,8 +322,6 @@ std::shared_ptr<const Network> ReadNetwork(const NetworkSpec& spec) {
   }
   return network;
 }
-
-}  // namespace
 
 std::optional<NetworkSpec> ParseNetworkSpec(const std::string& spec) {
   const size_t colon = spec.find(':');

@@ -25,6 +25,15 @@ class Policy {
     (void)mission;
     (void)rng;
   }
+  /// Begin() in pieces, for callers that spread long work over time (the web page's
+  /// frames): called instead of Begin(), again and again until it returns true, each call
+  /// a bounded piece of Begin's work (a network encodes one attention head at a time); the
+  /// policy is then as Begin() leaves it, with the same `mission` and `rng` each call.
+  /// The default runs Begin() whole.
+  virtual bool BeginStep(const Mission& mission, Rng& rng) {
+    Begin(mission, rng);
+    return true;
+  }
   /// Returns a feasible node for mission.Robot(). `rng` is the mission's own stream.
   virtual int Choose(const Mission& mission, Rng& rng) = 0;
   /// An independent copy with the same configuration.

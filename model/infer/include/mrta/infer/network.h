@@ -60,6 +60,16 @@ class Network {
   /// mission only the tasks known at the start; LogProbs encodes the known tasks again
   /// whenever the mission's KnownVersion() changes (the encoder never sees an unknown task).
   void Encode(const sim::Problem& problem, Encoding* encoding) const;
+  /// Encode in steps, for callers that spread long work over time (the web page's
+  /// frames): BeginEncode, then EncodeStep until it returns true; the encoding is then
+  /// Encode's, bit for bit (Encode is these two in a loop). A step is one piece of the
+  /// encoder: the input embedding (the CAM's whole encoder, O(N)), then per attention
+  /// layer its Q, K, V, each head (O(N^2 D / H)), W_o with FF1, and FF2, then the
+  /// decoder's precomputation; in the web build each of these a block of 128 rows (the
+  /// same numbers: a row's sums do not depend on the block). `problem` must outlive the
+  /// steps; LogProbs throws std::logic_error on an encoding still under way.
+  void BeginEncode(const sim::Problem& problem, Encoding* encoding) const;
+  bool EncodeStep(Encoding* encoding) const;
   /// As Encode, with node embeddings computed elsewhere (row-major (N + 1) x D): the
   /// trainer encodes a batch in LibTorch (batch normalisation in training mode) and
   /// decodes here, so that rollouts sample from the distribution it differentiates.

@@ -55,6 +55,13 @@ struct NetworkSpec {
 /// naming the spec and the bad option. Reads no file.
 std::optional<NetworkSpec> ParseNetworkSpec(const std::string& spec);
 
+/// The network of a parsed spec: reads its weight file (with the spec's action set, if
+/// it overrides the file's). Throws WeightError for a bad file or one of the other kind.
+std::shared_ptr<const Network> ReadNetwork(const NetworkSpec& spec);
+/// ReadNetwork's second half, for callers that read the file in a step of their own:
+/// the network of `spec` built from its file's `weights` (WeightFile::Read of spec.path).
+std::shared_ptr<const Network> BuildNetwork(const NetworkSpec& spec, WeightFile weights);
+
 /// A policy from a parsed spec: reads the weight file. Throws WeightError for a bad file
 /// or a file of the other model kind. `name` is the policy's Name() ("" = spec.ToText()).
 std::unique_ptr<sim::Policy> MakeNetworkPolicy(const NetworkSpec& spec, const std::string& name = "");
