@@ -45,17 +45,21 @@ async function planFrames(page, spec) {
 }
 
 // 1. Planning a 200-task, 20-UAV greedy CAM mission (the authors' generator, as
-//    `mrta bench infer`), re-planned `repeats` times after a warm-up.
+//    `mrta bench infer`), re-planned `repeats` times after a warm-up: V8 runs new wasm
+//    code in its baseline tier first and optimises the hot functions in the background
+//    over the first missions (on a loaded 2-core host the 10th to 20th plans still took
+//    2.6 times as long as later ones: 13.3 against 5.1 ms).
+const kWarmUpPlans = 20;
 {
   const { page } = await openStudio(browser.context, server.url + `?generate=authors:200:20:1&policy=${cam}`);
   await waitForPlan(page, (s) => /CAM/.test(s.policy));
   const planMs = [], wallMs = [], decisions = [];
-  for (let i = 0; i < repeats + 2; ++i) {
+  for (let i = 0; i < repeats + kWarmUpPlans; ++i) {
     const t0 = Date.now();
     const before = (await page.evaluate(() => window.mrta.state())).plan_request;
     await page.evaluate((spec) => window.mrta.setPolicy(spec), cam);
     const s = await waitForPlan(page, (st) => st.plan_request > before);
-    if (i < 2) continue;  // V8 tiers the hot functions up over the first missions
+    if (i < kWarmUpPlans) continue;
     planMs.push(s.plan_ms);
     wallMs.push(Date.now() - t0);
     decisions.push(s.decisions.length);

@@ -1,17 +1,21 @@
 // The encoder's layers on Eigen, for network_kernels.cpp (compiled into each
 // instruction-set variant's namespace, like network_blocks_eigen.h): row-major matrices,
 // Linear layers stored as torch stores them (weight [out, in], y = W x, Y = X W^T),
-// batch normalisation folded to an affine map, and one attention layer's weights.
+// batch normalisation folded to an affine map, one attention layer's weights, and the
+// state of an encoding computed in steps (Network::EncodeStep).
 #pragma once
 
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 
 #include "mrta/infer/blas.h"
 #include "mrta/infer/weights.h"
+#include "mrta/sim/mission.h"
 
 namespace mrta::infer::MRTA_ISA_NAMESPACE {
 namespace {
@@ -112,6 +116,34 @@ void ResidualNorm(const Linear& layer, const Mat& in, const Mat& residual, const
   rows = residual.middleRows(r0, r1 - r0) + rows;
   bn.Apply(&rows);
 }
+
+/// An encoding under way (BeginEncode, then EncodeStep until done): what is encoded, the
+/// embeddings so far and the step it is at. Each step is one piece of the encoder, in the
+/// order Encode computes them, so the result is Encode's bit for bit.
+struct EncoderRun {
+  enum class Part {
+    kInput,        // the input embedding (the CAM's whole encoder)
+    kProject,      // an attention layer's Q, K, V
+    kHead,         // one head of it
+    kFeedForward,  // W_o, the residual and BN, FF1
+    kOutput,       // FF2, the residual and BN
+    kPrecompute,   // the decoder's fixed query (natively: everything of the decoder's)
+    kKeys,         // the web's: its glimpse keys, logit keys, values and context rows
+    kLogitKeys,
+    kValues,
+    kContext,
+    kDone,         // no encoding under way
+  };
+  Part part = Part::kDone;
+  const sim::Problem* problem = nullptr;      // the mission's (not owned; outlives the run)
+  bool dynamic = false;                       // only the tasks known are encoded:
+  std::unique_ptr<const sim::Problem> known;  //   they alone, as a problem of their own
+  std::vector<int> rows;                      //   and the node of each of its tasks
+  int knownVersion = -1;                      // dynamic: the Mission::KnownVersion encoded
+  int layer = 0, head = 0, row = 0;          // the step's layer, head and first row
+  Mat h, q, k, v, cat, x, hidden;             // embeddings and the layer's intermediates
+  std::vector<float> ht;                      // the web's precomputation: h^T, padded
+};
 
 /// Row-wise softmax in place.
 void SoftmaxRows(Mat* a) {
