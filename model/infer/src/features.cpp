@@ -88,6 +88,21 @@ class TaskGrid {
 
 }  // namespace
 
+sim::Scenario KnownScenario(const sim::Problem& p, const uint8_t* known, std::vector<int>* rows) {
+  sim::Scenario sub = p.scenario();
+  sub.tasks.clear();
+  sub.losses.clear();
+  rows->clear();
+  for (int k = 1; k < p.NumNodes(); ++k) {
+    if (!known[k]) continue;
+    sim::Task t = p.scenario().tasks[k - 1];
+    t.releaseH = 0.0;
+    sub.tasks.push_back(t);
+    rows->push_back(k);
+  }
+  return sub;
+}
+
 std::vector<int> Neighbours(const sim::Problem& p, int k) {
   const int n = p.NumTasks();
   const int ke = EffectiveNeighbours(k, n);

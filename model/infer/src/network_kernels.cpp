@@ -251,16 +251,7 @@ void NetworkImpl::StartRun(const sim::Problem& p, const std::vector<uint8_t>* kn
   // The encoder sees the depot and the known tasks only (docs/model.md#dynamic-missions):
   // they are encoded as a scenario of their own, their embeddings put back in their rows;
   // the rows of unknown tasks stay 0 (they are never feasible, so never attended to).
-  sim::Scenario sub = p.scenario();
-  sub.tasks.clear();
-  sub.losses.clear();
-  for (int k = 1; k < p.NumNodes(); ++k) {
-    if (!(*known)[k]) continue;
-    sim::Task t = p.scenario().tasks[k - 1];
-    t.releaseH = 0.0;
-    sub.tasks.push_back(t);
-    r.rows.push_back(k);
-  }
+  sim::Scenario sub = KnownScenario(p, known->data(), &r.rows);
   r.dynamic = true;
   if (r.rows.empty()) r.part = EncoderRun::Part::kPrecompute;  // nothing known: all rows 0
   else r.known = std::make_unique<const sim::Problem>(std::move(sub), p.rules());

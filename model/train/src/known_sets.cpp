@@ -22,19 +22,9 @@ EncoderInputs KnownSetInputs(const infer::ModelConfig& cfg, const ProblemList& p
       in.nodeFeatures.insert(in.nodeFeatures.end(), features.begin(), features.end());
       if (in.neighbours == 0) continue;
       const uint8_t* known = r.known.data() + (static_cast<size_t>(i) * sets + g) * n;
-      // The scenario of the known tasks, as EncodeKnown builds it; rows[s] is sub-task
-      // s + 1's node.
-      sim::Scenario sub = p.scenario();
-      sub.tasks.clear();
-      sub.losses.clear();
+      // The scenario of the known tasks, as the Eigen encoder sees it.
       std::vector<int> rows;
-      for (int k = 1; k < n; ++k) {
-        if (!known[k]) continue;
-        sim::Task t = p.scenario().tasks[k - 1];
-        t.releaseH = 0.0;
-        sub.tasks.push_back(t);
-        rows.push_back(k);
-      }
+      sim::Scenario sub = infer::KnownScenario(p, known, &rows);
       const int kept = static_cast<int>(rows.size());
       if (infer::EffectiveNeighbours(cfg.neighbours, kept) != in.neighbours) {
         throw std::invalid_argument("train: a dynamic mission decided with " + std::to_string(kept) +

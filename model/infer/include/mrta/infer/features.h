@@ -29,6 +29,11 @@ std::vector<float> NodeFeatures(const sim::Problem& problem);
 /// Exactly the k_eff smallest (squared distance, index) pairs, found through a grid of
 /// cells over the tasks: O(N k) for spread tasks instead of O(N^2).
 std::vector<int> Neighbours(const sim::Problem& problem, int k);
+
+/// The scenario a dynamic mission's encoder sees (docs/model.md#dynamic-missions): the
+/// depot and the tasks with known[node] set (N + 1 flags), in order, released at 0, no
+/// losses; `rows` gets each sub-task's node (sub-task s + 1 is node rows[s]).
+sim::Scenario KnownScenario(const sim::Problem& problem, const uint8_t* known, std::vector<int>* rows);
 /// min(k, N - 1) for N tasks.
 int EffectiveNeighbours(int k, int tasks);
 
