@@ -66,30 +66,6 @@ inline infer::ModelConfig ShippedPooledCam() {
   return config;
 }
 
-/// The decoder's inputs of a rollout's recorded decisions (B x T), views of `r`'s arrays
-/// (which must outlive them), for a fleet of `robots`.
-inline train::DecisionBatch RecordedDecisions(const infer::ModelConfig& config, int robots, const train::RolloutBatch& r) {
-  const int b = r.missions, t = r.steps, n = r.nodes;
-  train::DecisionBatch d;
-  d.current = torch::from_blob(const_cast<int64_t*>(r.current.data()), {b, t}, torch::kInt64);
-  d.own = torch::from_blob(const_cast<float*>(r.own.data()), {b, t, infer::kOwnFeatures}, torch::kFloat32);
-  d.robots = torch::from_blob(const_cast<float*>(r.robots.data()), {b, t, r.robotsWidth}, torch::kFloat32);
-  if (config.context == ContextKind::kPooled) {
-    d.others = torch::from_blob(const_cast<float*>(r.otherFeatures.data()), {b, t, r.others, infer::kOtherFeatures},
-                                torch::kFloat32);
-    d.othersMask = train::OthersMask(r);
-  }
-  d.feasible = torch::from_blob(const_cast<uint8_t*>(r.feasible.data()), {b, t, n}, torch::kUInt8).to(torch::kBool);
-  auto flags = [&](const std::vector<uint8_t>& v) {
-    return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, n}, torch::kUInt8).to(torch::kFloat32);
-  };
-  const int features = DynamicColumns(config.dynamic);
-  if (features >= 3) d.rivals = flags(r.rivals);
-  if (features >= 4) d.last = flags(r.last);
-  if (features >= 5) d.cover = train::CoverTensor(r.cover, {b, t, n});
-  if (config.fleet == infer::FleetCode::kHat) d.fleet = train::FleetTensor(robots, b, t);
-  return d;
-}
 
 
 /// Random batch-norm statistics and gains, so that AM's normalisation is not the identity, and

@@ -52,7 +52,7 @@ torch::Tensor TeacherForced(train::PolicyNet& net, const infer::ModelConfig& con
                             const std::vector<std::shared_ptr<const sim::Problem>>& problems,
                             const train::RolloutBatch& r) {
   const int b = r.missions, n = r.nodes;
-  const train::DecisionBatch d = RecordedDecisions(config, problems[0]->NumRobots(), r);
+  const train::DecisionBatch d = train::RecordedDecisions(config, r, problems[0]->NumRobots());
   const train::EncoderInputs in = train::MakeEncoderInputs(config, problems);
   const torch::Tensor nodes = torch::from_blob(const_cast<float*>(in.nodeFeatures.data()), {b, n, 3}, torch::kFloat32);
   const torch::Tensor nb = in.neighbours > 0 ? torch::from_blob(const_cast<int64_t*>(in.neighbourIds.data()),

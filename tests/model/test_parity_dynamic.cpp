@@ -63,7 +63,7 @@ TEST(DynamicParity, KnownSetPassMatchesEigenAtEveryDecision) {
     std::vector<torch::Tensor> logp;
     for (int g = 0; g < sets; ++g) {
       parts.push_back(train::KnownSetDecisions(r, g));
-      const train::DecisionBatch d = RecordedDecisions(config, problems[0]->NumRobots(), parts.back());
+      const train::DecisionBatch d = train::RecordedDecisions(config, parts.back(), problems[0]->NumRobots());
       logp.push_back(parts.back().steps == 0
                          ? torch::Tensor()
                          : net->LogProbs(net->Precompute(h.select(1, g), nodes, known.select(1, g)), d).contiguous());

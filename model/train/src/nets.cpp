@@ -172,6 +172,31 @@ torch::Tensor OthersMask(const RolloutBatch& r) {
   return torch::arange(r.others, torch::kInt64).view({1, 1, r.others}) < count;
 }
 
+DecisionBatch RecordedDecisions(const infer::ModelConfig& model, const RolloutBatch& r, int fleet) {
+  const int b = r.missions, t = r.steps, nodes = r.nodes;
+  auto floats = [](const std::vector<float>& v, std::vector<int64_t> shape) {
+    return torch::from_blob(const_cast<float*>(v.data()), shape, torch::kFloat32);
+  };
+  auto bytes = [](const std::vector<uint8_t>& v, std::vector<int64_t> shape, torch::ScalarType to) {
+    return torch::from_blob(const_cast<uint8_t*>(v.data()), shape, torch::kUInt8).to(to);
+  };
+  DecisionBatch d;
+  d.current = torch::from_blob(const_cast<int64_t*>(r.current.data()), {b, t}, torch::kInt64);
+  d.own = floats(r.own, {b, t, infer::kOwnFeatures});
+  d.robots = floats(r.robots, {b, t, r.robotsWidth});
+  if (model.context == infer::ContextKind::kPooled) {
+    d.others = floats(r.otherFeatures, {b, t, r.others, infer::kOtherFeatures});
+    d.othersMask = OthersMask(r);
+  }
+  d.feasible = bytes(r.feasible, {b, t, nodes}, torch::kBool);
+  const infer::DynamicFeatureSet features = infer::FeaturesOf(model.dynamic);
+  if (features.rival) d.rivals = bytes(r.rivals, {b, t, nodes}, torch::kFloat32);
+  if (features.lastChance) d.last = bytes(r.last, {b, t, nodes}, torch::kFloat32);
+  if (features.cover) d.cover = CoverTensor(r.cover, {b, t, nodes});
+  if (model.fleet == infer::FleetCode::kHat) d.fleet = FleetTensor(fleet, b, t);
+  return d;
+}
+
 torch::Tensor FleetTensor(int robots, int64_t b, int64_t t) {
   std::vector<float> hats(infer::kFleetCodes);
   infer::FleetHats(robots, hats.data());

@@ -85,6 +85,9 @@ struct RolloutBatch;
 /// DecisionBatch::othersMask of a pooled rollout's decisions [B, T, R - 1]: the first
 /// RolloutBatch::otherCount rows of each (the others not lost).
 torch::Tensor OthersMask(const RolloutBatch& r);
+/// The decoder's inputs of every recorded decision of a rollout (B x T) by a fleet of
+/// `fleet` robots: views of `r`'s arrays where the types allow (r must outlive them).
+DecisionBatch RecordedDecisions(const infer::ModelConfig& model, const RolloutBatch& r, int fleet);
 /// DecisionBatch::fleet for B missions of T decisions with `robots` robots: infer::FleetHats.
 torch::Tensor FleetTensor(int robots, int64_t b, int64_t t);
 

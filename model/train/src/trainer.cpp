@@ -64,29 +64,6 @@ torch::Tensor BoolTensor(const std::vector<uint8_t>& v, std::vector<int64_t> sha
   return torch::from_blob(const_cast<uint8_t*>(v.data()), shape, torch::kUInt8).to(torch::kBool);
 }
 
-/// The decoder's inputs of every recorded decision of a rollout (B x T).
-DecisionBatch Decisions(const infer::ModelConfig& model, const RolloutBatch& r, int fleet) {
-  const int b = r.missions, t = r.steps, nodes = r.nodes;
-  DecisionBatch d;
-  d.current = LongTensor(r.current, {b, t});
-  d.own = FloatTensor(r.own, {b, t, infer::kOwnFeatures});
-  d.robots = FloatTensor(r.robots, {b, t, r.robotsWidth});
-  if (model.context == infer::ContextKind::kPooled) {
-    d.others = FloatTensor(r.otherFeatures, {b, t, r.others, infer::kOtherFeatures});
-    d.othersMask = OthersMask(r);
-  }
-  d.feasible = BoolTensor(r.feasible, {b, t, nodes});
-  auto flags = [&](const std::vector<uint8_t>& v) {
-    return torch::from_blob(const_cast<uint8_t*>(v.data()), {b, t, nodes}, torch::kUInt8).to(torch::kFloat32);
-  };
-  const infer::DynamicFeatureSet features = infer::FeaturesOf(model.dynamic);
-  if (features.rival) d.rivals = flags(r.rivals);
-  if (features.lastChance) d.last = flags(r.last);
-  if (features.cover) d.cover = CoverTensor(r.cover, {b, t, nodes});
-  if (model.fleet == infer::FleetCode::kHat) d.fleet = FleetTensor(fleet, b, t);
-  return d;
-}
-
 }  // namespace
 
 void Trainer::Impl::SetLearningRates() {
@@ -248,7 +225,7 @@ void Trainer::Impl::Step(std::ofstream& metrics, const std::function<void(const 
     torch::Tensor chosen = torch::zeros({b});
     double entropySum = 0;
     auto pass = [&](const RolloutBatch& part, const Precomputed& pre) {
-      const DecisionBatch d = Decisions(cfg.model, part, fleet);
+      const DecisionBatch d = RecordedDecisions(cfg.model, part, fleet);
       const torch::Tensor actions = LongTensor(part.actions, {b, part.steps});
       const torch::Tensor valid = BoolTensor(part.valid, {b, part.steps}).to(torch::kFloat32);
       const torch::Tensor logp = net->LogProbs(pre, d);  // [B, T, N+1]
