@@ -1,15 +1,18 @@
 // The encoder's and the decision's large-N shortcuts give exactly the definitions' results:
 // Neighbours through a grid against a sort of all pairs, ties included; the cover and
 // last-chance features from counts kept across decisions (RobotsInTime) against testing
-// every robot at every task (docs/benchmarks.md#scale).
+// every robot at every task; a decision over the live columns kept across decisions against
+// one over a fresh layout (docs/benchmarks.md#scale).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include "mrta/infer/features.h"
+#include "mrta/infer/network.h"
 #include "mrta/sim/generators.h"
 #include "mrta/sim/policy.h"
 #include "mrta/sim/rng.h"
@@ -124,15 +127,20 @@ TEST(ScaleFeatures, KeptCountsGiveTheCoverLastChanceAndRivalFlags) {
   ExpectSameFlagsAtEveryDecision(sim::Generate(spec)[0], "edf");
 }
 
+/// The first scenario of `generator` (default seed) with `tasks` tasks and `robots` UAVs.
+std::shared_ptr<const sim::Problem> GeneratedProblem(const char* generator, int tasks, int robots) {
+  sim::GeneratorSpec spec;
+  spec.generator = generator;
+  spec.tasks = tasks;
+  spec.count = 1;
+  spec.fleet.robots = robots;
+  return std::make_shared<const sim::Problem>(sim::Generate(spec)[0], sim::RuleSet::kPaper);
+}
+
 // Counts kept for one mission and then brought to another's state (a search jumps between
 // rollouts): every robot may have moved, and the flags are still the definitions'.
 TEST(ScaleFeatures, KeptCountsFollowJumpsBetweenMissions) {
-  sim::GeneratorSpec spec;
-  spec.generator = "paper";
-  spec.tasks = 120;
-  spec.count = 1;
-  spec.fleet.robots = 10;
-  const auto problem = std::make_shared<const sim::Problem>(sim::Generate(spec)[0], sim::RuleSet::kPaper);
+  const auto problem = GeneratedProblem("paper", 120, 10);
   sim::Mission a(problem), b(problem);
   const auto edf = sim::MakeClassicalPolicy("edf"), random = sim::MakeClassicalPolicy("random");
   sim::Rng rng(11);
@@ -150,6 +158,36 @@ TEST(ScaleFeatures, KeptCountsFollowJumpsBetweenMissions) {
     ASSERT_EQ(cover, coverFast) << "step " << step;
     m.Step((step % 3 == 0 ? random : edf)->Choose(m, rng));
   }
+}
+
+// The live columns of an encoding flown from the start (dead columns kept until an eighth
+// of them has gone, then rebuilt) and those of a fresh encoding of the same state (every
+// active task, nothing dead) give bit-identical log-probabilities: the sums run over the
+// feasible nodes in node order, whatever the columns. Both paths run: the live columns
+// (many feasible nodes) and the compact copy (few).
+TEST(ScaleFeatures, DecisionsDoNotDependOnTheColumnLayout) {
+  const auto network = Network::Load(std::string(MRTA_SOURCE_DIR) + "/assets/policies/cam-pooled.bin");
+  const auto problem = GeneratedProblem("flood", 700, 12);
+  sim::Mission m(problem);
+  Encoding kept;
+  network->Encode(*problem, &kept);
+  std::vector<float> logp, fresh;
+  int decisions = 0, few = 0, many = 0;
+  while (!m.Done()) {
+    network->LogProbs(m, &kept, &logp);
+    const int feasible = static_cast<int>(m.FeasibleNodes().size());
+    (feasible <= 64 ? few : many) += 1;
+    if (decisions % 7 == 0) {
+      Encoding other;
+      network->Encode(*problem, &other);
+      network->LogProbs(m, &other, &fresh);
+      ASSERT_EQ(logp, fresh) << "decision " << decisions << ", " << feasible << " feasible";
+    }
+    m.Step(static_cast<int>(std::max_element(logp.begin(), logp.end()) - logp.begin()));
+    ++decisions;
+  }
+  EXPECT_GT(few, 0);
+  EXPECT_GT(many, 50);
 }
 
 }  // namespace

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Dense>
+
 namespace mrta::infer {
 
 Scales ScalesOf(const sim::Scenario& s) {
@@ -315,6 +317,37 @@ void ArrivalColumn(const double* __restrict xs, const double* __restrict ys, con
   }
 }
 
+/// out[r] = sim::StraightArrivalH at the task (x, y, `home` km from the depot) of away robot
+/// r (at (rx, ry), arriving at arrivalH, rangeKm left, loaded != 0), for r < n: Straight's
+/// expressions lane by lane, the same numbers.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__EMSCRIPTEN__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void RobotArrivals(const double* __restrict rx, const double* __restrict ry, const double* __restrict arrivalH,
+                   const double* __restrict rangeKm, const double* __restrict loaded, int n, double x, double y, double home,
+                   double speed, double* __restrict out) {
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < n; ++r) {
+    const double dx = rx[r] - x, dy = ry[r] - y;
+    const double there = std::sqrt(dx * dx + dy * dy);
+    out[r] = loaded[r] != 0.0 && !(rangeKm[r] < there + home) ? arrivalH[r] + there / speed : kNever;
+  }
+}
+
+/// out[j] = nowH + the distance from (x, y) to node j / speed for j = nodes[0, count):
+/// ReachableInTime's arrival, Problem::Dist's expressions lane by lane.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__EMSCRIPTEN__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void ArrivalsAt(const double* __restrict xs, const double* __restrict ys, const int* __restrict nodes, int count, double x,
+                double y, double nowH, double speed, double* __restrict out) {
+  for (int i = 0; i < count; ++i) {
+    const int j = nodes[i];
+    const double dx = x - xs[j], dy = y - ys[j];
+    out[j] = nowH + std::sqrt(dx * dx + dy * dy) / speed;
+  }
+}
+
 }  // namespace
 
 void RobotsInTime::Reset() {
@@ -369,20 +402,34 @@ void RobotsInTime::Update(const sim::Mission& m) {
                  fleet.speedKmh, in);
     for (int j = 1; j <= n; ++j) m_count[j] += in[j];
   }
-  // Tasks whose earliest time lost its last robot: every robot's time again.
-  constexpr double kNever = std::numeric_limits<double>::infinity();
-  for (const int j : m_stale) {
-    m_isStale[j] = 0;
-    Earliest e{kNever, kNever, 0, 0};
-    for (const Snapshot& s : m_robots) {
-      if (Away(s)) e.Add(Straight(s, j));
+  // Tasks whose earliest time lost its last robot: every away robot's time again, from
+  // the robots packed once (RobotArrivals, vectorised over the robots); only at the tasks
+  // feasible now (the only ones read: OthersEarliest), the others when they are next.
+  const sim::NodeSpan feasible = m.Done() ? sim::NodeSpan{} : m.FeasibleNodes();
+  bool packed = false;
+  for (const int j : feasible) {
+    if (!m_isStale[j]) continue;
+    if (!packed) {
+      m_away.Pack(p, m_robots);
+      m_times.resize(static_cast<size_t>(m_away.Count()));
+      packed = true;
     }
-    m_earliest[j] = e;
+    m_isStale[j] = 0;
+    RobotArrivals(m_away.x.data(), m_away.y.data(), m_away.arrivalH.data(), m_away.rangeKm.data(), m_away.loaded.data(),
+                  m_away.Count(), p.X(j), p.Y(j), p.HomeKm(j), m_speed, m_times.data());
+    m_earliest[j] = Earliest::Of(m_times.data(), m_away.Count());
   }
-  m_stale.clear();
+  constexpr double kNever = std::numeric_limits<double>::infinity();
   m_depot = Earliest{kNever, kNever, 0, 0};
   for (const Snapshot& s : m_robots) {
     if (s.node == 0 && !s.lost) m_depot.Add(s.arrivalH);
+  }
+  // The deciding robot's straight arrival at its feasible nodes.
+  m_mine.resize(m_nodes);
+  if (!m.Done()) {
+    const int here = m.robot(m.Robot()).node;
+    ArrivalsAt(p.Xs(), p.Ys(), feasible.first, static_cast<int>(feasible.size()), p.X(here), p.Y(here), m.NowH(), m_speed,
+               m_mine.data());
   }
 }
 
@@ -395,6 +442,32 @@ void RobotsInTime::Earliest::Add(double h) {
     second = h, secondCount = 1;
   } else if (h == second) {
     ++secondCount;
+  }
+}
+
+RobotsInTime::Earliest RobotsInTime::Earliest::Of(const double* h, int n) {
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  Earliest e{kNever, kNever, 0, 0};
+  if (n == 0) return e;
+  // Vectorised passes (a minimum is exact in any order).
+  const Eigen::Map<const Eigen::ArrayXd> t(h, n);
+  e.first = t.minCoeff();
+  e.firstCount = static_cast<int>((t == e.first).count());
+  if (e.first == kNever) return e;  // Add() counts infinities as the first then, never as the second
+  e.second = (t > e.first).select(t, kNever).minCoeff();
+  e.secondCount = static_cast<int>((t == e.second).count());
+  return e;
+}
+
+void RobotsInTime::AwayRobots::Pack(const sim::Problem& p, const std::vector<Snapshot>& robots) {
+  x.clear(), y.clear(), arrivalH.clear(), rangeKm.clear(), loaded.clear();
+  for (const Snapshot& s : robots) {
+    if (!Away(s)) continue;
+    x.push_back(p.X(s.node));
+    y.push_back(p.Y(s.node));
+    arrivalH.push_back(s.arrivalH);
+    rangeKm.push_back(s.rangeKm);
+    loaded.push_back(s.load >= 1 ? 1.0 : 0.0);
   }
 }
 
@@ -421,13 +494,12 @@ void RobotsInTime::MoveArrivals(const Snapshot& was, const Snapshot& now) {
   if (had) column(was, &m_old);
   if (will) column(now, &m_new);
   for (int j = 1; j <= n; ++j) {
-    if (m_isStale[j]) continue;  // every robot's time again at the end of Update
+    if (m_isStale[j]) continue;  // every robot's time again once it is feasible (Update)
     Earliest& e = m_earliest[j];
     if (had) {
       const double v = m_old[j];
       if (v == e.first ? --e.firstCount == 0 : v == e.second && --e.secondCount == 0) {
         m_isStale[j] = 1;  // which time comes next is unknown
-        m_stale.push_back(j);
         continue;
       }
     }
@@ -452,7 +524,7 @@ double RobotsInTime::OthersEarliest(int robot, int j) const {
 void LastChanceFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
   out[0] = 0.0f;
   for (int j = 1; j < m.problem().NumNodes(); ++j) {
-    out[j] = mask[j] && sim::ReachableInTime(m, j) && counts.Others(m.Robot(), j) == 0 ? 1.0f : 0.0f;
+    out[j] = mask[j] && m.IsFeasible(j) && counts.MineInTime(j) && counts.Others(m.Robot(), j) == 0 ? 1.0f : 0.0f;
   }
 }
 
@@ -460,22 +532,27 @@ void CoverFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint
   out[0] = 0.0f;
   for (int j = 1; j < m.problem().NumNodes(); ++j) {
     out[j] = 0.0f;
-    if (!mask[j] || !sim::ReachableInTime(m, j)) continue;
+    if (!mask[j] || !m.IsFeasible(j) || !counts.MineInTime(j)) continue;  // sim::ReachableInTime
     out[j] = CoverFraction(std::min(counts.Others(m.Robot(), j), 254));
   }
 }
 
 void RivalFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
   const sim::Problem& p = m.problem();
-  const int here = m.robot(m.Robot()).node, me = m.Robot();
+  const int me = m.Robot(), here = m.robot(me).node;
   const double speed = p.scenario().fleet.speedKmh;
   out[0] = 0.0f;
   for (int j = 1; j < p.NumNodes(); ++j) {
-    // sim::AnotherRobotSooner: some other robot's straight arrival before both this
-    // robot's and the deadline, i.e. the earliest of the others' before the smaller.
-    out[j] = mask[j] && counts.OthersEarliest(me, j) < std::min(m.NowH() + p.Dist(here, j) / speed, p.DeadlineH(j))
-                 ? 1.0f
-                 : 0.0f;
+    if (!mask[j]) {
+      out[j] = 0.0f;
+    } else if (!m.IsFeasible(j)) {
+      // Outside what the counts keep (a mask wider than the feasible set): the definition.
+      out[j] = sim::AnotherRobotSooner(m, j, m.NowH() + p.Dist(here, j) / speed) ? 1.0f : 0.0f;
+    } else {
+      // sim::AnotherRobotSooner: some other robot's straight arrival before both this
+      // robot's and the deadline, i.e. the earliest of the others' before the smaller.
+      out[j] = counts.OthersEarliest(me, j) < std::min(counts.MineH(j), p.DeadlineH(j)) ? 1.0f : 0.0f;
+    }
   }
 }
 

@@ -33,6 +33,7 @@
 #else
 #include "network_blocks_eigen.h"
 #endif
+#include "network_columns.h"
 // The encoder's layers (after the kernels: the web's products are SIMD128 ones).
 #include "network_layers.h"
 
@@ -79,18 +80,23 @@ class EncodingState final : public EncodingCore {
   Floats last;             // `last`, `cover`: this decision's LastChanceFeatures, padded with 0
   Floats cover;            // `cover`: this decision's CoverFeatures, padded with 0
   Vec query, glimpse, heads, pooled;
-  Floats penalty, logits, expScratch;  // stride
-  Floats compat;           // H x stride (or x width, compact)
-  // Compact decisions (few feasible nodes): their keys, logit keys, penalty and dynamic
-  // features, feature-major, width = the feasible nodes rounded up to a block.
-  Floats compactKeys, compactLogitKeys, compactPenalty;
-  std::array<Floats, kMaxDynamicFeatures> compactFeatures;
+  Floats logits, expScratch;  // width
+  Floats compat;           // H x width
+  // The dynamic features in the decision's columns.
+  std::array<Floats, kMaxDynamicFeatures> columnFeatures;
   Mat otherRows;                       // pooled: (R - 1) x D
   int knownVersion = -1;               // dynamic missions: the known tasks encoded (Mission::KnownVersion)
   RobotsInTime inTime;                 // `last`, `cover`: the robots in time per task, across decisions
+  // The columns a decision runs over: keys feature-major for the web's kernels, in tiles
+  // natively (network_blocks_eigen.h).
 #if defined(__wasm_simd128__)
-  LiveColumns<kBlock> live;            // the columns a decision runs over
-  std::array<std::vector<float>, kMaxDynamicFeatures> liveFeatures;  // their dynamic features
+  static constexpr int kTile = 0;
+#else
+  static constexpr int kTile = kBlock;
+#endif
+  LiveColumns<kBlock, kTile, Floats> live;
+  FeasibleColumns<kBlock, kTile, Floats> few;  // a decision with few feasible nodes (natively)
+#if defined(__wasm_simd128__)
   std::vector<float> ctxInput;         // [own | rest (| fleet hats)]
 #endif
 };
@@ -353,6 +359,7 @@ void NetworkImpl::Precompute(const sim::Problem& p, const float* h, const float*
   const Vec mean = meanData ? Vec(Eigen::Map<const Vec>(meanData, d)) : Vec(e.h.colwise().mean().transpose());
   e.knownVersion = -1;
   e.inTime.Reset();
+  e.live.Reset();
   if (m.cfg.dynamic != DynamicKind::kNone) e.nodeFeatures = NodeFeatures(p);
   // Kool's precomputation: fixed context from the mean embedding; glimpse keys, values
   // and logit keys from one projection of every node.
@@ -369,7 +376,6 @@ void NetworkImpl::Precompute(const sim::Problem& p, const float* h, const float*
   e.logitKeys.resize(static_cast<size_t>(d) * e.stride);
   e.values.resize(e.nodes, d);
   e.ctxRows.resize(e.nodes, m.ctxH.rows());
-  e.live.Reset();
   e.run.part = EncoderRun::Part::kKeys;
   e.run.row = 0;
 #else
@@ -542,46 +548,33 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   const float *distance = e.distance.data(), *slack = e.slack.data(), *rival = e.rival.data(), *lastChance = e.last.data(),
               *coverFraction = e.cover.data();
   const float** dynamicColumns[kMaxDynamicFeatures] = {&distance, &slack, &rival, &lastChance, &coverFraction};
+  // The kernels below run over the live columns (LiveColumns: the depot and the active
+  // tasks, kept across decisions; 94 of 201 nodes on average in greedy CAM missions on the
+  // authors' 200-task set). Natively, a decision with few feasible nodes (late in a
+  // mission; 37 % of the decisions of EDF's greedy missions there have fewer than 32)
+  // runs over a compact copy of just theirs. Feasible node i is in column
+  // feasibleColumn[i] either way, and the arithmetic per node is the same in any column.
 #if defined(__wasm_simd128__)
-  // The web build runs the kernels below over the live columns instead (LiveColumns:
-  // the depot and the unvisited tasks, 94 of 201 nodes on average in greedy CAM missions
-  // on the authors' 200-task set), feasible node i in column feasibleColumn[i].
-  e.live.Update(mission, feasible, e.keys.data(), e.logitKeys.data(), d, stride);
-  const int width = e.live.Width();
-  const float *keys = e.live.Keys(), *logitKeys = e.live.LogitKeys(), *penalty = e.live.Penalty(mask);
-  const int* feasibleColumn = e.live.FeasibleColumns();
-  for (int i = 0; i < features; ++i) *dynamicColumns[i] = e.live.Gather(*dynamicColumns[i], 1, stride, 0.0f, &e.liveFeatures[i]);
+  const bool compact = false;
 #else
-  // Few feasible nodes (late in a mission; 37 % of the decisions of EDF's greedy missions on
-  // the authors' 200-task set have fewer than 32 of 201): the kernels below run over a
-  // compact copy of just their keys and features, `width` columns instead of `stride`.
-  // Column i is node feasible[i]; the per-node arithmetic is the same as over all nodes.
   constexpr int kCompactNodes = 2 * kBlock;  // at most this many feasible nodes
-  e.penalty.assign(static_cast<size_t>(stride), -kInf);
-  for (int j = 0; j < nodes; ++j) e.penalty[j] = mask[j] ? 0.0f : -kInf;
   const bool compact = count > 0 && count <= kCompactNodes && RoundUp(count) < stride;
-  const int width = compact ? RoundUp(count) : stride;
-  const float *keys = e.keys.data(), *logitKeys = e.logitKeys.data(), *penalty = e.penalty.data();
-  if (compact) {
-    // `columns` feature-major columns of `from` (stride apart) at the feasible nodes, width
-    // apart in `to`, padded with `pad`.
-    auto gather = [&](const float* from, int columns, float pad, Floats* to) {
-      to->resize(static_cast<size_t>(columns) * width);
-      for (int col = 0; col < columns; ++col) {
-        const float* src = from + static_cast<size_t>(col) * stride;
-        float* dst = to->data() + static_cast<size_t>(col) * width;
-        for (int i = 0; i < count; ++i) dst[i] = src[feasible[i]];
-        std::fill(dst + count, dst + width, pad);
-      }
-      return to->data();
-    };
-    keys = gather(keys, d, 0.0f, &e.compactKeys);
-    logitKeys = gather(logitKeys, d, 0.0f, &e.compactLogitKeys);
-    penalty = gather(penalty, 1, -kInf, &e.compactPenalty);
-    // The dynamic features, in their columns' order.
-    for (int i = 0; i < features; ++i) *dynamicColumns[i] = gather(*dynamicColumns[i], 1, 0.0f, &e.compactFeatures[i]);
-  }
 #endif
+  if (compact) {
+    e.few.Update(feasible, e.keys.data(), e.logitKeys.data(), d, stride);
+  } else {
+    e.live.Update(mission, feasible, e.keys.data(), e.logitKeys.data(), e.values.data(), d, stride);
+  }
+  const int width = compact ? e.few.Width() : e.live.Width();
+  const float* keys = compact ? e.few.Keys() : e.live.Keys();
+  const float* logitKeys = compact ? e.few.LogitKeys() : e.live.LogitKeys();
+  const float* penalty = compact ? e.few.Penalty() : e.live.Penalty(mask);
+  const int* feasibleColumn = compact ? e.few.Columns() : e.live.FeasibleColumns();
+  for (int i = 0; i < features; ++i) {
+    Floats& to = e.columnFeatures[i];
+    const float* from = *dynamicColumns[i];
+    *dynamicColumns[i] = compact ? e.few.Gather(from, stride, &to) : e.live.Gather(from, 1, stride, 0.0f, &to);
+  }
 
   // Per node, the dynamic features' share of a key: sum over features of c[i] * feature_i.
   // The coefficients c = W^T x of a D x F map W, one dot product per feature.
@@ -625,7 +618,8 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   for (int hd = 0; hd < heads; ++hd) {
     float* row = e.compat.data() + static_cast<size_t>(hd) * width;
     if (!fixedShape) {
-      ProjectBlocks<kBlock>(keys + static_cast<size_t>(hd) * dk * width, width, q.data() + hd * dk, dk, glimpseNorm, penalty, row);
+      ProjectTiles<kBlock>(keys + static_cast<size_t>(hd) * dk * kBlock, width, d * kBlock, q.data() + hd * dk, dk, glimpseNorm,
+                           penalty, row);
     }
     Eigen::Map<Eigen::ArrayXf> a(row, width);
     if (dynamic) {
@@ -635,12 +629,16 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
     }
     a -= a.maxCoeff();
     Exp(row, width);
-    a /= a.sum();
+    a /= SumAt(row, feasibleColumn, count);
   }
   // heads_h = sum over feasible j of a_h[j] V_h[j]
   e.heads.resize(d);
   if (fixedShape) {
-    WeightedValuesFixed<8, 16>(e.values.data(), e.compat.data(), width, feasible, compact, e.heads.data());
+    // The values of the live columns are in column order; a compact decision's in the
+    // encoding's rows.
+    const float* values = compact ? e.values.data() : e.live.Values();
+    const int* valueRow = compact ? feasible.first : feasibleColumn;
+    WeightedValuesFixed<8, 16>(values, valueRow, e.compat.data(), width, feasibleColumn, count, e.heads.data());
   } else {
     e.heads.setZero();
     for (int hd = 0; hd < heads; ++hd) {
@@ -648,7 +646,7 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
       auto acc = e.heads.segment(hd * dk, dk);
       for (int i = 0; i < count; ++i) {
         const int j = feasible[i];
-        acc += a[compact ? i : j] * Eigen::Map<const Vec>(e.values.row(j).data() + hd * dk, dk);
+        acc += a[feasibleColumn[i]] * Eigen::Map<const Vec>(e.values.row(j).data() + hd * dk, dk);
       }
     }
   }
@@ -657,7 +655,12 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
 
   // Logits: C tanh(g . K_logit / sqrt(D)), log-softmax over the feasible nodes.
   e.logits.resize(static_cast<size_t>(width));
+#if defined(__wasm_simd128__)
   ProjectBlocks<kBlock>(logitKeys, width, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr, e.logits.data());
+#else
+  ProjectTiles<kBlock>(logitKeys, width, d * kBlock, e.glimpse.data(), d, 1.0f / std::sqrt(static_cast<float>(d)), nullptr,
+                       e.logits.data());
+#endif
   Eigen::Map<Eigen::ArrayXf> u(e.logits.data(), width);
   if (dynamic) {
     const DynCoeffs cg = coefficients(m.dynLogit, 0, d, e.glimpse, 0, 1.0f / std::sqrt(static_cast<float>(d)));
@@ -679,14 +682,9 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   Eigen::Map<Eigen::ArrayXf> shifted(e.expScratch.data(), width);
   shifted = u - maxLogit;
   Exp(e.expScratch.data(), width);
-  const float logSum = maxLogit + std::log(shifted.sum());
-  logProbs->resize(static_cast<size_t>(nodes));
-  if (compact) {
-    std::fill(logProbs->begin(), logProbs->end(), -kInf);
-    for (int i = 0; i < count; ++i) (*logProbs)[feasible[i]] = u[i] - logSum;
-  } else {
-    Eigen::Map<Eigen::ArrayXf>(logProbs->data(), nodes) = u.head(nodes) - logSum;
-  }
+  const float logSum = maxLogit + std::log(SumAt(e.expScratch.data(), feasibleColumn, count));
+  logProbs->assign(static_cast<size_t>(nodes), -kInf);
+  for (int i = 0; i < count; ++i) (*logProbs)[feasible[i]] = u[feasibleColumn[i]] - logSum;
 #endif
 }
 

@@ -105,18 +105,6 @@ MRTA_KERNEL void Divide(float* x, int n, float divisor) {
   for (int i = 0; i < n; i += 4) wasm_v128_store(x + i, wasm_f32x4_div(wasm_v128_load(x + i), s));
 }
 
-/// The sum of x[at[i]] over i < n, in four running sums by i % 4: the same grouping for the
-/// same nodes wherever their columns are.
-MRTA_KERNEL float SumAt(const float* x, const int* at, int n) {
-  float s[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-  int i = 0;
-  for (; i + 4 <= n; i += 4) {
-    for (int k = 0; k < 4; ++k) s[k] += x[at[i + k]];
-  }
-  for (int k = 0; i < n; ++i, ++k) s[k] += x[at[i]];
-  return (s[0] + s[1]) + (s[2] + s[3]);
-}
-
 /// y[r] += sum over c of x[c] * wt[c * rows + r] for r < rows (rows % 4 == 0): a
 /// matrix-vector product y += W x with W stored transposed (column c of W contiguous), 32
 /// outputs at a time in registers, so no horizontal sums.
@@ -275,102 +263,6 @@ MRTA_KERNEL void AttentionHeadSimd(const float* q, const float* k, const float* 
   }
   Gemm(rows, dk, n, a.data(), ld, v + hd * dk, d, cat + static_cast<size_t>(r0) * d + hd * dk, d);
 }
-
-/// The columns a web decision runs over: the depot and the tasks still unvisited (a
-/// visited or expired task is never feasible again), ascending, with their glimpse and
-/// logit keys copied feature-major, `Width()` (a multiple of kNodes) apart. Rebuilt when a
-/// whole block of them has gone (about N / kNodes times a mission) or when a feasible node
-/// is missing (the encoding now serves another mission of its problem). A node's
-/// arithmetic is the same in any column, so the decisions do not depend on the layout.
-template <int kNodes>
-class LiveColumns {
- public:
-  /// Forgets the layout (a new encoding).
-  void Reset() { m_nodes.clear(); }
-
-  /// Makes the layout fit `mission`'s decision, whose feasible nodes are `feasible`; keys
-  /// and logitKeys are the encoding's d rows of `stride` (every node's) columns.
-  MRTA_KERNEL void Update(const sim::Mission& mission, const sim::NodeSpan& feasible, const float* keys, const float* logitKeys,
-              int d, int stride) {
-    const int nodes = mission.problem().NumNodes();
-    auto live = [&](int j) {
-      return j == 0 || (mission.TaskOutcome(j) == sim::TaskState::kUnvisited && mission.Known(j));
-    };
-    bool rebuild = m_nodes.empty() || static_cast<int>(m_column.size()) != nodes;
-    for (size_t i = 0; !rebuild && i < feasible.size(); ++i) rebuild = m_column[feasible[i]] < 0;
-    if (!rebuild) {
-      int count = 0;
-      for (int j : m_nodes) count += live(j);
-      rebuild = RoundUp(count) < m_width;
-    }
-    if (rebuild) {
-      m_nodes.clear();
-      m_column.assign(static_cast<size_t>(nodes), -1);
-      for (int j : feasible) m_column[j] = 0;  // kept whatever live() says
-      for (int j = 0; j < nodes; ++j) {
-        if (m_column[j] < 0 && !live(j)) continue;
-        m_column[j] = static_cast<int>(m_nodes.size());
-        m_nodes.push_back(j);
-      }
-      m_width = RoundUp(static_cast<int>(m_nodes.size()));
-      m_all = m_width >= stride;  // nothing to drop: the encoding's own arrays
-      if (m_all) {
-        for (int j = 0; j < nodes; ++j) m_column[j] = j;
-        m_nodes.resize(static_cast<size_t>(nodes));
-        for (int j = 0; j < nodes; ++j) m_nodes[j] = j;
-        m_width = stride;
-      } else {
-        Gather(keys, d, stride, 0.0f, &m_keys);
-        Gather(logitKeys, d, stride, 0.0f, &m_logitKeys);
-      }
-    }
-    m_keysAt = m_all ? keys : m_keys.data();
-    m_logitKeysAt = m_all ? logitKeys : m_logitKeys.data();
-    m_feasibleColumn.resize(feasible.size());
-    for (size_t i = 0; i < feasible.size(); ++i) m_feasibleColumn[i] = m_column[feasible[i]];
-  }
-
-  int Width() const { return m_width; }
-  const float* Keys() const { return m_keysAt; }
-  const float* LogitKeys() const { return m_logitKeysAt; }
-  /// The column of each feasible node given to Update().
-  const int* FeasibleColumns() const { return m_feasibleColumn.data(); }
-
-  /// `rows` rows of per-node values (`stride` apart) in the layout's columns, padded with
-  /// `pad`; `from` itself when the layout is every node.
-  MRTA_KERNEL const float* Gather(const float* from, int rows, int stride, float pad, std::vector<float>* to) const {
-    if (m_all) return from;
-    to->resize(static_cast<size_t>(rows) * m_width);
-    const int used = static_cast<int>(m_nodes.size());
-    for (int r = 0; r < rows; ++r) {
-      const float* src = from + static_cast<size_t>(r) * stride;
-      float* dst = to->data() + static_cast<size_t>(r) * m_width;
-      for (int i = 0; i < used; ++i) dst[i] = src[m_nodes[i]];
-      std::fill(dst + used, dst + m_width, pad);
-    }
-    return to->data();
-  }
-
-  /// 0 at the columns of feasible nodes (mask), -inf elsewhere and in the padding.
-  MRTA_KERNEL const float* Penalty(const uint8_t* mask) {
-    constexpr float kInf = std::numeric_limits<float>::infinity();
-    m_penalty.assign(static_cast<size_t>(m_width), -kInf);
-    for (size_t i = 0; i < m_nodes.size(); ++i) m_penalty[i] = mask[m_nodes[i]] ? 0.0f : -kInf;
-    return m_penalty.data();
-  }
-
- private:
-  static int RoundUp(int n) { return (n + kNodes - 1) / kNodes * kNodes; }
-
-  std::vector<int> m_nodes;           // the node of each column
-  std::vector<int> m_column;          // per node, its column or -1
-  std::vector<int> m_feasibleColumn;  // this decision's
-  int m_width = 0;
-  bool m_all = false;
-  std::vector<float> m_keys, m_logitKeys, m_penalty;
-  const float* m_keysAt = nullptr;
-  const float* m_logitKeysAt = nullptr;
-};
 
 }  // namespace
 }  // namespace mrta::infer::MRTA_ISA_NAMESPACE

@@ -172,6 +172,12 @@ class Mission {
     return NodeSpan{base + m_feasibleFirst, m_feasibleEnd - m_feasibleFirst};
   }
 
+  /// The depot, then the tasks still active, ascending: known and unvisited, and under
+  /// paper rules not expired either (docs/rules.md). A task that leaves the list never
+  /// becomes feasible again unless a dynamic event puts it back (a release, a lost
+  /// robot's freed task); every feasible node is in it.
+  NodeSpan ActiveNodes() const { return NodeSpan{m_active.data(), m_active.size()}; }
+
   /// Applies Robot()'s choice and advances to the next decision event (or the end).
   /// Throws std::logic_error if the mission is done or the node is infeasible.
   void Step(int node);

@@ -109,6 +109,10 @@ class RobotsInTime {
   /// After Update: the earliest sim::StraightArrivalH at task j of a robot other than
   /// `robot` (infinity if none can fly there straight).
   double OthersEarliest(int robot, int j) const;
+  /// After Update, at a node j feasible for the deciding robot: its straight arrival
+  /// there (hours; sim::ReachableInTime's), and whether that is before the deadline.
+  double MineH(int j) const { return m_mine[j]; }
+  bool MineInTime(int j) const { return m_mine[j] < m_problem->DeadlineH(j); }
 
  private:
   struct Snapshot {
@@ -126,6 +130,8 @@ class RobotsInTime {
     int firstCount = 0, secondCount = 0;
     /// Adds a robot's time.
     void Add(double h);
+    /// The same as Add()ing h[0, n) to an empty one, in any order.
+    static Earliest Of(const double* h, int n);
     /// The earliest of the others' times, given the robot's own, `mine` (if it is counted).
     double Without(double mine) const { return firstCount == 1 && mine == first ? second : first; }
   };
@@ -141,12 +147,21 @@ class RobotsInTime {
   std::vector<double> m_old, m_new;  // scratch: a robot's arrival times before and after
   std::vector<Earliest> m_earliest;  // per task, of the robots Away()
   Earliest m_depot;                  // arrival times at the depot of the robots there (not lost)
-  std::vector<int> m_stale;          // tasks whose earliest times need every robot's again
-  std::vector<uint8_t> m_isStale;
+  std::vector<uint8_t> m_isStale;    // per task: its earliest times need every robot's again
+  /// The robots Away(), packed for the rescans of stale tasks (a column each).
+  struct AwayRobots {
+    std::vector<double> x, y, arrivalH, rangeKm, loaded;  // loaded: 1 or 0
+    void Pack(const sim::Problem& p, const std::vector<Snapshot>& robots);
+    int Count() const { return static_cast<int>(x.size()); }
+  };
+  AwayRobots m_away;
+  std::vector<double> m_times;  // scratch: the away robots' times at a task
+  std::vector<double> m_mine;   // per node: MineH (at the feasible nodes only)
 };
 
 /// LastChanceFeatures, CoverFeatures and RivalFeatures from counts Update()d to
-/// `mission`: the same values, O(N) per decision.
+/// `mission`: the same values, O(N) per decision (at nodes of `mask` the mission does not
+/// find feasible, the rival flag is the definition's, O(R) each).
 void LastChanceFeatures(const sim::Mission& mission, const RobotsInTime& counts, const uint8_t* mask, float* out);
 void CoverFeatures(const sim::Mission& mission, const RobotsInTime& counts, const uint8_t* mask, float* out);
 void RivalFeatures(const sim::Mission& mission, const RobotsInTime& counts, const uint8_t* mask, float* out);
