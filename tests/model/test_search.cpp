@@ -200,15 +200,54 @@ TEST(Search, TimeBudgetAndSweepStopInTime) {
   EXPECT_THROW(infer::SweepBudgets(problems, *guide, o, {0.1, 0.05}, 1, 1), std::invalid_argument);
 }
 
+/// Two UAVs at a depot in one corner, 8 tasks beside it due soon (one UAV serves them all
+/// in time), and task 9 in the far corner with a deadline just after a straight flight
+/// there: only a first move from the depot serves it, and greedy flies both UAVs to the
+/// near tasks first.
+std::shared_ptr<const sim::Problem> FarCornerProblem() {
+  sim::Scenario s;
+  s.depotX = s.depotY = 0.9;
+  s.fleet.robots = 2;
+  for (int i = 0; i < 8; ++i) s.tasks.push_back({0.8 + 0.02 * i, 0.75 + 0.03 * (i % 3), 0.06, 0.0});
+  const double far = std::hypot(0.85, 0.85) / s.fleet.speedKmh;
+  s.tasks.push_back({0.05, 0.05, far + 0.002, 0.0});
+  return std::make_shared<const sim::Problem>(s, sim::RuleSet::kPaper);
+}
+
+TEST(Search, ARepairForcesAnUnservedTaskWhereItCanStillBeReached) {
+  const auto problem = FarCornerProblem();
+  const auto guide = CamGuide();
+  infer::SearchOptions o = Rollouts(2);
+  o.symmetries = 1;
+  o.starts = 0;
+  o.improve = infer::SearchOptions::Improve::kNone;
+  infer::Search greedy(problem, *guide, o, 1);
+  greedy.Run();
+  ASSERT_EQ(greedy.Rollouts(), 1);
+  ASSERT_LT(greedy.Best().outcome.completed, 9) << "greedy serves the far task: the test shows nothing";
+  // Every branching rollout a repair: the second rollout forces task 9 at a first move.
+  o.improve = infer::SearchOptions::Improve::kBranch;
+  o.repair = 1.0;
+  infer::Search repaired(problem, *guide, o, 1);
+  repaired.Run();
+  EXPECT_EQ(repaired.Rollouts(), 2);
+  EXPECT_EQ(repaired.Best().outcome.completed, 9);
+  EXPECT_EQ(repaired.Best().rollout, 2);
+  sim::Mission check(problem);
+  EXPECT_EQ(infer::FlyPlan(check, repaired.Best().decisions).cost, repaired.Best().outcome.cost);
+}
+
 TEST(SearchSpec, ParsesAndRefuses) {
   EXPECT_NE(infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=1s,sym=4,starts=2,improve=sample,t=0.5"), nullptr);
   EXPECT_NE(infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=8,beam=2x3"), nullptr);
-  const infer::SearchSpec s = infer::ParseSearchSpec("cam:" + kCam + ",search=0.3s,sym=2");
+  const infer::SearchSpec s = infer::ParseSearchSpec("cam:" + kCam + ",search=0.3s,sym=2,repair=0.25");
+  EXPECT_DOUBLE_EQ(s.options.repair, 0.25);
   EXPECT_EQ(s.options.budget.kind, infer::SearchBudget::Kind::kSeconds);
   EXPECT_DOUBLE_EQ(s.options.budget.seconds, 0.3);
   EXPECT_EQ(s.options.symmetries, 2);
   for (const std::string bad : {",search=0", ",search=-1s", ",search=1.5", ",sym=9,search=1", ",sym=2",
-                                ",search=1,improve=foo", ",search=1,beam=0x2"}) {
+                                ",search=1,improve=foo", ",search=1,beam=0x2",
+                                ",search=1,repair=1.5", ",repair=0.5"}) {
     EXPECT_THROW(infer::MakeNetworkPolicyFromSpec("cam:" + kCam + bad), std::invalid_argument) << bad;
   }
   EXPECT_THROW(infer::MakeClassicalSearchFromSpec("edf,search=1"), std::invalid_argument);

@@ -177,7 +177,7 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> ne
 std::string NetworkPolicyHelp() {
   return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N ,actions=rules|timely "
          "(override the file's action set); or a search, also over slack: ,search=1s | ,search=K (rollouts) with "
-         ",sym=1..8 ,starts=M ,improve=none|branch|sample|beam ,beam=WxE ,objective=auto|cost|served (docs/search.md)";
+         ",sym=1..8 ,starts=M ,improve=none|branch|sample|beam ,repair=0..1 ,beam=WxE ,objective=auto|cost|served (docs/search.md)";
 }
 
 double EncoderMemoryBytes(const ModelConfig& c, int tasks) {
@@ -282,6 +282,11 @@ void ParseOptions(const std::string& spec, const std::string& rest, size_t comma
       else if (value == "beam") search.improve = Improve::kBeam;
       else throw bad("option improve=" + value + " is not none, branch, sample or beam");
       searchOnly = true;
+    } else if (key == "repair") {
+      if (!ParseNumber(value, &search.repair) || !(search.repair >= 0 && search.repair <= 1)) {
+        throw bad("option repair=R needs a share 0 <= R <= 1, got '" + value + "'");
+      }
+      searchOnly = true;
     } else if (key == "objective") {
       using Objective = SearchOptions::Objective;
       if (value == "auto") search.objective = Objective::kAuto;
@@ -300,7 +305,7 @@ void ParseOptions(const std::string& spec, const std::string& rest, size_t comma
       throw bad("unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
     }
   }
-  if (searchOnly && decode->mode != DecodeOptions::Mode::kSearch) throw bad("sym, starts, improve, beam and objective need search=");
+  if (searchOnly && decode->mode != DecodeOptions::Mode::kSearch) throw bad("sym, starts, improve, repair, beam and objective need search=");
   if (!network && decode->mode != DecodeOptions::Mode::kSearch) throw bad("a classical policy takes only search options");
 }
 
@@ -366,6 +371,7 @@ std::string NetworkSpec::ToText() const {
     } else if (s.improve != defaults.improve) {
       o << ",improve=" << (s.improve == SearchOptions::Improve::kNone ? "none" : "sample");
     }
+    if (s.repair != defaults.repair) o << ",repair=" << std::setprecision(17) << s.repair;
     if (s.objective != defaults.objective) {
       o << ",objective=" << (s.objective == SearchOptions::Objective::kCost ? "cost" : "served");
     }

@@ -58,6 +58,13 @@ class PlanCursor {
   std::vector<std::deque<int>> m_queues;
 };
 
+/// True if the deciding robot, flying straight to task k now, would arrive before its
+/// deadline.
+bool InTime(const sim::Mission& m, int k) {
+  const sim::Problem& p = m.problem();
+  return m.NowH() + p.Dist(m.robot(m.Robot()).node, k) / p.scenario().fleet.speedKmh < p.DeadlineH(k);
+}
+
 int Greedy(sim::NodeSpan nodes, const std::vector<float>& score) {
   int best = nodes[0];
   for (int k : nodes) {
@@ -186,6 +193,10 @@ struct Search::Impl {
     int replayed = -1;                // Improvements() of the plan in `states`
     std::vector<sim::Mission> states; // the state before each of its decisions
     std::vector<int> nodes;           // the node chosen at each
+    /// Repairs of that plan: per task it leaves unserved, the decisions where the
+    /// deciding robot could still reach it in time (none listed: no such decision).
+    std::vector<std::vector<size_t>> repairs;
+    std::vector<int> unserved;        // the task of each entry of `repairs`
   };
   /// A child of simulation-guided beam search: its state and its greedy rollout's outcome.
   struct Child {
@@ -324,12 +335,46 @@ struct Search::Impl {
       m.Step(node);
     }
     frame.replayed = improvements;
+    ListRepairs(frame, m);
+  }
+
+  /// For every task the replayed plan `done` leaves unserved, the decisions of the plan
+  /// where it is feasible and the deciding robot would arrive before its deadline.
+  static void ListRepairs(Frame& frame, const sim::Mission& done) {
+    frame.repairs.clear();
+    frame.unserved.clear();
+    const sim::Problem& p = *frame.problem;
+    for (int k = 1; k <= p.NumTasks(); ++k) {
+      if (done.TaskOutcome(k) == sim::TaskState::kCompleted || !done.Known(k)) continue;
+      std::vector<size_t> at;
+      for (size_t i = 0; i < frame.states.size(); ++i) {
+        const sim::Mission& s = frame.states[i];
+        if (s.IsFeasible(k) && InTime(s, k)) at.push_back(i);
+      }
+      if (at.empty()) continue;
+      frame.repairs.push_back(std::move(at));
+      frame.unserved.push_back(k);
+    }
+  }
+
+  /// A repair of the best plan in `frame`: one of its unserved tasks that some robot
+  /// could still reach, forced at one such decision, then greedily to the end.
+  void Repair(Frame& frame, sim::Rng& rng) {
+    const size_t task = rng.Below(frame.repairs.size());
+    const std::vector<size_t>& at = frame.repairs[task];
+    sim::Mission state = frame.states[at[rng.Below(at.size())]];
+    state.Step(frame.unserved[task]);
+    Rollout(frame, std::move(state), false, rng);
   }
 
   void Branch(sim::Rng& rng) {
     Frame& frame = Ready(static_cast<int>(rng.Below(frames.size())));
     Replay(frame);
     const bool sample = options.improve == SearchOptions::Improve::kSample;
+    if (!sample && options.repair > 0 && !frame.repairs.empty() && rng.Uniform() < options.repair) {
+      Repair(frame, rng);
+      return;
+    }
     const std::vector<float>* score = nullptr;
     // A decision with an alternative to the plan's node (a few tries; decisions with one
     // choice have none).

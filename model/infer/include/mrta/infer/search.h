@@ -43,6 +43,10 @@ struct SearchOptions {
     kBeam,    ///< simulation-guided beam search from the start, then kBranch
   };
   Improve improve = Improve::kBranch;
+  /// kBranch (and kBeam's branching): while the best plan leaves a task unserved that a
+  /// robot could still reach at one of its decisions, this share of the branching
+  /// rollouts are repairs instead: that task forced there, then greedily to the end.
+  double repair = 0.5;
   double temperature = 1.0;  ///< softmax(score / T) of the sampled decisions
   int beamWidth = 2;         ///< kBeam: states kept per depth
   int beamExpand = 2;        ///< kBeam: children per state, each with a greedy rollout
