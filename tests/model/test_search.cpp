@@ -242,6 +242,8 @@ TEST(SearchSpec, ParsesAndRefuses) {
   EXPECT_NE(infer::MakeNetworkPolicyFromSpec("cam:" + kCam + ",search=8,beam=2x3"), nullptr);
   const infer::SearchSpec s = infer::ParseSearchSpec("cam:" + kCam + ",search=0.3s,sym=2,repair=0.25");
   EXPECT_DOUBLE_EQ(s.options.repair, 0.25);
+  const std::string repairSpec = "cam:/x/y.bin,search=1s,repair=0.25";
+  EXPECT_EQ(infer::ParseNetworkSpec(repairSpec)->ToText(), repairSpec);
   EXPECT_EQ(s.options.budget.kind, infer::SearchBudget::Kind::kSeconds);
   EXPECT_DOUBLE_EQ(s.options.budget.seconds, 0.3);
   EXPECT_EQ(s.options.symmetries, 2);

@@ -177,7 +177,8 @@ std::unique_ptr<sim::Policy> MakeNetworkPolicy(std::shared_ptr<const Network> ne
 std::string NetworkPolicyHelp() {
   return "cam:FILE or am:FILE (greedy), with ,sample | ,best=K and ,t=TEMPERATURE ,threads=N ,actions=rules|timely "
          "(override the file's action set); or a search, also over slack: ,search=1s | ,search=K (rollouts) with "
-         ",sym=1..8 ,starts=M ,improve=none|branch|sample|beam ,repair=0..1 ,beam=WxE ,objective=auto|cost|served (docs/search.md)";
+         ",sym=1..8 ,starts=M ,improve=none|branch|sample|beam ,repair=0..1 ,beam=WxE ,objective=auto|cost|served "
+         "(docs/search.md)";
 }
 
 double EncoderMemoryBytes(const ModelConfig& c, int tasks) {
@@ -305,7 +306,9 @@ void ParseOptions(const std::string& spec, const std::string& rest, size_t comma
       throw bad("unknown option '" + opt + "' (" + NetworkPolicyHelp() + ")");
     }
   }
-  if (searchOnly && decode->mode != DecodeOptions::Mode::kSearch) throw bad("sym, starts, improve, repair, beam and objective need search=");
+  if (searchOnly && decode->mode != DecodeOptions::Mode::kSearch) {
+    throw bad("sym, starts, improve, repair, beam and objective need search=");
+  }
   if (!network && decode->mode != DecodeOptions::Mode::kSearch) throw bad("a classical policy takes only search options");
 }
 
