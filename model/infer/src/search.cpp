@@ -58,13 +58,6 @@ class PlanCursor {
   std::vector<std::deque<int>> m_queues;
 };
 
-/// True if the deciding robot, flying straight to task k now, would arrive before its
-/// deadline.
-bool InTime(const sim::Mission& m, int k) {
-  const sim::Problem& p = m.problem();
-  return m.NowH() + p.Dist(m.robot(m.Robot()).node, k) / p.scenario().fleet.speedKmh < p.DeadlineH(k);
-}
-
 int Greedy(sim::NodeSpan nodes, const std::vector<float>& score) {
   int best = nodes[0];
   for (int k : nodes) {
@@ -349,7 +342,7 @@ struct Search::Impl {
       std::vector<size_t> at;
       for (size_t i = 0; i < frame.states.size(); ++i) {
         const sim::Mission& s = frame.states[i];
-        if (s.IsFeasible(k) && InTime(s, k)) at.push_back(i);
+        if (sim::ReachableInTime(s, k)) at.push_back(i);
       }
       if (at.empty()) continue;
       frame.repairs.push_back(std::move(at));
