@@ -69,8 +69,9 @@ std::string Improver::Start(const sim::Scenario& scenario, sim::RuleSet rules, c
     // One anytime search of a whole mission would fly the future; a dynamic mission needs
     // a search at each event (the search policy's re-plans, docs/search.md), not this job.
     if (scenario.Dynamic()) {
-      throw std::invalid_argument("Improve plan searches static missions only (a dynamic one re-plans at each "
-                                  "report or loss: mrta eval -p SPEC,search=1s)");
+      throw std::invalid_argument("Improve plan searches static missions only; a dynamic one re-plans at each "
+                                  "report or loss: choose the policy '" + spec.substr(0, spec.find(',')) +
+                                  ",search=1s' to fly it so");
     }
     // As infer::ParseSearchSpec, with a network from the studio's cache.
     infer::SearchSpec parsed;
