@@ -207,14 +207,29 @@ void ComputeDecisionFeatures(const sim::Mission& m, const ModelConfig& config, D
   }
 }
 
+namespace {
+
+/// DynamicFeatures of node j from node features f, the current node at (cx, cy).
+inline void DynamicAt(const float* f, int j, float cx, float cy, float timeFeature, float* distance, float* slack) {
+  const float dx = f[3 * j] - cx, dy = f[3 * j + 1] - cy;
+  const float dist = std::sqrt(dx * dx + dy * dy);
+  *distance = dist;
+  *slack = j == 0 ? 0.0f : f[3 * j + 2] - timeFeature - dist * kTravelPerLength;
+}
+
+}  // namespace
+
 void DynamicFeatures(const float* f, int nodes, int current, float timeFeature, float* distance, float* slack) {
   const float cx = f[3 * current], cy = f[3 * current + 1];
-  for (int j = 0; j < nodes; ++j) {
-    const float dx = f[3 * j] - cx, dy = f[3 * j + 1] - cy;
-    const float dist = std::sqrt(dx * dx + dy * dy);
-    distance[j] = dist;
-    slack[j] = j == 0 ? 0.0f : f[3 * j + 2] - timeFeature - dist * kTravelPerLength;
-  }
+  for (int j = 0; j < nodes; ++j) DynamicAt(f, j, cx, cy, timeFeature, &distance[j], &slack[j]);
+}
+
+void DynamicFeaturesAt(const float* f, const int* at, int count, int width, int current, float timeFeature, float* distance,
+                       float* slack) {
+  const float cx = f[3 * current], cy = f[3 * current + 1];
+  for (int i = 0; i < count; ++i) DynamicAt(f, at[i], cx, cy, timeFeature, &distance[i], &slack[i]);
+  std::fill(distance + count, distance + width, 0.0f);
+  std::fill(slack + count, slack + width, 0.0f);
 }
 
 void RivalFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
@@ -562,8 +577,14 @@ void ActionSet::Compute(const sim::Mission& m, ActionKind kind) {
   m_nodes = feasible;
   if (kind == ActionKind::kRules) return;
   m_ownNodes.clear();
+  // sim::ReachableInTime at every feasible node, its arrivals in one vectorised pass.
+  const sim::Problem& p = m.problem();
+  const int here = m.robot(m.Robot()).node;
+  m_arrivalH.resize(static_cast<size_t>(p.NumNodes()));
+  ArrivalsAt(p.Xs(), p.Ys(), feasible.first, static_cast<int>(feasible.size()), p.X(here), p.Y(here), m.NowH(),
+             p.scenario().fleet.speedKmh, m_arrivalH.data());
   for (int k : feasible) {
-    if (k == 0 || sim::ReachableInTime(m, k)) m_ownNodes.push_back(k);
+    if (k == 0 || m_arrivalH[k] < p.DeadlineH(k)) m_ownNodes.push_back(k);
   }
   if (m_ownNodes.empty() || m_ownNodes.size() == feasible.size()) return;  // nothing timely, or nothing late
   m_ownMask.assign(static_cast<size_t>(m.problem().NumNodes()), 0);

@@ -61,7 +61,7 @@ template <int kBlock, int H, int DK>
 void CompatFixed(const float* keys, int width, const float* q, float scale, const float* penalty, float* compat) {
   namespace ei = Eigen::internal;
   using Packet = typename ei::packet_traits<float>::type;
-  constexpr int kLanes = ei::unpacket_traits<Packet>::size;
+  constexpr int kLanes = static_cast<int>(sizeof(Packet) / sizeof(float));
   static_assert(kBlock % kLanes == 0, "a block is whole packets");
   const Packet s = ei::pset1<Packet>(scale);
   for (int j0 = 0; j0 < width; j0 += kBlock) {

@@ -75,7 +75,7 @@ class EncodingState final : public EncodingCore {
   DecisionFeatures features;
   ActionSet actions;
   std::vector<float> nodeFeatures;     // dynamic decoders: NodeFeatures of the problem
-  Floats distance, slack;  // dynamic decoders: this decision's, padded to stride with 0
+  Floats distance, slack;  // dynamic decoders: this decision's in its columns, padded with 0
   Floats rival;            // `rivals`, `last`: this decision's RivalFeatures, padded with 0
   Floats last;             // `last`, `cover`: this decision's LastChanceFeatures, padded with 0
   Floats cover;            // `cover`: this decision's CoverFeatures, padded with 0
@@ -520,11 +520,6 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   const DynamicFeatureSet named = FeaturesOf(c.dynamic);
   const int features = named.Columns();
   const bool dynamic = named.Any(), rivals = named.rival, last = named.lastChance, cover = named.cover;
-  if (dynamic) {
-    e.distance.assign(static_cast<size_t>(stride), 0.0f);
-    e.slack.assign(static_cast<size_t>(stride), 0.0f);
-    DynamicFeatures(e.nodeFeatures.data(), nodes, f.current, f.own[0], e.distance.data(), e.slack.data());
-  }
   // Flag features, padded to stride with 0; left empty (Rivals(), LastChance() nullptr)
   // when the decoder has none.
   // The cover and last-chance flags count the other robots in time from counts kept
@@ -570,7 +565,17 @@ void NetworkImpl::LogProbs(const sim::Mission& mission, EncodingCore* encoding, 
   const float* logitKeys = compact ? e.few.LogitKeys() : e.live.LogitKeys();
   const float* penalty = compact ? e.few.Penalty() : e.live.Penalty(mask);
   const int* feasibleColumn = compact ? e.few.Columns() : e.live.FeasibleColumns();
-  for (int i = 0; i < features; ++i) {
+  if (dynamic) {
+    // Distance and slack straight in the columns; the flags (node-indexed, as the
+    // trainer reads them) gathered.
+    e.distance.resize(static_cast<size_t>(width));
+    e.slack.resize(static_cast<size_t>(width));
+    DynamicFeaturesAt(e.nodeFeatures.data(), compact ? feasible.first : e.live.Nodes(), compact ? count : e.live.Used(),
+                      width, f.current, f.own[0], e.distance.data(), e.slack.data());
+    distance = e.distance.data();
+    slack = e.slack.data();
+  }
+  for (int i = 2; i < features; ++i) {
     Floats& to = e.columnFeatures[i];
     const float* from = *dynamicColumns[i];
     *dynamicColumns[i] = compact ? e.few.Gather(from, stride, &to) : e.live.Gather(from, 1, stride, 0.0f, &to);

@@ -62,6 +62,9 @@ void ComputeDecisionFeatures(const sim::Mission& mission, const ModelConfig& con
 constexpr float kTravelPerLength = 0.1f;
 void DynamicFeatures(const float* nodeFeatures, int nodes, int current, float timeFeature, float* distance,
                      float* slack);
+/// The same at nodes at[0, count) only, node at[i] in column i, columns count..width-1 0.
+void DynamicFeaturesAt(const float* nodeFeatures, const int* at, int count, int width, int current, float timeFeature,
+                       float* distance, float* slack);
 
 /// The rival flag of `rivals` decoders: for every node j with mask[j], 1 if
 /// sim::AnotherRobotSooner (the `slack` policy's penalty test), else 0 (the depot and
@@ -195,6 +198,7 @@ class ActionSet {
   sim::NodeSpan m_nodes;
   std::vector<uint8_t> m_ownMask;
   std::vector<int> m_ownNodes;
+  std::vector<double> m_arrivalH;  // scratch: the deciding robot's arrival at each feasible node
 };
 
 }  // namespace mrta::infer
