@@ -232,14 +232,21 @@ void DynamicFeaturesAt(const float* f, const int* at, int count, int width, int 
   std::fill(slack + count, slack + width, 0.0f);
 }
 
-void RivalFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
+namespace {
+
+/// RivalFeatures' definition at task j: sim::AnotherRobotSooner than the deciding robot
+/// flying there straight.
+float RivalAt(const sim::Mission& m, int j) {
   const sim::Problem& p = m.problem();
-  const int here = m.robot(m.Robot()).node;
-  const double speed = p.scenario().fleet.speedKmh;
+  const double mine = m.NowH() + p.Dist(m.robot(m.Robot()).node, j) / p.scenario().fleet.speedKmh;
+  return sim::AnotherRobotSooner(m, j, mine) ? 1.0f : 0.0f;
+}
+
+}  // namespace
+
+void RivalFeatures(const sim::Mission& m, const uint8_t* mask, float* out) {
   out[0] = 0.0f;
-  for (int j = 1; j < p.NumNodes(); ++j) {
-    out[j] = mask[j] && sim::AnotherRobotSooner(m, j, m.NowH() + p.Dist(here, j) / speed) ? 1.0f : 0.0f;
-  }
+  for (int j = 1; j < m.problem().NumNodes(); ++j) out[j] = mask[j] ? RivalAt(m, j) : 0.0f;
 }
 
 namespace {
@@ -554,15 +561,13 @@ void CoverFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint
 
 void RivalFeatures(const sim::Mission& m, const RobotsInTime& counts, const uint8_t* mask, float* out) {
   const sim::Problem& p = m.problem();
-  const int me = m.Robot(), here = m.robot(me).node;
-  const double speed = p.scenario().fleet.speedKmh;
+  const int me = m.Robot();
   out[0] = 0.0f;
   for (int j = 1; j < p.NumNodes(); ++j) {
     if (!mask[j]) {
       out[j] = 0.0f;
     } else if (!m.IsFeasible(j)) {
-      // Outside what the counts keep (a mask wider than the feasible set): the definition.
-      out[j] = sim::AnotherRobotSooner(m, j, m.NowH() + p.Dist(here, j) / speed) ? 1.0f : 0.0f;
+      out[j] = RivalAt(m, j);  // outside what the counts keep (a mask wider than the feasible set)
     } else {
       // sim::AnotherRobotSooner: some other robot's straight arrival before both this
       // robot's and the deadline, i.e. the earliest of the others' before the smaller.
