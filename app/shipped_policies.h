@@ -12,11 +12,12 @@ struct ShippedPolicy {
   const char* description;  ///< longer, for the studio's policy list
 };
 
-inline constexpr std::array<ShippedPolicy, 4> kShippedPolicies{{
+inline constexpr std::array<ShippedPolicy, 5> kShippedPolicies{{
     {"cam", "CAM", "CAM (shipped)"},
     {"am", "AM", "AM (shipped)"},
     {"cam-pooled", "CAM-pooled", "CAM pooled, any fleet (shipped)"},
     {"am-pooled", "AM-pooled", "AM pooled, any fleet (shipped)"},
+    {"cam-live", "CAM-live", "CAM live, for live missions (shipped)"},
 }};
 
 }  // namespace mrta::app

@@ -10,11 +10,11 @@ set multiplot layout 1,3 title "Learning curves (validation: greedy, fixed set)"
 set xlabel "epoch"
 set key below
 set ylabel "validation cost"
-plot "learning_cam.dat" using 1:2 with linespoints lc rgb "#1f77b4" lw 2 dt 1 pt 7 ps 0.5 title "CAM", "learning_am.dat" using 1:2 with linespoints lc rgb "#d62728" lw 2 dt 1 pt 7 ps 0.5 title "AM", "learning_cam-pooled.dat" using 1:2 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 ps 0.5 title "CAM-pooled", "learning_am-pooled.dat" using 1:2 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 ps 0.5 title "AM-pooled"
+plot "learning_cam.dat" using 1:2 with linespoints lc rgb "#1f77b4" lw 2 dt 1 pt 7 ps 0.5 title "CAM", "learning_am.dat" using 1:2 with linespoints lc rgb "#d62728" lw 2 dt 1 pt 7 ps 0.5 title "AM", "learning_cam-pooled.dat" using 1:2 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 ps 0.5 title "CAM-pooled", "learning_am-pooled.dat" using 1:2 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 ps 0.5 title "AM-pooled", "learning_cam-live.dat" using 1:2 with linespoints lc rgb "#8c564b" lw 2 dt 1 pt 7 ps 0.5 title "CAM-live"
 set ylabel "validation completion %"
-plot "learning_cam.dat" using 1:3 with linespoints lc rgb "#1f77b4" lw 2 dt 1 pt 7 ps 0.5 title "CAM", "learning_am.dat" using 1:3 with linespoints lc rgb "#d62728" lw 2 dt 1 pt 7 ps 0.5 title "AM", "learning_cam-pooled.dat" using 1:3 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 ps 0.5 title "CAM-pooled", "learning_am-pooled.dat" using 1:3 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 ps 0.5 title "AM-pooled"
+plot "learning_cam.dat" using 1:3 with linespoints lc rgb "#1f77b4" lw 2 dt 1 pt 7 ps 0.5 title "CAM", "learning_am.dat" using 1:3 with linespoints lc rgb "#d62728" lw 2 dt 1 pt 7 ps 0.5 title "AM", "learning_cam-pooled.dat" using 1:3 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 ps 0.5 title "CAM-pooled", "learning_am-pooled.dat" using 1:3 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 ps 0.5 title "AM-pooled", "learning_cam-live.dat" using 1:3 with linespoints lc rgb "#8c564b" lw 2 dt 1 pt 7 ps 0.5 title "CAM-live"
 set ylabel "training cost (mean over the epoch's steps)"
-plot "learning_cam.dat" using 1:4 with linespoints lc rgb "#1f77b4" lw 2 dt 1 pt 7 ps 0.5 title "CAM", "learning_am.dat" using 1:4 with linespoints lc rgb "#d62728" lw 2 dt 1 pt 7 ps 0.5 title "AM", "learning_cam-pooled.dat" using 1:4 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 ps 0.5 title "CAM-pooled", "learning_am-pooled.dat" using 1:4 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 ps 0.5 title "AM-pooled"
+plot "learning_cam.dat" using 1:4 with linespoints lc rgb "#1f77b4" lw 2 dt 1 pt 7 ps 0.5 title "CAM", "learning_am.dat" using 1:4 with linespoints lc rgb "#d62728" lw 2 dt 1 pt 7 ps 0.5 title "AM", "learning_cam-pooled.dat" using 1:4 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 ps 0.5 title "CAM-pooled", "learning_am-pooled.dat" using 1:4 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 ps 0.5 title "AM-pooled", "learning_cam-live.dat" using 1:4 with linespoints lc rgb "#8c564b" lw 2 dt 1 pt 7 ps 0.5 title "CAM-live"
 unset multiplot
 
 # Fig. 5: box plots, 200 tasks, 20 UAVs
@@ -27,8 +27,8 @@ set style boxplot outliers pointtype 7
 set pointsize 0.4
 set boxwidth 0.6
 unset key
-set xtics rotate by -30 ("random" 1, "feas-rnd" 2, "edf" 3, "nearest" 4, "slack" 5, "CAM" 6, "AM" 7, "CAM-pooled" 8, "AM-pooled" 9)
-set xrange [0.3:9.7]
+set xtics rotate by -30 ("random" 1, "feas-rnd" 2, "edf" 3, "nearest" 4, "slack" 5, "CAM" 6, "AM" 7, "CAM-pooled" 8, "AM-pooled" 9, "CAM-live" 10)
+set xrange [0.3:10.7]
 set ylabel "cost (lower is better)"
 plot "box_cost.dat" using (1):1 with boxplot lc rgb "#7f7f7f", \
      "box_cost.dat" using (2):2 with boxplot lc rgb "#bcbd22", \
@@ -38,7 +38,8 @@ plot "box_cost.dat" using (1):1 with boxplot lc rgb "#7f7f7f", \
      "box_cost.dat" using (6):6 with boxplot lc rgb "#1f77b4", \
      "box_cost.dat" using (7):7 with boxplot lc rgb "#d62728", \
      "box_cost.dat" using (8):8 with boxplot lc rgb "#17becf", \
-     "box_cost.dat" using (9):9 with boxplot lc rgb "#e377c2"
+     "box_cost.dat" using (9):9 with boxplot lc rgb "#e377c2", \
+     "box_cost.dat" using (10):10 with boxplot lc rgb "#8c564b"
 set ylabel "tasks completed %"
 plot "box_completion.dat" using (1):1 with boxplot lc rgb "#7f7f7f", \
      "box_completion.dat" using (2):2 with boxplot lc rgb "#bcbd22", \
@@ -48,7 +49,8 @@ plot "box_completion.dat" using (1):1 with boxplot lc rgb "#7f7f7f", \
      "box_completion.dat" using (6):6 with boxplot lc rgb "#1f77b4", \
      "box_completion.dat" using (7):7 with boxplot lc rgb "#d62728", \
      "box_completion.dat" using (8):8 with boxplot lc rgb "#17becf", \
-     "box_completion.dat" using (9):9 with boxplot lc rgb "#e377c2"
+     "box_completion.dat" using (9):9 with boxplot lc rgb "#e377c2", \
+     "box_completion.dat" using (10):10 with boxplot lc rgb "#8c564b"
 unset multiplot
 
 # Fig. 6: against the task count, 20 UAVs, 95 % confidence bands
@@ -70,7 +72,8 @@ plot "scaling.dat" index 0 using 1:3:4 with filledcurves lc rgb "#7f7f7f" lw 1 d
      "scaling.dat" index 5 using 1:3:4 with filledcurves lc rgb "#1f77b4" lw 2 dt 1 notitle, "" index 5 using 1:2 with linespoints lc rgb "#1f77b4" lw 2 dt 1 pt 7 title "CAM", \
      "scaling.dat" index 6 using 1:3:4 with filledcurves lc rgb "#d62728" lw 2 dt 1 notitle, "" index 6 using 1:2 with linespoints lc rgb "#d62728" lw 2 dt 1 pt 7 title "AM", \
      "scaling.dat" index 7 using 1:3:4 with filledcurves lc rgb "#17becf" lw 2 dt 1 notitle, "" index 7 using 1:2 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 title "CAM-pooled", \
-     "scaling.dat" index 8 using 1:3:4 with filledcurves lc rgb "#e377c2" lw 2 dt 1 notitle, "" index 8 using 1:2 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 title "AM-pooled"
+     "scaling.dat" index 8 using 1:3:4 with filledcurves lc rgb "#e377c2" lw 2 dt 1 notitle, "" index 8 using 1:2 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 title "AM-pooled", \
+     "scaling.dat" index 9 using 1:3:4 with filledcurves lc rgb "#8c564b" lw 2 dt 1 notitle, "" index 9 using 1:2 with linespoints lc rgb "#8c564b" lw 2 dt 1 pt 7 title "CAM-live"
 set ylabel "mean tasks completed %"
 plot "scaling.dat" index 0 using 1:6:7 with filledcurves lc rgb "#7f7f7f" lw 1 dt 2 notitle, "" index 0 using 1:5 with linespoints lc rgb "#7f7f7f" lw 1 dt 2 pt 7 title "random", \
      "scaling.dat" index 1 using 1:6:7 with filledcurves lc rgb "#bcbd22" lw 1 dt 2 notitle, "" index 1 using 1:5 with linespoints lc rgb "#bcbd22" lw 1 dt 2 pt 7 title "feas-rnd", \
@@ -80,7 +83,8 @@ plot "scaling.dat" index 0 using 1:6:7 with filledcurves lc rgb "#7f7f7f" lw 1 d
      "scaling.dat" index 5 using 1:6:7 with filledcurves lc rgb "#1f77b4" lw 2 dt 1 notitle, "" index 5 using 1:5 with linespoints lc rgb "#1f77b4" lw 2 dt 1 pt 7 title "CAM", \
      "scaling.dat" index 6 using 1:6:7 with filledcurves lc rgb "#d62728" lw 2 dt 1 notitle, "" index 6 using 1:5 with linespoints lc rgb "#d62728" lw 2 dt 1 pt 7 title "AM", \
      "scaling.dat" index 7 using 1:6:7 with filledcurves lc rgb "#17becf" lw 2 dt 1 notitle, "" index 7 using 1:5 with linespoints lc rgb "#17becf" lw 2 dt 1 pt 7 title "CAM-pooled", \
-     "scaling.dat" index 8 using 1:6:7 with filledcurves lc rgb "#e377c2" lw 2 dt 1 notitle, "" index 8 using 1:5 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 title "AM-pooled"
+     "scaling.dat" index 8 using 1:6:7 with filledcurves lc rgb "#e377c2" lw 2 dt 1 notitle, "" index 8 using 1:5 with linespoints lc rgb "#e377c2" lw 2 dt 1 pt 7 title "AM-pooled", \
+     "scaling.dat" index 9 using 1:6:7 with filledcurves lc rgb "#8c564b" lw 2 dt 1 notitle, "" index 9 using 1:5 with linespoints lc rgb "#8c564b" lw 2 dt 1 pt 7 title "CAM-live"
 unset multiplot
 
 # Fig. 7: completion against the CPU time per mission, 200 tasks, 5 UAVs

@@ -99,8 +99,10 @@ import csv, hashlib, json, sys
 pol, results = sys.argv[1], sys.argv[2]
 m = json.load(open(pol + "/MANIFEST.json"))
 entries = {e["file"]: e for e in m["policies"]}
-assert [e["file"] for e in m["policies"]] == ["cam.bin", "am.bin", "cam-pooled.bin", "am-pooled.bin"], entries.keys()
+assert [e["file"] for e in m["policies"]] == ["cam.bin", "am.bin", "cam-pooled.bin", "am-pooled.bin", "cam-live.bin"], entries.keys()
+assert entries["cam-live.bin"].get("missing") is True and "sha256" not in entries["cam-live.bin"], entries["cam-live.bin"]
 for name, e in entries.items():
+    if e.get("missing"): continue
     assert e["sha256"] == hashlib.sha256(open(pol + "/" + name, "rb").read()).hexdigest(), name
 assert entries["cam.bin"]["provenance"] == {"recipe": "recipes/cam.recipe", "stage": "main", "epoch": 1, "note": "by hand"}
 assert entries["am.bin"]["provenance"]["stage"] == "x"  # no recipe to check it against: kept
