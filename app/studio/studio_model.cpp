@@ -103,23 +103,48 @@ void PolicyList::Load(const std::string& assetsDir) {
   for (const std::string& name : sim::ClassicalPolicyNames()) entries.push_back({name, name, false});
 }
 
-std::string PolicyList::DefaultSpec() const {
-  const std::string best = "/cam-pooled.bin";
-  for (const Entry& e : entries) {
-    if (e.network && e.spec.size() > best.size() && e.spec.compare(e.spec.size() - best.size(), best.size(), best) == 0) {
-      return e.spec;
+MissionKind KindOf(const sim::Scenario& scenario) {
+  return scenario.Dynamic() ? MissionKind::kLive : MissionKind::kStatic;
+}
+
+std::string PolicyList::DefaultSpec(MissionKind kind) const {
+  auto installed = [&](const std::string& role) -> const Entry* {
+    const std::string file = "/" + role + ".bin";
+    for (const Entry& e : entries) {
+      if (e.network && e.spec.size() > file.size() &&
+          e.spec.compare(e.spec.size() - file.size(), file.size(), file) == 0) {
+        return &e;
+      }
     }
+    return nullptr;
+  };
+  if (kind == MissionKind::kLive) {
+    if (const Entry* e = installed("cam-live")) return e->spec;
   }
+  if (const Entry* e = installed("cam-pooled")) return e->spec;
   for (const Entry& e : entries) {
     if (e.network) return e.spec;
   }
   return "slack";
 }
 
+bool PolicyList::FollowScenario(MissionKind kind) {
+  if (!followsScenario) return false;
+  const std::string want = DefaultSpec(kind);
+  const Entry* now = current();
+  if (now && now->spec == want) return false;
+  const Decode keepDecode = decode;
+  const int keepK = bestK;
+  Select(want);
+  decode = keepDecode, bestK = keepK, followsScenario = true;
+  return true;
+}
+
 void PolicyList::Select(const std::string& spec) {
   // The one parser of policy specs (infer::ParseNetworkSpec, as mrta eval's): a bad
   // option, best=0 say, is refused. Best-of-K becomes the list's decoding; the entry is
   // the spec without it.
+  followsScenario = false;
   std::string base = spec;
   if (const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(spec);
       network && network->decode.mode == infer::DecodeOptions::Mode::kBestOf) {
@@ -219,6 +244,10 @@ StudioModel::StudioModel(const StudioOptions& options)
     }
   }
   const std::string fallback = policies.DefaultSpec();
+  // A remembered default (the static or the live one) is still the default: it follows
+  // the scenario; a policy asked for or picked does not.
+  const bool isDefault = options.policy.empty() &&
+                         (spec.empty() || spec == fallback || spec == policies.DefaultSpec(MissionKind::kLive));
   if (spec.empty()) spec = fallback;
   try {
     policies.Select(spec);
@@ -226,6 +255,7 @@ StudioModel::StudioModel(const StudioOptions& options)
     errorPopup = std::string("--policy: ") + e.what();
     policies.Select(fallback);
   }
+  policies.followsScenario = isDefault;
   if (!options.scenario.empty()) OpenFile(options.scenario, options.index);
   if (!options.generate.empty()) {
     try {
@@ -236,6 +266,7 @@ StudioModel::StudioModel(const StudioOptions& options)
     }
   }
   if (!options.open.empty()) OpenShareLink(options.open);
+  policies.FollowScenario(KindOf(doc.scenario()));
   selection.tasks.assign(doc.scenario().NumTasks(), 0);
   if (options.timeH >= 0) {
     playback.timeH = options.timeH;
@@ -353,6 +384,16 @@ void StudioModel::ScenarioReplaced() {
   selection.tasks.assign(doc.scenario().NumTasks(), 0);
 }
 
+std::string StudioModel::ScenarioOpened() {
+  ScenarioReplaced();
+  if (!policies.FollowScenario(KindOf(doc.scenario()))) return "";
+  const PolicyList::Entry* e = policies.current();
+  std::string note = std::string("flying ") + (e ? e->label : "the default policy") + ", the default for " +
+                     (doc.scenario().Dynamic() ? "live missions" : "static missions");
+  Note(note);
+  return note;
+}
+
 void StudioModel::OpenFile(const std::string& path, int index) {
   try {
     io::ScenarioFile file = io::LoadScenarios(path);
@@ -362,11 +403,12 @@ void StudioModel::OpenFile(const std::string& path, int index) {
     }
     doc.Load(std::move(file.scenarios), index, path);
     settings.AddRecent(path);
-    ScenarioReplaced();
+    const std::string followed = ScenarioOpened();
     selection.depot = false;
     mapRequests.fit = true;
     playback.timeH = 0;
-    Note("Opened " + path + (file.warnings.empty() ? "" : " (" + file.warnings.front() + ")"));
+    Note("Opened " + path + (file.warnings.empty() ? "" : " (" + file.warnings.front() + ")") +
+         (followed.empty() ? "" : "; " + followed));
     Replan();
   } catch (const std::exception& e) {
     errorPopup = e.what();

@@ -43,6 +43,11 @@ struct StudioOptions {
 /// How a network policy decodes.
 enum class Decode { kGreedy, kBestOf };
 
+/// What a default policy is for: a static scenario, or a live one (victims reported
+/// during the mission or UAVs lost: sim::Scenario::Dynamic).
+enum class MissionKind { kStatic, kLive };
+MissionKind KindOf(const sim::Scenario& scenario);
+
 /// The policies to choose from and the one chosen for the map's mission.
 struct PolicyList {
   struct Entry {
@@ -53,15 +58,24 @@ struct PolicyList {
   int index = 0;                    ///< the chosen entry
   Decode decode = Decode::kGreedy;  ///< for network entries
   int bestK = 16;                   ///< samples of best-of-K
+  /// The chosen entry is the studio's default (nothing else was asked for, remembered or
+  /// picked), so it follows the kind of the scenario opened (FollowScenario). Select and
+  /// a pick in the list end it.
+  bool followsScenario = false;
 
   /// The shipped weight files found in `assetsDir`/policies/, then every classical policy.
   void Load(const std::string& assetsDir);
   /// Chooses `spec` ("slack", "cam:FILE,best=8", a bare .bin path), adding it if new.
   void Select(const std::string& spec);
-  /// The policy the studio opens with when none is asked for or remembered: the best
-  /// shipped one, the pooled CAM (cam-pooled.bin: the shortest tours of every network on
-  /// the default scenario), else the first network installed, else slack.
-  std::string DefaultSpec() const;
+  /// The policy the studio flies when none is asked for or remembered: the best shipped
+  /// one for the kind of mission. Static: the pooled CAM (cam-pooled.bin: the shortest
+  /// tours of every network on the default scenario); live: the live CAM (cam-live.bin,
+  /// trained on reports and losses), else the static default. Without them the first
+  /// network installed, else slack.
+  std::string DefaultSpec(MissionKind kind = MissionKind::kStatic) const;
+  /// While followsScenario, chooses the default for `kind`, keeping the decoding; true
+  /// when the choice changed.
+  bool FollowScenario(MissionKind kind);
   /// The chosen entry, or nullptr when the list is empty.
   const Entry* current() const;
   /// The chosen policy with its decoding.
@@ -200,6 +214,10 @@ class StudioModel {
   /// The document holds another scenario (a file, a dataset entry, a generated set, an
   /// undo): older plans stop describing it and no task is selected.
   void ScenarioReplaced();
+  /// ScenarioReplaced for another scenario (a file, a dataset entry, a generated set, a
+  /// link; not an undo): the default policy follows its kind (PolicyList::FollowScenario).
+  /// The note of a change of policy ("flying …"), or "".
+  std::string ScenarioOpened();
   /// Writes the settings file (theme, recent files, policy, speed).
   void SaveSettingsNow();
 

@@ -329,6 +329,75 @@ TEST(StudioModel, RefusesBadOptionsNamingTheField) {
   EXPECT_EQ(m.policies.decode, Decode::kGreedy);
 }
 
+// The default network follows the kind of scenario opened: the live CAM for a live one,
+// the pooled CAM for a static one; a policy asked for or picked stays, and an undo (of a
+// what-if report, say) never changes it.
+TEST(StudioModel, TheDefaultPolicyFollowsTheKindOfScenarioOpened) {
+  const std::string dir = TempDir("follow");
+  fs::create_directories(dir + "/assets/policies");
+  const std::string shipped = std::string(MRTA_SOURCE_DIR) + "/assets/policies/cam-pooled.bin";
+  fs::copy_file(shipped, dir + "/assets/policies/cam-pooled.bin");
+  fs::copy_file(shipped, dir + "/assets/policies/cam-live.bin");
+  sim::GeneratorSpec spec;
+  spec.generator = "flood";
+  spec.tasks = 30;
+  spec.count = 1;
+  spec.fleet.robots = 4;
+  Document files;
+  files.Load(sim::Generate(spec), 0, "");
+  files.Save(dir + "/static.json");
+  spec.dynamic.knownShare = 0.5;
+  files.Load(sim::Generate(spec), 0, "");
+  ASSERT_TRUE(files.scenario().Dynamic());
+  files.Save(dir + "/live.json");
+  auto ends = [](const std::string& s, const std::string& tail) {
+    return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  StudioOptions o;
+  o.settingsDir = dir + "/settings";
+  o.assetsDir = dir + "/assets";
+  {
+    StudioModel m(o);
+    ASSERT_NE(m.policies.current(), nullptr);
+    EXPECT_TRUE(ends(m.policies.current()->spec, "/cam-pooled.bin"));
+    m.OpenFile(dir + "/live.json", 0);
+    EXPECT_TRUE(ends(m.policies.current()->spec, "/cam-live.bin"));
+    EXPECT_NE(m.message.find("flying"), std::string::npos) << m.message;
+    m.policies.decode = Decode::kBestOf;  // the decoding is kept across a follow
+    m.OpenFile(dir + "/static.json", 0);
+    EXPECT_TRUE(ends(m.policies.current()->spec, "/cam-pooled.bin"));
+    EXPECT_EQ(m.policies.decode, Decode::kBestOf);
+    m.policies.decode = Decode::kGreedy;
+    // A what-if report makes the static scenario live; undo and redo keep the policy.
+    sim::Scenario reported = m.doc.scenario();
+    reported.tasks[0].releaseH = 0.01;
+    ASSERT_TRUE(reported.Dynamic());
+    m.Edit(reported, "report");
+    m.UndoRedo(History::kUndo);
+    m.UndoRedo(History::kRedo);
+    EXPECT_TRUE(ends(m.policies.current()->spec, "/cam-pooled.bin"));
+    // A pick stays.
+    m.policies.Select("slack");
+    m.OpenFile(dir + "/live.json", 0);
+    EXPECT_EQ(m.policies.current()->spec, "slack");
+  }
+  // A policy asked for stays, though it is one of the defaults.
+  o.policy = dir + "/assets/policies/cam-pooled.bin";
+  {
+    StudioModel m(o);
+    m.OpenFile(dir + "/live.json", 0);
+    EXPECT_TRUE(ends(m.policies.current()->spec, "/cam-pooled.bin"));
+  }
+  // Opened at start, a live scenario flies the live CAM.
+  o.policy.clear();
+  o.scenario = dir + "/live.json";
+  o.settingsDir = dir + "/settings-2";
+  const StudioModel atStart(o);
+  EXPECT_TRUE(ends(atStart.policies.current()->spec, "/cam-live.bin"))
+      << atStart.policies.current()->spec << " " << atStart.message << " " << atStart.errorPopup;
+  fs::remove_all(dir);
+}
+
 // Improve plan: a search in the background hands over better and better plans, stops on
 // request, and refuses policies that cannot guide it.
 TEST(Improver, HandsOverBetterPlansAndStops) {

@@ -210,6 +210,18 @@ try {
   await (await chooserWait).setFiles(jsonl);
   const picked = await waitForPlan(page, (st) => st.tasks === 30);
   check(picked.tasks === 30 && picked.robots === 3, `a file-picked .jsonl opens its first scenario: ${picked.scenario}`);
+  {
+    // The default policy follows the kind of scenario: a live one flies the live CAM.
+    const live = join(work, 'live.json');
+    execFileSync(mrta, ['gen', '--generator', 'flood', '--tasks', '40', '--robots', '4', '--count', '1', '--seed', '5',
+                        '--known', '0.5', '--out', live], { stdio: 'pipe' });
+    const fresh = await openStudio(browser.context, server.url);
+    await waitForPlan(fresh.page, (st) => /CAM pooled/.test(st.policy));
+    await dropFile(fresh.page, 'live.json', readFileSync(live, 'utf8'));
+    const st = await waitForPlan(fresh.page, (s) => s.tasks === 40);
+    check(/CAM live/.test(st.policy) && fresh.errors.length === 0, `a dropped live scenario flies ${st.policy}`);
+    await fresh.page.close();
+  }
 
   // 5. A bad file: a message, and the scenario stays.
   await dropFile(page, 'broken.json', '{"name": "broken", "tasks": [');

@@ -162,7 +162,15 @@ void EditorPanel::DrawGenerate(StudioModel& model) {
   ImGui::InputInt("UAVs##gen", &m_genRobots);
   ImGui::SetNextItemWidth(100);
   ImGui::InputInt("scenarios", &m_genCount);
+  ImGui::BeginDisabled(m_generator == Generator::kAuthors);
+  ImGui::SetNextItemWidth(100);
+  ImGui::SliderFloat("known at t = 0", &m_genKnownPct, 0.0f, 100.0f, "%.0f %%", ImGuiSliderFlags_AlwaysClamp);
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("the others are reported during the mission (a live mission)");
   ImGui::SameLine();
+  ImGui::SetNextItemWidth(90);
+  ImGui::InputFloat("UAVs lost", &m_genLosses, 0.5f, 1.0f, "%.1f");
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("UAVs lost per mission, on average");
+  ImGui::EndDisabled();
   if (!ImGui::Button("Generate")) return;
   try {
     sim::GeneratorSpec spec;
@@ -170,6 +178,10 @@ void EditorPanel::DrawGenerate(StudioModel& model) {
     spec.tasks = m_genTasks;
     spec.count = std::clamp(m_genCount, 1, 10000);
     spec.seed = static_cast<uint64_t>(m_genSeed);
+    if (m_generator != Generator::kAuthors) {
+      spec.dynamic.knownShare = m_genKnownPct / 100.0;
+      spec.dynamic.lossesPerMission = m_genLosses;
+    }
     spec.fleet = model.doc.scenario().fleet;
     spec.fleet.robots = m_genRobots;
     if (m_genTasks < 1 || m_genTasks > sim::kMaxTasks) {
@@ -177,7 +189,7 @@ void EditorPanel::DrawGenerate(StudioModel& model) {
     }
     if (m_genRobots < 1 || m_genRobots > 10000) throw std::invalid_argument("UAVs: must be in 1..10000");
     model.doc.Load(sim::Generate(spec), 0, "");
-    model.ScenarioReplaced();
+    model.ScenarioOpened();
     model.mapRequests.fit = true;
     model.playback.timeH = 0;
     model.playback.playing = true;
@@ -206,7 +218,7 @@ void EditorPanel::DrawFile(StudioModel& model) {
   m_datasetSliding = ImGui::IsItemActive();
   if (ImGui::IsItemDeactivated() && m_datasetPick != doc.index()) {
     doc.SelectScenario(m_datasetPick);
-    model.ScenarioReplaced();
+    model.ScenarioOpened();
     model.playback.timeH = 0;
     model.Replan();
   }

@@ -22,6 +22,8 @@ class EditorPanel {
   float m_commonDeadlineH = 0.5f;  // set on every task of a multi-selection
   Generator m_generator = Generator::kFlood;
   int m_genTasks = 200, m_genRobots = 20, m_genCount = 10, m_genSeed = 1;
+  /// Live variants (paper and flood): % of the victims known at t = 0, UAVs lost per mission.
+  float m_genKnownPct = 100.0f, m_genLosses = 0.0f;
   int m_datasetPick = 0;  // the dataset slider, applied when released
   bool m_datasetSliding = false;
 };

@@ -38,7 +38,10 @@ void DrawPolicy(StudioModel& model) {
   std::vector<const char*> labels;
   for (const PolicyList::Entry& e : policies.entries) labels.push_back(e.label.c_str());
   ImGui::SetNextItemWidth(-1);
-  if (ImGui::Combo("##policy", &policies.index, labels.data(), static_cast<int>(labels.size()))) model.Replan();
+  if (ImGui::Combo("##policy", &policies.index, labels.data(), static_cast<int>(labels.size()))) {
+    policies.followsScenario = false;  // the user's pick stays, whatever is opened next
+    model.Replan();
+  }
   const PolicyList::Entry* current = policies.current();
   if (ImGui::IsItemHovered() && current) {
     ImGui::SetTooltip("%s", current->network ? current->spec.c_str() : sim::DescribeClassicalPolicy(current->spec).c_str());
