@@ -189,7 +189,7 @@ void RegisterShare(CLI::App& app) {
   CLI::Option* data = cmd->add_option("--data,-d", opt->data, "scenario file (.jsonl or .json)")->check(CLI::ExistingFile);
   cmd->add_option("--index,-i", opt->index, "scenario of the file (0-based)")->check(mrta::app::AtLeast(0))->capture_default_str();
   cmd->add_option("--policy,-p", opt->policy, "policy: a classical one or a shipped network (cam:assets/policies/cam.bin"
-                                              "[,best=K,t=T,sample]; cam, am, cam-pooled, am-pooled)");
+                                              "[,best=K,t=T,sample]; cam, am, cam-pooled, am-pooled, cam-live)");
   cmd->add_option("--time", opt->timeH, "playback time the link opens at, paused (hours)")->check(mrta::app::AtLeast(0));
   cmd->add_option("--view", opt->view, "map view: X,Y,ZOOM (centre in km, zoom 1 = the whole area)");
   cmd->add_option("--rules", opt->rules, "paper | authors-code")->capture_default_str();

@@ -46,7 +46,7 @@ constexpr int64_t kMaxGeneratedTasks = 1000000;
 
 /// The policy a link names.
 struct SharedPolicy {
-  /// A shipped network ("cam", "am", "cam-pooled", "am-pooled": assets/policies/NAME.bin)
+  /// A shipped network ("cam", "am", "cam-pooled", "am-pooled", "cam-live": assets/policies/NAME.bin)
   /// or a classical policy (sim::ClassicalPolicyNames()); "" = none, the opener chooses.
   std::string name;
   enum class Decode { kGreedy, kSample, kBestOf };

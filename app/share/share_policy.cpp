@@ -21,7 +21,7 @@ namespace {
   throw std::invalid_argument("share link: policy '" + spec + "': " + why);
 }
 
-/// "cam" for cam and cam-pooled, "am" for am and am-pooled: the spec prefix of a shipped role.
+/// "cam" for cam, cam-pooled and cam-live, "am" for am and am-pooled: the spec prefix of a shipped role.
 std::string KindOf(const std::string& role) { return role.substr(0, role.find('-')); }
 
 std::string ShippedList() {

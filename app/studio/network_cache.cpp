@@ -10,7 +10,7 @@ namespace mrta::studio {
 
 namespace {
 
-/// How many networks the cache keeps (the four shipped ones and a few more); the one
+/// How many networks the cache keeps (the five shipped ones and a few more); the one
 /// used least recently goes first.
 constexpr size_t kCachedNetworks = 8;
 

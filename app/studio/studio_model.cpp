@@ -2,6 +2,7 @@
 #include "studio_model.h"
 
 #include <algorithm>
+#include <utility>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
@@ -118,10 +119,13 @@ std::string PolicyList::DefaultSpec(MissionKind kind) const {
     }
     return nullptr;
   };
-  if (kind == MissionKind::kLive) {
-    if (const Entry* e = installed("cam-live")) return e->spec;
+  // The pooled networks fly any fleet size, so either is a better fallback than a
+  // paper-context one.
+  const char* order[2] = {"cam-pooled", "cam-live"};
+  if (kind == MissionKind::kLive) std::swap(order[0], order[1]);
+  for (const char* role : order) {
+    if (const Entry* e = installed(role)) return e->spec;
   }
-  if (const Entry* e = installed("cam-pooled")) return e->spec;
   for (const Entry& e : entries) {
     if (e.network) return e.spec;
   }
@@ -143,14 +147,14 @@ bool PolicyList::FollowScenario(MissionKind kind) {
 void PolicyList::Select(const std::string& spec) {
   // The one parser of policy specs (infer::ParseNetworkSpec, as mrta eval's): a bad
   // option, best=0 say, is refused. Best-of-K becomes the list's decoding; the entry is
-  // the spec without it.
-  followsScenario = false;
+  // the spec without it. A refused spec changes nothing, the following included.
   std::string base = spec;
-  if (const std::optional<infer::NetworkSpec> network = infer::ParseNetworkSpec(spec);
-      network && network->decode.mode == infer::DecodeOptions::Mode::kBestOf) {
+  const std::optional<infer::NetworkSpec> parsed = infer::ParseNetworkSpec(spec);
+  followsScenario = false;
+  if (parsed && parsed->decode.mode == infer::DecodeOptions::Mode::kBestOf) {
     decode = Decode::kBestOf;
-    bestK = network->decode.samples;
-    infer::NetworkSpec entry = *network;
+    bestK = parsed->decode.samples;
+    infer::NetworkSpec entry = *parsed;
     entry.decode.mode = infer::DecodeOptions::Mode::kGreedy;
     base = entry.ToText();
   }
@@ -244,18 +248,18 @@ StudioModel::StudioModel(const StudioOptions& options)
     }
   }
   const std::string fallback = policies.DefaultSpec();
-  // A remembered default (the static or the live one) is still the default: it follows
-  // the scenario; a policy asked for or picked does not.
-  const bool isDefault = options.policy.empty() &&
-                         (spec.empty() || spec == fallback || spec == policies.DefaultSpec(MissionKind::kLive));
+  // Nothing asked for or remembered (the settings keep no policy while it follows): the
+  // default, which follows the scenario; a policy asked for or picked does not.
+  bool follows = spec.empty();
   if (spec.empty()) spec = fallback;
   try {
     policies.Select(spec);
   } catch (const std::exception& e) {
     errorPopup = std::string("--policy: ") + e.what();
     policies.Select(fallback);
+    follows = true;
   }
-  policies.followsScenario = isDefault;
+  policies.followsScenario = follows;
   if (!options.scenario.empty()) OpenFile(options.scenario, options.index);
   if (!options.generate.empty()) {
     try {
@@ -388,8 +392,8 @@ std::string StudioModel::ScenarioOpened() {
   ScenarioReplaced();
   if (!policies.FollowScenario(KindOf(doc.scenario()))) return "";
   const PolicyList::Entry* e = policies.current();
-  std::string note = std::string("flying ") + (e ? e->label : "the default policy") + ", the default for " +
-                     (doc.scenario().Dynamic() ? "live missions" : "static missions");
+  const std::string file = e ? fs::path(e->spec.substr(e->spec.find(':') + 1)).filename().string() : "";
+  std::string note = "flying " + file + ", the default for " + (doc.scenario().Dynamic() ? "live" : "static") + " missions";
   Note(note);
   return note;
 }
@@ -490,7 +494,7 @@ std::string StudioModel::DefaultSaveName() const {
 
 void StudioModel::SaveSettingsNow() {
   settings.speed = playback.speed;
-  if (const PolicyList::Entry* e = policies.current()) settings.policy = e->spec;
+  if (const PolicyList::Entry* e = policies.current()) settings.policy = policies.followsScenario ? "" : e->spec;
   mrta::studio::SaveSettings(settingsDir, settings);
 }
 
@@ -526,7 +530,7 @@ bool StudioModel::OpenShareLink(const std::string& link) {
     return false;
   }
   doc.Load({m.scenario}, 0, "");
-  ScenarioReplaced();
+  const std::string followed = ScenarioOpened();  // a link that names a policy installed here overrides it
   selection.depot = false;
   rules = m.rules;
   seed = m.seed;
@@ -545,6 +549,7 @@ bool StudioModel::OpenShareLink(const std::string& link) {
       }
     }
   }
+  if (!followed.empty() && policies.followsScenario) note += "; " + followed;
   playback.timeH = m.timeH.value_or(0);
   playback.playing = !m.timeH;
   mapRequests.fit = true;

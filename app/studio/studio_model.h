@@ -70,8 +70,8 @@ struct PolicyList {
   /// The policy the studio flies when none is asked for or remembered: the best shipped
   /// one for the kind of mission. Static: the pooled CAM (cam-pooled.bin: the shortest
   /// tours of every network on the default scenario); live: the live CAM (cam-live.bin,
-  /// trained on reports and losses), else the static default. Without them the first
-  /// network installed, else slack.
+  /// trained on reports and losses), else the other of the two (both fly any fleet size).
+  /// Without them the first network installed, else slack.
   std::string DefaultSpec(MissionKind kind = MissionKind::kStatic) const;
   /// While followsScenario, chooses the default for `kind`, keeping the decoding; true
   /// when the choice changed.
@@ -214,8 +214,9 @@ class StudioModel {
   /// The document holds another scenario (a file, a dataset entry, a generated set, an
   /// undo): older plans stop describing it and no task is selected.
   void ScenarioReplaced();
-  /// ScenarioReplaced for another scenario (a file, a dataset entry, a generated set, a
-  /// link; not an undo): the default policy follows its kind (PolicyList::FollowScenario).
+  /// ScenarioReplaced for another scenario (a file, a generated set, a link; not an undo
+  /// nor a dataset entry, which may hold what-if edits): the default policy follows its
+  /// kind (PolicyList::FollowScenario).
   /// The note of a change of policy ("flying …"), or "".
   std::string ScenarioOpened();
   /// Writes the settings file (theme, recent files, policy, speed).

@@ -388,13 +388,50 @@ TEST(StudioModel, TheDefaultPolicyFollowsTheKindOfScenarioOpened) {
     m.OpenFile(dir + "/live.json", 0);
     EXPECT_TRUE(ends(m.policies.current()->spec, "/cam-pooled.bin"));
   }
-  // Opened at start, a live scenario flies the live CAM.
+  // Opened at start, a live scenario flies the live CAM; the settings then remember no
+  // policy, so the next start follows again.
   o.policy.clear();
   o.scenario = dir + "/live.json";
   o.settingsDir = dir + "/settings-2";
-  const StudioModel atStart(o);
-  EXPECT_TRUE(ends(atStart.policies.current()->spec, "/cam-live.bin"))
-      << atStart.policies.current()->spec << " " << atStart.message << " " << atStart.errorPopup;
+  {
+    StudioModel atStart(o);
+    EXPECT_TRUE(ends(atStart.policies.current()->spec, "/cam-live.bin")) << atStart.policies.current()->spec;
+    atStart.SaveSettingsNow();
+  }
+  o.scenario.clear();
+  {
+    StudioModel next(o);  // the default flood scenario: static
+    EXPECT_TRUE(ends(next.policies.current()->spec, "/cam-pooled.bin"));
+    // A pick of a default network (as the list's combo makes it) is remembered as a pick.
+    for (size_t i = 0; i < next.policies.entries.size(); ++i) {
+      if (ends(next.policies.entries[i].spec, "/cam-live.bin")) next.policies.index = static_cast<int>(i);
+    }
+    next.policies.followsScenario = false;
+    next.SaveSettingsNow();
+  }
+  {
+    StudioModel picked(o);
+    EXPECT_TRUE(ends(picked.policies.current()->spec, "/cam-live.bin"));
+    EXPECT_FALSE(picked.policies.followsScenario);
+    // A refused spec changes nothing.
+    EXPECT_THROW(picked.policies.Select("cam:F,best=0"), std::exception);
+    EXPECT_FALSE(picked.policies.followsScenario);
+  }
+  // A share link opened later follows when it names no policy installed here.
+  o.settingsDir = dir + "/settings-3";
+  {
+    StudioModel m(o);
+    share::SharedMission link;
+    link.scenario = io::LoadScenarios(dir + "/live.json").scenarios[0];
+    link.policy.name = "am-pooled";  // not in this assets folder
+    ASSERT_TRUE(m.OpenShareLink(share::EncodeShareLink(link)));
+    EXPECT_TRUE(ends(m.policies.current()->spec, "/cam-live.bin")) << m.policies.current()->spec;
+    EXPECT_NE(m.message.find("flying cam-live.bin"), std::string::npos) << m.message;
+    EXPECT_TRUE(m.policies.followsScenario);
+    link.policy.name = "edf";  // one that is: it is the link's
+    ASSERT_TRUE(m.OpenShareLink(share::EncodeShareLink(link)));
+    EXPECT_EQ(m.policies.current()->spec, "edf");
+  }
   fs::remove_all(dir);
 }
 

@@ -107,10 +107,12 @@ try {
                                     ['CAM', 'cam:/assets/policies/cam.bin', `cam:${assets}/cam.bin`],
                                     ['pooled CAM', 'cam:/assets/policies/cam-pooled.bin', `cam:${assets}/cam-pooled.bin`],
                                     // The AM's encoder runs in steps of 128 rows in the page (201 nodes: two blocks).
-                                    ['pooled AM', 'am:/assets/policies/am-pooled.bin', `am:${assets}/am-pooled.bin`]]) {
+                                    ['pooled AM', 'am:/assets/policies/am-pooled.bin', `am:${assets}/am-pooled.bin`],
+                                    ['live CAM', 'cam:/assets/policies/cam-live.bin', `cam:${assets}/cam-live.bin`]]) {
     await page.evaluate(() => window.mrta.frameStats(true));
     await page.evaluate((s) => window.mrta.setPolicy(s), spec);
-    const s = await waitForPlan(page, (st) => st.policy !== '' && (label === 'slack' ? st.policy === 'slack' : true));
+    const s = await waitForPlan(page, (st) => st.policy !== '' && (label === 'slack' ? st.policy === 'slack' :
+                                                                    label === 'live CAM' ? /CAM live/.test(st.policy) : true));
     const frames = await page.evaluate(() => window.mrta.frameStats(true));
     const native = nativeTrace(saved, cli);
     const same = JSON.stringify(s.decisions) === JSON.stringify(native.decisions);

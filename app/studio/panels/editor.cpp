@@ -1,6 +1,7 @@
 #include "panels/editor.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -179,8 +180,9 @@ void EditorPanel::DrawGenerate(StudioModel& model) {
     spec.count = std::clamp(m_genCount, 1, 10000);
     spec.seed = static_cast<uint64_t>(m_genSeed);
     if (m_generator != Generator::kAuthors) {
-      spec.dynamic.knownShare = m_genKnownPct / 100.0;
-      spec.dynamic.lossesPerMission = m_genLosses;
+      // Whole percents and tenths of a UAV, as scenario names and share links carry them.
+      spec.dynamic.knownShare = std::round(m_genKnownPct) / 100.0;
+      spec.dynamic.lossesPerMission = std::round(m_genLosses * 10.0) / 10.0;
     }
     spec.fleet = model.doc.scenario().fleet;
     spec.fleet.robots = m_genRobots;
@@ -218,7 +220,7 @@ void EditorPanel::DrawFile(StudioModel& model) {
   m_datasetSliding = ImGui::IsItemActive();
   if (ImGui::IsItemDeactivated() && m_datasetPick != doc.index()) {
     doc.SelectScenario(m_datasetPick);
-    model.ScenarioOpened();
+    model.ScenarioReplaced();  // not ScenarioOpened: an entry may hold what-if edits
     model.playback.timeH = 0;
     model.Replan();
   }
