@@ -66,8 +66,12 @@ class NetworkImpl final : public NetworkCore {
   Mat outT;  // W_out transposed
 #endif
 
-  /// The encoder's input embedding of every node (the CAM's whole encoder).
-  Mat InputEmbeddings(const sim::Problem& p) const;
+  /// The encoder's input embedding of every node (the CAM's whole encoder). On the web
+  /// the CAM's task rows are left to CamOutputRows: `camInner` gets what W_f multiplies.
+  Mat InputEmbeddings(const sim::Problem& p, Mat* camInner) const;
+  /// The web's CAM: task rows [r0, r1) of its embedding (rows 1 + r0 .. of `h`) from the
+  /// rows of `inner` (InputEmbeddings' camInner), the numbers of a product of every row.
+  void CamOutputRows(const Mat& inner, int r0, int r1, Mat* h) const;
   /// Rows [r0, r1) of head `hd` of the attention layer whose Q, K, V `run` holds, into
   /// its columns of `cat` (natively every row: kStepRows).
   void AttentionHead(const EncoderRun& run, int hd, int r0, int r1, Mat* cat) const;
@@ -125,7 +129,7 @@ NetworkImpl::NetworkImpl(const WeightFile& w) {
 #endif
 }
 
-Mat NetworkImpl::InputEmbeddings(const sim::Problem& p) const {
+Mat NetworkImpl::InputEmbeddings(const sim::Problem& p, Mat* camInner) const {
   const int n = p.NumTasks();
   const std::vector<float> f = NodeFeatures(p);
   const ConstMap feats(f.data(), n + 1, 3);
@@ -143,22 +147,39 @@ Mat NetworkImpl::InputEmbeddings(const sim::Problem& p) const {
       for (int m = 0; m < k; ++m) s.row(i) += feats.row(nb[static_cast<size_t>(i) * k + m]) - tasks.row(i);
     }
 #if defined(__wasm_simd128__)
-    Mat inner = camD.Rows(tasks), sNb, fi;
+    // W_f's product (N x D x D, the encoder's largest) follows in steps: CamOutputRows.
+    Mat sNb;
+    *camInner = camD.Rows(tasks);
     TimesTransposed(s, camNb.w, &sNb);
-    inner += sNb;
-    inner.rowwise() += static_cast<float>(k) * camNb.b.transpose();
-    TimesTransposed(inner, camF.w, &fi);
+    *camInner += sNb;
+    camInner->rowwise() += static_cast<float>(k) * camNb.b.transpose();
+    return h;
 #else
+    (void)camInner;
     Mat inner = camD.Rows(tasks) + s * camNb.w.transpose();
     inner.rowwise() += static_cast<float>(k) * camNb.b.transpose();
     Mat fi = inner * camF.w.transpose();
-#endif
     fi.rowwise() += static_cast<float>(k + 1) * camF.b.transpose();
     h.bottomRows(n) = fi;
     return h;
+#endif
   }
   h.bottomRows(n) = amInit.Rows(tasks);
   return h;
+}
+
+void NetworkImpl::CamOutputRows(const Mat& inner, int r0, int r1, Mat* h) const {
+#if defined(__wasm_simd128__)
+  // As InputEmbeddings' product of every row: a row's sums do not depend on the block.
+  const int k = EffectiveNeighbours(cfg.neighbours, static_cast<int>(inner.rows()));
+  const int in = static_cast<int>(inner.cols()), out = static_cast<int>(camF.w.rows());
+  TimesTransposedSimd(inner.data() + static_cast<size_t>(r0) * in, r1 - r0, in, camF.w.data(), out,
+                      h->data() + static_cast<size_t>(1 + r0) * out);
+  h->middleRows(1 + r0, r1 - r0).rowwise() += static_cast<float>(k + 1) * camF.b.transpose();
+#else
+  (void)inner, (void)r0, (void)r1, (void)h;
+  throw std::logic_error("Network: CamOutputRows is the web's step");
+#endif
 }
 
 void NetworkImpl::AttentionHead(const EncoderRun& r, int hd, int r0, int r1, Mat* cat) const {
@@ -218,9 +239,20 @@ bool NetworkImpl::EncodeStep(EncodingCore* encoding) const {
   };
   switch (r.part) {
     case Part::kInput:
-      r.h = InputEmbeddings(r.known ? *r.known : *r.problem);
+      r.h = InputEmbeddings(r.known ? *r.known : *r.problem, &r.x);
       r.part = attention ? Part::kProject : Part::kPrecompute;
+#if defined(__wasm_simd128__)
+      if (cfg.kind == ModelKind::kCam) r.part = Part::kEmbed;
+#endif
       return false;
+    case Part::kEmbed: {
+      // The web's CAM: a block of task rows a step (r.x holds what W_f multiplies).
+      const int tasks = static_cast<int>(r.x.rows()), t1 = r0 + std::min(tasks - r0, kStepRows);
+      CamOutputRows(r.x, r0, t1, &r.h);
+      r.row = t1 < tasks ? t1 : 0;
+      if (t1 >= tasks) r.part = Part::kPrecompute, r.x = Mat();
+      return false;
+    }
     case Part::kProject: {
       // h = BN(h + MHA(h)); h = BN(h + FF(h)), in steps of kStepRows rows each: Q K V,
       // each head, W_o and FF1, FF2. Every row's arithmetic is the same in any block.

@@ -122,7 +122,9 @@ void ResidualNorm(const Linear& layer, const Mat& in, const Mat& residual, const
 /// order Encode computes them, so the result is Encode's bit for bit.
 struct EncoderRun {
   enum class Part {
-    kInput,        // the input embedding (the CAM's whole encoder)
+    kInput,        // the input embedding (the CAM's whole encoder; on the web all of it
+                   // but the last product)
+    kEmbed,        // the web's CAM: that product, W_f of the task rows
     kProject,      // an attention layer's Q, K, V
     kHead,         // one head of it
     kFeedForward,  // W_o, the residual and BN, FF1
