@@ -55,6 +55,7 @@ struct Page {
   std::unique_ptr<studio::Studio> studio;
   std::vector<double> frameMs;  // the main thread's time per frame, oldest first
   std::vector<double> jobsMs;   // of which in job slices (RunJobSlices), one per frame
+  std::vector<double> sliceMs;  // the longest job slice of each frame
   std::string reply;            // what the last mrta_* call returned (valid until the next)
   bool planShown = false;       // a frame has shown the first plan
   double lastFrameStart = 0;    // emscripten_get_now() at the start of the last frame
@@ -100,14 +101,16 @@ void Frame() {
   const double target = t0 - page.lastFrameStart > kSlowIntervalMs ? kSlowFrameTargetMs : kFrameTargetMs;
   page.lastFrameStart = t0;
   const double jobsStart = emscripten_get_now();
-  studio::RunJobSlices(std::max(kMinJobBudgetMs, target - (jobsStart - t0)));
+  const double longestSlice = studio::RunJobSlices(std::max(kMinJobBudgetMs, target - (jobsStart - t0)));
   const double end = emscripten_get_now();
   if (page.frameMs.size() == kFrameTimesKept) {
     page.frameMs.erase(page.frameMs.begin());
     page.jobsMs.erase(page.jobsMs.begin());
+    page.sliceMs.erase(page.sliceMs.begin());
   }
   page.frameMs.push_back(end - t0);
   page.jobsMs.push_back(end - jobsStart);
+  page.sliceMs.push_back(longestSlice);
   // The page notes when the first frame, and the first frame with the mission planned,
   // were drawn (the time-to-first-frame figure).
   if (!page.planShown) {
@@ -172,19 +175,22 @@ EMSCRIPTEN_KEEPALIVE const char* mrta_share_link() {
 }
 
 /// The main thread's time per frame so far, measured inside the frame (JSON: frames,
-/// median, p90, max ms, and of the longest frame the ms in job slices, `max_jobs_ms`);
-/// `reset` != 0 starts counting anew.
+/// median, p90, max ms, of the longest frame the ms in job slices, `max_jobs_ms`, and the
+/// longest single job slice of any frame, `max_slice_ms`); `reset` != 0 starts anew.
 EMSCRIPTEN_KEEPALIVE const char* mrta_frame_stats(int reset) {
   Page& page = ThePage();
   std::vector<double> ms = page.frameMs;
   const auto longest = std::max_element(page.frameMs.begin(), page.frameMs.end());
   const double longestJobs = longest == page.frameMs.end() ? 0.0 : page.jobsMs[longest - page.frameMs.begin()];
-  if (reset) page.frameMs.clear(), page.jobsMs.clear();
+  const double longestSlice = page.sliceMs.empty() ? 0.0 : *std::max_element(page.sliceMs.begin(), page.sliceMs.end());
+  if (reset) page.frameMs.clear(), page.jobsMs.clear(), page.sliceMs.clear();
   std::sort(ms.begin(), ms.end());
   auto at = [&](double q) { return ms.empty() ? 0.0 : ms[static_cast<size_t>(q * (ms.size() - 1))]; };
-  char buf[200];
-  std::snprintf(buf, sizeof buf, "{\"frames\":%zu,\"median_ms\":%.3f,\"p90_ms\":%.3f,\"max_ms\":%.3f,\"max_jobs_ms\":%.3f}",
-                ms.size(), at(0.5), at(0.9), ms.empty() ? 0.0 : ms.back(), longestJobs);
+  char buf[240];
+  std::snprintf(buf, sizeof buf,
+                "{\"frames\":%zu,\"median_ms\":%.3f,\"p90_ms\":%.3f,\"max_ms\":%.3f,\"max_jobs_ms\":%.3f,"
+                "\"max_slice_ms\":%.3f}",
+                ms.size(), at(0.5), at(0.9), ms.empty() ? 0.0 : ms.back(), longestJobs, longestSlice);
   return Reply(buf);
 }
 

@@ -120,7 +120,8 @@ const kWarmUpPlans = 20;
     const r = await planFrames(page, spec);
     console.log(`planning it with ${spec}: ${r.planMs.toFixed(0)} ms of planning, ${r.wall} ms on the wall${r.error}; ` +
                 `frames meanwhile: median ${r.frames.median_ms.toFixed(2)} ms, max ${r.frames.max_ms.toFixed(2)} ms ` +
-                `(${r.frames.max_jobs_ms.toFixed(2)} ms of it in job slices) over ${r.frames.frames}`);
+                `(${r.frames.max_jobs_ms.toFixed(2)} ms of it in job slices) over ${r.frames.frames}; ` +
+                `longest job slice ${r.frames.max_slice_ms.toFixed(2)} ms`);
   }
   await page.close();
 }
@@ -135,7 +136,7 @@ for (const scenario of ['flood:200:20:1234', 'flood:1000:50:1']) {
   const f = await page.evaluate(() => window.mrta.frameStats(true));
   console.log(`comparing every policy (and best-of-16) on ${scenario}: ${Date.now() - t0} ms on the wall; ` +
               `frames meanwhile: median ${f.median_ms.toFixed(2)} ms, p90 ${f.p90_ms.toFixed(2)} ms, max ${f.max_ms.toFixed(2)} ms ` +
-              `(${f.max_jobs_ms.toFixed(2)} ms in job slices) over ${f.frames}`);
+              `(${f.max_jobs_ms.toFixed(2)} ms in job slices) over ${f.frames}; longest job slice ${f.max_slice_ms.toFixed(2)} ms`);
   await page.close();
 }
 

@@ -51,8 +51,10 @@ class JobRunner {
 };
 
 /// Gives runners without threads up to `budgetMs` of the calling (UI) thread for their
-/// slices; call once per frame. The threaded runner needs no time and returns at once.
-void RunJobSlices(double budgetMs);
+/// slices; call once per frame. Returns the longest slice it ran (ms, 0 if none: what a
+/// frame overran its budget by at most). The threaded runner needs no time and returns 0
+/// at once.
+double RunJobSlices(double budgetMs);
 
 /// Where a job's work puts its results. Publish() is called by the work (any thread);
 /// a result not taken yet is replaced by a newer one.

@@ -5,6 +5,7 @@
 // for) comes before the comparison and the terrain picture. A slice is the work's own
 // unit (a few milliseconds of flying, a band of terrain rows), so a frame overruns its
 // budget by at most one slice.
+#include <algorithm>
 #include <chrono>
 #include <vector>
 
@@ -94,17 +95,20 @@ void JobRunner::Cancel() {
 
 bool JobRunner::Busy() const { return m_impl->running != nullptr || m_impl->waiting != nullptr; }
 
-void RunJobSlices(double budgetMs) {
+double RunJobSlices(double budgetMs) {
   const double start = NowMs();
+  double longest = 0.0;
   for (;;) {
     bool ran = false;
     for (Slot* slot : Runners()) {
+      const double sliceStart = NowMs();
       if (slot->RunOneSlice()) {
+        longest = std::max(longest, NowMs() - sliceStart);
         ran = true;
         break;  // a slice may create or end runners: look again from the first
       }
     }
-    if (!ran || NowMs() - start >= budgetMs) return;
+    if (!ran || NowMs() - start >= budgetMs) return longest;
   }
 }
 

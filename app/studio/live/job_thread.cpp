@@ -81,6 +81,6 @@ bool JobRunner::Busy() const {
   return m_impl->running || m_impl->waiting != nullptr;
 }
 
-void RunJobSlices(double /*budgetMs*/) {}
+double RunJobSlices(double /*budgetMs*/) { return 0.0; }
 
 }  // namespace mrta::studio
