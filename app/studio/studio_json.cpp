@@ -81,7 +81,14 @@ std::string StateJson(const Studio& studio) {
     j["distance"] = 0;
     j["plan_current"] = false;
   }
-  if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) j["plan_error"] = raw->error;
+  // The newest request, and the one a failed plan answered: a script waiting for its
+  // request's plan tells an error of an earlier request (shown until the new plan is
+  // taken in, a frame after the planner turns idle) from its own.
+  j["request"] = model.requestId;
+  if (const Plan* raw = model.RawPlan(); raw && !raw->error.empty()) {
+    j["plan_error"] = raw->error;
+    j["plan_error_request"] = raw->request;
+  }
   if (const std::optional<ImprovedPlan>& im = model.improved) {
     j["improve"] = {{"running", model.improver.Running()}, {"rollouts", im->progress.rollouts},
                     {"improvements", im->progress.improvements}, {"start_cost", im->progress.startCost}};

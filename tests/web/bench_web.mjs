@@ -28,20 +28,23 @@ const kPlanPolicies = ['edf', 'slack', 'nearest', 'cam:/assets/policies/cam-pool
 /// its error ('' or ', failed: ...') and the frame statistics while it was planned.
 async function planFrames(page, spec) {
   await page.evaluate(() => window.mrta.frameStats(true));
-  const before = (await page.evaluate(() => window.mrta.state())).plan_request;
   const t0 = Date.now();
   await page.evaluate((sp) => window.mrta.setPolicy(sp), spec);
-  // A plan shown, or (the paper-context networks on 50 UAVs) the new request's error.
-  let s;
+  // setPolicy makes the request at once: the state's `request` is this one's.
+  const request = (await page.evaluate(() => window.mrta.state())).request;
+  // This request's plan shown, or (the paper-context networks on 50 UAVs) its error: an
+  // error of the request before stays in the state until the new plan is taken in.
+  let s, failed;
   for (;;) {
     s = await page.evaluate(() => window.mrta.state());
-    if (!s.planning && ((s.plan_current && s.plan_request > before) || s.plan_error)) break;
+    failed = s.plan_error !== undefined && s.plan_error_request === request;
+    if (!s.planning && ((s.plan_current && s.plan_request === request) || failed)) break;
     if (Date.now() - t0 > 1800000) throw new Error(`${spec}: no plan within 30 min`);
     await page.waitForTimeout(100);
   }
   const wall = Date.now() - t0;
   const frames = await page.evaluate(() => window.mrta.frameStats(true));
-  return { planMs: s.plan_ms || 0, wall, frames, error: s.plan_error ? `, failed: ${s.plan_error.slice(0, 60)}` : '' };
+  return { planMs: failed ? 0 : s.plan_ms, wall, frames, error: failed ? `, failed: ${s.plan_error.slice(0, 60)}` : '' };
 }
 
 // 1. Planning a 200-task, 20-UAV greedy CAM mission (the authors' generator, as
