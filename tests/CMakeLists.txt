@@ -83,7 +83,7 @@ add_test(NAME check_traces_selftest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/too
 set_tests_properties(check_traces_selftest PROPERTIES LABELS "unit")
 
 # The networks: weight files, Eigen against LibTorch; the training files.
-mrta_add_test(test_weights SOURCES model/test_weights.cpp model/test_untrusted.cpp LABELS unit LIBS mrta::infer)
+mrta_add_test(test_weights SOURCES model/test_weights.cpp model/test_weights_steps.cpp model/test_untrusted.cpp LABELS unit LIBS mrta::infer)
 mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
 # Test-time search: symmetries, plans flown back, determinism, specs (docs/search.md).
 mrta_add_test(test_search SOURCES model/test_search.cpp LABELS unit LIBS mrta::infer mrta::eval)

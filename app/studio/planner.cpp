@@ -56,7 +56,9 @@ struct Flight::State {
   std::unique_ptr<sim::Policy> policy;  // flies `mission`: the sampling policy for best-of-K
   std::unique_ptr<sim::Mission> mission;
   sim::Rng rng = sim::Rng::ForStream(1, 0);
-  std::optional<infer::WeightFile> weights;  // read, its network not built yet (Start)
+  // A weight file not cached, being read (Start): a piece per call, then its network.
+  std::unique_ptr<infer::WeightFileReader> reading;
+  bool read = false;  // `reading` is done: its network is built next
   bool started = false;
   bool begun = false;  // the policy's Begin() is done (best-of-K: each sample begins its own)
   // Best-of-K: K, the next sample, the streams' base, and the cheapest mission so far.
@@ -80,15 +82,18 @@ Flight::~Flight() = default;
 
 bool Flight::Start() {
   State& s = *m_state;
-  // A weight file not in the cache is read in one slice and its network built in the next.
+  // A weight file not in the cache is read a piece per call (the file, then 256 KiB of its
+  // checksum or tensors, their check: a slice each) and its network built in the next.
   if (const std::optional<infer::NetworkSpec> spec =
           s.choice.network ? std::nullopt : infer::ParseNetworkSpec(s.choice.spec);
       spec && !FindCachedNetwork(*spec)) {
-    if (!s.weights) {
-      s.weights = infer::WeightFile::Read(spec->path);
+    if (!s.reading) s.reading = std::make_unique<infer::WeightFileReader>(spec->path);
+    if (!s.read) {
+      s.read = s.reading->Step();
     } else {
-      CacheNetwork(*spec, std::move(*s.weights));
-      s.weights.reset();
+      CacheNetwork(*spec, s.reading->Take());
+      s.reading.reset();
+      s.read = false;
     }
     return false;
   }

@@ -64,8 +64,8 @@ std::string NetworkSpecFor(const std::string& weightFile) {
   const fs::path abs = fs::absolute(weightFile, ec);
   const std::string path = ec ? weightFile : abs.lexically_normal().string();
   try {
-    const infer::WeightFile w = infer::WeightFile::Read(path);
-    return std::string(infer::ModelKindName(w.config.kind)) + ":" + path;
+    // Its header alone: the whole file is read (in slices, in the page) when planning.
+    return std::string(infer::ModelKindName(infer::WeightFile::ReadConfig(path).kind)) + ":" + path;
   } catch (const std::exception&) {
     return "cam:" + path;  // the planner reports the file's problem
   }

@@ -4,7 +4,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "mrta/sim/files.h"
 
@@ -111,19 +114,47 @@ std::string ShapeText(const std::vector<int64_t>& shape) {
   return s + "]";
 }
 
-/// The structure between the version and the checksum; throws WeightError.
-WeightFile ParseBody(const std::string& bytes, size_t body, const std::string& source) {
-  Reader r(bytes, body, source);
-  r.Bytes(sizeof kMagic + 4, "header");
-  WeightFile w;
-  const uint32_t cfgLen = r.U32("config length");
-  if (cfgLen > kMaxConfigBytes) r.Fail("config of " + std::to_string(cfgLen) + " bytes is too large");
-  std::string text = r.Bytes(cfgLen, "config");
-  std::string problem = TakeTrainedRanges(&text, &w.trained);
-  if (problem.empty()) problem = w.config.FromText(text);
-  if (!problem.empty()) r.Fail(problem);
-  const uint32_t count = r.U32("tensor count");
-  for (uint32_t i = 0; i < count; ++i) {
+/// The config text after the version (its length, then the text) into `w`'s config and
+/// trained ranges; throws WeightError.
+void ParseConfig(Reader* r, WeightFile* w) {
+  const uint32_t cfgLen = r->U32("config length");
+  if (cfgLen > kMaxConfigBytes) r->Fail("config of " + std::to_string(cfgLen) + " bytes is too large");
+  std::string text = r->Bytes(cfgLen, "config");
+  std::string problem = TakeTrainedRanges(&text, &w->trained);
+  if (problem.empty()) problem = w->config.FromText(text);
+  if (!problem.empty()) r->Fail(problem);
+}
+
+/// The structure between the version and the checksum, parsed a few tensors at a time;
+/// throws WeightError. `bytes` must outlive it.
+class BodyParser {
+ public:
+  BodyParser(const std::string& bytes, size_t body, const std::string& source) : m_r(bytes, body, source) {}
+  /// The header and config (the first call), then tensors until at least `budgetBytes`
+  /// of the file are parsed (at least one tensor); true once the whole body is.
+  bool Step(uint64_t budgetBytes);
+  WeightFile& Parsed() { return m_w; }
+
+ private:
+  Reader m_r;
+  WeightFile m_w;
+  bool m_header = false;
+  uint32_t m_count = 0;  // tensors in the file
+  uint32_t m_next = 0;   // the next one to parse
+};
+
+bool BodyParser::Step(uint64_t budgetBytes) {
+  Reader& r = m_r;
+  WeightFile& w = m_w;
+  if (!m_header) {
+    r.Bytes(sizeof kMagic + 4, "header");
+    ParseConfig(&r, &w);
+    m_count = r.U32("tensor count");
+    m_header = true;
+  }
+  const uint64_t left = r.Left();
+  while (m_next < m_count && left - r.Left() < budgetBytes) {
+    const uint32_t i = m_next++;
     const std::string at = "tensor " + std::to_string(i);
     const uint32_t nameLen = r.U32(at + " name length");
     if (nameLen == 0 || nameLen > kMaxNameBytes) r.Fail(at + ": bad name length " + std::to_string(nameLen));
@@ -151,13 +182,14 @@ WeightFile ParseBody(const std::string& bytes, size_t body, const std::string& s
     r.Floats(t.data.data(), elems, at + " '" + name + "'");
     if (!w.tensors.emplace(name, std::move(t)).second) r.Fail("tensor '" + name + "' appears twice");
   }
+  if (m_next < m_count) return false;
   if (r.Left() != 0) r.Fail(std::to_string(r.Left()) + " unexpected bytes after the last tensor");
-  return w;
+  return true;
 }
 
-}  // namespace
-
-uint32_t Crc32(const void* data, size_t size) {
+/// CRC-32 of `size` more bytes, from the running value `crc` (0xFFFFFFFF at the start;
+/// the CRC is the last value ^ 0xFFFFFFFF).
+uint32_t Crc32Update(uint32_t crc, const void* data, size_t size) {
   static uint32_t table[256];
   static const bool init = [] {
     for (uint32_t i = 0; i < 256; ++i) {
@@ -168,11 +200,14 @@ uint32_t Crc32(const void* data, size_t size) {
     return true;
   }();
   (void)init;
-  uint32_t crc = 0xFFFFFFFFu;
   const auto* p = static_cast<const uint8_t*>(data);
   for (size_t i = 0; i < size; ++i) crc = table[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
-  return crc ^ 0xFFFFFFFFu;
+  return crc;
 }
+
+}  // namespace
+
+uint32_t Crc32(const void* data, size_t size) { return Crc32Update(0xFFFFFFFFu, data, size) ^ 0xFFFFFFFFu; }
 
 std::string TrainedRanges::ToText() const {
   if (!Recorded()) return "";
@@ -208,50 +243,144 @@ std::string WeightFile::Serialize() const {
   return out;
 }
 
-WeightFile WeightFile::Parse(const std::string& bytes, const std::string& source) {
-  if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
-    throw WeightError(source + ": not an MRTA weight file (bad magic)");
+/// Parse and Read, in pieces (WeightFileReader::Step): the file (Read), its header, its
+/// checksum, its body and its architecture, each piece at most about `budget` bytes of it.
+struct WeightFileReader::Impl {
+  enum class Stage { kRead, kHeader, kChecksum, kBody, kValidate, kDone };
+  Stage stage = Stage::kRead;
+  std::string source;  // the path (Read) or the name of the bytes (Parse)
+  std::string read;    // the file's bytes, when Read here
+  const std::string* bytes = &read;  // the bytes parsed: `read`, or Parse's caller's
+  uint64_t budget = kStepBytes;
+  size_t body = 0;     // bytes before the checksum
+  size_t crcAt = 0;    // the running checksum covers bytes [0, crcAt)
+  uint32_t crc = 0xFFFFFFFFu;
+  bool crcOk = false;
+  std::unique_ptr<BodyParser> parser;  // reads `bytes`
+
+  bool Step();
+};
+
+bool WeightFileReader::Impl::Step() {
+  switch (stage) {
+    case Stage::kRead:
+      try {
+        // A binary format: a regular file, whose size is known.
+        read = sim::ReadWholeFile(source, {sim::kMaxWeightFileBytes, sim::Pipes::kRefuse, "weight file"});
+      } catch (const std::runtime_error& e) {
+        throw WeightError(e.what());
+      }
+      stage = Stage::kHeader;
+      return false;
+    case Stage::kHeader: {
+      if (bytes->size() < sizeof kMagic || std::memcmp(bytes->data(), kMagic, sizeof kMagic) != 0) {
+        throw WeightError(source + ": not an MRTA weight file (bad magic)");
+      }
+      if (bytes->size() < sizeof kMagic + 8) {
+        throw WeightError(source + ": truncated (" + std::to_string(bytes->size()) + " bytes, not even a header)");
+      }
+      Reader head(*bytes, bytes->size(), source);
+      head.Bytes(sizeof kMagic, "magic");
+      const uint32_t version = head.U32("version");
+      if (version != kWeightFormatVersion) {
+        throw WeightError(source + ": weight format version " + std::to_string(version) + ", this build reads version " +
+                          std::to_string(kWeightFormatVersion));
+      }
+      body = bytes->size() - 4;
+      stage = Stage::kChecksum;
+      return false;
+    }
+    case Stage::kChecksum: {
+      // The structure comes next, so that a truncated file says where it ends; then the
+      // CRC of everything before the last four bytes (a failed structure with a bad CRC
+      // is reported as both); then the architecture.
+      const size_t n = static_cast<size_t>(std::min<uint64_t>(budget, body - crcAt));
+      crc = Crc32Update(crc, bytes->data() + crcAt, n);
+      crcAt += n;
+      if (crcAt < body) return false;
+      Reader tail(*bytes, bytes->size(), source);
+      tail.Bytes(body, "body");
+      crcOk = (crc ^ 0xFFFFFFFFu) == tail.U32("checksum");
+      parser = std::make_unique<BodyParser>(*bytes, body, source);
+      stage = Stage::kBody;
+      return false;
+    }
+    case Stage::kBody:
+      try {
+        if (!parser->Step(budget)) return false;
+      } catch (const WeightError& e) {
+        if (crcOk) throw;
+        throw WeightError(source + ": truncated or corrupted (checksum mismatch; " +
+                          std::string(e.what()).substr(source.size() + 2) + ")");
+      }
+      if (!crcOk) throw WeightError(source + ": corrupted (checksum mismatch)");
+      stage = Stage::kValidate;
+      return false;
+    case Stage::kValidate: {
+      const std::string arch = parser->Parsed().Validate();
+      if (!arch.empty()) throw WeightError(source + ": " + arch);
+      stage = Stage::kDone;
+      return true;
+    }
+    case Stage::kDone: return true;
   }
-  if (bytes.size() < sizeof kMagic + 8) {
-    throw WeightError(source + ": truncated (" + std::to_string(bytes.size()) + " bytes, not even a header)");
+  return true;
+}
+
+WeightFileReader::WeightFileReader(std::string path) : m_impl(std::make_unique<Impl>()) {
+  m_impl->source = std::move(path);
+}
+WeightFileReader::~WeightFileReader() = default;
+
+bool WeightFileReader::Step() { return m_impl->Step(); }
+
+WeightFile WeightFileReader::Take() {
+  if (m_impl->stage != Impl::Stage::kDone) throw std::logic_error("WeightFileReader::Take before the file is read");
+  return std::move(m_impl->parser->Parsed());
+}
+
+ModelConfig WeightFile::ReadConfig(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw WeightError(path + ": not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw WeightError(path + ": cannot open for reading");
+  // The magic, the version, the config's length and at most the longest config.
+  std::string head(sizeof kMagic + 8 + kMaxConfigBytes, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  if (head.size() < sizeof kMagic || std::memcmp(head.data(), kMagic, sizeof kMagic) != 0) {
+    throw WeightError(path + ": not an MRTA weight file (bad magic)");
   }
-  Reader head(bytes, bytes.size(), source);
-  head.Bytes(sizeof kMagic, "magic");
-  const uint32_t version = head.U32("version");
+  Reader r(head, head.size(), path);
+  r.Bytes(sizeof kMagic, "magic");
+  const uint32_t version = r.U32("version");
   if (version != kWeightFormatVersion) {
-    throw WeightError(source + ": weight format version " + std::to_string(version) + ", this build reads version " +
+    throw WeightError(path + ": weight format version " + std::to_string(version) + ", this build reads version " +
                       std::to_string(kWeightFormatVersion));
   }
-  // The structure first, so that a truncated file says where it ends; then the CRC of
-  // everything before the last four bytes (a failed structure with a bad CRC is reported
-  // as both); then the architecture.
-  const size_t body = bytes.size() - 4;
-  Reader tail(bytes, bytes.size(), source);
-  tail.Bytes(body, "body");
-  const bool crcOk = Crc32(bytes.data(), body) == tail.U32("checksum");
   WeightFile w;
-  try {
-    w = ParseBody(bytes, body, source);
-  } catch (const WeightError& e) {
-    if (crcOk) throw;
-    throw WeightError(source + ": truncated or corrupted (checksum mismatch; " +
-                      std::string(e.what()).substr(source.size() + 2) + ")");
+  ParseConfig(&r, &w);
+  return w.config;
+}
+
+WeightFile WeightFile::Parse(const std::string& bytes, const std::string& source) {
+  WeightFileReader::Impl parse;
+  parse.stage = WeightFileReader::Impl::Stage::kHeader;
+  parse.source = source;
+  parse.bytes = &bytes;
+  parse.budget = UINT64_MAX;
+  while (!parse.Step()) {
   }
-  if (!crcOk) throw WeightError(source + ": corrupted (checksum mismatch)");
-  const std::string arch = w.Validate();
-  if (!arch.empty()) throw WeightError(source + ": " + arch);
-  return w;
+  return std::move(parse.parser->Parsed());
 }
 
 WeightFile WeightFile::Read(const std::string& path) {
-  std::string bytes;
-  try {
-    // A binary format: a regular file, whose size is known.
-    bytes = sim::ReadWholeFile(path, {sim::kMaxWeightFileBytes, sim::Pipes::kRefuse, "weight file"});
-  } catch (const std::runtime_error& e) {
-    throw WeightError(e.what());
+  WeightFileReader::Impl read;
+  read.source = path;
+  read.budget = UINT64_MAX;
+  while (!read.Step()) {
   }
-  return Parse(bytes, path);
+  return std::move(read.parser->Parsed());
 }
 
 void WeightFile::Write(const std::string& path) const { sim::WriteFileAtomic(path, Serialize()); }
@@ -268,11 +397,10 @@ std::string WeightFile::Validate() const {
       return "tensor '" + s.name + "' has shape " + ShapeText(it->second.shape) + ", the " + arch +
              " architecture needs " + ShapeText(s.shape);
     }
+    const bool variance = s.name.find("running_var") != std::string::npos;
     for (float f : it->second.data) {
       if (!std::isfinite(f)) return "tensor '" + s.name + "' holds a non-finite value";
-      if (f < 0 && s.name.find("running_var") != std::string::npos) {
-        return "tensor '" + s.name + "' holds a negative variance";
-      }
+      if (f < 0 && variance) return "tensor '" + s.name + "' holds a negative variance";
     }
   }
   if (tensors.size() != specs.size()) {

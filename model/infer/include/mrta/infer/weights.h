@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -57,6 +58,10 @@ struct WeightFile {
   /// config and architecture (Validate). Throws WeightError.
   static WeightFile Parse(const std::string& bytes, const std::string& source);
   static WeightFile Read(const std::string& path);
+  /// The config alone, from the file's first bytes (a regular file's): its magic,
+  /// version and config text are checked, nothing else (Read the file to use it).
+  /// Throws WeightError. For telling a CAM's file from an AM's without reading it all.
+  static ModelConfig ReadConfig(const std::string& path);
   /// Writes atomically. Throws std::runtime_error on I/O failure.
   void Write(const std::string& path) const;
 
@@ -67,6 +72,34 @@ struct WeightFile {
   const Tensor& Get(const std::string& name) const;
   /// Parameters per block ("encoder", "decoder", "context"), in block order, and total.
   std::vector<std::pair<std::string, int64_t>> ParameterCounts() const;
+};
+
+/// WeightFile::Read spread over calls, for callers that must not run long at a time (the
+/// web page's frames): each Step() does one bounded piece: reading the file, its header,
+/// about kStepBytes of its checksum or of its tensors, or their check (Validate). The file
+/// read and every message are Read's. Used by one thread at a time.
+class WeightFileReader {
+ public:
+  /// Bytes of the file a piece checksums or parses (in the web page about 2 ms of the
+  /// checksum, at a load of 5 on 2 cores; the file's read, one piece, about 3 ms a MB).
+  static constexpr uint64_t kStepBytes = 256 << 10;
+
+  /// Reads nothing yet: the first Step() reads the file.
+  explicit WeightFileReader(std::string path);
+  ~WeightFileReader();
+  WeightFileReader(const WeightFileReader&) = delete;
+  WeightFileReader& operator=(const WeightFileReader&) = delete;
+
+  /// The next piece; true once the file is read (then Take it). Throws WeightError as
+  /// Read does, at the piece that finds the problem.
+  bool Step();
+  /// The file, once Step() returned true (std::logic_error before).
+  WeightFile Take();
+
+  struct Impl;  // weights.cpp's, also Parse's and Read's
+
+ private:
+  std::unique_ptr<Impl> m_impl;
 };
 
 /// `w` with the decoder's dynamic features widened to `dynamic` (none -> slack -> rivals ->
