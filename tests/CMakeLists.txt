@@ -86,7 +86,7 @@ set_tests_properties(check_traces_selftest PROPERTIES LABELS "unit")
 mrta_add_test(test_weights SOURCES model/test_weights.cpp model/test_weights_steps.cpp model/test_untrusted.cpp LABELS unit LIBS mrta::infer)
 mrta_add_test(test_metrics SOURCES model/test_metrics.cpp LABELS unit LIBS mrta::train_io)
 # Test-time search: symmetries, plans flown back, determinism, specs (docs/search.md).
-mrta_add_test(test_search SOURCES model/test_search.cpp LABELS unit LIBS mrta::infer mrta::eval)
+mrta_add_test(test_search SOURCES model/test_search.cpp model/test_search_pieces.cpp LABELS unit LIBS mrta::infer mrta::eval)
 mrta_add_test(test_search_dynamic SOURCES model/test_search_dynamic.cpp LABELS unit LIBS mrta::infer mrta::eval)
 mrta_add_test(test_scale_features SOURCES model/test_scale_features.cpp LABELS unit LIBS mrta::infer)
 if(MRTA_WITH_TORCH)

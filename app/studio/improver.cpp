@@ -91,12 +91,14 @@ std::string Improver::Start(const sim::Scenario& scenario, sim::RuleSet rules, c
   work->label = choice.Label() + ", improved";
   m_running = true;
   m_job.Submit([work](JobOutbox<ImprovedPlan>& out) {
-    // A slice: steps for kSliceMs of wall time (at least one), then a snapshot if better.
+    // A slice: pieces of the search's steps (a decision of a rollout, an encoder step of a
+    // frame, Search::StepPiece) for kSliceMs of wall time (at least one), then a snapshot
+    // if better. Whole steps would be whole rollouts: seconds on 1,000 tasks in the page.
     infer::Search& search = *work->search;
     const auto t0 = std::chrono::steady_clock::now();
     bool stepped = false;
     while (std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() < kSliceMs) {
-      if (!search.Step()) break;
+      if (!search.StepPiece()) break;
       stepped = true;
     }
     const auto now = std::chrono::steady_clock::now();

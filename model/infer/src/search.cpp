@@ -97,6 +97,16 @@ class NetworkGuide final : public Guide {
   std::string Name() const override { return m_name; }
   bool SeesCoordinates() const override { return true; }
   void Prepare(const sim::Problem& problem) override { m_network->Encode(problem, &m_encoding); }
+  bool PrepareStep(const sim::Problem& problem) override {
+    // As Encode (BeginEncode, then EncodeStep until done), a step per call.
+    if (m_preparing != &problem) {
+      m_network->BeginEncode(problem, &m_encoding);
+      m_preparing = &problem;
+    }
+    if (!m_network->EncodeStep(&m_encoding)) return false;
+    m_preparing = nullptr;
+    return true;
+  }
   sim::NodeSpan Score(const sim::Mission& mission, const std::vector<float>** scores) override {
     m_network->LogProbs(mission, &m_encoding, &m_logp);
     *scores = &m_logp;
@@ -108,6 +118,7 @@ class NetworkGuide final : public Guide {
   std::shared_ptr<const Network> m_network;
   std::string m_name;
   Encoding m_encoding;
+  const sim::Problem* m_preparing = nullptr;  // PrepareStep: the problem being encoded
   std::vector<float> m_logp;
 };
 
@@ -182,6 +193,7 @@ struct Search::Impl {
     int symmetry = 0;
     std::shared_ptr<const sim::Problem> problem;
     std::unique_ptr<Guide> guide;
+    bool prepared = false;            // guide->Prepare (or PrepareStep) is done
     std::optional<sim::Mission> root; // the search's root state in this frame
     int replayed = -1;                // Improvements() of the plan in `states`
     std::vector<sim::Mission> states; // the state before each of its decisions
@@ -195,6 +207,15 @@ struct Search::Impl {
   struct Child {
     sim::Mission state;
     sim::Outcome outcome;
+  };
+  /// The rollout of the Step under way (every Step flies one): flown at once, or a
+  /// decision a piece (StepPiece).
+  struct Flying {
+    int frame = 0;
+    sim::Mission state;  // where it is
+    bool sample = false;
+    sim::Rng rng;        // its draws (the Step's stream, as the Step left it)
+    std::optional<sim::Mission> child;  // a beam child: the state its depth keeps (BeamDone)
   };
 
   std::shared_ptr<const sim::Problem> problem;
@@ -214,6 +235,21 @@ struct Search::Impl {
   std::vector<sim::Mission> beam;
   std::vector<std::pair<int, int>> pending;  // (beam state, node) still to roll out at this depth
   std::vector<Child> children;
+  // The Step under way: its random stream, the frames it prepares first when in pieces
+  // (FramesNeeded), its rollout once set up.
+  bool midStep = false;
+  sim::Rng stepRng{0};
+  std::vector<int> needed;
+  int replayFirst = -1;  // in pieces, a branch's frame: its Replay too, before the setup
+  std::optional<Flying> flying;
+  /// A Replay under way (ReplayPiece): the best plan flown again, its cursor.
+  struct Replaying {
+    sim::Mission mission;
+    PlanCursor cursor;
+  };
+  std::optional<Replaying> replaying;
+  /// Decisions a piece of a Replay flies (each keeps a copy of the state).
+  static constexpr size_t kReplayDecisions = 16;
 
   Impl(sim::Mission start, const Guide& guide, SearchOptions o, uint64_t s)
       : problem(start.problemPtr()), root(std::move(start)), prefix(root.Decisions().size()), options(o), seed(s),
@@ -257,7 +293,8 @@ struct Search::Impl {
     return true;
   }
 
-  Frame& Ready(int f) {
+  /// Frame `f` with its problem, root and guide (not prepared yet the first time).
+  Frame& Built(int f) {
     Frame& frame = frames[f];
     if (!frame.guide) {
       if (frame.symmetry == 0) {
@@ -268,7 +305,16 @@ struct Search::Impl {
         frame.root.emplace(frame.problem);
       }
       frame.guide = prototype->Clone();
+    }
+    return frame;
+  }
+
+  /// Frame `f`, its guide prepared (whole, unless StepPiece did it in pieces).
+  Frame& Ready(int f) {
+    Frame& frame = Built(f);
+    if (!frame.prepared) {
       frame.guide->Prepare(*frame.problem);
+      frame.prepared = true;
     }
     return frame;
   }
@@ -303,32 +349,62 @@ struct Search::Impl {
     return outcome;
   }
 
-  /// From `state`, greedily (or sampling at the options' temperature) to the end.
-  sim::Outcome Rollout(Frame& frame, sim::Mission state, bool sample, sim::Rng& rng) {
+  /// The Step's rollout: from `state`, greedily (or sampling at the options' temperature,
+  /// drawing from `rng` as the Step left it) to the end, then offered; Fly flies it.
+  /// `child`: a beam child's state, which joins its depth with the outcome (BeamDone).
+  void Rollout(Frame& frame, sim::Mission state, bool sample, const sim::Rng& rng,
+               std::optional<sim::Mission> child = std::nullopt) {
+    flying.emplace(Flying{static_cast<int>(&frame - frames.data()), std::move(state), sample, rng, std::move(child)});
+  }
+
+  /// Flies the rollout a decision (`whole`: to the end); true once it has ended and been
+  /// offered (and a beam child has joined its depth).
+  bool Fly(bool whole) {
+    Flying& r = *flying;
+    Frame& frame = frames[static_cast<size_t>(r.frame)];
     const std::vector<float>* score = nullptr;
-    while (!state.Done()) {
-      const sim::NodeSpan nodes = frame.guide->Score(state, &score);
-      const int node = sample ? Sample(nodes, *score, options.temperature, -1, rng) : Greedy(nodes, *score);
-      state.Step(node);
+    while (!r.state.Done()) {
+      const sim::NodeSpan nodes = frame.guide->Score(r.state, &score);
+      const int node = r.sample ? Sample(nodes, *score, options.temperature, -1, r.rng) : Greedy(nodes, *score);
+      r.state.Step(node);
+      if (!whole) return false;
     }
-    return Offer(frame, state);
+    const sim::Outcome outcome = Offer(frame, r.state);
+    std::optional<sim::Mission> child = std::move(r.child);
+    flying.reset();
+    if (child) BeamDone(std::move(*child), outcome);
+    return true;
   }
 
   /// The best plan flown on frame `f`, with the state before every decision.
   void Replay(Frame& frame) {
-    if (frame.replayed == improvements) return;
-    frame.states.clear();
-    frame.nodes.clear();
-    sim::Mission m = Start(frame);
-    PlanCursor cursor(best.decisions, m.NumRobots(), prefix);
-    while (!m.Done()) {
+    while (!ReplayPiece(frame, std::numeric_limits<size_t>::max())) {
+    }
+  }
+
+  /// Replay in pieces of at most `decisions` decisions (then the repairs' list in one);
+  /// true once frame's replay is of the best plan.
+  bool ReplayPiece(Frame& frame, size_t decisions) {
+    if (frame.replayed == improvements) return true;
+    if (!replaying) {
+      frame.states.clear();
+      frame.nodes.clear();
+      sim::Mission m = Start(frame);
+      const int robots = m.NumRobots();
+      replaying.emplace(Replaying{std::move(m), PlanCursor(best.decisions, robots, prefix)});
+    }
+    sim::Mission& m = replaying->mission;
+    for (size_t i = 0; i < decisions && !m.Done(); ++i) {
       frame.states.push_back(m);
-      const int node = cursor.Next(m);
+      const int node = replaying->cursor.Next(m);
       frame.nodes.push_back(node);
       m.Step(node);
     }
+    if (!m.Done()) return false;
     frame.replayed = improvements;
     ListRepairs(frame, m);
+    replaying.reset();
+    return true;
   }
 
   /// For every task the replayed plan `done` leaves unserved, the decisions of the plan
@@ -407,8 +483,13 @@ struct Search::Impl {
     pending.pop_back();
     sim::Mission child = beam[b];
     child.Step(node);
-    sim::Rng unused(0);
-    const sim::Outcome outcome = Rollout(frame, child, false, unused);
+    const sim::Rng unused(0);
+    Rollout(frame, child, false, unused, child);
+  }
+
+  /// A beam child's rollout has ended with `outcome`: the child joins its depth; a new
+  /// depth once the last child of one is done.
+  void BeamDone(sim::Mission child, const sim::Outcome& outcome) {
     if (!child.Done()) children.push_back({std::move(child), outcome});
     if (!pending.empty()) return;
     // The depth is done: keep the beamWidth children with the best rollouts.
@@ -431,8 +512,54 @@ struct Search::Impl {
     return rollouts > 0 && seconds >= options.budget.seconds;
   }
 
-  void Step() {
-    sim::Rng rng = sim::Rng::ForStream(seed, static_cast<uint64_t>(rollouts));
+  /// Begins a Step: its stream (the rollouts' count picks it) and, in pieces, the
+  /// frames it will Ready.
+  void BeginStep(bool pieces) {
+    stepRng = sim::Rng::ForStream(seed, static_cast<uint64_t>(rollouts));
+    needed = pieces ? FramesNeeded() : std::vector<int>{};
+    // A branch replays the best plan in its frame first (a start that turns into a branch,
+    // rarely, does it whole).
+    const bool branch = rollouts >= static_cast<int>(frames.size()) && startsDone >= options.starts && beamDone;
+    replayFirst = pieces && branch ? needed[0] : -1;
+    midStep = true;
+  }
+
+  /// The frames the Step begun will Ready, as it will draw them: the next greedy
+  /// rollout's, frame 0 for a start or the beam, for a branch its first draw (a start
+  /// may turn into a branch: both). Preparing one early changes nothing of the search.
+  std::vector<int> FramesNeeded() const {
+    if (rollouts < static_cast<int>(frames.size())) return {rollouts};
+    sim::Rng draw = stepRng;
+    const int branch = static_cast<int>(draw.Below(frames.size()));
+    if (startsDone < options.starts) return {0, branch};
+    if (!beamDone) return {0};
+    return {branch};
+  }
+
+  /// A piece of the Step under way (`whole`: all the rest of it): a preparation step of
+  /// a frame it needs, its setup (up to its rollout), or a decision of its rollout. True
+  /// once the Step is done.
+  bool Piece(bool whole) {
+    for (const int f : needed) {
+      Frame& frame = Built(f);
+      while (!frame.prepared) {
+        frame.prepared = frame.guide->PrepareStep(*frame.problem);
+        if (!whole) return false;
+      }
+    }
+    const size_t replay = whole ? std::numeric_limits<size_t>::max() : kReplayDecisions;
+    if (replayFirst >= 0 && !ReplayPiece(frames[static_cast<size_t>(replayFirst)], replay)) return false;
+    if (!flying) {
+      SetUp(stepRng);
+      if (!whole) return false;
+    }
+    if (!Fly(whole)) return false;
+    midStep = false;
+    return true;
+  }
+
+  /// What a Step does up to its rollout, with the Step's stream (its rollout draws on).
+  void SetUp(sim::Rng& rng) {
     const int count = static_cast<int>(frames.size());
     if (rollouts < count) {
       Frame& frame = Ready(rollouts);
@@ -477,13 +604,28 @@ Search::Search(const sim::Mission& root, const Guide& guide, SearchOptions optio
 Search::~Search() = default;
 
 bool Search::Step() {
-  if (m_impl->Spent()) return false;
+  Impl& m = *m_impl;
+  if (!m.midStep && m.Spent()) return false;
   const double t0 = ThreadSeconds();
-  m_impl->Step();
-  m_impl->seconds += ThreadSeconds() - t0;
-  if (m_impl->best.outcome.tasks > 0 && m_impl->best.rollout == m_impl->rollouts) m_impl->best.seconds = m_impl->seconds;
+  if (!m.midStep) m.BeginStep(false);
+  m.Piece(true);
+  m.seconds += ThreadSeconds() - t0;
+  if (m.best.outcome.tasks > 0 && m.best.rollout == m.rollouts) m.best.seconds = m.seconds;
   return true;
 }
+
+bool Search::StepPiece() {
+  Impl& m = *m_impl;
+  if (!m.midStep && m.Spent()) return false;
+  const double t0 = ThreadSeconds();
+  if (!m.midStep) m.BeginStep(true);
+  const bool done = m.Piece(false);
+  m.seconds += ThreadSeconds() - t0;
+  if (done && m.best.outcome.tasks > 0 && m.best.rollout == m.rollouts) m.best.seconds = m.seconds;
+  return true;
+}
+
+bool Search::MidStep() const { return m_impl->midStep; }
 
 void Search::RunUntil(double seconds) {
   while (m_impl->seconds < seconds && Step()) {

@@ -70,6 +70,14 @@ class Guide {
   virtual bool SeesCoordinates() const = 0;
   /// Prepares for missions on `problem` (a network encodes it). Called once per frame.
   virtual void Prepare(const sim::Problem& problem) = 0;
+  /// Prepare in pieces, for searches stepped in pieces (Search::StepPiece): called again
+  /// and again with the same problem until it returns true, each call a bounded piece (a
+  /// network: an encoder step, Network::EncodeStep); the guide is then as Prepare leaves
+  /// it. The default runs Prepare whole.
+  virtual bool PrepareStep(const sim::Problem& problem) {
+    Prepare(problem);
+    return true;
+  }
   /// The nodes it may choose at `mission`'s decision (ascending) and their scores,
   /// indexed by node (valid until the next call): greedy is the highest, ties to the
   /// lowest index; sampling draws from softmax(score / T).
@@ -115,6 +123,16 @@ class Search {
   /// One unit of work: one rollout (a frame's first includes its encoding). Returns
   /// false, doing nothing, once the budget is spent.
   bool Step();
+  /// Step() in pieces, for callers that must not run long at a time (the web page's
+  /// frames): a piece is a step of a frame's preparation (Guide::PrepareStep), what a
+  /// Step does before its rollout, or one decision of that rollout (its last piece offers
+  /// it). Returns false, doing nothing, once the budget is spent (checked between Steps:
+  /// a Step begun is finished). Pieces and Step() may be mixed, a Step() finishing the
+  /// one under way; for a rollout budget the search is the same as with Step() alone,
+  /// bit for bit (its Seconds() aside).
+  bool StepPiece();
+  /// A Step is under way in pieces (StepPiece), not finished yet.
+  bool MidStep() const;
   /// Steps until the budget is spent or the search's CPU time reaches `seconds`.
   void RunUntil(double seconds);
   /// Steps until the budget is spent.
