@@ -26,6 +26,7 @@
 
 #include "live/job.h"
 #include "mrta/infer/policy.h"
+#include "mrta/sim/generators.h"
 #include "mrta/train/metrics.h"
 #include "network_cache.h"
 #include "platform/platform.h"
@@ -133,6 +134,25 @@ studio::FilePurpose GuessPurpose(const std::string& path) {
   mrta::train::Metric metric;
   if (mrta::train::ParseMetric(line, &metric)) return studio::FilePurpose::kMetrics;
   return studio::FilePurpose::kOpen;
+}
+
+/// Flies a small mission (30 tasks, 20 UAVs: the paper-context networks' fleet) with
+/// each network of `policies`, behind the page's loading cover. The browser compiles a
+/// wasm function when it is first called: the first encoding and the first decisions of
+/// a page otherwise pay for that inside a job slice (on flood 1,000 / 50, the pooled CAM's
+/// precomputation 36.7 ms and first decision 33 ms, against 2 and 8 ms afterwards).
+void WarmUp(const studio::PolicyList& policies) {
+  mrta::sim::GeneratorSpec spec;
+  spec.tasks = 30;
+  spec.count = 1;
+  spec.fleet.robots = 20;
+  const mrta::sim::Scenario scenario = mrta::sim::GeneratePaper(spec)[0];
+  for (const studio::PolicyList::Entry& entry : policies.entries) {
+    if (!entry.network) continue;
+    studio::PolicyChoice choice;
+    choice.spec = entry.spec;
+    studio::FlyPlan(scenario, mrta::sim::RuleSet::kPaper, choice, 1);  // a failure is the plan's
+  }
 }
 
 const char* Reply(std::string text) {
@@ -247,6 +267,7 @@ int main(int argc, char** argv) {
       // A file that cannot be read says so when it is chosen.
     }
   }
+  WarmUp(page.studio->model().policies);
   page.platform->LoadFont(page.studio->model().settings.fontSize);
   page.platform->InitImGui();
   if (speed > 0) page.studio->Play(speed);
