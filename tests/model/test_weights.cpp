@@ -545,7 +545,7 @@ TEST(Network, PaperContextRefusesAnotherFleetSize) {
   EXPECT_THROW(net.LogProbs(m, &enc, &logp), std::invalid_argument);
   // Best-of-K reports the same error from its worker threads instead of terminating.
   auto best = MakeNetworkPolicy(std::make_shared<const Network>(RandomWeights(ModelKind::kCam, ContextKind::kPaper)),
-                                DecodeOptions{DecodeOptions::Mode::kBestOf, 1.0, 4, 2}, "best");
+                                DecodeOptions{DecodeOptions::Mode::kBestOf, 1.0, 4, 2, {}}, "best");
   sim::Rng rng(1);
   EXPECT_THROW(best->Begin(m, rng), std::invalid_argument);
   // An encoding of another problem is refused, not read out of bounds.

@@ -100,7 +100,9 @@ TEST_P(WhatIf, AUavLostNowKeepsThePastAndStaysWhereItFell) {
   ExpectSameDecisions(Before(*before, t), Before(*after, t));
   EXPECT_EQ(after->timeline->LostAtH(2), t);
   for (const sim::Decision& d : after->timeline->Decisions()) {
-    if (d.robot == 2) EXPECT_LT(d.timeH, t) << "no decision for a lost UAV";
+    if (d.robot == 2) {
+      EXPECT_LT(d.timeH, t) << "no decision for a lost UAV";
+    }
   }
   const UavState fell = UavStateAt(*after, 2, t), later = UavStateAt(*after, 2, t + 0.5);
   EXPECT_TRUE(later.lost);
