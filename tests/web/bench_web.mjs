@@ -143,20 +143,21 @@ for (const scenario of ['flood:200:20:1234', 'flood:1000:50:1']) {
   await page.close();
 }
 
-// 5b. The longest frames while Improve plan searches (paper 100 tasks / 3 UAVs, the pooled
-//     CAM), 5 s after it starts.
-{
+// 5b. The longest frames while Improve plan searches with the pooled CAM: paper 100 tasks /
+//     3 UAVs for 5 s, and flood 1000 / 50 for 10 s, from the moment it starts.
+for (const [scenario, label, ms] of [['paper:100:3:2', 'paper 100 / 3', 5000], ['flood:1000:50:1', 'flood 1000 / 50', 10000]]) {
   const { page } = await openStudio(browser.context,
-                                    server.url + '?generate=paper:100:3:2&policy=cam:/assets/policies/cam-pooled.bin&improve=1');
+                                    server.url + `?generate=${scenario}&policy=cam:/assets/policies/cam-pooled.bin&improve=1`);
   await page.waitForFunction(() => { const st = window.mrta.state(); return st.improve && st.improve.running; },
                              null, { timeout: 120000, polling: 200 });
   await page.evaluate(() => window.mrta.frameStats(true));
-  await page.waitForTimeout(5000);
+  await page.waitForTimeout(ms);
   const f = await page.evaluate(() => window.mrta.frameStats(true));
   const st = await page.evaluate(() => window.mrta.state());
-  console.log(`Improve plan on paper 100 / 3 (pooled CAM), 5 s: ${st.improve.rollouts} rollouts, cost ` +
+  console.log(`Improve plan on ${label} (pooled CAM), ${ms / 1000} s: ${st.improve.rollouts} rollouts, cost ` +
               `${st.improve.start_cost.toFixed(4)} -> ${st.cost.toFixed(4)}; frames meanwhile: median ${f.median_ms.toFixed(2)} ms, ` +
-              `p90 ${f.p90_ms.toFixed(2)} ms, max ${f.max_ms.toFixed(2)} ms over ${f.frames}`);
+              `p90 ${f.p90_ms.toFixed(2)} ms, max ${f.max_ms.toFixed(2)} ms (${f.max_jobs_ms.toFixed(2)} ms in job slices) ` +
+              `over ${f.frames}; longest job slice ${f.max_slice_ms.toFixed(2)} ms`);
   await page.close();
 }
 
