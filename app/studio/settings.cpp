@@ -50,6 +50,7 @@ Settings LoadSettings(const std::string& dir) {
     if (key == "theme" && (value == "dark" || value == "light" || value == "classic")) s.theme = value;
     else if (key == "recent" && !value.empty() && s.recent.size() < 10) s.recent.push_back(value);
     else if (key == "policy") s.policy = value;
+    else if (key == "policy_picked") s.policyPicked = value == "1";
     else if (key == "speed") {
       const double v = std::atof(value.c_str());
       if (v >= 0.1 && v <= 100) s.speed = v;
@@ -66,6 +67,7 @@ std::string SaveSettings(const std::string& dir, const Settings& s) {
   out << "# MRTA Studio settings (written by the studio)\n";
   out << "theme=" << s.theme << "\n";
   out << "policy=" << s.policy << "\n";
+  if (s.policyPicked) out << "policy_picked=1\n";
   out << "speed=" << s.speed << "\n";
   out << "font_size=" << s.fontSize << "\n";
   for (const std::string& r : s.recent) out << "recent=" << r << "\n";

@@ -11,7 +11,11 @@ namespace mrta::studio {
 struct Settings {
   std::string theme = "dark";          ///< dark, light, classic
   std::vector<std::string> recent;     ///< newest first, at most 10
-  std::string policy;                  ///< last policy spec ("" = the shipped CAM)
+  std::string policy;                  ///< last policy spec ("" = the shipped default)
+  /// `policy` was asked for or picked (policy_picked=1), so it does not follow the kind
+  /// of scenario; files from before this key leave it false, a remembered default then
+  /// following as it did.
+  bool policyPicked = false;
   double speed = 1.0;                  ///< playback speed
   float fontSize = 15.0f;
 

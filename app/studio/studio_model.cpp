@@ -248,9 +248,11 @@ StudioModel::StudioModel(const StudioOptions& options)
     }
   }
   const std::string fallback = policies.DefaultSpec();
-  // Nothing asked for or remembered (the settings keep no policy while it follows): the
-  // default, which follows the scenario; a policy asked for or picked does not.
-  bool follows = spec.empty();
+  // Nothing asked for or picked (the settings keep no policy while it follows, and an
+  // older file's remembered default is still the default): the default, which follows
+  // the scenario; a policy asked for or picked does not.
+  bool follows = spec.empty() || (options.policy.empty() && !settings.policyPicked &&
+                                  (spec == fallback || spec == policies.DefaultSpec(MissionKind::kLive)));
   if (spec.empty()) spec = fallback;
   try {
     policies.Select(spec);
@@ -494,7 +496,10 @@ std::string StudioModel::DefaultSaveName() const {
 
 void StudioModel::SaveSettingsNow() {
   settings.speed = playback.speed;
-  if (const PolicyList::Entry* e = policies.current()) settings.policy = policies.followsScenario ? "" : e->spec;
+  if (const PolicyList::Entry* e = policies.current()) {
+    settings.policy = policies.followsScenario ? "" : e->spec;
+    settings.policyPicked = !policies.followsScenario;
+  }
   mrta::studio::SaveSettings(settingsDir, settings);
 }
 

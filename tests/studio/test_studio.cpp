@@ -283,6 +283,7 @@ TEST(Settings, RoundTripAndIgnoreBadValues) {
   Settings s;
   s.theme = "light";
   s.policy = "cam:x.bin,best=8";
+  s.policyPicked = true;
   s.speed = 12.5;
   for (int i = 0; i < 12; ++i) s.AddRecent(dir + "/f" + std::to_string(i % 11) + ".json");
   EXPECT_EQ(s.recent.size(), 10u);
@@ -291,12 +292,14 @@ TEST(Settings, RoundTripAndIgnoreBadValues) {
   const Settings r = LoadSettings(dir);
   EXPECT_EQ(r.theme, "light");
   EXPECT_EQ(r.policy, s.policy);
+  EXPECT_TRUE(r.policyPicked);
   EXPECT_EQ(r.speed, 12.5);
   EXPECT_EQ(r.recent, s.recent);
   sim::WriteFileAtomic(dir + "/settings.ini", "theme=purple\nspeed=-3\nfont_size=x\ngarbage\n");
   const Settings d = LoadSettings(dir);
   EXPECT_EQ(d.theme, "dark");
   EXPECT_EQ(d.speed, 1.0);
+  EXPECT_FALSE(d.policyPicked);
   fs::remove_all(dir);
 }
 
@@ -416,6 +419,16 @@ TEST(StudioModel, TheDefaultPolicyFollowsTheKindOfScenarioOpened) {
     // A refused spec changes nothing.
     EXPECT_THROW(picked.policies.Select("cam:F,best=0"), std::exception);
     EXPECT_FALSE(picked.policies.followsScenario);
+  }
+  // A settings file from before policy_picked remembers a default network: it follows.
+  o.settingsDir = dir + "/settings-old";
+  fs::create_directories(o.settingsDir);
+  sim::WriteFileAtomic(o.settingsDir + "/settings.ini",
+                       "policy=cam:" + fs::absolute(dir + "/assets/policies/cam-live.bin").lexically_normal().string() + "\n");
+  {
+    StudioModel old(o);  // the default flood scenario: static
+    EXPECT_TRUE(ends(old.policies.current()->spec, "/cam-pooled.bin")) << old.policies.current()->spec;
+    EXPECT_TRUE(old.policies.followsScenario);
   }
   // A share link opened later follows when it names no policy installed here.
   o.settingsDir = dir + "/settings-3";
