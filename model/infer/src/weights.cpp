@@ -62,6 +62,11 @@ class Reader {
     m_pos += n;
     return s;
   }
+  /// Moves past `n` bytes without copying them.
+  void Skip(uint64_t n, const std::string& what) {
+    Need(n, what);
+    m_pos += static_cast<size_t>(n);
+  }
   void Floats(float* out, size_t count, const std::string& what) {
     Need(count * 4, what);
     for (size_t i = 0; i < count; ++i) {
@@ -116,6 +121,23 @@ std::string ShapeText(const std::vector<int64_t>& shape) {
 
 /// The config text after the version (its length, then the text) into `w`'s config and
 /// trained ranges; throws WeightError.
+/// The magic and the format version at the start of `bytes` (a whole file, or its first
+/// bytes); leaves `r` (reading `bytes`) after them.
+void ReadHeader(const std::string& bytes, Reader* r, const std::string& source) {
+  if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
+    throw WeightError(source + ": not an MRTA weight file (bad magic)");
+  }
+  if (bytes.size() < sizeof kMagic + 8) {
+    throw WeightError(source + ": truncated (" + std::to_string(bytes.size()) + " bytes, not even a header)");
+  }
+  r->Skip(sizeof kMagic, "magic");
+  const uint32_t version = r->U32("version");
+  if (version != kWeightFormatVersion) {
+    throw WeightError(source + ": weight format version " + std::to_string(version) + ", this build reads version " +
+                      std::to_string(kWeightFormatVersion));
+  }
+}
+
 void ParseConfig(Reader* r, WeightFile* w) {
   const uint32_t cfgLen = r->U32("config length");
   if (cfgLen > kMaxConfigBytes) r->Fail("config of " + std::to_string(cfgLen) + " bytes is too large");
@@ -273,19 +295,8 @@ bool WeightFileReader::Impl::Step() {
       stage = Stage::kHeader;
       return false;
     case Stage::kHeader: {
-      if (bytes->size() < sizeof kMagic || std::memcmp(bytes->data(), kMagic, sizeof kMagic) != 0) {
-        throw WeightError(source + ": not an MRTA weight file (bad magic)");
-      }
-      if (bytes->size() < sizeof kMagic + 8) {
-        throw WeightError(source + ": truncated (" + std::to_string(bytes->size()) + " bytes, not even a header)");
-      }
       Reader head(*bytes, bytes->size(), source);
-      head.Bytes(sizeof kMagic, "magic");
-      const uint32_t version = head.U32("version");
-      if (version != kWeightFormatVersion) {
-        throw WeightError(source + ": weight format version " + std::to_string(version) + ", this build reads version " +
-                          std::to_string(kWeightFormatVersion));
-      }
+      ReadHeader(*bytes, &head, source);
       body = bytes->size() - 4;
       stage = Stage::kChecksum;
       return false;
@@ -299,7 +310,7 @@ bool WeightFileReader::Impl::Step() {
       crcAt += n;
       if (crcAt < body) return false;
       Reader tail(*bytes, bytes->size(), source);
-      tail.Bytes(body, "body");
+      tail.Skip(body, "body");
       crcOk = (crc ^ 0xFFFFFFFFu) == tail.U32("checksum");
       parser = std::make_unique<BodyParser>(*bytes, body, source);
       stage = Stage::kBody;
@@ -348,16 +359,8 @@ ModelConfig WeightFile::ReadConfig(const std::string& path) {
   std::string head(sizeof kMagic + 8 + kMaxConfigBytes, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<size_t>(in.gcount()));
-  if (head.size() < sizeof kMagic || std::memcmp(head.data(), kMagic, sizeof kMagic) != 0) {
-    throw WeightError(path + ": not an MRTA weight file (bad magic)");
-  }
   Reader r(head, head.size(), path);
-  r.Bytes(sizeof kMagic, "magic");
-  const uint32_t version = r.U32("version");
-  if (version != kWeightFormatVersion) {
-    throw WeightError(path + ": weight format version " + std::to_string(version) + ", this build reads version " +
-                      std::to_string(kWeightFormatVersion));
-  }
+  ReadHeader(head, &r, path);
   WeightFile w;
   ParseConfig(&r, &w);
   return w.config;
