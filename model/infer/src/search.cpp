@@ -536,6 +536,16 @@ struct Search::Impl {
     return {branch};
   }
 
+  /// Search::Step (`whole`) or StepPiece: false once the budget is spent between steps.
+  bool Advance(bool whole) {
+    if (!midStep && Spent()) return false;
+    const double t0 = ThreadSeconds();
+    if (!midStep) BeginStep(!whole);
+    const bool done = Piece(whole);
+    seconds += ThreadSeconds() - t0;
+    if (done && best.outcome.tasks > 0 && best.rollout == rollouts) best.seconds = seconds;
+    return true;
+  }
   /// A piece of the Step under way (`whole`: all the rest of it): a preparation step of
   /// a frame it needs, its setup (up to its rollout), or a decision of its rollout. True
   /// once the Step is done.
@@ -603,27 +613,8 @@ Search::Search(const sim::Mission& root, const Guide& guide, SearchOptions optio
     : m_impl(std::make_unique<Impl>(root, guide, options, seed)) {}
 Search::~Search() = default;
 
-bool Search::Step() {
-  Impl& m = *m_impl;
-  if (!m.midStep && m.Spent()) return false;
-  const double t0 = ThreadSeconds();
-  if (!m.midStep) m.BeginStep(false);
-  m.Piece(true);
-  m.seconds += ThreadSeconds() - t0;
-  if (m.best.outcome.tasks > 0 && m.best.rollout == m.rollouts) m.best.seconds = m.seconds;
-  return true;
-}
-
-bool Search::StepPiece() {
-  Impl& m = *m_impl;
-  if (!m.midStep && m.Spent()) return false;
-  const double t0 = ThreadSeconds();
-  if (!m.midStep) m.BeginStep(true);
-  const bool done = m.Piece(false);
-  m.seconds += ThreadSeconds() - t0;
-  if (done && m.best.outcome.tasks > 0 && m.best.rollout == m.rollouts) m.best.seconds = m.seconds;
-  return true;
-}
+bool Search::Step() { return m_impl->Advance(true); }
+bool Search::StepPiece() { return m_impl->Advance(false); }
 
 bool Search::MidStep() const { return m_impl->midStep; }
 
